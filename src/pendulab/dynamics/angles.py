@@ -1,0 +1,25 @@
+"""Angle conventions of SPEC.md 1: wrapping and errors to a goal."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba.extending import register_jitable
+
+__all__ = ["wrap_to_pi", "state_error", "UPRIGHT", "HANGING"]
+
+#: Upright goal ``[pi, 0, 0, 0]`` and hanging rest ``[0, 0, 0, 0]``.
+UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
+HANGING = np.zeros(4)
+
+
+@register_jitable
+def wrap_to_pi(angle):
+    """Wrap angles (rad, scalar or array) into (-pi, pi]."""
+    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+
+
+def state_error(x, goal=UPRIGHT) -> np.ndarray:
+    """``x - goal`` (..., 4) with the two angle differences wrapped into (-pi, pi]."""
+    e = np.asarray(x, dtype=np.float64) - np.asarray(goal, dtype=np.float64)
+    e[..., :2] = wrap_to_pi(e[..., :2])
+    return e
