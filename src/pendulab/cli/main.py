@@ -1,0 +1,50 @@
+"""The ``pendulab`` command: a thin layer over the library (DESIGN.md principle 10).
+
+Each command lives in a module of this package with ``register(subparsers)``, which adds
+its parser and sets ``func(args) -> int``. Library errors are printed as one line
+(``pendulab: error: ...``) with exit code 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..errors import PendulabError
+
+#: Command modules, in the order shown by ``pendulab --help``.
+COMMANDS = ("params", "simulate")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every command registered."""
+    from .. import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="pendulab", description="Acrobot/pendubot double pendulum: simulate, control, "
+        "estimate, identify, benchmark and run the rig.")
+    parser.add_argument("--version", action="version", version=f"pendulab {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"pendulab.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except PendulabError as exc:
+        print(f"pendulab: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pendulab: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
