@@ -1,0 +1,195 @@
+"""Online (causal) state filters as discrete affine systems.
+
+Every filter here is one affine system on its own state ``z`` driven by
+``w = [x_meas (4), u_prev (2)]``::
+
+    y      = C z + D w + e_y        (the state estimate, 4)
+    z_next = A z + B w + e_z
+
+so one implementation serves the Python loop (:meth:`LinearFilter.__call__`), the compiled
+simulation loop and the rig (:meth:`LinearFilter.matrices`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+
+from ..dynamics import linearize
+from ..dynamics.angles import UPRIGHT
+from ..errors import OptionError, ShapeError
+
+__all__ = ["FilterMatrices", "LinearFilter", "LowPass", "Butterworth", "KalmanFilter",
+           "NoFilter", "make_filter"]
+
+
+@dataclass(frozen=True)
+class FilterMatrices:
+    """Matrices of an affine filter: ``A`` (nz, nz), ``B`` (nz, 6), ``C`` (4, nz), ``D`` (4, 6),
+    offsets ``e_z`` (nz,), ``e_y`` (4,)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    e_z: np.ndarray
+    e_y: np.ndarray
+
+    @property
+    def nz(self) -> int:
+        return self.A.shape[0]
+
+
+class LinearFilter:
+    """Base of the online filters: call ``reset(x0)``, then ``f(x_meas, u_prev) -> x_est``."""
+
+    name = "filter"
+
+    def __init__(self, mats: FilterMatrices) -> None:
+        self._m = mats
+        self._z = np.zeros(mats.nz)
+
+    def matrices(self) -> FilterMatrices:
+        return self._m
+
+    def initial_state(self, x0) -> np.ndarray:
+        """Filter state that outputs ``x0`` in steady state with zero torque, (nz,)."""
+        m = self._m
+        if m.nz == 0:
+            return np.zeros(0)
+        w = np.concatenate([np.asarray(x0, dtype=np.float64), np.zeros(2)])
+        rhs = m.B @ w + m.e_z
+        z, *_ = np.linalg.lstsq(np.eye(m.nz) - m.A, rhs, rcond=None)
+        return z
+
+    def reset(self, x0) -> None:
+        self._z = self.initial_state(x0)
+
+    def __call__(self, x_meas, u_prev=(0.0, 0.0)) -> np.ndarray:
+        m = self._m
+        w = np.concatenate([np.asarray(x_meas, dtype=np.float64).reshape(4),
+                            np.asarray(u_prev, dtype=np.float64).reshape(2)])
+        y = m.C @ self._z + m.D @ w + m.e_y
+        self._z = m.A @ self._z + m.B @ w + m.e_z
+        return y
+
+
+def _passthrough() -> FilterMatrices:
+    return FilterMatrices(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((4, 0)),
+                          np.hstack([np.eye(4), np.zeros((4, 2))]), np.zeros(0), np.zeros(4))
+
+
+class NoFilter(LinearFilter):
+    """The identity: the estimate is the measurement."""
+
+    name = "none"
+
+    def __init__(self) -> None:
+        super().__init__(_passthrough())
+
+
+class LowPass(LinearFilter):
+    """First-order low-pass ``y <- (1 - a) y + a x`` per component, ``alpha`` (4,) in (0, 1]."""
+
+    name = "lowpass"
+
+    def __init__(self, alpha) -> None:
+        a = np.broadcast_to(np.asarray(alpha, dtype=np.float64), (4,)).copy()
+        if np.any(a <= 0) or np.any(a > 1):
+            raise OptionError(f"low-pass alpha must lie in (0, 1], got {a}")
+        self.alpha = a
+        # z is the previous output y_{k-1}; y_k = (1 - a) z + a x_k and z_next = y_k.
+        A = np.diag(1 - a)
+        B = np.hstack([np.diag(a), np.zeros((4, 2))])
+        super().__init__(FilterMatrices(A, B, A.copy(), B.copy(), np.zeros(4), np.zeros(4)))
+
+
+class Butterworth(LinearFilter):
+    """Causal digital Butterworth low-pass of ``order`` at ``cutoff`` Hz per component.
+
+    ``components`` selects the filtered state components (default: the velocities); the
+    others pass through. ``dt`` is the sampling period of the filter (s).
+    """
+
+    name = "butterworth"
+
+    def __init__(self, cutoff: float, dt: float, order: int = 2,
+                 components=(2, 3)) -> None:
+        fs = 1.0 / dt
+        if not 0 < cutoff < fs / 2:
+            raise OptionError(f"Butterworth cutoff must lie in (0, {fs / 2:g}) Hz for dt = {dt}, "
+                              f"got {cutoff}")
+        if order < 1:
+            raise OptionError(f"Butterworth order must be >= 1, got {order}")
+        num, den = scipy.signal.butter(order, cutoff, fs=fs)
+        a1, b1, c1, d1 = scipy.signal.tf2ss(num, den)
+        comps = sorted(set(int(c) for c in components))
+        if any(c < 0 or c > 3 for c in comps):
+            raise OptionError(f"filter components must be in 0..3, got {components}")
+        n = len(comps)
+        A = scipy.linalg.block_diag(*([a1] * n))
+        B = np.zeros((A.shape[0], 6))
+        C = np.zeros((4, A.shape[0]))
+        D = np.hstack([np.eye(4), np.zeros((4, 2))])
+        for i, c in enumerate(comps):
+            rows = slice(i * order, (i + 1) * order)
+            B[rows, c] = b1[:, 0]
+            C[c, rows] = c1[0]
+            D[c, c] = d1[0, 0]
+        self.cutoff, self.order, self.components = cutoff, order, tuple(comps)
+        super().__init__(FilterMatrices(A, B, C, D, np.zeros(A.shape[0]), np.zeros(4)))
+
+
+class KalmanFilter(LinearFilter):
+    """Steady-state Kalman filter on the model linearised at ``x_lin`` (default upright).
+
+    Full-state measurements with noise covariance ``R_meas`` (4,) variances, process noise
+    ``Q_proc`` (4,) variances per filter step ``dt``. Uses the applied torque of the last
+    step as input. Best near the linearisation point (balancing); during large swings the
+    linear model is wrong.
+    """
+
+    name = "kalman"
+
+    def __init__(self, params, dt: float, R_meas=(1e-6, 1e-6, 1e-2, 1e-2),
+                 Q_proc=(1e-8, 1e-8, 1e-4, 1e-4), x_lin=UPRIGHT) -> None:
+        Ac, Bc = linearize(params, np.asarray(x_lin, dtype=np.float64), np.zeros(2))
+        n = 4
+        M = scipy.linalg.expm(np.block([[Ac, Bc], [np.zeros((2, 6))]]) * dt)
+        Ad, Bd = M[:n, :n], M[:n, n:]
+        Qn = np.diag(np.asarray(Q_proc, dtype=np.float64))
+        Rn = np.diag(np.asarray(R_meas, dtype=np.float64))
+        if Qn.shape != (4, 4) or Rn.shape != (4, 4):
+            raise ShapeError("Kalman Q_proc and R_meas must each have 4 entries")
+        P = scipy.linalg.solve_discrete_are(Ad.T, np.eye(n), Qn, Rn)  # prior covariance
+        L = P @ np.linalg.inv(P + Rn)
+        IL = np.eye(n) - L
+        c = np.asarray(x_lin, dtype=np.float64) - Ad @ np.asarray(x_lin, dtype=np.float64)
+        A = IL @ Ad
+        B = np.hstack([L, IL @ Bd])
+        e = IL @ c
+        self.gain = L
+        super().__init__(FilterMatrices(A, B, A.copy(), B.copy(), e, e.copy()))
+
+    def initial_state(self, x0) -> np.ndarray:
+        return np.asarray(x0, dtype=np.float64).copy()
+
+
+def make_filter(kind: str | None, *, dt: float, params=None, alpha=None, cutoff=None,
+                order: int = 2) -> LinearFilter:
+    """Build a filter by name: ``none``, ``lowpass``, ``butterworth``, ``kalman``."""
+    kind = (kind or "none").lower()
+    if kind == "none":
+        return NoFilter()
+    if kind == "lowpass":
+        return LowPass([1.0, 1.0, 0.3, 0.3] if alpha is None else alpha)
+    if kind == "butterworth":
+        return Butterworth(cutoff=cutoff or 0.1 / dt, dt=dt, order=order)
+    if kind == "kalman":
+        if params is None:
+            raise OptionError("the Kalman filter needs the model parameters")
+        return KalmanFilter(params, dt)
+    raise OptionError(f"unknown filter {kind!r}; expected none, lowpass, butterworth or kalman")

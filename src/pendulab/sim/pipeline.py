@@ -1,0 +1,155 @@
+"""The simulation step pipeline of SPEC.md 3, as compiled kernels.
+
+The stages are written once (``register_jitable``) and used by two drivers: a fully
+compiled closed loop for controllers with a numba form (:func:`run_compiled`), and the
+two per-control-step kernels the Python loop calls around a plain Python controller
+(:func:`sense_and_filter`, :func:`actuate_and_advance`).
+
+Arrays: ``X`` (N+1, 4) true states; ``Xm``/``Xe`` (N+1, 4) measured and estimated states;
+``Ucon`` (N+1, 2) controller outputs; ``U`` (N+1, 2) actuator outputs (without the
+perturbation). Noise arrays have zero rows when the effect is off.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba.extending import register_jitable
+
+from .integrators import step_by_id
+
+
+@register_jitable
+def _sense(k, X, delay_steps, vel_only, meas_noise, Xm):
+    """Write the (delayed, noisy) measurement of step k into ``Xm[k]``."""
+    kd = k - delay_steps
+    if kd < 0:
+        kd = 0
+    for j in range(4):
+        src = kd if (j >= 2 or not vel_only) else k
+        Xm[k, j] = X[src, j]
+    if meas_noise.shape[0] > 0:
+        for j in range(4):
+            Xm[k, j] += meas_noise[k, j]
+
+
+@register_jitable
+def _filter(k, FA, FB, FC, FD, Fez, Fey, z, Xm, u_prev, Xe):
+    """Affine filter: ``Xe[k] = C z + D w + e_y``, ``z <- A z + B w + e_z``, ``w = [xm, u_prev]``.
+
+    ``z`` has length ``2 nz``: the state, then a work area (no allocation per step).
+    """
+    nz = z.shape[0] // 2  # z holds the filter state and a work area of the same size
+    for i in range(4):
+        acc = Fey[i] + FD[i, 4] * u_prev[0] + FD[i, 5] * u_prev[1]
+        for j in range(nz):
+            acc += FC[i, j] * z[j]
+        for j in range(4):
+            acc += FD[i, j] * Xm[k, j]
+        Xe[k, i] = acc
+    for i in range(nz):
+        acc = Fez[i] + FB[i, 4] * u_prev[0] + FB[i, 5] * u_prev[1]
+        for j in range(nz):
+            acc += FA[i, j] * z[j]
+        for j in range(4):
+            acc += FB[i, j] * Xm[k, j]
+        z[nz + i] = acc
+    for i in range(nz):
+        z[i] = z[nz + i]
+
+
+@register_jitable
+def _actuate(k, u_des1, u_des2, u_prev, k_resp, tau_noise, limit, sel):
+    """Torque response, torque noise, clipping and the D matrix; updates ``u_prev``."""
+    for j in range(2):
+        ud = u_des1 if j == 0 else u_des2
+        u = u_prev[j] + k_resp * (ud - u_prev[j])
+        if tau_noise.shape[0] > 0:
+            u += tau_noise[k, j]
+        u = min(max(u, -limit[j]), limit[j]) * sel[j]
+        u_prev[j] = u
+
+
+@register_jitable
+def _advance(k, X, U, pert, proc_noise, pv, method, dt):
+    """Integrate from step k to k+1 with the applied torque ``U[k] + pert[k]``.
+
+    Returns False when the new state is not finite (the simulation diverged).
+    """
+    u1 = U[k, 0]
+    u2 = U[k, 1]
+    if pert.shape[0] > 0:
+        u1 += pert[k, 0]
+        u2 += pert[k, 1]
+    xn = step_by_id(method, pv, (X[k, 0], X[k, 1], X[k, 2], X[k, 3]), (u1, u2), dt)
+    ok = True
+    for j in range(4):
+        X[k + 1, j] = xn[j]
+        if proc_noise.shape[0] > 0:
+            X[k + 1, j] += proc_noise[k, j]
+        if not np.isfinite(X[k + 1, j]):
+            ok = False
+    return ok
+
+
+@numba.njit(cache=True)
+def sense_and_filter(k, X, delay_steps, vel_only, meas_noise, Xm,
+                     FA, FB, FC, FD, Fez, Fey, z, u_prev, Xe):
+    """Measurement and filter of control step ``k`` (for the Python loop)."""
+    _sense(k, X, delay_steps, vel_only, meas_noise, Xm)
+    _filter(k, FA, FB, FC, FD, Fez, Fey, z, Xm, u_prev, Xe)
+
+
+@numba.njit(cache=True)
+def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel,
+                        X, Xm, Xe, Ucon, U, pert, proc_noise, pv, method, dt):
+    """Actuate ``u_des`` at step ``k`` and integrate ``n_hold`` steps holding it.
+
+    Returns the index of the last state written, or ``-(index)`` - 1 on divergence.
+    """
+    n = X.shape[0] - 1
+    _actuate(k, u_des[0], u_des[1], u_prev, k_resp, tau_noise, limit, sel)
+    last = k
+    for i in range(k, min(k + n_hold, n + 1)):
+        Ucon[i, 0] = u_des[0]
+        Ucon[i, 1] = u_des[1]
+        U[i, 0] = u_prev[0]
+        U[i, 1] = u_prev[1]
+        if i > k:  # between control updates the controller's view is held
+            for j in range(4):
+                Xm[i, j] = Xm[k, j]
+                Xe[i, j] = Xe[k, j]
+        if i < n:
+            if not _advance(i, X, U, pert, proc_noise, pv, method, dt):
+                return -(i + 1) - 1
+            last = i + 1
+    return last
+
+
+@numba.njit
+def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U, delay_steps, vel_only,
+                 meas_noise, FA, FB, FC, FD, Fez, Fey, z, k_resp, tau_noise, limit, sel,
+                 pert, proc_noise, pv, method):
+    """The whole closed loop in compiled code, for a numba ``policy(t, x, data) -> (u1, u2)``.
+
+    Returns the last state index written (N on success, ``-(index) - 1`` on divergence).
+    """
+    n = X.shape[0] - 1
+    u_prev = np.zeros(2)
+    u_des = np.zeros(2)
+    k = 0
+    while k <= n:
+        _sense(k, X, delay_steps, vel_only, meas_noise, Xm)
+        _filter(k, FA, FB, FC, FD, Fez, Fey, z, Xm, u_prev, Xe)
+        xe = (Xe[k, 0], Xe[k, 1], Xe[k, 2], Xe[k, 3])
+        u = policy(t0 + k * dt, xe, pdata)
+        u_des[0] = u[0]
+        u_des[1] = u[1]
+        if not (np.isfinite(u_des[0]) and np.isfinite(u_des[1])):
+            return -(k + 1) - 1
+        last = actuate_and_advance(k, n_ctrl, u_des, u_prev, k_resp, tau_noise, limit, sel,
+                                   X, Xm, Xe, Ucon, U, pert, proc_noise, pv, method, dt)
+        if last < 0:
+            return last
+        k += n_ctrl
+    return n

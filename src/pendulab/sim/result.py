@@ -1,0 +1,81 @@
+"""``SimResult``: the record of one simulated run, with CSV/JSON round trips."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..dynamics.angles import UPRIGHT, state_error
+from ..io import group, read_csv, write_csv
+
+__all__ = ["SimResult", "DEFAULT_EPS"]
+
+#: Success tolerance ``|wrapped x - x*| < eps`` of the paper's benchmark.
+DEFAULT_EPS = np.array([0.1, 0.1, 0.5, 0.5])
+
+
+@dataclass
+class SimResult:
+    """One run: times ``t`` (N+1,), true states ``x`` (N+1, 4), actuator torques ``u`` (N+1, 2)
+    (without perturbation; ``u[k]`` acts on ``[t_k, t_k+1)``, the last row is what the loop
+    would apply next), controller outputs ``u_con``, perturbations ``u_pert``, measured and
+    estimated states ``x_meas``, ``x_est`` (all N+1 rows) and ``meta`` (dt, integrator, seed,
+    effects, wall time, ...)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    u_con: np.ndarray
+    u_pert: np.ndarray
+    x_meas: np.ndarray
+    x_est: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def final_state(self) -> np.ndarray:
+        return self.x[-1].copy()
+
+    def error(self, goal=UPRIGHT) -> np.ndarray:
+        """Wrapped errors ``x - goal`` (N+1, 4)."""
+        return state_error(self.x, goal)
+
+    def inside(self, eps=DEFAULT_EPS, goal=UPRIGHT) -> np.ndarray:
+        """Boolean (N+1,): state within ``eps`` of the goal (wrapped angles)."""
+        return np.all(np.abs(self.error(goal)) < np.asarray(eps), axis=-1)
+
+    def reached(self, eps=DEFAULT_EPS, goal=UPRIGHT) -> bool:
+        """The state came within ``eps`` of the goal at some time (paper success rule)."""
+        return bool(np.any(self.inside(eps, goal)))
+
+    def ends_at(self, eps=DEFAULT_EPS, goal=UPRIGHT) -> bool:
+        """The final state is within ``eps`` of the goal (leaderboard v2 success rule)."""
+        return bool(self.inside(eps, goal)[-1])
+
+    def stays_from(self, eps=DEFAULT_EPS, goal=UPRIGHT) -> float | None:
+        """Time from which the state stays within ``eps`` to the end, or None."""
+        inside = self.inside(eps, goal)
+        if not inside[-1]:
+            return None
+        outside = np.flatnonzero(~inside)
+        return float(self.t[0] if outside.size == 0 else self.t[outside[-1] + 1])
+
+    def to_csv(self, path: str | os.PathLike) -> Path:
+        """Write the SPEC.md 11 layout (``pos/vel/tau``, ``*_meas``, ``*_filt``, ``tau_con``,
+        ``tau_pert``)."""
+        return write_csv(path, {"time": self.t, "x": self.x, "u": self.u, "x_meas": self.x_meas,
+                                "x_filt": self.x_est, "tau_con": self.u_con,
+                                "tau_pert": self.u_pert})
+
+    @classmethod
+    def from_csv(cls, path: str | os.PathLike, meta: dict | None = None) -> SimResult:
+        """Read a result CSV (missing optional groups become copies of x / u / zeros)."""
+        cols = read_csv(path, required=("time", "pos1", "pos2", "vel1", "vel2", "tau1", "tau2"))
+        x, u = group(cols, "x"), group(cols, "u")
+        opt = lambda name, default: (g if (g := group(cols, name, required=False)) is not None  # noqa: E731
+                                     else default)
+        return cls(t=cols["time"], x=x, u=u, u_con=opt("tau_con", u.copy()),
+                   u_pert=opt("tau_pert", np.zeros_like(u)), x_meas=opt("x_meas", x.copy()),
+                   x_est=opt("x_filt", x.copy()), meta=dict(meta or {}))

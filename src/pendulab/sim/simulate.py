@@ -1,0 +1,172 @@
+"""``simulate()``: one closed-loop run with the step pipeline of SPEC.md 3."""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+
+from ..control.base import as_state, as_torque
+from ..errors import ControllerError, OptionError, PendulabError
+from ..filters import LinearFilter, NoFilter
+from ..params import ModelParams
+from .effects import SimEffects
+from .integrators import method_id
+from .pipeline import actuate_and_advance, run_compiled, sense_and_filter
+from .result import SimResult
+
+__all__ = ["simulate", "SimulationError", "make_rng", "whole_steps"]
+
+
+class SimulationError(PendulabError, RuntimeError):
+    """The run failed (controller error, divergence); ``partial`` holds the run up to there."""
+
+    def __init__(self, message: str, partial: SimResult | None = None) -> None:
+        super().__init__(message)
+        self.partial = partial
+
+
+def make_rng(seed) -> np.random.Generator:
+    """A Generator from an int, a SeedSequence, a Generator (used as is) or None."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    return np.random.default_rng(seed)
+
+
+def whole_steps(duration: float, dt: float, what: str) -> int:
+    """``duration / dt`` as a whole number, or raise :class:`OptionError`."""
+    n = duration / dt
+    k = int(round(n))
+    if abs(n - k) > 1e-6 * max(1.0, n):
+        raise OptionError(f"{what} ({duration:g} s) must be a whole multiple of dt ({dt:g} s)")
+    return k
+
+
+def _check_options(t_final: float, dt: float, control_dt: float | None) -> tuple[int, int]:
+    for name, value in (("t_final", t_final), ("dt", dt)):
+        if not np.isfinite(value) or value <= 0:
+            raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+    n_steps = whole_steps(t_final, dt, "t_final")
+    if control_dt is None:
+        return n_steps, 1
+    if not np.isfinite(control_dt) or control_dt <= 0:
+        raise OptionError(f"control_dt must be positive, got {control_dt}")
+    return n_steps, max(1, whole_steps(control_dt, dt, "the control period"))
+
+
+def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
+             integrator: str = "rk4", control_dt: float | None = None,
+             effects: SimEffects | None = None, filter: LinearFilter | None = None,
+             seed=None, compiled: bool | None = None, t0: float = 0.0,
+             **effect_options) -> SimResult:
+    """Simulate the closed loop of ``controller`` on the plant ``params``.
+
+    Parameters
+    ----------
+    params : the plant (its actuation selects the driven joints, its limits clip torques).
+    controller : ``reset()`` + ``__call__(t, x) -> u`` (2,); one with a compiled form
+        (:meth:`Controller.compiled`) runs entirely compiled unless ``compiled=False``.
+    x0 : (4,) initial state. t_final, dt : run length and integration step (s).
+    integrator : ``rk4`` (default), ``euler`` or ``midpoint``.
+    control_dt : control period (s), a whole multiple of ``dt`` (default ``dt``).
+    effects : :class:`SimEffects`, or its fields as keyword options
+        (``meas_noise=[0, 0, 0.05, 0.05]``, ``delay=0.01``, ...).
+    filter : online filter between measurement and controller.
+    seed : int, SeedSequence or Generator for all noise; the same seed gives the same run.
+
+    Raises :class:`SimulationError` (with ``.partial``) when the controller raises or
+    returns a non-finite torque, or the state diverges.
+    """
+    if effects is None:
+        effects = SimEffects.from_options(**effect_options)
+    elif effect_options:
+        raise OptionError("pass either effects= or effect keyword options, not both")
+    if not isinstance(params, ModelParams):
+        raise OptionError(f"params must be a ModelParams, got {type(params).__name__}")
+    x0 = as_state(x0, "x0")
+    if not np.all(np.isfinite(x0)):
+        raise OptionError(f"x0 must be finite, got {x0}")
+    n_steps, n_ctrl = _check_options(t_final, dt, control_dt)
+    method = method_id(integrator)
+    filt = filter if filter is not None else NoFilter()
+    fm = filt.matrices()
+
+    rng = make_rng(seed)
+    r_meas, r_tau, r_proc = rng.spawn(3)
+    rows = n_steps + 1
+    meas = (r_meas.normal(0.0, 1.0, (rows, 4)) * effects.meas_noise
+            if np.any(effects.meas_noise) else np.zeros((0, 4)))
+    tau_noise = (r_tau.normal(0.0, 1.0, (rows, 2)) * effects.torque_noise
+                 if np.any(effects.torque_noise) else np.zeros((0, 2)))
+    proc = (r_proc.normal(0.0, 1.0, (n_steps, 4)) * effects.process_noise
+            if np.any(effects.process_noise) else np.zeros((0, 4)))
+    t = t0 + dt * np.arange(rows)
+    pert = effects.perturbation(t) if effects.perturbation is not None else np.zeros((0, 2))
+    delay_steps = int(np.floor(effects.delay / dt + 1e-9))
+
+    X = np.zeros((rows, 4))
+    X[0] = x0
+    Xm, Xe = np.zeros((rows, 4)), np.zeros((rows, 4))
+    Ucon, U = np.zeros((rows, 2)), np.zeros((rows, 2))
+    z = np.concatenate([filt.initial_state(x0), np.zeros(fm.nz)])  # state + work area
+    pv = params.as_array()
+    limit, sel = params.torque_limit, params.selection
+    vel_only = effects.delay_mode == "vel"
+    if hasattr(controller, "reset"):
+        controller.reset()
+
+    policy = controller.compiled() if (compiled is not False and
+                                       hasattr(controller, "compiled")) else None
+    if compiled and policy is None:
+        raise OptionError(f"{type(controller).__name__} has no compiled form")
+    start = _time.perf_counter()
+    failure = None
+    if policy is not None:
+        last = run_compiled(policy.fn, policy.data, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U,
+                            delay_steps, vel_only, meas, fm.A, fm.B, fm.C, fm.D, fm.e_z,
+                            fm.e_y, z, effects.torque_response, tau_noise, limit, sel, pert,
+                            proc, pv, method)
+        if last < 0:
+            k = -last - 1
+            failure = ("the compiled controller returned a non-finite torque or the state "
+                       f"diverged at t = {t[min(k, n_steps)]:.6g} s", k)
+    else:
+        u_prev = np.zeros(2)
+        name = type(controller).__name__
+        for k in range(0, rows, n_ctrl):
+            sense_and_filter(k, X, delay_steps, vel_only, meas, Xm, fm.A, fm.B, fm.C, fm.D,
+                             fm.e_z, fm.e_y, z, u_prev, Xe)
+            try:
+                u_des = as_torque(controller(t[k], Xe[k].copy()), name)
+            except Exception as exc:  # the controller is user code: keep the run
+                failure = (f"controller {name} failed at t = {t[k]:.6g} s: "
+                           f"{type(exc).__name__}: {exc}", k)
+                cause = exc
+                break
+            last = actuate_and_advance(k, n_ctrl, u_des, u_prev, effects.torque_response,
+                                       tau_noise, limit, sel, X, Xm, Xe, Ucon, U, pert, proc,
+                                       pv, method, dt)
+            if last < 0:
+                j = -last - 1
+                failure = (f"the state diverged (non-finite) at t = {t[j]:.6g} s; "
+                           "reduce dt or check the parameters", j)
+                break
+    wall = _time.perf_counter() - start
+
+    meta = {"dt": dt, "control_dt": dt * n_ctrl, "integrator": integrator,
+            "params": params.name, "robot": params.robot, "controller": type(controller).__name__,
+            "compiled": policy is not None, "seed": seed if isinstance(seed, int) else None,
+            "effects": effects.to_dict(), "filter": getattr(filt, "name", type(filt).__name__),
+            "wall_time": wall, "steps": n_steps}
+    pert_full = pert if pert.shape[0] else np.zeros((rows, 2))
+    if failure is not None:
+        msg, k = failure
+        end = max(k, 1)
+        partial = SimResult(t[:end], X[:end], U[:end], Ucon[:end], pert_full[:end], Xm[:end],
+                            Xe[:end], meta | {"failed": msg})
+        err = SimulationError(msg, partial)
+        if policy is None and "cause" in locals():
+            raise err from cause
+        raise err
+    return SimResult(t, X, U, Ucon, pert_full, Xm, Xe, meta)
+
