@@ -1,0 +1,90 @@
+"""Options shared by several commands and writing of the standard result files."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import OptionError
+
+__all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats", "out_dir",
+           "write_run_outputs"]
+
+
+def floats(n: int | None = None):
+    """argparse type: comma- or space-separated numbers, optionally exactly ``n`` of them."""
+
+    def parse(text: str) -> list[float]:
+        try:
+            values = [float(v) for v in text.replace(",", " ").split()]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected numbers, got {text!r}") from None
+        if n is not None and len(values) != n:
+            raise argparse.ArgumentTypeError(f"expected {n} numbers, got {len(values)}")
+        if not all(np.isfinite(values)):
+            raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+        return values
+
+    return parse
+
+
+def add_model_options(parser: argparse.ArgumentParser, default_params: str = "M2",
+                      default_robot: str = "acrobot") -> None:
+    parser.add_argument("--params", default=default_params,
+                        help="plant parameter set or YAML path (default %(default)s)")
+    parser.add_argument("--robot", default=default_robot,
+                        choices=["acrobot", "pendubot", "full"], help="actuation")
+    parser.add_argument("--torque-limit", type=float, default=None,
+                        help="torque limit of the active joint(s) in N m (default: the set's)")
+    parser.add_argument("--controller-params", default=None,
+                        help="design model of the controller (default: the plant)")
+
+
+def add_effect_options(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("realistic effects")
+    g.add_argument("--noise-pos", type=float, default=0.0, help="position noise std (rad)")
+    g.add_argument("--noise-vel", type=float, default=0.0, help="velocity noise std (rad/s)")
+    g.add_argument("--noise-tau", type=float, default=0.0, help="torque noise std (N m)")
+    g.add_argument("--delay", type=float, default=0.0, help="measurement delay (s)")
+    g.add_argument("--delay-mode", choices=["posvel", "vel"], default="posvel")
+    g.add_argument("--torque-response", type=float, default=1.0, help="k_resp (1 = ideal)")
+    g.add_argument("--filter", choices=["none", "lowpass", "butterworth", "kalman"],
+                   default="none", help="online filter before the controller")
+    g.add_argument("--seed", type=int, default=0, help="seed of all randomness")
+
+
+def effects_from_args(args):
+    """The :class:`SimEffects` of the effect options."""
+    from ..sim import SimEffects
+
+    return SimEffects(meas_noise=[args.noise_pos] * 2 + [args.noise_vel] * 2,
+                      torque_noise=args.noise_tau, delay=args.delay,
+                      delay_mode=args.delay_mode, torque_response=args.torque_response)
+
+
+def out_dir(path: str) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise OptionError(f"--out {out} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def write_run_outputs(out: Path, params, result, summary: dict, *, animation: bool,
+                      title: str, x_des=None, t_des=None, u_des=None) -> dict:
+    """Write ``trajectory.csv``, ``timeseries.png``, ``animation.gif`` (optional), ``result.json``."""
+    from ..io import write_json
+    from ..viz import animate, plot_result
+
+    files = {"trajectory": str(result.to_csv(out / "trajectory.csv"))}
+    plot_result(result, out / "timeseries.png", title=title, x_des=x_des, t_des=t_des,
+                u_des=u_des)
+    files["timeseries"] = str(out / "timeseries.png")
+    if animation:
+        files["animation"] = str(animate(params, result.t, result.x, out / "animation.gif",
+                                         title=title))
+    summary = dict(summary, files=files)
+    write_json(out / "result.json", summary)
+    return summary

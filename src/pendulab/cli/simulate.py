@@ -1,0 +1,67 @@
+"""``pendulab simulate``: one closed-loop simulation with plots and a result file."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import params as P
+from ..control.registry import available_controllers, make_controller
+from ..dynamics.angles import UPRIGHT, state_error
+from ..filters import make_filter
+from ..sim import DEFAULT_EPS, simulate
+from .common import (
+    add_effect_options,
+    add_model_options,
+    effects_from_args,
+    floats,
+    out_dir,
+    write_run_outputs,
+)
+
+
+def register(sub) -> None:
+    parser = sub.add_parser("simulate", help="simulate a controller on the double pendulum",
+                            description="Simulate one closed-loop run and write trajectory.csv, "
+                            "timeseries.png, animation.gif and result.json to --out.")
+    add_model_options(parser)
+    parser.add_argument("--controller", default="lqr",
+                        help=f"one of: {', '.join(available_controllers())}")
+    parser.add_argument("--x0", type=floats(4), default=[np.pi - 0.05, 0.05, 0.0, 0.0],
+                        help="initial state 'q1 q2 dq1 dq2' (default near the top)")
+    parser.add_argument("--t-final", type=float, default=5.0, help="run length (s)")
+    parser.add_argument("--dt", type=float, default=0.001, help="integration step (s)")
+    parser.add_argument("--control-dt", type=float, default=None, help="control period (s)")
+    parser.add_argument("--integrator", choices=["rk4", "euler", "midpoint"], default="rk4")
+    add_effect_options(parser)
+    parser.add_argument("--no-animation", action="store_true", help="skip animation.gif")
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> int:
+    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
+    design = (plant if args.controller_params is None else
+              P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit))
+    controller = make_controller(args.controller, design)
+    effects = effects_from_args(args)
+    filt = make_filter(args.filter, dt=args.control_dt or args.dt, params=design)
+    out = out_dir(args.out)
+    result = simulate(plant, controller, args.x0, args.t_final, args.dt,
+                      integrator=args.integrator, control_dt=args.control_dt, effects=effects,
+                      filter=filt, seed=args.seed)
+    err = state_error(result.final_state, UPRIGHT)
+    summary = {
+        "command": "simulate", "params": args.params, "robot": plant.robot,
+        "controller": args.controller, "x0": args.x0, "t_final": args.t_final, "dt": args.dt,
+        "integrator": args.integrator, "seed": args.seed, "effects": effects.to_dict(),
+        "filter": args.filter, "final_state": result.final_state, "final_error": err,
+        "eps": DEFAULT_EPS, "success": bool(np.all(np.abs(err) < DEFAULT_EPS)),
+        "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),
+        "wall_time": result.meta["wall_time"], "compiled": result.meta["compiled"],
+    }
+    summary = write_run_outputs(out, plant, result, summary, animation=not args.no_animation,
+                                title=f"{args.controller} on {args.params} ({plant.robot})")
+    status = "success" if summary["success"] else "not at the goal"
+    print(f"{status}: final error {np.round(err, 4).tolist()} after {args.t_final:g} s "
+          f"(simulated in {summary['wall_time']:.3f} s); results in {out}/")
+    return 0
