@@ -8,7 +8,7 @@ from pendulab.dynamics.kernels import energy_nb
 from pendulab.sim import integrators as I
 
 
-@numba.njit(cache=True)
+@numba.njit
 def _run(method, pv, x0, u, dt, n, every, energies):
     x = (x0[0], x0[1], x0[2], x0[3])
     for k in range(n):
