@@ -1,0 +1,416 @@
+"""The compiled iLQR core (numba, cached): rollout, cost, backward pass, line search.
+
+Problem data travel as plain arrays so that the trajectory optimiser and the MPC
+controllers call the same compiled functions:
+
+- ``pv`` (19,) parameter vector; the actuation ``D = diag(pv[D1], pv[D2])`` tells which
+  inputs are free (a passive input is held at 0);
+- ``Xref`` (N+1, 4), ``Uref`` (N+1, 2): the reference per knot (row N of ``Uref`` unused);
+- ``Wx`` (2, 2, 4, 4): state weights ``[phase, stage/final]``; ``Wu`` (2, 2, 2): input
+  weights per phase; ``We`` (2, 2): energy weights ``[phase, stage/final]``; knots
+  ``i < n_track`` use phase 0, the others phase 1 (MPC windows running past the nominal);
+- ``Eref``: the reference energy (J); ``scale``: factor on the stage-cost sum;
+- ``lo``, ``hi`` (2,): input bounds (N m); ``opts``: see the ``O_*`` indices.
+
+Cost: ``J = scale sum_{i<N} l_i + l_f``, ``l_i = e^T Q e + du^T R du + w (E - Eref)^2``,
+``l_f = e^T Qf e + wf (E - Eref)^2`` with ``e = x - xref`` (angles wrapped), ``du = u - uref``.
+The energy term enters the Hessian in Gauss-Newton form ``2 w Ex Ex^T``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..dynamics import equations as eq
+from ..dynamics.angles import wrap_to_pi
+from ..sim.integrators import rk4
+from .derivatives import energy, energy_gradient, rk4_jacobian
+
+# indices into ``opts``
+O_MAX_ITER, O_RTOL, O_ATOL, O_MU0, O_MU_MIN, O_MU_MAX, O_MU_UP, O_MU_DOWN, O_LS_STEPS, \
+    O_LS_DECAY, O_LS_ACCEPT = range(11)
+N_OPTS = 11
+# solver status codes
+ST_MAX_ITER, ST_CONVERGED, ST_REG_LIMIT, ST_NONFINITE = 0, 1, 2, 3
+
+
+@numba.njit(cache=True)
+def step_jacobian(pv, x, u, dt, F):
+    """RK4 step and its Jacobian from arrays: returns ``x_next`` (4,), writes ``F`` (4, 6)."""
+    work = np.empty((2, 4, 6))
+    xn = rk4_jacobian(pv, (x[0], x[1], x[2], x[3]), (u[0], u[1]), dt, F, work)
+    return np.array(xn)
+
+
+@numba.njit(cache=True)
+def _error(x, xr, e):
+    e[0] = wrap_to_pi(x[0] - xr[0])
+    e[1] = wrap_to_pi(x[1] - xr[1])
+    e[2] = x[2] - xr[2]
+    e[3] = x[3] - xr[3]
+
+
+@numba.njit(cache=True)
+def _quad4(W, e):
+    s = 0.0
+    for a in range(4):
+        for b in range(4):
+            s += e[a] * W[a, b] * e[b]
+    return s
+
+
+@numba.njit(cache=True)
+def _state_cost(pv, x, xr, W, w_e, e_ref, e):
+    """``e^T W e + w (E - Eref)^2`` for one state (``e`` scratch (4,))."""
+    _error(x, xr, e)
+    c = _quad4(W, e)
+    if w_e != 0.0:
+        de = energy(pv, x[0], x[1], x[2], x[3]) - e_ref
+        c += w_e * de * de
+    return c
+
+
+@numba.njit(cache=True)
+def _input_cost(u, ur, R):
+    d1 = u[0] - ur[0]
+    d2 = u[1] - ur[1]
+    return R[0, 0] * d1 * d1 + 2.0 * R[0, 1] * d1 * d2 + R[1, 1] * d2 * d2
+
+
+@numba.njit(cache=True)
+def _state_derivs(pv, x, xr, W, w_e, e_ref, c, gx, Hxx, e):
+    """Add ``c d/dx`` and ``c d2/dx2`` (Gauss-Newton) of the state cost to ``gx``, ``Hxx``."""
+    _error(x, xr, e)
+    for a in range(4):
+        s = 0.0
+        for b in range(4):
+            s += W[a, b] * e[b]
+            Hxx[a, b] += 2.0 * c * W[a, b]
+        gx[a] += 2.0 * c * s
+    if w_e != 0.0:
+        de = energy(pv, x[0], x[1], x[2], x[3]) - e_ref
+        ex = energy_gradient(pv, x[0], x[1], x[2], x[3])
+        for a in range(4):
+            gx[a] += 2.0 * c * w_e * de * ex[a]
+            for b in range(4):
+                Hxx[a, b] += 2.0 * c * w_e * ex[a] * ex[b]
+
+
+@numba.njit(cache=True)
+def _clip(v, lo, hi):
+    return lo if v < lo else (hi if v > hi else v)
+
+
+@numba.njit(cache=True)
+def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi):
+    """Clip ``U`` (N, 2+) into the bounds, roll out into ``X`` (N+1, 4); return the cost."""
+    N = X.shape[0] - 1
+    e = np.empty(4)
+    for j in range(4):
+        X[0, j] = x0[j]
+    J = 0.0
+    for i in range(N):
+        ph = 0 if i < n_track else 1
+        for j in range(2):
+            U[i, j] = _clip(U[i, j], lo[j], hi[j])
+        J += _state_cost(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, e)
+        J += _input_cost(U[i], Uref[i], Wu[ph])
+        xn = rk4(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt)
+        for j in range(4):
+            X[i + 1, j] = xn[j]
+    ph = 0 if N < n_track else 1
+    return scale * J + _state_cost(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, e)
+
+
+@numba.njit(cache=True)
+def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref, n_track,
+                 scale, lo, hi):
+    """Roll out ``u = clip(U + alpha k + K (x - X))`` into ``Xn``, ``Un``; return the cost."""
+    N = X.shape[0] - 1
+    e = np.empty(4)
+    dx = np.empty(4)
+    for j in range(4):
+        Xn[0, j] = X[0, j]
+    J = 0.0
+    for i in range(N):
+        ph = 0 if i < n_track else 1
+        for j in range(4):
+            dx[j] = Xn[i, j] - X[i, j]
+        for r in range(2):
+            v = U[i, r] + alpha * k[i, r]
+            for j in range(4):
+                v += K[i, r, j] * dx[j]
+            Un[i, r] = _clip(v, lo[r], hi[r])
+        J += _state_cost(pv, Xn[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, e)
+        J += _input_cost(Un[i], Uref[i], Wu[ph])
+        xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1]), dt)
+        for j in range(4):
+            Xn[i + 1, j] = xn[j]
+    ph = 0 if N < n_track else 1
+    J = scale * J + _state_cost(pv, Xn[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, e)
+    return J if np.isfinite(J) else np.inf
+
+
+@numba.njit(cache=True)
+def _linearize_range(pv, dt, X, U, F, start, stop):
+    work = np.empty((2, 4, 6))
+    for i in range(start, stop):
+        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F[i],
+                     work)
+
+
+@numba.njit(cache=True, parallel=True)
+def _linearize_parallel(pv, dt, X, U, F):
+    N = X.shape[0] - 1
+    chunks = 16
+    for c in numba.prange(chunks):
+        _linearize_range(pv, dt, X, U, F, (c * N) // chunks, ((c + 1) * N) // chunks)
+
+
+#: Horizons from which the linearisation runs on all cores.
+PARALLEL_MIN_STEPS = 1000
+
+
+@numba.njit(cache=True)
+def linearize(pv, dt, X, U, F):
+    """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step along (X, U).
+
+    Long horizons (``N >= PARALLEL_MIN_STEPS``) are split over the cores.
+    """
+    N = X.shape[0] - 1
+    if N >= PARALLEL_MIN_STEPS:
+        _linearize_parallel(pv, dt, X, U, F)
+    else:
+        _linearize_range(pv, dt, X, U, F, 0, N)
+
+
+@numba.njit(cache=True)
+def _boxqp(H, g, lo, hi, act, d, free):
+    """Minimise ``g^T d + d^T H d / 2`` over the box ``lo <= d <= hi`` (2 inputs, exact).
+
+    Inactive inputs stay at 0. For two active inputs, the minimiser is the interior Newton
+    point if feasible, else the best of the four faces (each a clipped 1-D problem).
+    Writes ``d`` and the free set ``free``; returns False if ``H`` is not positive definite.
+    """
+    d[0] = 0.0
+    d[1] = 0.0
+    free[0] = False
+    free[1] = False
+    if act[0] and act[1]:
+        det = H[0, 0] * H[1, 1] - H[0, 1] * H[0, 1]
+        if H[0, 0] <= 0.0 or det <= 0.0:
+            return False
+        d0 = -(H[1, 1] * g[0] - H[0, 1] * g[1]) / det
+        d1 = -(H[0, 0] * g[1] - H[0, 1] * g[0]) / det
+        if lo[0] <= d0 <= hi[0] and lo[1] <= d1 <= hi[1]:
+            d[0] = d0
+            d[1] = d1
+            free[0] = True
+            free[1] = True
+            return True
+        best = np.inf
+        for face in range(4):
+            j = face // 2          # the input held at a bound
+            o = 1 - j              # the input optimised on the face
+            v = lo[j] if face % 2 == 0 else hi[j]
+            raw = -(g[o] + H[o, j] * v) / H[o, o]
+            w = _clip(raw, lo[o], hi[o])
+            val = g[j] * v + g[o] * w + 0.5 * (H[j, j] * v * v + 2.0 * H[o, j] * v * w
+                                               + H[o, o] * w * w)
+            if val < best:
+                best = val
+                d[j] = v
+                d[o] = w
+                free[j] = False
+                free[o] = w == raw
+        return True
+    for j in range(2):
+        if act[j]:
+            if H[j, j] <= 0.0:
+                return False
+            raw = -g[j] / H[j, j]
+            d[j] = _clip(raw, lo[j], hi[j])
+            free[j] = d[j] == raw
+    return True
+
+
+@numba.njit(cache=True)
+def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
+                  lo, hi):
+    """Riccati sweep with a box-constrained QP per stage (control-limited DDP, Tassa 2014).
+
+    Regularisation is Levenberg-Marquardt style, ``Quu + mu diag(Quu)`` (dimensionless
+    ``mu``). Writes ``K`` (N, 2, 4), ``k`` (N, 2). Returns ``(ok, dv1, dv2)``: the expected
+    cost change of a step ``alpha`` is ``alpha dv1 + alpha^2 dv2``.
+    """
+    N = X.shape[0] - 1
+    e = np.empty(4)
+    Vx = np.zeros(4)
+    Vxx = np.zeros((4, 4))
+    P = np.empty((4, 6))
+    Qz = np.empty(6)
+    Qzz = np.empty((6, 6))
+    H = np.empty((2, 2))
+    g = np.empty(2)
+    blo = np.empty(2)
+    bhi = np.empty(2)
+    d = np.empty(2)
+    free = np.zeros(2, dtype=np.bool_)
+    act = np.empty(2, dtype=np.bool_)
+    act[0] = pv[eq.D1] != 0.0 and hi[0] > lo[0]
+    act[1] = pv[eq.D2] != 0.0 and hi[1] > lo[1]
+    ph = 0 if N < n_track else 1
+    _state_derivs(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, 1.0, Vx, Vxx, e)
+    dv1 = 0.0
+    dv2 = 0.0
+    for i in range(N - 1, -1, -1):
+        ph = 0 if i < n_track else 1
+        Fi = F[i]
+        # Qz = F^T Vx, Qzz = F^T Vxx F
+        for r in range(4):
+            for c in range(6):
+                s = 0.0
+                for m in range(4):
+                    s += Vxx[r, m] * Fi[m, c]
+                P[r, c] = s
+        for a in range(6):
+            s = 0.0
+            for r in range(4):
+                s += Fi[r, a] * Vx[r]
+            Qz[a] = s
+            for b in range(a, 6):
+                s = 0.0
+                for r in range(4):
+                    s += Fi[r, a] * P[r, b]
+                Qzz[a, b] = s
+                Qzz[b, a] = s
+        # stage cost
+        Qxx = Qzz[:4, :4]
+        _state_derivs(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, scale, Qz[:4], Qxx, e)
+        R = Wu[ph]
+        for a in range(2):
+            Qz[4 + a] += 2.0 * scale * (R[a, 0] * (U[i, 0] - Uref[i, 0])
+                                        + R[a, 1] * (U[i, 1] - Uref[i, 1]))
+            for b in range(2):
+                Qzz[4 + a, 4 + b] += 2.0 * scale * R[a, b]
+        # box-constrained step
+        for a in range(2):
+            g[a] = Qz[4 + a]
+            for b in range(2):
+                H[a, b] = Qzz[4 + a, 4 + b]
+            H[a, a] += mu * max(Qzz[4 + a, 4 + a], 1e-12)
+            blo[a] = lo[a] - U[i, a]
+            bhi[a] = hi[a] - U[i, a]
+        if not _boxqp(H, g, blo, bhi, act, d, free):
+            return False, 0.0, 0.0
+        for a in range(2):
+            k[i, a] = d[a]
+            for j in range(4):
+                K[i, a, j] = 0.0
+        if free[0] and free[1]:
+            det = H[0, 0] * H[1, 1] - H[0, 1] * H[0, 1]
+            for j in range(4):
+                K[i, 0, j] = -(H[1, 1] * Qzz[4, j] - H[0, 1] * Qzz[5, j]) / det
+                K[i, 1, j] = -(H[0, 0] * Qzz[5, j] - H[0, 1] * Qzz[4, j]) / det
+        else:
+            for a in range(2):
+                if free[a]:
+                    for j in range(4):
+                        K[i, a, j] = -Qzz[4 + a, j] / H[a, a]
+        # expected change and value function (with the unregularised Quu)
+        kQk = 0.0
+        for a in range(2):
+            dv1 += d[a] * g[a]
+            for b in range(2):
+                kQk += d[a] * Qzz[4 + a, 4 + b] * d[b]
+        dv2 += 0.5 * kQk
+        Ki = K[i]
+        for r in range(4):
+            s = Qz[r]
+            for a in range(2):
+                s += Ki[a, r] * g[a] + Qzz[4 + a, r] * d[a]
+                for b in range(2):
+                    s += Ki[a, r] * Qzz[4 + a, 4 + b] * d[b]
+            Vx[r] = s
+        for r in range(4):
+            for c in range(r, 4):
+                s = Qzz[r, c]
+                for a in range(2):
+                    s += Ki[a, r] * Qzz[4 + a, c] + Qzz[4 + a, r] * Ki[a, c]
+                    for b in range(2):
+                        s += Ki[a, r] * Qzz[4 + a, 4 + b] * Ki[b, c]
+                Vxx[r, c] = s
+                Vxx[c, r] = s
+    return True, dv1, dv2
+
+
+@numba.njit(cache=True)
+def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts,
+          X, U, Xn, Un, F, K, k, hist):
+    """iLQR from the initial inputs ``U`` (N+1, 2; row N unused), in place.
+
+    On return ``X``, ``U`` hold the solution and ``K``, ``k`` the gains of the last backward
+    pass at it; ``hist[0..n]`` the cost after each iteration. Returns
+    ``(n_iterations, status, mu)`` with the ``ST_*`` status codes.
+    """
+    max_iter = int(opts[O_MAX_ITER])
+    J = rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi)
+    hist[0] = J
+    if not np.isfinite(J):
+        return 0, ST_NONFINITE, opts[O_MU0]
+    mu = opts[O_MU0]
+    status = ST_MAX_ITER
+    fresh = False       # are F, K, k those of the current (X, U)?
+    it = 0
+    while it < max_iter:
+        it += 1
+        if not fresh:
+            linearize(pv, dt, X, U, F)
+        ok, dv1, dv2 = backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref,
+                                     n_track, scale, mu, lo, hi)
+        fresh = True
+        if not ok:
+            hist[it] = J
+            mu *= opts[O_MU_UP]
+            if mu > opts[O_MU_MAX]:
+                status = ST_REG_LIMIT
+                break
+            continue
+        if -(dv1 + dv2) <= opts[O_ATOL] + opts[O_RTOL] * abs(J):
+            hist[it] = J
+            status = ST_CONVERGED
+            break
+        alpha = 1.0
+        accepted = False
+        Jn = J
+        for _ in range(int(opts[O_LS_STEPS])):
+            Jn = forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We,
+                              Eref, n_track, scale, lo, hi)
+            expected = -(alpha * dv1 + alpha * alpha * dv2)
+            if J - Jn > opts[O_LS_ACCEPT] * max(expected, 0.0) and Jn < J:
+                accepted = True
+                break
+            alpha *= opts[O_LS_DECAY]
+        if accepted:
+            reduction = J - Jn
+            X[:] = Xn
+            U[:X.shape[0] - 1] = Un[:X.shape[0] - 1]
+            J = Jn
+            hist[it] = J
+            fresh = False
+            mu = max(mu * opts[O_MU_DOWN], opts[O_MU_MIN])
+            if reduction <= opts[O_ATOL] + opts[O_RTOL] * abs(J):
+                status = ST_CONVERGED
+                break
+        else:
+            hist[it] = J
+            mu *= opts[O_MU_UP]
+            if mu > opts[O_MU_MAX]:
+                status = ST_REG_LIMIT
+                break
+    if not fresh:
+        linearize(pv, dt, X, U, F)
+        backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
+                      lo, hi)
+    return it, status, mu

@@ -1,0 +1,140 @@
+"""iLQR trajectory optimisation (SPEC.md 4.2) on the compiled core of :mod:`._kernels`.
+
+Algorithm: RK4 discretisation with exact step derivatives; control-limited backward pass
+(box QP per stage, free-set feedback gains, Tassa et al. 2014); Levenberg-Marquardt
+regularisation ``Quu + mu diag(Quu)``, decreased after each accepted step and increased
+after a failure; backtracking line search on the feedback rollout with an Armijo-type
+acceptance test against the expected reduction. Stopping: the accepted (or expected)
+cost reduction falls below ``atol + rtol |J|``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import OptionError, ShapeError
+from . import _kernels as kn
+from .problem import TrajOptProblem
+from .trajectory import Trajectory
+
+__all__ = ["ILQROptions", "ilqr", "problem_arrays", "STATUS"]
+
+#: Names of the solver's status codes.
+STATUS = {kn.ST_MAX_ITER: "max_iter", kn.ST_CONVERGED: "converged",
+          kn.ST_REG_LIMIT: "regularisation_limit", kn.ST_NONFINITE: "non_finite"}
+
+
+@dataclass(frozen=True)
+class ILQROptions:
+    """Solver settings.
+
+    max_iter : iterations (backward pass + line search) at most.
+    rtol, atol : stop when the cost reduction is below ``atol + rtol |J|``.
+    mu_init, mu_min, mu_max : dimensionless regularisation ``Quu + mu diag(Quu)``;
+        reaching ``mu_max`` stops the solver.
+    mu_up, mu_down : factors applied after a failed / an accepted iteration.
+    ls_steps, ls_decay : line-search trials ``alpha = ls_decay^j``, ``j < ls_steps``.
+    ls_accept : accept when the reduction exceeds this fraction of the expected one.
+    """
+
+    max_iter: int = 500
+    rtol: float = 1e-4
+    atol: float = 0.0
+    mu_init: float = 1e-3
+    mu_min: float = 1e-8
+    mu_max: float = 1e10
+    mu_up: float = 10.0
+    mu_down: float = 0.3
+    ls_steps: int = 12
+    ls_decay: float = 0.5
+    ls_accept: float = 1e-4
+
+    def __post_init__(self) -> None:
+        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
+            raise OptionError(f"max_iter must be a positive integer, got {self.max_iter!r}")
+        if int(self.ls_steps) != self.ls_steps or self.ls_steps < 1:
+            raise OptionError(f"ls_steps must be a positive integer, got {self.ls_steps!r}")
+        if self.rtol < 0 or self.atol < 0:
+            raise OptionError(f"rtol and atol must be >= 0, got {self.rtol}, {self.atol}")
+        if not 0 < self.mu_min <= self.mu_init <= self.mu_max:
+            raise OptionError("need 0 < mu_min <= mu_init <= mu_max, got "
+                              f"{self.mu_min}, {self.mu_init}, {self.mu_max}")
+        if not (self.mu_up > 1 and 0 < self.mu_down < 1 and 0 < self.ls_decay < 1):
+            raise OptionError("need mu_up > 1, 0 < mu_down < 1 and 0 < ls_decay < 1")
+        if not 0 <= self.ls_accept < 1:
+            raise OptionError(f"ls_accept must be in [0, 1), got {self.ls_accept}")
+
+    def as_array(self) -> np.ndarray:
+        """The ``opts`` vector of the compiled core."""
+        o = np.zeros(kn.N_OPTS)
+        o[kn.O_MAX_ITER] = self.max_iter
+        o[kn.O_RTOL], o[kn.O_ATOL] = self.rtol, self.atol
+        o[kn.O_MU0], o[kn.O_MU_MIN], o[kn.O_MU_MAX] = self.mu_init, self.mu_min, self.mu_max
+        o[kn.O_MU_UP], o[kn.O_MU_DOWN] = self.mu_up, self.mu_down
+        o[kn.O_LS_STEPS], o[kn.O_LS_DECAY] = self.ls_steps, self.ls_decay
+        o[kn.O_LS_ACCEPT] = self.ls_accept
+        return o
+
+
+def problem_arrays(problem: TrajOptProblem) -> dict:
+    """The compiled core's problem arrays for a fixed-goal problem (both phases equal)."""
+    c = problem.cost
+    Wx = np.empty((2, 2, 4, 4))
+    Wx[:, 0], Wx[:, 1] = c.Q, c.Qf
+    Wu = np.stack([c.R, c.R])
+    We = np.array([[c.energy, c.energy_final]] * 2)
+    lo, hi = problem.bounds
+    n = problem.N + 1
+    return dict(pv=problem.params.as_array(), x0=problem.x0, dt=problem.dt,
+                Xref=np.tile(problem.goal, (n, 1)), Uref=np.zeros((n, 2)), Wx=Wx, Wu=Wu,
+                We=We, Eref=problem.goal_energy, n_track=n, scale=problem.scale, lo=lo, hi=hi)
+
+
+def _initial_inputs(problem: TrajOptProblem, U0) -> np.ndarray:
+    n = problem.N + 1
+    U = np.zeros((n, 2))
+    if U0 is None:
+        return U
+    U0 = np.asarray(U0, dtype=np.float64)
+    if U0.ndim == 1 and U0.shape[0] in (problem.N, n):
+        U0 = np.outer(U0, problem.params.selection)
+    if U0.shape not in ((problem.N, 2), (n, 2)):
+        raise ShapeError(f"U0 must have shape ({problem.N}, 2) or ({n}, 2), got {U0.shape}")
+    if not np.all(np.isfinite(U0)):
+        raise OptionError("U0 contains non-finite values")
+    U[:U0.shape[0]] = U0 * problem.params.selection
+    return U
+
+
+def ilqr(problem: TrajOptProblem, U0=None, options: ILQROptions | None = None) -> Trajectory:
+    """Solve ``problem`` with iLQR from the initial inputs ``U0`` (N, 2) (default zero).
+
+    Returns a :class:`Trajectory` with N + 1 knots, the gains ``K``, ``k`` of the last
+    backward pass (``u = U_i + K_i (x - X_i)``), the cost history and ``converged``;
+    ``metadata`` holds ``iterations``, ``status``, ``wall_time`` (s), ``mu`` and the problem.
+    """
+    options = options or ILQROptions()
+    arrays = problem_arrays(problem)
+    n = problem.N + 1
+    U = _initial_inputs(problem, U0)
+    X = np.zeros((n, 4))
+    Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
+    F = np.zeros((problem.N, 4, 6))
+    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
+    hist = np.zeros(options.max_iter + 1)
+    start = time.perf_counter()
+    iters, status, mu = kn.solve(*arrays.values(), options.as_array(), X, U, Xn, Un, F, K, k,
+                                 hist)
+    wall = time.perf_counter() - start
+    U[-1], K[-1], k[-1] = U[-2], K[-2], 0.0
+    meta = {"solver": "ilqr", "iterations": int(iters), "status": STATUS[status],
+            "wall_time": wall, "mu": float(mu), "model": problem.params.name,
+            "robot": problem.params.robot, "N": problem.N, "dt": problem.dt,
+            "x0": problem.x0.tolist(), "goal": problem.goal.tolist(),
+            "cost": problem.cost.to_dict(), "options": asdict(options)}
+    return Trajectory(t=problem.dt * np.arange(n), X=X, U=U, K=K, k=k,
+                      cost_history=hist[:iters + 1], converged=status == kn.ST_CONVERGED,
+                      metadata=meta)
