@@ -1,0 +1,291 @@
+"""Excitation trajectories: finite Fourier series optimised for a well-conditioned regressor.
+
+Each joint follows (Swevers et al., 1997), with ``w = 2 pi / period`` and ``l = 1..N``::
+
+    dq_j(t) = sum_l  a_jl sin(l w t) + b_jl cos(l w t)
+    q_j(t)  = q0_j + sum_l (-a_jl cos(l w t) + b_jl sin(l w t)) / (l w)
+
+The trajectory is periodic, and :func:`design_excitation` makes it start and end at rest
+(``q = start``, ``dq = ddq = 0``), so repeated periods join smoothly. The coefficients
+(SLSQP from seeded random ones) minimise a criterion of the stacked regressor on one
+period, subject to position, velocity and torque limits (torque by inverse dynamics of a
+nominal model): by default the relative standard errors the fit would give, which needs a
+well-conditioned regressor *and* large contributions of every parameter; or the bare
+scaled condition number, which is blind to amplitude.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..dynamics import REGRESSOR_KEYS, composed_parameters, inverse_dynamics
+from ..errors import OptionError
+from ..params import ModelParams
+from .fit import DEFAULT_FREE, parse_keys, scaled_condition, stacked_regressor
+from .reference import Reference
+
+__all__ = ["FourierTrajectory", "ExcitationDesign", "design_excitation", "CRITERIA",
+           "relative_error_factor"]
+
+#: Design criteria: ``condition`` (scaled condition number of the regressor) and
+#: ``relative`` (RMS relative standard error for unit noise, see :func:`relative_error_factor`).
+CRITERIA = ("relative", "condition")
+
+
+def _pair(value, name: str) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,)).copy()
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise OptionError(f"{name} must be positive (one value or one per joint), got {value!r}")
+    return arr
+
+
+@dataclass(frozen=True)
+class FourierTrajectory(Reference):
+    """A finite Fourier series per joint: ``a``, ``b`` (2, N) rad/s, offset ``q0`` (2,) rad,
+    ``period`` in s (see the module docstring)."""
+
+    period: float
+    a: np.ndarray
+    b: np.ndarray
+    q0: np.ndarray
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.period) and self.period > 0):
+            raise OptionError(f"period must be positive, got {self.period} s")
+        a, b = (np.atleast_2d(np.asarray(v, dtype=np.float64)) for v in (self.a, self.b))
+        if a.shape != b.shape or a.shape[0] != 2 or a.shape[1] < 1:
+            raise OptionError(f"a and b must both have shape (2, N), got {a.shape}, {b.shape}")
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "b", b)
+        object.__setattr__(self, "q0", np.asarray(self.q0, dtype=np.float64).reshape(2))
+
+    @property
+    def duration(self) -> float:
+        """One period in s."""
+        return self.period
+
+    @property
+    def harmonics(self) -> int:
+        """Number of harmonics N."""
+        return self.a.shape[1]
+
+    @property
+    def frequencies(self) -> np.ndarray:
+        """Frequencies of the harmonics in Hz, (N,)."""
+        return np.arange(1, self.harmonics + 1) / self.period
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities and accelerations at times ``t`` (n,): three (n, 2) arrays."""
+        t = np.asarray(t, dtype=np.float64).reshape(-1)
+        lw = 2.0 * np.pi / self.period * np.arange(1, self.harmonics + 1)
+        s, c = np.sin(np.outer(t, lw)), np.cos(np.outer(t, lw))
+        q = self.q0 + (-c @ (self.a / lw).T + s @ (self.b / lw).T)
+        dq = s @ self.a.T + c @ self.b.T
+        ddq = c @ (self.a * lw).T - s @ (self.b * lw).T
+        return q, dq, ddq
+
+    def to_dict(self) -> dict:
+        """JSON-ready coefficients."""
+        return {"period": self.period, "a": self.a.tolist(), "b": self.b.tolist(),
+                "q0": self.q0.tolist()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> FourierTrajectory:
+        """Inverse of :meth:`to_dict`."""
+        return cls(float(data["period"]), data["a"], data["b"], data["q0"])
+
+    @classmethod
+    def at_rest(cls, period: float, coeffs, start=(0.0, 0.0)) -> FourierTrajectory:
+        """A trajectory that starts (and ends) at rest at ``start`` (2,) rad.
+
+        ``coeffs`` (2, 2 (N - 1)) are the free coefficients ``[a_2..a_N, b_2..b_N]`` per
+        joint; ``a_1``, ``b_1`` and ``q0`` follow from ``q(0) = start``, ``dq(0) = ddq(0) = 0``.
+        """
+        coeffs = np.asarray(coeffs, dtype=np.float64).reshape(2, -1)
+        m = coeffs.shape[1] // 2
+        a_rest, b_rest = coeffs[:, :m], coeffs[:, m:]
+        harm = np.arange(2, m + 2)
+        a = np.hstack([-(a_rest * harm).sum(axis=1, keepdims=True), a_rest])
+        b = np.hstack([-b_rest.sum(axis=1, keepdims=True), b_rest])
+        lw = 2.0 * np.pi / period * np.arange(1, m + 2)
+        q0 = np.asarray(start, dtype=np.float64) + (a / lw).sum(axis=1)
+        return cls(period, a, b, q0)
+
+
+@dataclass
+class ExcitationDesign:
+    """Result of :func:`design_excitation`: the ``trajectory``, the scaled ``condition_number``
+    of its regressor for the ``free`` parameters, the ``limits`` and the ``peaks`` reached
+    (each ``{"q", "dq", "tau"}`` -> (2,)), and the optimiser's report."""
+
+    trajectory: FourierTrajectory
+    condition_number: float
+    free: tuple[str, ...]
+    criterion: str
+    objective: float
+    limits: dict
+    peaks: dict
+    success: bool
+    message: str
+    seed: int | None
+    iterations: int = 0
+    history: list = field(default_factory=list, repr=False)
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (with the coefficients)."""
+        return {"trajectory": self.trajectory.to_dict(),
+                "condition_number": self.condition_number, "free": list(self.free),
+                "criterion": self.criterion, "objective": self.objective,
+                "limits": self.limits, "peaks": self.peaks, "success": self.success,
+                "message": self.message, "seed": self.seed, "iterations": self.iterations}
+
+
+def relative_error_factor(A: np.ndarray, nominal: np.ndarray) -> float:
+    """RMS over parameters of ``std_error / |nominal|`` for unit torque noise, times sqrt(rows).
+
+    ``A`` (m, k) is a stacked regressor, ``nominal`` (k,) the expected values (zeros count
+    as 1). Small when the columns are well conditioned *and* every parameter's torque
+    contribution is large compared with the noise (an A-optimal, relative criterion).
+    """
+    scale = np.where(nominal != 0, np.abs(nominal), 1.0)
+    W = A * scale
+    try:
+        cov = np.linalg.inv(W.T @ W)
+    except np.linalg.LinAlgError:
+        return 1e12
+    return float(min(np.sqrt(max(np.mean(np.diag(cov)), 0.0) * A.shape[0]), 1e12))
+
+
+class _Problem:
+    """Objective and constraints of the excitation design on a time grid."""
+
+    def __init__(self, params, period, harmonics, free, start, limits, n_grid, criterion):
+        self.params, self.period, self.free, self.start = params, period, free, start
+        self.limits, self.criterion = limits, criterion
+        comp = dict(zip(REGRESSOR_KEYS, composed_parameters(params), strict=True))
+        self.nominal = np.array([comp[k] for k in free])
+        self.n_coef = 4 * (harmonics - 1)
+        t = np.arange(n_grid) * period / n_grid
+        self.t = t
+        # q - start and dq are linear in the free coefficients: tabulate the maps
+        basis = [self.traj(e).evaluate(t) for e in np.eye(self.n_coef)]
+        self.Pq = np.stack([b[0] - start for b in basis], axis=-1)  # (n, 2, n_coef)
+        self.Pdq = np.stack([b[1] for b in basis], axis=-1)
+
+    def traj(self, c) -> FourierTrajectory:
+        return FourierTrajectory.at_rest(self.period, np.reshape(c, (2, -1)), self.start)
+
+    def regressor(self, c) -> np.ndarray:
+        q, dq, ddq = self.traj(c).evaluate(self.t)
+        return stacked_regressor(self.params, np.hstack([q, dq]), ddq, self.free)
+
+    def condition(self, c) -> float:
+        return scaled_condition(self.regressor(c))
+
+    def objective(self, c) -> float:
+        A = self.regressor(c)
+        if self.criterion == "condition":
+            return float(np.log10(min(scaled_condition(A), 1e12)))
+        return float(np.log10(relative_error_factor(A, self.nominal)))
+
+    def torque(self, c, t=None) -> np.ndarray:
+        q, dq, ddq = self.traj(c).evaluate(self.t if t is None else t)
+        return inverse_dynamics(self.params, np.hstack([q, dq]), ddq)
+
+    def constraints(self) -> list[dict]:
+        out = []
+        for P, key in ((self.Pq, "q"), (self.Pdq, "dq")):
+            lim = self.limits[key] - (self.start if key == "q" else 0.0)
+            lim_lo = self.limits[key] + (self.start if key == "q" else 0.0)
+            G = P.reshape(-1, self.n_coef)
+            hi, lo = np.tile(lim, len(self.t)), np.tile(lim_lo, len(self.t))
+            out.append({"type": "ineq", "fun": lambda c, G=G, hi=hi: hi - G @ c,
+                        "jac": lambda c, G=G: -G})
+            out.append({"type": "ineq", "fun": lambda c, G=G, lo=lo: lo + G @ c,
+                        "jac": lambda c, G=G: G})
+        tau_max = self.limits["tau"]
+        out.append({"type": "ineq",
+                    "fun": lambda c: np.concatenate([(tau_max - self.torque(c)).ravel(),
+                                                     (tau_max + self.torque(c)).ravel()])})
+        return out
+
+    def peaks(self, c, t) -> dict:
+        q, dq, _ = self.traj(c).evaluate(t)
+        return {"q": np.abs(q).max(axis=0), "dq": np.abs(dq).max(axis=0),
+                "tau": np.abs(self.torque(c, t)).max(axis=0)}
+
+    def excess(self, c, t) -> float:
+        """Largest ratio peak / limit over q, dq and tau (<= 1 is feasible)."""
+        pk = self.peaks(c, t)
+        return max(float((pk[k] / self.limits[k]).max()) for k in ("q", "dq", "tau"))
+
+    def shrink(self, c, t, target: float = 1.0) -> np.ndarray:
+        """Scale ``c`` down until the peaks on ``t`` are within ``target`` of the limits."""
+        for _ in range(200):
+            ratio = self.excess(c, t)
+            if ratio <= target:
+                return c
+            c = c * min(0.98, target / ratio)
+        raise OptionError("cannot meet the excitation limits; raise tau_max or check "
+                          "that start lies within q_max")
+
+
+def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: int = 5,
+                      q_max=(1.5, 2.0), dq_max=(6.0, 10.0), tau_max=None,
+                      free: str | Sequence[str] = DEFAULT_FREE, start=(0.0, 0.0),
+                      criterion: str = "relative", seed: int | None = 0, maxiter: int = 100,
+                      n_grid: int | None = None) -> ExcitationDesign:
+    """Optimise a Fourier excitation for identifying ``free`` on the model ``params``.
+
+    Parameters
+    ----------
+    params : nominal model (for the regressor and the inverse-dynamics torque).
+    period : period in s (lowest frequency ``1 / period`` Hz). harmonics : N >= 2.
+    q_max, dq_max, tau_max : limits of ``|q|`` (rad), ``|dq|`` (rad/s) and ``|tau|`` (N m),
+        one value or one per joint (default ``tau_max``: half the model's torque limits).
+    free : parameters whose regressor columns should be well conditioned.
+    start : rest position (2,) rad where the trajectory starts and ends.
+    seed : seed of the random initial coefficients (same seed, same trajectory).
+    maxiter : SLSQP iterations. n_grid : time samples of the period for the design
+        (default ``40 N``); the limits are re-checked on a grid four times finer.
+    """
+    if int(harmonics) != harmonics or harmonics < 2:
+        raise OptionError(f"harmonics must be an integer >= 2, got {harmonics}")
+    harmonics = int(harmonics)
+    if tau_max is None:
+        tau_max = 0.5 * params.torque_limit
+    limits = {"q": _pair(q_max, "q_max"), "dq": _pair(dq_max, "dq_max"),
+              "tau": _pair(tau_max, "tau_max")}
+    start = np.asarray(start, dtype=np.float64).reshape(2)
+    if np.any(np.abs(start) >= limits["q"]):
+        raise OptionError(f"start {start} must lie inside q_max {limits['q']}")
+    free = parse_keys(free, "free parameters")
+    n_grid = 40 * harmonics if n_grid is None else int(n_grid)
+    if criterion not in CRITERIA:
+        raise OptionError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
+    problem = _Problem(params, float(period), harmonics, free, start, limits, n_grid, criterion)
+    fine = np.arange(4 * n_grid) * period / (4 * n_grid)
+
+    rng = np.random.default_rng(seed)
+    c0 = rng.standard_normal(problem.n_coef)
+    c0 = problem.shrink(c0, problem.t, target=0.5)
+    history: list[float] = []
+    sol = minimize(problem.objective, c0, method="SLSQP", constraints=problem.constraints(),
+                   options={"maxiter": int(maxiter), "ftol": 1e-6},
+                   callback=lambda c: history.append(problem.objective(c)))
+    c = sol.x if np.all(np.isfinite(sol.x)) else c0
+    if problem.objective(c) > problem.objective(c0):
+        c = c0
+    c = problem.shrink(c, fine)
+    traj = problem.traj(c)
+    return ExcitationDesign(
+        trajectory=traj, condition_number=problem.condition(c), free=free,
+        criterion=criterion, objective=problem.objective(c),
+        limits={k: v.tolist() for k, v in limits.items()},
+        peaks={k: v.tolist() for k, v in problem.peaks(c, fine).items()},
+        success=bool(sol.success), message=str(sol.message), seed=seed,
+        iterations=int(sol.nit), history=history)

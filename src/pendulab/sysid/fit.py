@@ -1,0 +1,262 @@
+"""Least-squares fit of the composed parameters of SPEC.md 2.2.
+
+``tau = Y(q, dq, ddq) p`` is stacked over all samples; the free parameters solve a bounded
+linear least-squares problem (``scipy.optimize.lsq_linear``), the others stay at fixed
+values. ``l1``, ``g`` and ``gr`` (and everything the regressor does not contain) come from
+a base model. The samples are processed in chunks and compressed to a small triangular
+system (incremental QR), so an hour of 1 kHz data needs little memory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from ..dynamics import REGRESSOR_KEYS, composed_parameters, regressor
+from ..errors import OptionError
+from ..filters.offline import edge_samples, zero_phase
+from ..params import ModelParams
+from .preprocess import SysIdData
+from .report import SysIdResult, identified_params
+
+__all__ = ["fit", "evaluate", "DEFAULT_FREE", "parse_keys", "scaled_condition",
+           "stacked_regressor"]
+
+#: Parameters fitted by default. ``m2`` is not among them: its regressor column equals
+#: ``l1^2 * (I1 column) + l1 * (m1r1 column)``, so it cannot be separated from ``m1r1`` and
+#: ``I1`` and is taken from the base model (weigh link 2).
+DEFAULT_FREE = tuple(k for k in REGRESSOR_KEYS if k != "m2")
+_INDEX = {k: i for i, k in enumerate(REGRESSOR_KEYS)}
+#: Scaled condition number above which the free parameters count as not identifiable.
+_SINGULAR = 1e9
+
+
+def parse_keys(keys: str | Sequence[str], what: str = "parameters") -> tuple[str, ...]:
+    """Validate names of composed parameters (a sequence, or a comma/space separated str)."""
+    if isinstance(keys, str):
+        keys = keys.replace(",", " ").split()
+    keys = tuple(keys)
+    unknown = [k for k in keys if k not in _INDEX]
+    if unknown:
+        raise OptionError(f"unknown {what} {unknown}; the composed parameters are "
+                          f"{', '.join(REGRESSOR_KEYS)}")
+    if len(set(keys)) != len(keys):
+        raise OptionError(f"{what} listed twice: {list(keys)}")
+    return tuple(k for k in REGRESSOR_KEYS if k in keys)
+
+
+def stacked_regressor(params: ModelParams, x, ddq, keys: Sequence[str] = REGRESSOR_KEYS
+                      ) -> np.ndarray:
+    """Columns ``keys`` of the regressor stacked over samples, (2 n, len(keys)).
+
+    Rows alternate between the joints: ``[sample 0 joint 1, sample 0 joint 2, ...]``.
+    """
+    idx = [_INDEX[k] for k in parse_keys(keys)]
+    return regressor(params, x, ddq)[..., idx].reshape(-1, len(idx))
+
+
+def scaled_condition(A: np.ndarray) -> float:
+    """Condition number of ``A`` (m, k) with its columns scaled to unit norm (inf if singular)."""
+    norms = np.linalg.norm(A, axis=0)
+    if np.any(norms == 0):
+        return float("inf")
+    sv = np.linalg.svd(A / norms, compute_uv=False)
+    return float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+
+
+def _chunks(data: SysIdData, base: ModelParams, chunk: int, smooth: bool
+            ) -> Iterator[tuple[slice, np.ndarray]]:
+    """Yield ``(slice, Y (m, 2, 10))`` over the samples, ``chunk`` at a time.
+
+    With ``smooth`` the regressor is zero-phase filtered along time, within each recording,
+    with the filter the torques went through (chunks overlap by a margin, so the result
+    does not depend on ``chunk``).
+    """
+    n = len(data)
+    if not smooth:
+        for start in range(0, n, chunk):
+            sl = slice(start, min(start + chunk, n))
+            yield sl, regressor(base, data.x[sl], data.ddq[sl])
+        return
+    cutoff, order, fs = data.settings["cutoff"], data.settings["order"], data.fs
+    margin = 2 * edge_samples(cutoff, fs)
+    bounds = np.r_[0, np.flatnonzero(np.diff(data.segment)) + 1, n]
+    for a, b in zip(bounds[:-1], bounds[1:], strict=False):
+        for start in range(a, b, chunk):
+            end = min(start + chunk, b)
+            lo, hi = max(a, start - margin), min(b, end + margin)
+            Y = zero_phase(regressor(base, data.x[lo:hi], data.ddq[lo:hi]), cutoff, fs, order)
+            yield slice(start, end), Y[start - lo:end - lo]
+
+
+@dataclass
+class _Compressed:
+    """The LS problem ``min |A p - b|`` reduced to ``min |R p - c|`` (+ ``b.b - c.c``)."""
+
+    R: np.ndarray
+    c: np.ndarray
+    bb: float
+
+
+def _compress(data, base, free_idx, p_fixed, chunk, smooth) -> _Compressed:
+    k = len(free_idx)
+    R, c, bb = np.zeros((0, k)), np.zeros(0), 0.0
+    for sl, Y in _chunks(data, base, chunk, smooth):
+        A = Y[..., free_idx].reshape(-1, k)
+        b = (data.tau[sl] - Y @ p_fixed).reshape(-1)
+        Q, R = np.linalg.qr(np.vstack([R, A]))
+        c = Q.T @ np.concatenate([c, b])
+        bb += float(b @ b)
+    return _Compressed(R, c, bb)
+
+
+def _check_identifiable(Rs: np.ndarray, free: tuple[str, ...]) -> float:
+    """Scaled condition number; raise :class:`OptionError` naming a null-space combination."""
+    _, sv, vt = np.linalg.svd(Rs)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+    if cond > _SINGULAR:
+        null = vt[-1] / np.abs(vt[-1]).max()
+        involved = [f"{free[i]} ({null[i]:+.2f})" for i in np.flatnonzero(np.abs(null) > 0.05)]
+        hint = ""
+        if {"m1r1", "m2", "I1"} <= set(free):
+            hint = ("; m2 cannot be separated from m1r1 and I1 (its column is l1^2 I1 + l1 m1r1):"
+                    " fix m2 (weigh link 2)")
+        raise OptionError(
+            f"the free parameters are not identifiable from these data (scaled condition "
+            f"number {cond:.3g}); the combination {', '.join(involved)} has no effect on the "
+            f"torques{hint}. Fix some of them or record a richer excitation")
+    return cond
+
+
+def _block_ids(data: SysIdData, block: float) -> np.ndarray:
+    """Consecutive block index (n,) of ``block`` s, never spanning two recordings."""
+    n = len(data)
+    first = np.r_[0, np.flatnonzero(np.diff(data.segment)) + 1]
+    pos = np.arange(n) - np.repeat(first, np.diff(np.r_[first, n]))
+    length = max(1, int(round(block * data.fs)))
+    return np.cumsum(pos % length == 0) - 1
+
+
+def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_FREE, *,
+        fixed: Mapping[str, float] | None = None,
+        bounds: Mapping[str, tuple[float, float]] | None = None, block: float = 1.0,
+        filter_regressor: bool = True, chunk: int = 1 << 15) -> SysIdResult:
+    """Identify the ``free`` composed parameters from preprocessed data.
+
+    Parameters
+    ----------
+    data : output of :func:`~pendulab.sysid.preprocess`.
+    base : model providing ``l1, l2, g, gr`` and the values of the fixed parameters.
+    free : names out of :data:`~pendulab.dynamics.REGRESSOR_KEYS` (default
+        :data:`DEFAULT_FREE`).
+    fixed : values overriding the base model's for fixed parameters, e.g. ``{"m2": 0.6}``.
+    bounds : ``{name: (lower, upper)}`` for free parameters (default ``(0, inf)``: masses,
+        inertias and friction of a physical model are non-negative).
+    block : length in s of the blocks of the cluster-robust standard errors (residuals of
+        filtered data are correlated over time); 0 treats samples as independent (with
+        the 2 x 2 residual covariance of the joints).
+    filter_regressor : pass the regressor through the torques' zero-phase filter, so that
+        ``filtered tau = filtered Y p`` holds also for the non-smooth Coulomb columns
+        (without it, the smeared torque steps at velocity reversals bias ``cf``).
+    chunk : samples per chunk of the stacked regressor (memory vs. speed).
+    """
+    free = parse_keys(free, "free parameters")
+    if not free:
+        raise OptionError("no free parameters to fit")
+    fixed = dict(fixed or {})
+    overlap = sorted(set(parse_keys(list(fixed), "fixed parameters")) & set(free))
+    if overlap:
+        raise OptionError(f"parameters {overlap} are both free and fixed")
+    bounds = dict(bounds or {})
+    stray = sorted(set(parse_keys(list(bounds), "bounded parameters")) - set(free))
+    if stray:
+        raise OptionError(f"bounds given for parameters {stray} that are not free")
+    if len(data) * 2 <= len(free):
+        raise OptionError(f"{len(data)} samples cannot determine {len(free)} parameters")
+
+    p0 = composed_parameters(base)
+    for key, value in fixed.items():
+        p0[_INDEX[key]] = float(value)
+    free_idx = [_INDEX[k] for k in free]
+    p_fixed = p0.copy()
+    p_fixed[free_idx] = 0.0
+
+    comp = _compress(data, base, free_idx, p_fixed, chunk, filter_regressor)
+    scale = np.linalg.norm(comp.R, axis=0)
+    silent = [free[i] for i in np.flatnonzero(scale == 0)]
+    if silent:
+        raise OptionError(f"parameters {silent} do not enter these data (their regressor "
+                          "columns are zero, e.g. a joint never moves); fix them")
+    Rs = comp.R / scale
+    cond = _check_identifiable(Rs, free)
+    lo = np.array([bounds.get(k, (0.0, np.inf))[0] for k in free], dtype=np.float64)
+    hi = np.array([bounds.get(k, (0.0, np.inf))[1] for k in free], dtype=np.float64)
+    if np.any(lo > hi):
+        raise OptionError(f"lower bounds {lo} exceed upper bounds {hi}")
+    sol = lsq_linear(Rs, comp.c, bounds=(lo * scale, hi * scale), method="bvls")
+    p = p_fixed.copy()
+    p[free_idx] = sol.x / scale
+
+    stats = _residual_stats(data, base, p, free_idx, block, chunk, filter_regressor)
+    H_inv = np.linalg.inv(Rs.T @ Rs)
+    cov = H_inv @ (stats.pop("meat") / np.outer(scale, scale)) @ H_inv / np.outer(scale, scale)
+    std = dict(zip(free, np.sqrt(np.clip(np.diag(cov), 0.0, None)), strict=True))
+    values = dict(zip(REGRESSOR_KEYS, p, strict=True))
+    at_bounds = [free[i] for i in np.flatnonzero(sol.active_mask)]
+    warnings = []
+    if at_bounds:
+        warnings.append(f"parameters {at_bounds} ended at their bounds; their standard "
+                        "errors are not meaningful")
+    return SysIdResult(
+        params=identified_params(base, values, free), base=base.name or "base",
+        free=free, fixed={k: values[k] for k in REGRESSOR_KEYS if k not in free},
+        values=values, std_error=std, covariance=cov, condition_number=cond,
+        n_samples=len(data), duration=data.duration, torque=data.torque,
+        sources=list(data.names), preprocessing=dict(data.settings), block=block,
+        at_bounds=at_bounds, warnings=warnings, **stats)
+
+
+def evaluate(data: SysIdData, params: ModelParams, *, filter_regressor: bool = True,
+             chunk: int = 1 << 15) -> dict[str, np.ndarray]:
+    """How well the model ``params`` explains ``data``, without fitting.
+
+    Returns ``{"rmse": (2,), "rmse_raw": (2,), "r2": (2,), "tau_pred": (n, 2)}`` (N m),
+    computed exactly as in :func:`fit`.
+    """
+    stats = _residual_stats(data, params, composed_parameters(params), [], 0.0, chunk,
+                            filter_regressor)
+    return {k: stats[k] for k in ("rmse", "rmse_raw", "r2", "tau_pred")}
+
+
+def _residual_stats(data, base, p, free_idx, block, chunk, smooth) -> dict:
+    """RMSE, R^2, predictions and the 'meat' of the sandwich covariance (in parameter units)."""
+    k = len(free_idx)
+    pred = np.empty_like(data.tau)
+    ids = _block_ids(data, block) if block > 0 else None
+    scores = np.zeros((int(ids[-1]) + 1, k)) if ids is not None else None
+    gram = np.zeros((2, 2, k, k))
+    for sl, Y in _chunks(data, base, chunk, smooth):
+        pred[sl] = Y @ p
+        r = data.tau[sl] - pred[sl]
+        A = Y[..., free_idx]
+        if scores is not None:
+            np.add.at(scores, ids[sl], np.einsum("nik,ni->nk", A, r))
+        else:
+            gram += np.einsum("nik,njl->ijkl", A, A)
+    res, res_raw = data.tau - pred, data.tau_raw - pred
+    n = len(data)
+    if scores is not None:
+        nb = scores.shape[0]
+        meat = scores.T @ scores * (nb / max(nb - 1, 1))
+    else:
+        sigma = res.T @ res / max(n - k / 2, 1)
+        meat = np.einsum("ij,ijkl->kl", sigma, gram)
+    ss_tot = ((data.tau - data.tau.mean(axis=0)) ** 2).sum(axis=0)
+    return {"rmse": np.sqrt((res ** 2).mean(axis=0)),
+            "rmse_raw": np.sqrt((res_raw ** 2).mean(axis=0)),
+            "r2": 1.0 - (res ** 2).sum(axis=0) / np.where(ss_tot > 0, ss_tot, np.nan),
+            "time": data.time, "segment": data.segment, "tau": data.tau,
+            "tau_pred": pred, "meat": meat}
