@@ -1,0 +1,278 @@
+"""Two AK80-6 drives on a python-can bus behind the :class:`~pendulab.hardware.rig.Rig` protocol.
+
+Any python-can interface works (socketcan, pcan, virtual, ...). Every cycle sends both
+command frames first and then awaits both replies (SPEC.md 10: USB adapters add latency),
+until ``reply_timeout``. A missing reply leaves that motor's reading stale (its ``age``
+grows; the loop's watchdog decides); a reply that arrives late is used at the next
+exchange, counted as late. python-can is the optional extra ``hardware``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections import deque
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import DataFormatError, OptionError, SafetyError, require
+from .codec import DISABLE, ENABLE, SET_ZERO, decode_reply, encode_command
+from .motor import MASTER_ID, MotorConfig, TurnCounter, check_motor_pair
+from .rig import RigRanges, RigState, command_array
+
+__all__ = ["CanRig", "open_bus"]
+
+
+def open_bus(interface: str, channel: str | int | None = None, bitrate: int = 1_000_000,
+             **options):
+    """A python-can bus (classical CAN at ``bitrate`` bit/s; SPEC.md 10 uses 1 Mbit/s)."""
+    can = require("can", "hardware", "the CAN motor driver")
+    kwargs = dict(options)
+    if interface != "virtual":
+        kwargs["bitrate"] = bitrate
+    try:
+        return can.Bus(interface=interface, channel=channel, **kwargs)
+    except (can.CanError, OSError, ValueError, ImportError) as exc:
+        raise OptionError(f"cannot open CAN interface {interface!r} channel {channel!r}: {exc}"
+                          ) from exc
+
+
+class CanRig:
+    """The two motors (shoulder, elbow) of the rig on one CAN bus.
+
+    ``bus`` is an open python-can bus; ``motors`` two :class:`MotorConfig`.
+    ``reply_timeout`` (s) bounds the wait for the replies of one exchange,
+    ``enable_timeout`` (s) that for the enable/disable replies. ``set_zero`` makes
+    :meth:`start` declare the current pose the joint zero (the drives are silent for
+    ``zero_silence`` s after it). Replies are accepted from CAN id ``reply_id`` (the host's
+    id; ``None`` accepts any id that is not a motor's).
+    """
+
+    def __init__(self, bus, motors: Sequence[MotorConfig], *, reply_timeout: float = 0.003,
+                 enable_timeout: float = 0.1, set_zero: bool = False, zero_silence: float = 1.5,
+                 reply_id: int | None = MASTER_ID, owns_bus: bool = False) -> None:
+        self._can = require("can", "hardware", "the CAN motor driver")
+        self.motors = check_motor_pair(motors)
+        for name, value in (("reply_timeout", reply_timeout), ("enable_timeout", enable_timeout),
+                            ("zero_silence", zero_silence)):
+            if not (np.isfinite(value) and value > 0):
+                raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+        self.bus = bus
+        self.reply_timeout = float(reply_timeout)
+        self.enable_timeout = float(enable_timeout)
+        self.zero_silence = float(zero_silence)
+        self.set_zero_on_start = bool(set_zero)
+        self.reply_id = reply_id
+        self._owns_bus = owns_bus
+        self._index = {m.motor_id: j for j, m in enumerate(self.motors)}
+        self._turns = [TurnCounter.for_firmware(m.firmware) for m in self.motors]
+        self._x = np.zeros(4)
+        self._tau = np.zeros(2)
+        self._temperature = np.full(2, np.nan)
+        self._stamp = np.full(2, -np.inf)
+        self._sampled = np.full(2, -np.inf)
+        # send times of the frames not answered yet, per motor (replies come in order)
+        self._unanswered: list[deque] = [deque(maxlen=16), deque(maxlen=16)]
+        self._error = [0, 0]
+        self.enabled = False
+        self.disable_confirmed = [False, False]
+        self.counts = {"exchanges": 0, "missed": [0, 0], "late": [0, 0], "ignored": 0,
+                       "bus_errors": 0}
+
+    # --- construction -------------------------------------------------------------------
+    @classmethod
+    def open(cls, interface: str, channel: str | int | None, motors: Sequence[MotorConfig],
+             *, bitrate: int = 1_000_000, bus_options: dict | None = None, **options) -> CanRig:
+        """Open the bus (see :func:`open_bus`) and build the rig, which then owns the bus."""
+        motors = check_motor_pair(motors)  # refuse bad configuration before opening anything
+        bus = open_bus(interface, channel, bitrate, **(bus_options or {}))
+        try:
+            return cls(bus, motors, owns_bus=True, **options)
+        except BaseException:
+            bus.shutdown()
+            raise
+
+    def close(self) -> None:
+        """Shut the bus down if this rig opened it."""
+        if self._owns_bus:
+            self.bus.shutdown()
+            self._owns_bus = False
+
+    def __enter__(self) -> CanRig:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+        self.close()
+
+    # --- Rig protocol -------------------------------------------------------------------
+    def start(self) -> RigState:
+        """Enable both motors (and set the zero if asked); return the first reading."""
+        self.enable()
+        if self.set_zero_on_start:
+            self.set_zero()
+        return self.read()
+
+    def read(self) -> RigState:
+        """The latest reading (joint frame); ``age`` is measured now."""
+        if not np.all(np.isfinite(self._stamp)):
+            missing = [m.motor_id for m, s in zip(self.motors, self._stamp, strict=True)
+                       if not np.isfinite(s)]
+            raise SafetyError(f"no reading yet from motor(s) {missing}; call start() first")
+        return RigState(self._x.copy(), self._tau.copy(), self._stamp.copy(),
+                        self._sampled.copy(), time.perf_counter() - self._stamp,
+                        (self._error[0], self._error[1]), self._temperature.copy())
+
+    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None:
+        """Send the impedance command of both joints, then await both replies."""
+        cmd = command_array(tau, kp, kd, q_des, dq_des)
+        frames = []
+        for j, motor in enumerate(self.motors):
+            p, v, t = motor.to_motor(cmd[3, j], cmd[4, j], cmd[0, j])
+            frames.append(encode_command(motor.firmware, p, v, cmd[1, j], cmd[2, j], t))
+        self._exchange(frames, self.reply_timeout)
+
+    def stop(self) -> None:
+        """Zero torque, then disable both motors (retried up to 3 times each). Never raises."""
+        try:
+            self.command(np.zeros(2))
+        except Exception:  # noqa: BLE001 - stopping must go on whatever the bus says
+            self.counts["bus_errors"] += 1
+        confirmed = [False, False]
+        for _ in range(3):
+            todo = [j for j in range(2) if not confirmed[j]]
+            if not todo:
+                break
+            try:
+                got = self._exchange([DISABLE if j in todo else None for j in range(2)],
+                                     self.enable_timeout)
+            except Exception:  # noqa: BLE001
+                self.counts["bus_errors"] += 1
+                continue
+            confirmed = [c or g for c, g in zip(confirmed, got, strict=True)]
+        self.disable_confirmed = confirmed
+        self.enabled = False
+
+    def ranges(self) -> RigRanges:
+        """Joint-frame bounds from the firmware ranges and the zero offsets."""
+        m1, m2 = self.motors
+        return RigRanges((m1.max_joint_position, m2.max_joint_position),
+                         (m1.firmware.max_velocity, m2.firmware.max_velocity),
+                         (m1.firmware.max_torque, m2.firmware.max_torque))
+
+    def describe(self) -> dict:
+        """Metadata for the run record."""
+        return {
+            "rig": "can",
+            "channel": str(getattr(self.bus, "channel_info", "")),
+            "motors": [{"motor_id": m.motor_id, "firmware": m.firmware.name,
+                        "direction": m.direction, "zero_offset": m.zero_offset,
+                        "sign": m.sign} for m in self.motors],
+            "reply_timeout": self.reply_timeout,
+            "counts": self.counts,
+            "disable_confirmed": list(self.disable_confirmed),
+        }
+
+    # --- special frames -----------------------------------------------------------------
+    def enable(self) -> None:
+        """Enter motor mode on both drives; raises :class:`SafetyError` if one is silent."""
+        got = self._exchange([ENABLE, ENABLE], self.enable_timeout)
+        self.enabled = True
+        if not all(got):
+            missing = [m.motor_id for m, g in zip(self.motors, got, strict=True) if not g]
+            self.stop()
+            raise SafetyError(
+                f"motor(s) {missing} did not answer the enable frame within "
+                f"{self.enable_timeout * 1e3:.0f} ms; check power, wiring, bitrate and ids "
+                f"(expected ids {[m.motor_id for m in self.motors]})")
+
+    def set_zero(self) -> None:
+        """Declare the current pose the joint zero (pendulum hanging at rest).
+
+        The drives are silent for ``zero_silence`` s; afterwards a zero-torque exchange
+        must be answered by both, else :class:`SafetyError`.
+        """
+        self._exchange([SET_ZERO, SET_ZERO], None)
+        time.sleep(self.zero_silence)
+        self._drain(count=False)
+        for pending in self._unanswered:
+            pending.clear()
+        self.motors = tuple(dataclasses.replace(m, zero_offset=0.0) for m in self.motors)
+        for counter in self._turns:
+            counter.reset()
+        self._stamp[:] = -np.inf
+        self.command(np.zeros(2))
+        if not np.all(np.isfinite(self._stamp)):
+            raise SafetyError(f"no reply {self.zero_silence:.2f} s after set-zero; the drives "
+                              "may need a longer silent period (zero_silence)")
+
+    # --- bus traffic --------------------------------------------------------------------
+    def _exchange(self, payloads: list[bytes | None], timeout: float | None) -> list[bool]:
+        """Send one frame per motor (``None``: none), then await the replies until
+        ``timeout`` (``None``: do not wait). Returns which motors answered."""
+        self._drain()
+        can = self._can
+        for j, (motor, data) in enumerate(zip(self.motors, payloads, strict=True)):
+            if data is not None:
+                self._unanswered[j].append(time.perf_counter())
+                self.bus.send(can.Message(arbitration_id=motor.motor_id, data=data,
+                                          is_extended_id=False))
+        self.counts["exchanges"] += 1
+        got = [data is None for data in payloads]
+        if timeout is None:
+            return got
+        deadline = time.perf_counter() + timeout
+        while not all(got):
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                break
+            j = self._accept(self.bus.recv(remaining))
+            if j is not None:
+                got[j] = True
+        for j, (data, g) in enumerate(zip(payloads, got, strict=True)):
+            if data is not None and not g:
+                self.counts["missed"][j] += 1
+        return [g and data is not None for data, g in zip(payloads, got, strict=True)]
+
+    def _drain(self, count: bool = True) -> None:
+        """Take in replies that arrived since the last exchange (late ones)."""
+        while True:
+            msg = self.bus.recv(0.0)
+            if msg is None:
+                return
+            j = self._accept(msg)
+            if j is not None and count:
+                self.counts["late"][j] += 1
+
+    def _accept(self, msg) -> int | None:
+        """Update the reading from a reply frame; return the motor index (or ``None``)."""
+        if msg is None:
+            return None
+        if msg.is_error_frame:
+            self.counts["bus_errors"] += 1
+            return None
+        if (msg.is_extended_id or msg.is_remote_frame or msg.arbitration_id in self._index
+                or (self.reply_id is not None and msg.arbitration_id != self.reply_id)
+                or len(msg.data) not in (6, 8)):
+            self.counts["ignored"] += 1
+            return None
+        j = self._index.get(msg.data[0])
+        if j is None:
+            self.counts["ignored"] += 1
+            return None
+        motor = self.motors[j]
+        try:
+            reply = decode_reply(motor.firmware, msg.data)
+        except DataFormatError:
+            self.counts["ignored"] += 1
+            return None
+        position = self._turns[j].update(reply.position)
+        q, dq, tau = motor.to_joint(position, reply.velocity, reply.torque)
+        self._x[j], self._x[2 + j], self._tau[j] = q, dq, tau
+        self._temperature[j] = np.nan if reply.temperature is None else reply.temperature
+        self._error[j] = reply.error
+        self._stamp[j] = time.perf_counter()
+        self._sampled[j] = (self._unanswered[j].popleft() if self._unanswered[j]
+                            else self._stamp[j])
+        return j

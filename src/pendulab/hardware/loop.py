@@ -1,0 +1,273 @@
+"""The real-time loop: any controller against any :class:`~pendulab.hardware.rig.Rig`.
+
+One cycle, on deadlines ``t0 + k / rate`` of the monotonic clock: wait, read both motors,
+check the reading (:class:`~pendulab.hardware.safety.SafetyMonitor`), call the controller,
+check and clip its torque, send both commands and collect both replies, record (into
+preallocated buffers, no I/O). However the run ends (``t_final`` reached, a safety limit,
+a controller that raises or returns NaN, Ctrl-C, SIGTERM, any error), the loop then brakes
+(``kp = 0, kd = brake_kd, tau = 0`` for ``brake_time``), sends zero torque and disables the
+motors, and the recording up to the last cycle is kept (and written if ``out`` is given).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import datetime
+import math
+import signal
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.base import as_torque
+from ..errors import ControllerError, OptionError, PendulabError, SafetyError
+from ..params import Actuation, ModelParams
+from .realtime import realtime_context, wait_until
+from .recorder import Recorder, timing_stats
+from .result import RunResult
+from .rig import Rig
+from .safety import SafetyLimits, SafetyMonitor
+
+__all__ = ["LoopOptions", "run", "check_controller", "MIN_RATE", "MAX_RATE"]
+
+MIN_RATE, MAX_RATE = 100.0, 1000.0
+_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """How the loop runs.
+
+    ``rate`` (Hz, 100..1000) and ``t_final`` (s); ``brake_time`` (s) and ``brake_kd``
+    (N m s/rad) of the damping brake; ``pace`` false runs the cycles back to back with
+    nominal times (for a simulated rig in lockstep); ``spin`` (s) is the busy wait before
+    each deadline; ``priority`` (SCHED_FIFO 1..99) and ``cpu`` are tried, not required;
+    ``handle_signals`` catches SIGINT/SIGTERM (main thread only) to stop cleanly.
+    """
+
+    rate: float = 500.0
+    t_final: float = 10.0
+    brake_time: float = 1.0
+    brake_kd: float = 1.0
+    pace: bool = True
+    spin: float = 2e-4
+    priority: int | None = None
+    cpu: int | None = None
+    handle_signals: bool = True
+
+    def __post_init__(self) -> None:
+        if not MIN_RATE <= self.rate <= MAX_RATE:
+            raise OptionError(f"control rate must be in {MIN_RATE:g}..{MAX_RATE:g} Hz, "
+                              f"got {self.rate}")
+        if not (math.isfinite(self.t_final) and self.t_final > 0):
+            raise OptionError(f"t_final must be a positive number of seconds, got {self.t_final}")
+        if not (math.isfinite(self.brake_time) and self.brake_time >= 0):
+            raise OptionError(f"brake_time must be >= 0 s, got {self.brake_time}")
+        if not 0 < self.brake_kd <= 5:
+            raise OptionError(f"brake_kd must be in (0, 5] N m s/rad (the kd range), "
+                              f"got {self.brake_kd}")
+        if not 0 <= self.spin < 1.0 / self.rate:
+            raise OptionError(f"spin must be in [0, 1/rate) s, got {self.spin}")
+
+    @property
+    def period(self) -> float:
+        """Control period (s)."""
+        return 1.0 / self.rate
+
+
+class _Interrupted(Exception):
+    """A SIGINT/SIGTERM arrived (raised inside the loop only)."""
+
+
+class _SignalFlag:
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def handler(self, signum, frame) -> None:
+        if self.signum is None:
+            self.signum = signum
+
+
+@contextlib.contextmanager
+def _signals(enabled: bool):
+    flag = _SignalFlag()
+    if not enabled or threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s in previous:
+        signal.signal(s, flag.handler)
+    try:
+        yield flag
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def check_controller(controller, params: ModelParams | None) -> None:
+    """Refuse a controller that is not callable or was designed for another robot."""
+    if not callable(controller):
+        raise OptionError(f"the controller must be callable as u = controller(t, x), "
+                          f"got {type(controller).__name__}")
+    robot = getattr(controller, "robot", None)
+    if robot is not None and params is not None and Actuation.parse(robot) != params.actuation:
+        raise OptionError(f"the controller {type(controller).__name__} was designed for the "
+                          f"{Actuation.parse(robot).value}, but the rig is set up as "
+                          f"{params.robot}; rebuild the controller for {params.robot}")
+
+
+def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
+        params: ModelParams | None = None, metadata: dict | None = None,
+        out=None, on_start=None) -> RunResult:
+    """Run ``controller`` on ``rig`` under ``limits``; always brake and disable at the end.
+
+    Bad configuration (controller for another robot than ``params``, limits beyond the
+    rig's ranges) raises :class:`OptionError` before the motors are enabled. Stops by
+    safety, controller, signals and pendulab errors are returned in the
+    :class:`RunResult`; any other exception is re-raised after the brake, the disable and
+    the writing of ``out`` (a directory), if given. ``on_start()`` is called once the
+    motors are enabled and the signal handlers installed, before the first cycle.
+    """
+    check_controller(controller, params)
+    limits.check_ranges(rig.ranges())
+    monitor = SafetyMonitor(limits)
+    period = options.period
+    recording = Recorder(math.floor(options.t_final * options.rate + 1e-9) + 1)
+    brake = Recorder(math.ceil(options.brake_time * options.rate) + 1)
+    started = datetime.datetime.now(datetime.timezone.utc).isoformat()
+    reason, message, fault, pending = "completed", "t_final reached", None, None
+    disabled, started_ok, brake_error = False, False, None
+    with _signals(options.handle_signals) as flag, \
+            realtime_context(options.priority, options.cpu) as granted:
+        try:
+            rig.start()
+            started_ok = True
+            if hasattr(controller, "reset"):
+                controller.reset()
+            if on_start is not None:
+                on_start()
+            _control(rig, controller, monitor, recording, options, flag)
+        except BaseException as exc:  # noqa: BLE001 - every ending must brake and disable
+            reason, message = _classify(exc, flag)
+            fault = _fault(recording, reason, message)
+            if not isinstance(exc, (PendulabError, _Interrupted, KeyboardInterrupt)):
+                pending = exc
+        finally:
+            if started_ok:  # a rig that failed to start has nothing to brake
+                brake_error = _brake(rig, brake, options)
+            disabled = _stop(rig)
+    meta = {"controller": _describe_controller(controller), "started": started,
+            "params": None if params is None else {"name": params.name, "robot": params.robot,
+                                                    **params.to_dict()},
+            "rig": rig.describe(), "limits": limits.to_dict(),
+            "options": dataclasses.asdict(options), "realtime": granted,
+            "torque_clipped_cycles": monitor.clipped, "brake_error": brake_error,
+            **(metadata or {})}
+    result = RunResult(reason, message, recording, brake, timing_stats(recording, period),
+                       meta, fault, disabled)
+    if out is not None:
+        result.write(out)
+    if pending is not None:
+        raise pending
+    return result
+
+
+def _control(rig: Rig, controller, monitor: SafetyMonitor, rec: Recorder,
+             options: LoopOptions, flag: _SignalFlag) -> None:
+    period_ns = round(_NS / options.rate)
+    spin_ns = round(options.spin * _NS)
+    pace = options.pace
+    t0 = deadline = time.perf_counter_ns()
+    rec.t0 = t0 / _NS
+    while not rec.full:
+        wake = wait_until(deadline, spin_ns) if pace else time.perf_counter_ns()
+        t = (wake - t0) / _NS if pace else rec.n / options.rate
+        if flag.signum is not None:
+            raise _Interrupted()
+        if t > options.t_final + 0.5 / options.rate:
+            return
+        state = rig.read()
+        k = rec.begin(t, (wake - deadline) / _NS if pace else 0.0, state)
+        monitor.check_state(state)
+        try:
+            u = controller(t, state.x)
+        except Exception as exc:
+            raise ControllerError(f"the controller raised {type(exc).__name__}: {exc}") from exc
+        u = as_torque(u)
+        rec.tau_con[k] = u
+        u = monitor.limit_torque(u)
+        rec.tau[k] = u
+        sent = time.perf_counter_ns()
+        rec.compute[k] = (sent - wake) / _NS
+        rig.command(u)
+        done = time.perf_counter_ns()
+        rec.roundtrip[k] = (done - sent) / _NS
+        deadline += period_ns
+        if pace:
+            rec.overrun[k] = done > deadline
+            if done > deadline + period_ns:  # a whole slot lost: re-anchor the grid
+                deadline = done
+            monitor.note_cycle(bool(rec.overrun[k]))
+
+
+def _classify(exc: BaseException, flag: _SignalFlag) -> tuple[str, str]:
+    if isinstance(exc, (_Interrupted, KeyboardInterrupt)):
+        name = signal.Signals(flag.signum).name if flag.signum is not None else "SIGINT"
+        return name, f"interrupted by {name}"
+    if isinstance(exc, SafetyError):
+        return "safety", str(exc)
+    if isinstance(exc, ControllerError):
+        return "controller", str(exc)
+    return "error", f"{type(exc).__name__}: {exc}"
+
+
+def _fault(rec: Recorder, reason: str, message: str) -> dict:
+    k = rec.n - 1
+    if k < 0:
+        return {"reason": reason, "message": message, "cycle": None, "time": None, "x": None}
+    return {"reason": reason, "message": message, "cycle": k, "time": float(rec.time[k]),
+            "x": rec.x[k].tolist()}
+
+
+def _brake(rig: Rig, rec: Recorder, options: LoopOptions) -> str | None:
+    """Damping brake for ``brake_time``; returns the error that cut it short, if any."""
+    period_ns = round(_NS / options.rate)
+    spin_ns = round(options.spin * _NS)
+    zero = np.zeros(2)
+    t0 = deadline = time.perf_counter_ns()
+    rec.t0 = t0 / _NS
+    try:
+        while rec.n < rec.capacity - 1:
+            wake = wait_until(deadline, spin_ns) if options.pace else time.perf_counter_ns()
+            state = rig.read()
+            t = (wake - t0) / _NS if options.pace else rec.n / options.rate
+            k = rec.begin(t, (wake - deadline) / _NS if options.pace else 0.0, state)
+            sent = time.perf_counter_ns()
+            rig.command(zero, kp=0.0, kd=options.brake_kd)
+            rec.roundtrip[k] = (time.perf_counter_ns() - sent) / _NS
+            deadline += period_ns
+    except Exception as exc:  # noqa: BLE001 - the disable must follow whatever happens
+        return f"{type(exc).__name__}: {exc}"
+    return None
+
+
+def _stop(rig: Rig) -> bool:
+    try:
+        rig.stop()
+    except Exception:  # noqa: BLE001 - reported through RunResult.disabled
+        return False
+    confirmed = getattr(rig, "disable_confirmed", None)
+    return bool(all(confirmed)) if confirmed is not None else True
+
+
+def _describe_controller(controller) -> dict:
+    describe = getattr(controller, "describe", None)
+    info = {"type": type(controller).__qualname__, "module": type(controller).__module__,
+            "robot": getattr(controller, "robot", None)}
+    if callable(describe):
+        with contextlib.suppress(Exception):
+            info["details"] = describe()
+    return info

@@ -1,0 +1,90 @@
+"""The ``Rig`` protocol that the real-time loop drives (DESIGN.md principle 9).
+
+A rig is the two motors behind one interface, in the joint frame: the CAN motor rig
+(:class:`~pendulab.hardware.can_rig.CanRig`) and the simulated rig
+(:class:`pendulab.sim.rig.SimulatedRig`) implement it, so the same loop runs on both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ..errors import OptionError
+
+__all__ = ["Rig", "RigState", "RigRanges", "command_array"]
+
+
+@dataclass(frozen=True)
+class RigState:
+    """One reading of both motors (joint frame).
+
+    ``x`` (4,) ``[q1, q2, dq1, dq2]`` (rad, rad/s); ``tau`` (2,) measured torque (N m);
+    ``stamp`` (2,) time each motor's latest reading arrived, on the rig's clock (s);
+    ``sampled`` (2,) the earliest time that reading can have been taken (when the frame it
+    answers was sent; equal to ``stamp`` for a simulated rig); ``age`` (2,) seconds since
+    each motor's latest reading arrived, taken when the state was read;
+    ``error`` the motors' error codes (0: none); ``temperature`` (2,) deg C, NaN where the
+    firmware does not report it.
+    """
+
+    x: np.ndarray
+    tau: np.ndarray
+    stamp: np.ndarray
+    sampled: np.ndarray
+    age: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    error: tuple[int, int] = (0, 0)
+    temperature: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+
+
+@dataclass(frozen=True)
+class RigRanges:
+    """The largest |position| (rad), |velocity| (rad/s), |torque| (N m) per joint that a rig
+    can measure or apply; ``inf`` where it has no bound. Safety limits must lie inside."""
+
+    position: tuple[float, float] = (np.inf, np.inf)
+    velocity: tuple[float, float] = (np.inf, np.inf)
+    torque: tuple[float, float] = (np.inf, np.inf)
+
+
+@runtime_checkable
+class Rig(Protocol):
+    """Two motors in the joint frame.
+
+    ``start()`` enables the motors and returns the first reading; ``read()`` returns the
+    latest reading (no waiting); ``command(tau, kp, kd, q_des, dq_des)`` applies the
+    impedance law ``tau_j = kp (q_des - q) + kd (dq_des - dq) + tau`` on each joint (pure
+    torque with the default gains) and collects the new readings; ``stop()`` sends zero
+    torque and disables the motors (idempotent, never raises for a silent motor).
+    """
+
+    def start(self) -> RigState: ...
+
+    def read(self) -> RigState: ...
+
+    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None: ...
+
+    def stop(self) -> None: ...
+
+    def ranges(self) -> RigRanges: ...
+
+    def describe(self) -> dict: ...
+
+
+def command_array(tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> np.ndarray:
+    """The rows ``[tau, kp, kd, q_des, dq_des]`` as a (5, 2) float array (broadcast).
+
+    Raises :class:`OptionError` for non-finite values or negative gains.
+    """
+    try:
+        out = np.array([np.broadcast_to(np.asarray(v, dtype=np.float64), (2,))
+                        for v in (tau, kp, kd, q_des, dq_des)])
+    except (TypeError, ValueError) as exc:
+        raise OptionError(f"command values must be scalars or length-2 arrays ({exc})") from None
+    if not np.all(np.isfinite(out)):
+        raise OptionError(f"command values must be finite, got {out.tolist()}")
+    if np.any(out[1:3] < 0):
+        raise OptionError(f"gains kp, kd must be non-negative, got kp={out[1]}, kd={out[2]}")
+    return out

@@ -1,0 +1,166 @@
+"""Safety limits and the checks the real-time loop makes before every command.
+
+Each check raises :class:`~pendulab.errors.SafetyError` naming the joint, the value and the
+limit; the loop then brakes and disables the motors.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import OptionError, SafetyError
+from .codec import error_name
+from .rig import RigRanges, RigState
+
+__all__ = ["SafetyLimits", "SafetyMonitor"]
+
+
+def _pair(value, name: str, allow_inf: bool = False) -> tuple[float, float]:
+    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
+    if np.any(np.isnan(arr)) or np.any(arr < 0) or (not allow_inf and np.any(np.isinf(arr))):
+        kind = "non-negative" + ("" if allow_inf else " and finite")
+        raise OptionError(f"safety limit {name} must be {kind}, got {arr.tolist()}")
+    return float(arr[0]), float(arr[1])
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """Limits per joint (joint frame).
+
+    ``position`` max |q| (rad, ``inf``: none, e.g. a free elbow), ``velocity`` max |dq|
+    (rad/s), ``torque`` max |tau| commanded (N m): larger commands are clipped, or stop the
+    run if ``clip_torque`` is false. ``torque_margin`` (N m) is how far the measured
+    torque may exceed ``torque`` (``None``: not checked). ``watchdog`` (s) is the longest
+    time without a fresh reply from a motor; ``jump`` (rad) the tolerance of the position
+    change between readings over ``velocity * dt``; ``max_overruns`` the longest run of
+    consecutive late cycles.
+    """
+
+    position: tuple[float, float] = (2 * math.pi, 2 * math.pi)
+    velocity: tuple[float, float] = (20.0, 20.0)
+    torque: tuple[float, float] = (6.0, 6.0)
+    clip_torque: bool = True
+    torque_margin: float | None = 1.0
+    watchdog: float = 0.05
+    jump: float = 0.2
+    max_overruns: int = 20
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _pair(self.position, "position", allow_inf=True))
+        object.__setattr__(self, "velocity", _pair(self.velocity, "velocity"))
+        object.__setattr__(self, "torque", _pair(self.torque, "torque"))
+        if self.torque_margin is not None and not (math.isfinite(self.torque_margin)
+                                                   and self.torque_margin >= 0):
+            raise OptionError(f"torque_margin must be >= 0 or None, got {self.torque_margin}")
+        for name in ("watchdog", "jump"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise OptionError(f"safety limit {name} must be positive, got {value}")
+        if int(self.max_overruns) != self.max_overruns or self.max_overruns < 1:
+            raise OptionError(f"max_overruns must be a positive integer, got {self.max_overruns}")
+
+    @classmethod
+    def for_params(cls, params, **changes) -> SafetyLimits:
+        """Defaults with the torque limits of ``params`` (the passive joint gets 0)."""
+        changes.setdefault("torque", (params.tl1, params.tl2))
+        return cls(**changes)
+
+    def replace(self, **changes) -> SafetyLimits:
+        """A copy with some fields changed (validated)."""
+        return dataclasses.replace(self, **changes)
+
+    def check_ranges(self, ranges: RigRanges) -> None:
+        """Refuse limits the rig cannot measure or apply (:class:`OptionError`)."""
+        for name, unit in (("position", "rad"), ("velocity", "rad/s"), ("torque", "N m")):
+            mine, theirs = getattr(self, name), getattr(ranges, name)
+            for j in range(2):
+                if mine[j] > theirs[j]:
+                    raise OptionError(
+                        f"joint {j + 1} {name} limit {mine[j]:g} {unit} is beyond the motor's "
+                        f"range +-{theirs[j]:g} {unit} (firmware range minus zero offset); "
+                        f"lower the limit or check the firmware")
+
+    def to_dict(self) -> dict:
+        """The limits as a JSON-ready mapping."""
+        return dataclasses.asdict(self)
+
+
+class SafetyMonitor:
+    """Applies :class:`SafetyLimits` to readings, commands and cycle timing."""
+
+    def __init__(self, limits: SafetyLimits) -> None:
+        self.limits = limits
+        self._position = np.array(limits.position)
+        self._velocity = np.array(limits.velocity)
+        self._torque = np.array(limits.torque)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous reading and the overrun count."""
+        self._last_q: np.ndarray | None = None
+        self._last_sampled: np.ndarray | None = None
+        self.overruns_in_a_row = 0
+        self.clipped = 0
+
+    def check_state(self, state: RigState) -> None:
+        """Errors, watchdog, position and velocity limits, position jumps, measured torque."""
+        lim = self.limits
+        for j, code in enumerate(state.error):
+            if code:
+                raise SafetyError(f"joint {j + 1} motor reports error {code} ({error_name(code)})")
+        for j in range(2):
+            if state.age[j] > lim.watchdog:
+                raise SafetyError(f"no reply from the joint {j + 1} motor for "
+                                  f"{state.age[j] * 1e3:.1f} ms "
+                                  f"(watchdog {lim.watchdog * 1e3:.1f} ms)")
+        x = state.x
+        for j in range(2):
+            if abs(x[j]) > self._position[j]:
+                raise SafetyError(f"joint {j + 1} position {x[j]:.3f} rad is beyond the limit "
+                                  f"+-{self._position[j]:.3f} rad")
+            if abs(x[2 + j]) > self._velocity[j]:
+                raise SafetyError(f"joint {j + 1} velocity {x[2 + j]:.3f} rad/s is beyond the "
+                                  f"limit +-{self._velocity[j]:.3f} rad/s")
+        if self._last_q is not None:
+            # the longest the two readings can lie apart: this one's arrival minus the
+            # earliest time the previous one can have been taken
+            dt = state.stamp - self._last_sampled
+            allowed = self._velocity * np.maximum(dt, 0.0) + lim.jump
+            step = np.abs(x[:2] - self._last_q)
+            for j in range(2):
+                if step[j] > allowed[j]:
+                    raise SafetyError(
+                        f"joint {j + 1} position jumped by {x[j] - self._last_q[j]:+.3f} rad "
+                        f"in {dt[j] * 1e3:.1f} ms (at most {allowed[j]:.3f} rad possible at the "
+                        f"velocity limit); encoder fault?")
+        self._last_q = x[:2].copy()
+        self._last_sampled = state.sampled.copy()
+        if lim.torque_margin is not None:
+            for j in range(2):
+                if abs(state.tau[j]) > self._torque[j] + lim.torque_margin:
+                    raise SafetyError(
+                        f"joint {j + 1} measured torque {state.tau[j]:.3f} N m is beyond the "
+                        f"limit +-{self._torque[j]:.3f} N m (+{lim.torque_margin:g} margin)")
+
+    def limit_torque(self, u: np.ndarray) -> np.ndarray:
+        """Clip ``u`` (2,) to the torque limits, or raise if ``clip_torque`` is false."""
+        over = np.abs(u) > self._torque
+        if not over.any():
+            return u
+        if not self.limits.clip_torque:
+            j = int(np.argmax(over))
+            raise SafetyError(f"joint {j + 1} torque command {u[j]:.3f} N m is beyond the "
+                              f"limit +-{self._torque[j]:.3f} N m")
+        self.clipped += 1
+        return np.clip(u, -self._torque, self._torque)
+
+    def note_cycle(self, overrun: bool) -> None:
+        """Count consecutive overruns; raise after ``max_overruns`` in a row."""
+        self.overruns_in_a_row = self.overruns_in_a_row + 1 if overrun else 0
+        if self.overruns_in_a_row >= self.limits.max_overruns:
+            raise SafetyError(f"{self.overruns_in_a_row} control cycles in a row missed their "
+                              "deadline; lower the rate or use --realtime")
