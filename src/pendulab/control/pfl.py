@@ -1,0 +1,154 @@
+"""Partial feedback linearisation with energy shaping (SPEC.md 4.4).
+
+With ``a`` the active joint, ``p`` the passive one and ``h = -C dq + G - F`` (the bias of
+:func:`pendulab.dynamics.equations.bias` at zero torque, so friction enters with its
+correct sign), the equations of motion read
+
+``M[p, :] ddq = h_p`` (passive row), ``M[a, :] ddq = h_a + u_a`` (active row).
+
+A desired acceleration ``v`` of the *controlled* joint ``c`` fixes the other (eliminated)
+joint's acceleration through the passive row, ``ddq_e = (h_p - M[p, c] v) / M[p, e]``, and
+the active row gives the torque ``u_a = M[a, c] v + M[a, e] ddq_e - h_a``.
+
+- collocated: ``c = a`` (acrobot: control q2 through u2; pendubot: q1 through u1);
+- non-collocated: ``c = p`` (acrobot: q1 through u2; pendubot: q2 through u1); needs
+  ``M12 != 0`` (strong inertial coupling).
+
+The desired acceleration is PD plus energy shaping:
+``v = -kp wrap(q_c - q_c*) - kd dq_c + ke (E - E*) dq_e``, with ``E*`` the energy of the goal.
+At exact rest at the bottom both terms vanish: the controller then kicks with the full
+torque limit (for as long as the state is exactly at rest, i.e. one control step).
+The torque is saturated to the limit. Combine with LQR through :func:`pfl_with_lqr`.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..dynamics import equations as eq
+from ..dynamics.angles import UPRIGHT, wrap_to_pi
+from ..errors import OptionError
+from ..params import PARAM_VECTOR_KEYS, ModelParams
+from .base import CompiledPolicy, Controller, as_state
+from .combinators import CostToGoBelow, SwitchingController, call_policy, load_preset
+from .lqr import LQRController
+
+__all__ = ["PFLController", "pfl_preset", "pfl_with_lqr", "PFL_METHODS"]
+
+#: PFL variants.
+PFL_METHODS = ("collocated", "noncollocated")
+# data layout: the parameter vector, then active joint, controlled joint, kp, kd, ke, E*,
+# goal (4), torque limit, rest tolerance
+_OFF = len(PARAM_VECTOR_KEYS)
+_A, _C, _KP, _KD, _KE, _ES, _GOAL, _LIM, _REST = (_OFF + i for i in (0, 1, 2, 3, 4, 5, 6, 10,
+                                                                    11))
+_SIZE = _OFF + 12
+
+
+@numba.njit(cache=True)
+def _mass_entry(m11, m12, m22, i, j):
+    if i == 0 and j == 0:
+        return m11
+    if i == 1 and j == 1:
+        return m22
+    return m12
+
+
+@numba.njit(cache=True)
+def _pfl_policy(t, x, data):
+    """The PFL torque (u1, u2); ``data`` = parameter vector (19) then the settings above."""
+    a = int(data[_A])
+    c = int(data[_C])
+    p = 1 - a
+    e = 1 - c
+    lim = data[_LIM]
+    rest = data[_REST]
+    if (abs(x[0]) <= rest and abs(x[1]) <= rest and abs(x[2]) <= rest
+            and abs(x[3]) <= rest):
+        return (lim, 0.0) if a == 0 else (0.0, lim)
+    m11, m12, m22 = eq.mass(data, x[1])
+    h1, h2 = eq.bias(data, x[0], x[1], x[2], x[3], 0.0, 0.0)
+    energy = eq.kinetic(data, x[1], x[2], x[3]) + eq.potential(data, x[0], x[1])
+    qc = x[c] - data[_GOAL + c]
+    dqc = x[2 + c] - data[_GOAL + 2 + c]
+    v = (-data[_KP] * wrap_to_pi(qc) - data[_KD] * dqc
+         + data[_KE] * (energy - data[_ES]) * x[2 + e])
+    hp = h1 if p == 0 else h2
+    ha = h1 if a == 0 else h2
+    ddq_e = (hp - _mass_entry(m11, m12, m22, p, c) * v) / _mass_entry(m11, m12, m22, p, e)
+    u = _mass_entry(m11, m12, m22, a, c) * v + _mass_entry(m11, m12, m22, a, e) * ddq_e - ha
+    u = min(max(u, -lim), lim)
+    return (u, 0.0) if a == 0 else (0.0, u)
+
+
+class PFLController(Controller):
+    """Energy-shaping PFL swing-up for the acrobot or the pendubot.
+
+    ``params``: the design model (its actuation picks the robot; its friction and rotor
+    inertia enter the linearisation). ``kp`` (1/s^2), ``kd`` (1/s), ``ke`` (1/(J s)): gains
+    of the desired acceleration; ``method``: ``collocated`` or ``noncollocated``; ``goal``
+    (4,) sets the controlled joint's target and ``E*``; ``torque_limit`` (N m) defaults to
+    the active joint's; ``rest_tol`` (rad, rad/s): the state counts as exactly at rest below
+    it (the kick).
+    """
+
+    def __init__(self, params: ModelParams, kp: float, kd: float, ke: float, *,
+                 method: str = "collocated", goal=UPRIGHT, torque_limit: float | None = None,
+                 rest_tol: float = 1e-9) -> None:
+        if params.robot not in ("acrobot", "pendubot"):
+            raise OptionError(f"PFL needs an acrobot or a pendubot, got actuation {params.robot!r}")
+        if method not in PFL_METHODS:
+            raise OptionError(f"unknown PFL method {method!r}; expected one of "
+                              f"{', '.join(PFL_METHODS)}")
+        self.params, self.robot, self.method = params, params.robot, method
+        self.gains = (float(kp), float(kd), float(ke))
+        if not all(np.isfinite(self.gains)):
+            raise OptionError(f"PFL gains must be finite, got {self.gains}")
+        active = params.active_joints[0]
+        limit = params.torque_limit[active] if torque_limit is None else float(torque_limit)
+        if not limit > 0:
+            raise OptionError(f"the torque limit of the active joint {active + 1} is {limit}; "
+                              "PFL cannot act (pass torque_limit=)")
+        controlled = active if method == "collocated" else 1 - active
+        if method == "noncollocated" and params.m2 * params.l1 * params.r2 == 0:
+            raise OptionError("non-collocated PFL needs inertial coupling (m2 l1 r2 > 0)")
+        self.goal = as_state(goal, "goal")
+        pv = params.as_array()
+        e_goal = eq.kinetic(pv, *self.goal[1:]) + eq.potential(pv, *self.goal[:2])
+        self.goal_energy = float(e_goal)
+        settings = [active, controlled, *self.gains, e_goal, *self.goal, limit, rest_tol]
+        self._data = np.concatenate([pv, np.asarray(settings, dtype=np.float64)])
+        assert self._data.size == _SIZE
+
+    @property
+    def torque_limit(self) -> float:
+        """Limit of the active joint (N m)."""
+        return float(self._data[_LIM])
+
+    def energy(self, x) -> float:
+        """Total energy of the design model at ``x`` (J)."""
+        x = as_state(x)
+        return float(eq.kinetic(self._data, x[1], x[2], x[3]) + eq.potential(self._data, x[0],
+                                                                            x[1]))
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        return call_policy(_pfl_policy, t, x, self._data)
+
+    def compiled(self) -> CompiledPolicy:
+        return CompiledPolicy(_pfl_policy, self._data.copy())
+
+
+def pfl_preset(robot: str, model: str, method: str = "collocated") -> dict:
+    """Shipped PFL + LQR settings (presets/pfl.yml) for ``robot`` on ``model`` (M1, M2):
+    ``kp, kd, ke, cut, Q, R`` (LQR weights) and the provenance note ``source``."""
+    return load_preset("pfl", robot, f"{model}/{method}")
+
+
+def pfl_with_lqr(params: ModelParams, kp: float, kd: float, ke: float, cut: float, *,
+                 Q=(0.97, 0.93, 0.39, 0.26), R=0.11, method: str = "collocated",
+                 torque_limit: float | None = None, latch: bool = False) -> SwitchingController:
+    """PFL swing-up handing over to LQR at the upright when ``V(x) = e^T S e < cut``."""
+    pfl = PFLController(params, kp, kd, ke, method=method, torque_limit=torque_limit)
+    lqr = LQRController(params, Q=Q, R=R, torque_limit=pfl.torque_limit)
+    return SwitchingController(pfl, lqr, CostToGoBelow(lqr, cut), latch=latch)

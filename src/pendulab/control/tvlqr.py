@@ -1,0 +1,204 @@
+"""Time-varying LQR along a nominal trajectory (SPEC.md 4.3).
+
+Design: linearise the RK4 step at the trajectory's dt along the nominal (exact discrete
+Jacobians ``A_i = d x_{i+1} / d x_i``, ``B_i = d x_{i+1} / d u_i`` of the step that the
+simulator integrates, by the chain rule through the four stages,
+:func:`pendulab.trajopt.derivatives.rk4_jacobian`), then run the finite-horizon discrete
+Riccati recursion backwards from ``S_N = Qf``:
+
+``K_i = (R dt + B_i^T S_{i+1} B_i)^-1 B_i^T S_{i+1} A_i``,
+``S_i = Q dt + A_i^T S_{i+1} (A_i - B_i K_i)``.
+
+The stage weights are multiplied by dt so that the discrete cost approximates the
+continuous one, ``x_N^T Qf x_N + int (x^T Q x + u^T R u) dt``, of the paper's
+(continuous-time, Drake) TVLQR: the same Q, R, Qf give the same gains, and ``S_i``
+approximates the continuous cost-to-go matrix S(t).
+
+Control: ``u = u_d(t) - K(t) (x - x_d(t))`` with wrapped angle errors, saturated to the
+torque limit; ``t`` clamped to the trajectory (the last knot holds ``U[-1]`` and the last
+gain). ``K`` has zero rows for passive joints.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..dynamics.angles import UPRIGHT, wrap_to_pi
+from ..errors import OptionError
+from ..params import ModelParams
+from ..trajopt.derivatives import rk4_jacobian
+from .base import CompiledPolicy, Controller
+from .combinators import (
+    AfterTime,
+    CostToGoBelow,
+    Nominal,
+    SwitchingController,
+    call_policy,
+    knot,
+    load_preset,
+)
+from .lqr import LQRController, _weights
+
+__all__ = ["TVLQRController", "tvlqr_gains", "rk4_jacobians", "riccati_residuals",
+           "tvlqr_preset", "tvlqr_with_lqr"]
+
+
+@numba.njit(cache=True)
+def _rk4_jacobians(pv, X, U, dt, A, B):
+    """Fill ``A`` (N, 4, 4), ``B`` (N, 4, 2) with the RK4 step Jacobians at ``(X_i, U_i)``."""
+    F = np.empty((4, 6))
+    work = np.empty((2, 4, 6))
+    for i in range(A.shape[0]):
+        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, work)
+        A[i] = F[:, :4]
+        B[i] = F[:, 4:]
+
+
+def rk4_jacobians(params: ModelParams, X, U, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact Jacobians of the RK4 step along ``X`` (N, 4), ``U`` (N, 2): (N, 4, 4), (N, 4, 2)."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    U = np.ascontiguousarray(U, dtype=np.float64)
+    A = np.empty((X.shape[0], 4, 4))
+    B = np.empty((X.shape[0], 4, 2))
+    _rk4_jacobians(params.as_array(), X, U, float(dt), A, B)
+    return A, B
+
+
+def tvlqr_gains(A, B, Q, R, Qf, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Finite-horizon discrete Riccati recursion (see the module docstring).
+
+    ``A`` (N, 4, 4), ``B`` (N, 4, m) for the m active inputs, ``Q`` (4, 4), ``R`` (m, m),
+    ``Qf`` (4, 4) in the continuous-cost scaling. Returns ``K`` (N, m, 4), ``S`` (N+1, 4, 4).
+    """
+    n_steps, m = A.shape[0], B.shape[2]
+    Qd, Rd = Q * dt, R * dt
+    K = np.empty((n_steps, m, 4))
+    S = np.empty((n_steps + 1, 4, 4))
+    S[-1] = Qf
+    for i in range(n_steps - 1, -1, -1):
+        SA, SB = S[i + 1] @ A[i], S[i + 1] @ B[i]
+        K[i] = np.linalg.solve(Rd + B[i].T @ SB, SB.T @ A[i])
+        Si = Qd + A[i].T @ (SA - SB @ K[i])
+        S[i] = 0.5 * (Si + Si.T)
+    return K, S
+
+
+def riccati_residuals(A, B, Q, R, K, S, dt: float) -> np.ndarray:
+    """Relative residual of each step (N,) in the Joseph form
+    ``S_i = Q dt + K^T R dt K + (A - B K)^T S_{i+1} (A - B K)``.
+
+    It vanishes only if ``K_i`` is the optimal gain for ``S_{i+1}`` and ``S_i`` the matching
+    cost-to-go (a check independent of the recursion's own formula).
+    """
+    Acl = A - B @ K
+    rhs = (Q * dt + np.swapaxes(K, 1, 2) @ (R * dt) @ K
+           + np.swapaxes(Acl, 1, 2) @ S[1:] @ Acl)
+    scale = np.maximum(1.0, np.max(np.abs(S[:-1]), axis=(1, 2)))
+    return np.max(np.abs(S[:-1] - rhs), axis=(1, 2)) / scale
+
+
+@numba.njit(cache=True)
+def _tvlqr_policy(t, x, data):
+    """``u = clip(U_i - K_i wrap(x - x_d(t)))``.
+
+    data = [n, t0, dt, limit1, limit2, X (n*4), U (n*2), K (n*8, row-major (2, 4))].
+    """
+    n = int(data[0])
+    i, frac = knot(data, t)
+    j = min(i + 1, n - 1)
+    ox, ou, ok = 5, 5 + 4 * n, 5 + 6 * n
+    e = np.empty(4)
+    for c in range(4):
+        xd = data[ox + 4 * i + c] + frac * (data[ox + 4 * j + c] - data[ox + 4 * i + c])
+        e[c] = x[c] - xd
+    e[0] = wrap_to_pi(e[0])
+    e[1] = wrap_to_pi(e[1])
+    u = np.empty(2)
+    for r in range(2):
+        acc = data[ou + 2 * i + r]
+        for c in range(4):
+            acc -= data[ok + 8 * i + 4 * r + c] * e[c]
+        u[r] = min(max(acc, -data[3 + r]), data[3 + r])
+    return u[0], u[1]
+
+
+class TVLQRController(Controller):
+    """TVLQR stabilising a nominal trajectory on the design model ``params``.
+
+    ``TVLQRController(params, traj)`` with a :class:`pendulab.trajopt.Trajectory` (or any
+    object with ``t``, ``X``, ``U``), or ``TVLQRController(params, t, X, U)`` with arrays
+    ``t`` (n,), ``X`` (n, 4), ``U`` (n, 2) or (n-1, 2). ``Q`` (4,) or (4, 4), ``R`` for the
+    active input(s), ``Qf`` (default ``Q``); ``torque_limit`` (N m) defaults to the model's.
+    Attributes: ``K`` (n, 2, 4) (the last knot repeats the last gain), ``S`` (n, 4, 4),
+    ``A``, ``B`` (n-1, 4, 4 | 2), ``nominal``.
+    """
+
+    def __init__(self, params: ModelParams, trajectory, X=None, U=None, *,
+                 Q=(1.0, 1.0, 1.0, 1.0), R=1.0, Qf=None, torque_limit=None) -> None:
+        self.params = params
+        self.robot = params.robot
+        self.nominal = nom = Nominal.of(trajectory, X, U)
+        active = list(params.active_joints)
+        if not active:
+            raise OptionError("TVLQR needs at least one actuated joint")
+        self.Q, self.R = _weights(Q, R, 4, len(active))
+        self.Qf = self.Q if Qf is None else _weights(Qf, R, 4, len(active))[0]
+        limit = params.torque_limit if torque_limit is None else torque_limit
+        self.torque_limit = np.broadcast_to(np.asarray(limit, dtype=np.float64), (2,)) * \
+            params.selection
+        if np.all(self.torque_limit[active] <= 0):
+            raise OptionError(f"the torque limit of the active joint(s) is "
+                              f"{self.torque_limit[active]}; TVLQR cannot act")
+        self.A, B = rk4_jacobians(params, nom.X[:-1], nom.U[:-1], nom.dt)
+        self.B = B[:, :, active]
+        Kact, self.S = tvlqr_gains(self.A, self.B, self.Q, self.R, self.Qf, nom.dt)
+        self.K = np.zeros((nom.n, 2, 4))
+        self.K[:-1, active] = Kact
+        self.K[-1] = self.K[-2]
+        self._data = np.concatenate([nom.header(), self.torque_limit, nom.X.reshape(-1),
+                                     nom.U.reshape(-1), self.K.reshape(-1)])
+
+    def riccati_residual(self) -> float:
+        """Largest relative residual of the recursion (about machine precision)."""
+        K = self.K[:-1, list(self.params.active_joints)]
+        return float(np.max(riccati_residuals(self.A, self.B, self.Q, self.R, K, self.S,
+                                              self.nominal.dt)))
+
+    def cost_to_go(self, t: float, x) -> float:
+        """``e^T S(t) e`` with the wrapped error to the nominal state at ``t``."""
+        from ..dynamics.angles import state_error
+
+        e = state_error(x, self.nominal.state(t))
+        return float(e @ self.S[self.nominal.index(t)] @ e)
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        return call_policy(_tvlqr_policy, t, x, self._data)
+
+    def compiled(self) -> CompiledPolicy:
+        return CompiledPolicy(_tvlqr_policy, self._data.copy())
+
+
+def tvlqr_preset(robot: str) -> dict:
+    """The paper's TVLQR weights for ``robot`` (``Q``, ``R``, ``Qf``; from presets/tvlqr.yml)."""
+    entry = load_preset("tvlqr", robot)
+    entry.setdefault("Qf", entry["Q"])
+    return entry
+
+
+def tvlqr_with_lqr(params: ModelParams, trajectory, *, lqr: LQRController | None = None,
+                   cut: float | None = None, torque_limit=None, **weights) -> SwitchingController:
+    """TVLQR along ``trajectory`` handing over to an LQR at the upright.
+
+    Weights default to the paper preset of ``params.robot`` (keyword ``Q``, ``R``, ``Qf``
+    override). The handover happens when the LQR cost-to-go drops below ``cut``, or, with
+    ``cut=None``, at the end of the nominal trajectory. ``lqr`` defaults to an LQR with the
+    same Q and R.
+    """
+    w = tvlqr_preset(params.robot) | weights
+    tv = TVLQRController(params, trajectory, Q=w["Q"], R=w["R"], Qf=w["Qf"],
+                         torque_limit=torque_limit)
+    if lqr is None:
+        lqr = LQRController(params, Q=w["Q"], R=w["R"], goal=UPRIGHT, torque_limit=torque_limit)
+    cond = AfterTime(tv.nominal.t_end) if cut is None else CostToGoBelow(lqr, cut)
+    return SwitchingController(tv, lqr, cond)
