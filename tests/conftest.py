@@ -11,7 +11,7 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 _CANDIDATES = [
-    Path(os.environ.get("PENDULAB_SHARED_DATA", "")),
+    *([Path(os.environ["PENDULAB_SHARED_DATA"])] if os.environ.get("PENDULAB_SHARED_DATA") else []),
     Path(__file__).resolve().parents[2] / "shared" / "data",
     Path(__file__).resolve().parents[1] / "shared" / "data",
 ]
@@ -19,7 +19,7 @@ _CANDIDATES = [
 
 def _shared_data() -> Path | None:
     for path in _CANDIDATES:
-        if str(path) and (path / "README.md").is_file():
+        if (path / "README.md").is_file() and (path / "sysid").is_dir():
             return path
     return None
 

@@ -58,7 +58,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
              integrator: str = "rk4", control_dt: float | None = None,
              effects: SimEffects | None = None, filter: LinearFilter | None = None,
              seed=None, compiled: bool | None = None, t0: float = 0.0,
-             **effect_options) -> SimResult:
+             reset_controller: bool = True, **effect_options) -> SimResult:
     """Simulate the closed loop of ``controller`` on the plant ``params``.
 
     Parameters
@@ -73,6 +73,8 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         (``meas_noise=[0, 0, 0.05, 0.05]``, ``delay=0.01``, ...).
     filter : online filter between measurement and controller.
     seed : int, SeedSequence or Generator for all noise; the same seed gives the same run.
+    t0 : start time (s). reset_controller : call ``controller.reset()`` first (default);
+        False continues a controller across chained runs.
 
     Raises :class:`SimulationError` (with ``.partial``) when the controller raises or
     returns a non-finite torque, or the state diverges.
@@ -112,7 +114,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     pv = params.as_array()
     limit, sel = params.torque_limit, params.selection
     vel_only = effects.delay_mode == "vel"
-    if hasattr(controller, "reset"):
+    if reset_controller and hasattr(controller, "reset"):
         controller.reset()
 
     policy = controller.compiled() if (compiled is not False and

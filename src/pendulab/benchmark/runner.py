@@ -1,0 +1,123 @@
+"""Running a benchmark's tasks through an executor, with per-task checkpoints.
+
+Finished tasks are appended to ``OUT/tasks.jsonl`` (one JSON line each, flushed to disk), so
+an interrupted benchmark resumes without redoing finished simulations; a torn last line
+(the process was killed while writing) is ignored.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import os
+import time
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from ..errors import DataFormatError, OptionError
+from ..parallel import SerialExecutor
+from .result import BenchmarkResult
+from .tasks import BenchmarkSpec, Task, TaskResult, make_tasks, run_task
+
+__all__ = ["run_benchmark", "load_checkpoint"]
+
+CHECKPOINT = "tasks.jsonl"
+
+
+def _run_chunk(spec: BenchmarkSpec, tasks: list[Task]) -> list[TaskResult]:
+    return [run_task(spec, t) for t in tasks]
+
+
+def load_checkpoint(path: Path, key: str) -> dict[int, TaskResult]:
+    """Finished tasks of the benchmark ``key`` in a checkpoint file (empty if none)."""
+    if not path.is_file():
+        return {}
+    done: dict[int, TaskResult] = {}
+    with path.open() as f:
+        lines = f.read().splitlines()
+    if not lines:
+        return {}
+    try:
+        head = json.loads(lines[0])
+    except json.JSONDecodeError:
+        raise DataFormatError(f"{path}: unreadable checkpoint header") from None
+    if head.get("benchmark") != key:
+        raise OptionError(f"{path} belongs to another benchmark (protocol, model, controller or "
+                          "seed differ); use another --out directory or --fresh")
+    for line in lines[1:]:
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue  # torn last line of a killed run
+        done[row["index"]] = TaskResult(**{k: (float("nan") if k == "value" and v is None else v)
+                                           for k, v in row.items()})
+    return done
+
+
+def _append(f, results: list[TaskResult]) -> None:
+    for r in results:
+        row = {k: (None if isinstance(v, float) and v != v else v) for k, v in r.to_dict().items()}
+        f.write(json.dumps(row) + "\n")
+    f.flush()
+    os.fsync(f.fileno())
+
+
+def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
+                  executor: cf.Executor | None = None, *, chunk_size: int | None = None,
+                  progress: bool = True, fresh: bool = False,
+                  max_tasks: int | None = None) -> BenchmarkResult:
+    """Run (or resume) a benchmark; returns the aggregated :class:`BenchmarkResult`.
+
+    ``out`` holds the checkpoint (none without ``out``); ``executor`` defaults to serial;
+    ``max_tasks`` stops after that many new tasks (for tests and partial runs).
+    """
+    executor = executor or SerialExecutor()
+    tasks = make_tasks(spec.protocol)
+    ckpt = None if out is None else Path(out) / CHECKPOINT
+    done: dict[int, TaskResult] = {}
+    if ckpt is not None:
+        ckpt.parent.mkdir(parents=True, exist_ok=True)
+        if fresh and ckpt.exists():
+            ckpt.unlink()
+        done = load_checkpoint(ckpt, spec.key)
+    pending = [t for t in tasks if t.index not in done]
+    if max_tasks is not None:
+        pending = pending[:max_tasks]
+    workers = getattr(executor, "_max_workers", 1)
+    size = chunk_size or max(1, min(25, len(pending) // (4 * max(1, workers)) or 1))
+    chunks = [pending[i:i + size] for i in range(0, len(pending), size)]
+    start = time.perf_counter()
+    f = None
+    if ckpt is not None:
+        new_file = not ckpt.exists() or ckpt.stat().st_size == 0
+        torn = not new_file and not ckpt.read_bytes().endswith(b"\n")
+        f = ckpt.open("a")
+        if torn:  # end the torn line of a killed run so the next record starts afresh
+            f.write("\n")
+        if new_file:
+            f.write(json.dumps({"benchmark": spec.key, "protocol": spec.protocol.version}) + "\n")
+            f.flush()
+    bar = tqdm(total=len(tasks), initial=len(done), disable=not progress, unit="sim",
+               desc=f"{spec.controller.name} {spec.robot} {spec.protocol.model or spec.model}")
+    futures = []
+    try:
+        futures = [executor.submit(_run_chunk, spec, c) for c in chunks]
+        for fut in cf.as_completed(futures):
+            results = fut.result()
+            for r in results:
+                done[r.index] = r
+            if f is not None:
+                _append(f, results)
+            bar.update(len(results))
+    finally:
+        for fut in futures:
+            fut.cancel()
+        bar.close()
+        if f is not None:
+            f.close()
+    info = {"robot": spec.robot, "model": spec.protocol.model or spec.model,
+            "controller": spec.controller.name, "controller_options": spec.controller.options,
+            "seed": spec.seed, "wall_time": time.perf_counter() - start, "workers": workers,
+            "complete": len(done) == len(tasks)}
+    return BenchmarkResult(spec.protocol, info, [done[i] for i in sorted(done)])

@@ -1,0 +1,190 @@
+"""From a protocol to independent, seeded simulation tasks, and running one task.
+
+A :class:`BenchmarkSpec` fixes the protocol, the robot, the nominal model and the
+controller; :func:`make_tasks` lists its tasks (task 0 is the unperturbed nominal run used
+for relative costs); :func:`run_task` runs one in any process. Each task's randomness comes
+from ``SeedSequence(root_seed, spawn_key=(index,))``, so results do not depend on the order
+or the place in which tasks run.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .. import params as P
+from ..control.registry import make_controller
+from ..errors import OptionError, PendulabError
+from ..filters import LowPass
+from ..sim import GaussianPulses, SimEffects, simulate
+from .protocol import Criterion, Protocol
+
+__all__ = ["ControllerSpec", "BenchmarkSpec", "Task", "TaskResult", "make_tasks", "run_task",
+           "run_cost"]
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller by registry name with JSON-able options; ``family`` picks the timing."""
+
+    name: str
+    options: dict = field(default_factory=dict)
+    family: str | None = None
+    x0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+    @property
+    def timing_family(self) -> str:
+        return self.family or self.name
+
+    def key(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True, default=str)
+
+
+@dataclass(frozen=True)
+class BenchmarkSpec:
+    """One benchmark: a protocol, a robot, a nominal model name, a controller, a root seed."""
+
+    protocol: Protocol
+    robot: str
+    model: str
+    controller: ControllerSpec
+    seed: int = 0
+
+    def nominal_params(self) -> P.ModelParams:
+        name = self.protocol.model or self.model
+        return P.load(name, robot=self.robot, variant=self.protocol.nominal_variant,
+                      torque_limit=self.protocol.torque_limit)
+
+    @property
+    def key(self) -> str:
+        """Hash identifying the benchmark (for checkpoints)."""
+        text = json.dumps({"protocol": self.protocol.version, "robot": self.robot,
+                           "model": self.protocol.model or self.model,
+                           "controller": self.controller.key(), "seed": self.seed},
+                          sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One simulation: criterion, value (index), filter variant and repetition."""
+
+    index: int
+    criterion: str
+    value_index: int
+    value: float
+    variant: str
+    repetition: int
+
+
+@dataclass
+class TaskResult:
+    """Outcome of one task (``cost`` is None when the run failed)."""
+
+    index: int
+    criterion: str
+    value_index: int
+    value: float
+    variant: str
+    repetition: int
+    success: bool
+    reached: bool
+    final: bool
+    cost: float | None
+    error: str | None
+    wall_time: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def make_tasks(protocol: Protocol) -> list[Task]:
+    """All tasks of a protocol; index 0 is the nominal (unperturbed) run."""
+    tasks = [Task(0, "nominal", 0, float("nan"), "none", 0)]
+    for c in protocol.criteria:
+        values = c.values if c.kind != "perturbation" else (float("nan"),)
+        for vi, value in enumerate(values):
+            for variant in c.variants:
+                for rep in range(c.repetitions):
+                    tasks.append(Task(len(tasks), c.name, vi, float(value), variant, rep))
+    return tasks
+
+
+def _plant_and_effects(spec: BenchmarkSpec, crit: Criterion | None, task: Task,
+                       nominal: P.ModelParams, rng: np.random.Generator, t_final: float):
+    plant, effects, filt = nominal, {}, None
+    if crit is None:
+        return plant, SimEffects(), None
+    if crit.kind == "model":
+        base = getattr(nominal, crit.quantity)
+        plant = nominal.replace(**{crit.quantity: base * task.value if crit.relative
+                                   else task.value})
+    elif crit.kind == "meas_noise_vel":
+        effects["meas_noise"] = [0.0, 0.0, task.value, task.value]
+    elif crit.kind == "torque_noise":
+        effects["torque_noise"] = nominal.selection * task.value
+    elif crit.kind == "torque_response":
+        effects["torque_response"] = task.value
+    elif crit.kind == "delay":
+        effects["delay"] = task.value
+    elif crit.kind == "perturbation":
+        effects["perturbation"] = GaussianPulses.random(rng, t_final, **spec.protocol.perturbation)
+    else:
+        raise OptionError(f"unknown criterion kind {crit.kind!r}")
+    if task.variant == "lowpass":
+        filt = LowPass(spec.protocol.lowpass_alpha)
+    elif task.variant != "none":
+        raise OptionError(f"unknown variant {task.variant!r}")
+    return plant, SimEffects(**effects), filt
+
+
+def run_cost(result, protocol: Protocol, goal=(np.pi, 0.0, 0.0, 0.0)) -> float:
+    """``J = mean_t e^T Q e + mean_t u^T R u + e_N^T Qf e_N`` with wrapped errors to the goal."""
+    e = result.error(np.asarray(goal))
+    Q, Qf = np.asarray(protocol.cost_Q), np.asarray(protocol.cost_Qf)
+    return float(np.mean((e ** 2) @ Q) + protocol.cost_R * np.mean(np.sum(result.u ** 2, axis=1))
+                 + (e[-1] ** 2) @ Qf)
+
+
+_CONTROLLERS: dict[tuple[str, str], object] = {}
+
+
+def _controller(spec: BenchmarkSpec, nominal: P.ModelParams):
+    """The controller of a benchmark, built once per process (reset before each run)."""
+    key = (spec.controller.key(), spec.robot + "/" + (spec.protocol.model or spec.model))
+    if key not in _CONTROLLERS:
+        _CONTROLLERS[key] = make_controller(spec.controller.name, nominal,
+                                            **spec.controller.options)
+    return _CONTROLLERS[key]
+
+
+def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
+    """Run one task (any process); a failing simulation is a failed task, not an error."""
+    start = time.perf_counter()
+    protocol = spec.protocol
+    settings = protocol.settings_for(spec.controller.timing_family)
+    nominal = spec.nominal_params()
+    crit = None if task.criterion == "nominal" else \
+        next(c for c in protocol.criteria if c.name == task.criterion)
+    seed = np.random.SeedSequence(spec.seed, spawn_key=(task.index,))
+    rng_pert, rng_sim = (np.random.default_rng(s) for s in seed.spawn(2))
+    error, reached, final, cost = None, False, False, None
+    try:
+        plant, effects, filt = _plant_and_effects(spec, crit, task, nominal, rng_pert,
+                                                  settings.t_final)
+        ctrl = _controller(spec, nominal)
+        res = simulate(plant, ctrl, spec.controller.x0, settings.t_final, settings.dt,
+                       integrator=protocol.integrator, effects=effects, filter=filt,
+                       seed=rng_sim)
+        reached, final = res.reached(protocol.eps), res.ends_at(protocol.eps)
+        cost = run_cost(res, protocol)
+    except PendulabError as exc:
+        error = f"{type(exc).__name__}: {exc}"
+    success = reached if protocol.success_rule == "reached" else final
+    return TaskResult(task.index, task.criterion, task.value_index, task.value, task.variant,
+                      task.repetition, bool(success), bool(reached), bool(final), cost, error,
+                      time.perf_counter() - start)

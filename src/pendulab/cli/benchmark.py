@@ -1,0 +1,104 @@
+"""``pendulab benchmark`` (one robustness benchmark) and ``pendulab score`` (leaderboard entry)."""
+
+from __future__ import annotations
+
+import json
+
+from .. import params as P
+from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchmark
+from ..benchmark.performance import PerformanceTask, run_performance, run_v3
+from ..benchmark.report import write_benchmark_outputs
+from ..control.registry import available_controllers, make_controller
+from ..errors import OptionError
+from ..io import write_json
+from ..parallel import executor_scope
+from .common import out_dir
+
+
+def _controller_options(text: str | None) -> dict:
+    if not text:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise OptionError(f"--controller-options must be a JSON object: {exc}") from None
+    if not isinstance(value, dict):
+        raise OptionError("--controller-options must be a JSON object")
+    return value
+
+
+def register(sub) -> None:
+    b = sub.add_parser("benchmark", help="robustness benchmark of one controller",
+                       description="Run the paper's (or a leaderboard's) robustness protocol: "
+                       "every simulation is an independent seeded task, checkpointed in --out.")
+    b.add_argument("--robot", choices=["acrobot", "pendubot"], required=True)
+    b.add_argument("--params", default="M1", help="nominal model (the protocol uses its .1 "
+                   "variant; the leaderboards fix design_C.1/model_1.0)")
+    b.add_argument("--controller", required=True,
+                   help=f"one of: {', '.join(available_controllers())}")
+    b.add_argument("--controller-options", default=None, help="JSON options of the controller")
+    b.add_argument("--family", default=None, help="timing family (default: the controller name)")
+    b.add_argument("--x0", default=None, help="initial state (default 0 0 0 0; PFL 0.1 0 0 0)")
+    b.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
+    b.add_argument("--workers", type=int, default=1)
+    b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint")
+    b.add_argument("--no-figures", action="store_true")
+    b.add_argument("--out", required=True)
+    b.set_defaults(func=run_benchmark_command)
+
+    s = sub.add_parser("score", help="leaderboard performance score of a controller",
+                       description="Run the leaderboard's performance task (v1/v2: 10 s swing-up; "
+                       "v3: 60 s with random resets) and print the score.")
+    s.add_argument("--robot", choices=["acrobot", "pendubot"], required=True)
+    s.add_argument("--controller", required=True)
+    s.add_argument("--controller-options", default=None)
+    s.add_argument("--protocol", choices=["v1", "v2", "v3"], default="v2")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True)
+    s.set_defaults(func=run_score_command)
+
+
+def _x0(text, controller):
+    from .common import floats
+
+    if text is not None:
+        return tuple(floats(4)(text))
+    return (0.1, 0.0, 0.0, 0.0) if controller.startswith("pfl") else (0.0, 0.0, 0.0, 0.0)
+
+
+def run_benchmark_command(args) -> int:
+    protocol = get_protocol(args.protocol)
+    P.load(args.params)  # fail early on a bad name
+    spec = BenchmarkSpec(protocol, args.robot, args.params,
+                         ControllerSpec(args.controller, _controller_options(args.controller_options),
+                                        args.family, _x0(args.x0, args.controller)), args.seed)
+    protocol.settings_for(spec.controller.timing_family)
+    out = out_dir(args.out)
+    with executor_scope(args.workers, args.scheduler) as ex:
+        result = run_benchmark(spec, out, ex, fresh=args.fresh)
+    files = write_benchmark_outputs(result, out, figures=not args.no_figures)
+    print(f"{args.controller} {args.robot} {result.info['model']}: score {result.score:.3f} "
+          f"({sum(result.to_dict()['counts'].values())} counted) in "
+          f"{result.info['wall_time']:.1f} s; {files['table_md']}")
+    return 0
+
+
+def run_score_command(args) -> int:
+    task = PerformanceTask()
+    design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
+    ctrl = make_controller(args.controller, design, **_controller_options(args.controller_options))
+    out = out_dir(args.out)
+    if args.protocol == "v3":
+        entry = run_v3(ctrl, args.robot, seed=args.seed)
+        score = entry["score_v3"]
+    else:
+        entry = run_performance(ctrl, args.robot, task, seed=args.seed)
+        score = entry[f"score_{args.protocol}"]
+    run = entry.pop("result")
+    run.to_csv(out / "trajectory.csv")
+    write_json(out / "result.json", {"protocol": args.protocol, "robot": args.robot,
+                                     "controller": args.controller, "score": score, **entry})
+    print(f"{args.protocol} score of {args.controller} ({args.robot}): {score:.3f}")
+    return 0

@@ -1,0 +1,66 @@
+"""Figures of robustness benchmarks: category-score bars and relative-cost curves."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_category_scores", "plot_relative_costs"]
+
+
+def plot_category_scores(results, path: str | os.PathLike | None = None):
+    """Grouped bars: one group per category, one bar per benchmark (controller, robot, model)."""
+    cats = list(results[0].protocol.categories)
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(cats)), 3.6))
+    width = 0.8 / max(1, len(results))
+    for i, r in enumerate(results):
+        scores = r.category_scores()
+        label = f"{r.info.get('controller')} {r.info.get('robot')} {r.info.get('model')}"
+        ax.bar(np.arange(len(cats)) + i * width, [scores[c] for c in cats], width, label=label)
+    ax.set_xticks(np.arange(len(cats)) + 0.4 - width / 2, cats, rotation=15)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("score")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(Path(path), dpi=110)
+        plt.close(fig)
+    return fig
+
+
+def plot_relative_costs(result, path: str | os.PathLike | None = None):
+    """Relative cost ``J / J_nominal`` against the varied quantity, per criterion; failed
+    values are marked with crosses."""
+    crit = [c for c in result.criteria().values() if c.values and not np.isnan(c.values[0])]
+    cols = 4
+    rows = int(np.ceil(len(crit) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    for ax, c in zip(axes.flat, crit):
+        for variant in c.variants:
+            rel = np.array([np.nan if v is None else v for v in c.relative_cost[variant]])
+            ok = np.array(c.level_success[variant])
+            ax.plot(c.values, rel, "-", lw=1, label=variant if len(c.variants) > 1 else None)
+            ax.plot(np.array(c.values)[ok], rel[ok], "o", ms=3, color="C2")
+            ax.plot(np.array(c.values)[~ok], np.where(np.isnan(rel[~ok]), 1.0, rel[~ok]), "x",
+                    ms=4, color="C3")
+        ax.set_title(f"{c.name} ({c.count}/{c.total})", fontsize=9)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+        if len(c.variants) > 1:
+            ax.legend(fontsize=6)
+    for ax in list(axes.flat)[len(crit):]:
+        ax.axis("off")
+    fig.suptitle(f"relative cost: {result.info.get('controller')} {result.info.get('robot')} "
+                 f"{result.info.get('model')}", fontsize=10)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(Path(path), dpi=110)
+        plt.close(fig)
+    return fig

@@ -1,0 +1,166 @@
+import json
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from pendulab.benchmark import (
+    BenchmarkSpec,
+    ControllerSpec,
+    Criterion,
+    RunSettings,
+    get_protocol,
+    load_checkpoint,
+    make_tasks,
+    run_benchmark,
+)
+from pendulab.parallel import make_executor
+
+NEAR_TOP = (np.pi - 0.15, 0.15, 0.0, 0.0)
+
+
+def small_protocol(**changes):
+    """The paper protocol cut down: 3 values per criterion, 1 s runs (fast tests)."""
+    paper = get_protocol("paper")
+    crit = []
+    for c in paper.criteria:
+        vals = (c.values[0], c.values[10], c.values[-1])
+        crit.append(Criterion(c.name, c.category, c.kind, vals, c.quantity, c.relative,
+                              min(c.repetitions, 3), c.variants))
+    crit.append(Criterion("perturbation", "perturbation", "perturbation", repetitions=3))
+    return paper.with_changes(criteria=tuple(crit), run=RunSettings(1.0, 0.002),
+                              success_rule="final", eps=(0.35, 0.35, 1.0, 1.0),
+                              perturbation={"n_per_joint": 1, "min_dist": 0.2}, **changes)
+
+
+def spec(seed=3):
+    return BenchmarkSpec(small_protocol(), "pendubot", "M2",
+                         ControllerSpec("lqr", {"Q": [10, 10, 1, 1], "R": 1.0}, x0=NEAR_TOP),
+                         seed)
+
+
+def _rows(result):
+    return [(t.index, t.success, t.cost) for t in result.tasks]
+
+
+def test_task_counts_of_the_paper_protocol():
+    assert get_protocol("paper").n_runs == 882
+    assert len(make_tasks(get_protocol("paper"))) == 883  # plus the nominal run
+
+
+def test_serial_process_pool_and_dask_agree_bit_for_bit():
+    s = spec()
+    serial = run_benchmark(s, progress=False)
+    with make_executor(2) as ex:
+        pooled = run_benchmark(s, executor=ex, progress=False)
+    assert _rows(serial) == _rows(pooled)
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dask = run_benchmark(s, executor=make_executor(scheduler=client), progress=False)
+    assert _rows(serial) == _rows(dask)
+    # noise really enters: noisy runs differ from the nominal cost
+    costs = {t.criterion: t.cost for t in serial.tasks if t.value_index == 2}
+    assert costs["velocity_noise"] != serial.nominal.cost
+
+
+def test_seed_changes_noisy_runs_only():
+    a, b = run_benchmark(spec(1), progress=False), run_benchmark(spec(2), progress=False)
+    by = lambda r, name: [t.cost for t in r.tasks if t.criterion == name]  # noqa: E731
+    assert by(a, "m1r1") == by(b, "m1r1")
+    assert by(a, "torque_noise") != by(b, "torque_noise")
+
+
+def test_aggregation_counts_and_scores():
+    res = run_benchmark(spec(), progress=False)
+    crit = res.criteria()
+    vel = crit["velocity_noise"]
+    assert vel.total == 6 and set(vel.variants) == {"none", "lowpass"}
+    for variant in vel.variants:
+        for n_ok, counted in zip(vel.successes[variant], vel.level_success[variant]):
+            assert counted == (n_ok > 0.5 * 3)
+    cats = res.category_scores()
+    model = [c for c in crit.values() if c.category == "model"]
+    assert cats["model"] == pytest.approx(sum(c.count for c in model) / 30)
+    assert res.score == pytest.approx(np.mean(list(cats.values())))
+    d = res.to_dict()
+    assert d["n_simulations"] == sum(c.n_runs for c in res.protocol.criteria)
+    assert d["protocol_version"] == res.protocol.version
+
+
+def test_protocol_change_changes_version():
+    p = get_protocol("paper")
+    assert p.with_changes(eps=(0.1, 0.1, 0.5, 0.6)).version != p.version
+    c0 = p.criteria[0]
+    changed = Criterion(c0.name, c0.category, c0.kind, c0.values[:-1], c0.quantity, c0.relative)
+    assert p.with_changes(criteria=(changed,) + p.criteria[1:]).version != p.version
+    assert get_protocol("paper").version == p.version  # deterministic
+    assert len({get_protocol(n).version for n in ("paper", "v1", "v2")}) == 3
+
+
+KILL_SCRIPT = textwrap.dedent("""
+    import os, sys, threading
+    sys.path.insert(0, {tests!r})
+    from benchmark.test_runner import spec
+    from pendulab.benchmark import run_benchmark
+    import pendulab.benchmark.runner as runner
+    seen = []
+    original = runner._append
+    def append_then_die(f, results):
+        original(f, results)
+        seen.extend(results)
+        if len(seen) >= 20:
+            f.write('{{"index": 99999, "crit')  # a torn line, then killed
+            f.flush()
+            os._exit(9)
+    runner._append = append_then_die
+    run_benchmark(spec(), {out!r}, chunk_size=5, progress=False)
+""")
+
+
+def test_resume_after_kill_loses_nothing_and_repeats_nothing(tmp_path):
+    import pathlib
+
+    tests_dir = str(pathlib.Path(__file__).resolve().parents[1])
+    out = tmp_path / "bench"
+    proc = subprocess.run([sys.executable, "-c", KILL_SCRIPT.format(tests=tests_dir, out=str(out))],
+                          capture_output=True, text=True)
+    assert proc.returncode == 9, proc.stderr
+    s = spec()
+    done_before = load_checkpoint(out / "tasks.jsonl", s.key)
+    assert 20 <= len(done_before) < len(make_tasks(s.protocol))
+    import pendulab.benchmark.tasks as tasks_mod
+
+    ran = []
+    original = tasks_mod.run_task
+
+    def counting(spec_, task):
+        ran.append(task.index)
+        return original(spec_, task)
+
+    import pendulab.benchmark.runner as runner
+
+    runner.run_task, saved = counting, runner.run_task
+    try:
+        resumed = run_benchmark(s, out, progress=False)
+    finally:
+        runner.run_task = saved
+    assert not set(ran) & set(done_before)  # nothing repeated
+    assert len(ran) + len(done_before) == len(make_tasks(s.protocol))  # nothing lost
+    assert resumed.info["complete"]
+    fresh = run_benchmark(s, progress=False)
+    assert _rows(resumed) == _rows(fresh)
+    lines = (out / "tasks.jsonl").read_text().splitlines()
+    indices = [json.loads(line)["index"] for line in lines[1:] if line.endswith("}")]
+    assert sorted(indices) == sorted(set(indices))
+
+
+def test_checkpoint_of_another_benchmark_is_refused(tmp_path):
+    from pendulab.errors import OptionError
+
+    run_benchmark(spec(1), tmp_path, progress=False, max_tasks=3)
+    with pytest.raises(OptionError, match="belongs to another benchmark"):
+        run_benchmark(spec(2), tmp_path, progress=False)
