@@ -37,8 +37,9 @@ CRITERIA = ("relative", "condition")
 
 
 def _pair(value, name: str) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,)).copy()
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    arr = np.repeat(arr, 2) if arr.size == 1 else arr
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise OptionError(f"{name} must be positive (one value or one per joint), got {value!r}")
     return arr
 

@@ -67,50 +67,58 @@ def scaled_condition(A: np.ndarray) -> float:
     return float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
 
 
-def _chunks(data: SysIdData, base: ModelParams, chunk: int, smooth: bool
-            ) -> Iterator[tuple[slice, np.ndarray]]:
-    """Yield ``(slice, Y (m, 2, 10))`` over the samples, ``chunk`` at a time.
+def _smooth(Z: np.ndarray, cutoff: float, fs: float, order: int) -> np.ndarray:
+    """Zero-phase filter ``Z`` (m, ...) along time, skipping columns that are all zero."""
+    flat = Z.reshape(Z.shape[0], -1)
+    out = np.zeros_like(flat)
+    used = np.flatnonzero(np.any(flat != 0.0, axis=0))
+    out[:, used] = zero_phase(flat[:, used], cutoff, fs, order)
+    return out.reshape(Z.shape)
 
-    With ``smooth`` the regressor is zero-phase filtered along time, within each recording,
-    with the filter the torques went through (chunks overlap by a margin, so the result
-    does not depend on ``chunk``).
+
+def _columns(data: SysIdData, base: ModelParams, free_idx, p_fixed, chunk: int, smooth: bool
+             ) -> Iterator[tuple[slice, np.ndarray, np.ndarray]]:
+    """Yield ``(slice, A (m, 2, k), y (m, 2))`` over the samples, ``chunk`` at a time.
+
+    ``A`` holds the regressor columns of the free parameters, ``y = Y p_fixed`` the torque
+    of the fixed ones. With ``smooth`` both are zero-phase filtered along time, within each
+    recording, with the filter the torques went through (chunks overlap by a margin, so
+    the result does not depend on ``chunk``).
     """
     n = len(data)
-    if not smooth:
-        for start in range(0, n, chunk):
-            sl = slice(start, min(start + chunk, n))
-            yield sl, regressor(base, data.x[sl], data.ddq[sl])
-        return
-    cutoff, order, fs = data.settings["cutoff"], data.settings["order"], data.fs
-    margin = 2 * edge_samples(cutoff, fs)
     bounds = np.r_[0, np.flatnonzero(np.diff(data.segment)) + 1, n]
-    for a, b in zip(bounds[:-1], bounds[1:], strict=False):
+    settings = data.settings
+    margin = 2 * edge_samples(settings["cutoff"], data.fs) if smooth else 0
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         for start in range(a, b, chunk):
             end = min(start + chunk, b)
             lo, hi = max(a, start - margin), min(b, end + margin)
-            Y = zero_phase(regressor(base, data.x[lo:hi], data.ddq[lo:hi]), cutoff, fs, order)
-            yield slice(start, end), Y[start - lo:end - lo]
+            Y = regressor(base, data.x[lo:hi], data.ddq[lo:hi])
+            Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None]], axis=-1)
+            if smooth:
+                Z = _smooth(Z, settings["cutoff"], data.fs, settings["order"])
+            Z = Z[start - lo:end - lo]
+            yield slice(start, end), Z[..., :-1], Z[..., -1]
 
 
 @dataclass
 class _Compressed:
-    """The LS problem ``min |A p - b|`` reduced to ``min |R p - c|`` (+ ``b.b - c.c``)."""
+    """The LS problem ``min |A p - b|`` as ``min |R p - c|^2 + rho^2`` (R (k, k) triangular)."""
 
     R: np.ndarray
     c: np.ndarray
-    bb: float
+    rho: float
 
 
 def _compress(data, base, free_idx, p_fixed, chunk, smooth) -> _Compressed:
+    """Incremental QR of ``[A | b]`` over the chunks (Q is never formed)."""
     k = len(free_idx)
-    R, c, bb = np.zeros((0, k)), np.zeros(0), 0.0
-    for sl, Y in _chunks(data, base, chunk, smooth):
-        A = Y[..., free_idx].reshape(-1, k)
-        b = (data.tau[sl] - Y @ p_fixed).reshape(-1)
-        Q, R = np.linalg.qr(np.vstack([R, A]))
-        c = Q.T @ np.concatenate([c, b])
-        bb += float(b @ b)
-    return _Compressed(R, c, bb)
+    R = np.zeros((0, k + 1))
+    for sl, A, y in _columns(data, base, free_idx, p_fixed, chunk, smooth):
+        b = (data.tau[sl] - y).reshape(-1, 1)
+        R = np.linalg.qr(np.vstack([R, np.hstack([A.reshape(-1, k), b])]), mode="r")
+    R = np.vstack([R, np.zeros((max(0, k + 1 - R.shape[0]), k + 1))])
+    return _Compressed(R[:k, :k], R[:k, k], float(abs(R[k, k])))
 
 
 def _check_identifiable(Rs: np.ndarray, free: tuple[str, ...]) -> float:
@@ -200,7 +208,8 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
     p = p_fixed.copy()
     p[free_idx] = sol.x / scale
 
-    stats = _residual_stats(data, base, p, free_idx, block, chunk, filter_regressor)
+    stats = _residual_stats(data, base, p[free_idx], p_fixed, free_idx, block, chunk,
+                            filter_regressor)
     H_inv = np.linalg.inv(Rs.T @ Rs)
     cov = H_inv @ (stats.pop("meat") / np.outer(scale, scale)) @ H_inv / np.outer(scale, scale)
     std = dict(zip(free, np.sqrt(np.clip(np.diag(cov), 0.0, None)), strict=True))
@@ -226,22 +235,21 @@ def evaluate(data: SysIdData, params: ModelParams, *, filter_regressor: bool = T
     Returns ``{"rmse": (2,), "rmse_raw": (2,), "r2": (2,), "tau_pred": (n, 2)}`` (N m),
     computed exactly as in :func:`fit`.
     """
-    stats = _residual_stats(data, params, composed_parameters(params), [], 0.0, chunk,
-                            filter_regressor)
+    stats = _residual_stats(data, params, np.zeros(0), composed_parameters(params), [], 0.0,
+                            chunk, filter_regressor)
     return {k: stats[k] for k in ("rmse", "rmse_raw", "r2", "tau_pred")}
 
 
-def _residual_stats(data, base, p, free_idx, block, chunk, smooth) -> dict:
+def _residual_stats(data, base, p_free, p_fixed, free_idx, block, chunk, smooth) -> dict:
     """RMSE, R^2, predictions and the 'meat' of the sandwich covariance (in parameter units)."""
     k = len(free_idx)
     pred = np.empty_like(data.tau)
     ids = _block_ids(data, block) if block > 0 else None
     scores = np.zeros((int(ids[-1]) + 1, k)) if ids is not None else None
     gram = np.zeros((2, 2, k, k))
-    for sl, Y in _chunks(data, base, chunk, smooth):
-        pred[sl] = Y @ p
+    for sl, A, y in _columns(data, base, free_idx, p_fixed, chunk, smooth):
+        pred[sl] = A @ p_free + y
         r = data.tau[sl] - pred[sl]
-        A = Y[..., free_idx]
         if scores is not None:
             np.add.at(scores, ids[sl], np.einsum("nik,ni->nk", A, r))
         else:

@@ -1,8 +1,9 @@
 """Synthetic sys-id recordings from a known model, with sensor noise and motor quantisation.
 
 The recorded signals go through the AK80-6 "MIT mode" reply encoding of SPEC.md 10
-(``u = int((x - x_min) (2^bits - 1) / (x_max - x_min))`` after clamping, then decoded), so
-tests and benchmarks see the same resolution as data from the rig.
+(``u = int((x - x_min) (2^bits - 1) / (x_max - x_min))`` after clamping, then decoded; the
+ranges come from :mod:`pendulab.hardware.firmware`), so tests and benchmarks see the same
+resolution as data from the rig.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import numpy as np
 
 from ..dynamics import inverse_dynamics
 from ..errors import OptionError
+from ..hardware.codec import FIELD_BITS, POSITION_BITS
+from ..hardware.firmware import DEFAULT_FIRMWARE, Firmware, get_firmware
 from ..params import ModelParams
 from .recording import Recording
 from .reference import Reference
@@ -20,47 +23,56 @@ from .reference import Reference
 __all__ = ["Quantisation", "AK80_6_V2", "quantize", "synthetic_recording"]
 
 
-def quantize(x, limit: float, bits: int) -> np.ndarray:
-    """Encode ``x`` to ``bits`` bits over ``[-limit, limit]`` and decode it (SPEC.md 10).
+def quantize(x, low: float, high: float, bits: int, clamp: bool = True) -> np.ndarray:
+    """Encode ``x`` on ``bits`` bits over ``[low, high]`` and decode it (SPEC.md 10).
 
-    Values are clamped to the range; the encoding truncates, so the decoded value is the
-    grid point at or below ``x`` (step ``2 limit / (2^bits - 1)``).
+    Vectorised :func:`~pendulab.hardware.codec.float_to_uint` then ``uint_to_float``:
+    the encoding truncates, so the result is the grid point at or below ``x`` (quantum
+    ``(high - low) / (2^bits - 1)``). ``clamp=False`` keeps values outside the range on
+    the same grid (a position counter whose turns are tracked).
     """
-    if not (limit > 0 and int(bits) == bits and bits >= 1):
-        raise OptionError(f"quantisation needs limit > 0 and bits >= 1, got {limit}, {bits}")
-    levels = 2 ** int(bits) - 1
-    x = np.clip(np.asarray(x, dtype=np.float64), -limit, limit)
-    code = np.floor((x + limit) * levels / (2.0 * limit))
-    return code * (2.0 * limit) / levels - limit
+    if not (high > low and int(bits) == bits and bits >= 1):
+        raise OptionError(f"quantisation needs low < high and bits >= 1, got "
+                          f"({low}, {high}), {bits}")
+    levels = (1 << int(bits)) - 1
+    x = np.asarray(x, dtype=np.float64)
+    if clamp:
+        x = np.clip(x, low, high)
+    code = np.floor((x - low) * levels / (high - low))
+    return code * (high - low) / levels + low
 
 
 @dataclass(frozen=True)
 class Quantisation:
-    """Ranges (``+-limit``) and bit widths of the reported position, velocity and torque."""
+    """Ranges ``(low, high)`` and bit widths of the reported position, velocity and torque."""
 
-    pos_limit: float = 12.5
-    pos_bits: int = 16
-    vel_limit: float = 76.0
-    vel_bits: int = 12
-    tau_limit: float = 12.0
-    tau_bits: int = 12
+    position: tuple[float, float]
+    velocity: tuple[float, float]
+    torque: tuple[float, float]
+    position_bits: int = POSITION_BITS
+    field_bits: int = FIELD_BITS
+
+    @classmethod
+    def from_firmware(cls, firmware: str | Firmware = DEFAULT_FIRMWARE) -> Quantisation:
+        """The reply resolution of a motor firmware (:data:`pendulab.hardware.FIRMWARES`)."""
+        fw = get_firmware(firmware)
+        return cls(fw.position, fw.velocity, fw.torque)
 
     def apply(self, q, dq, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Quantised copies of positions (rad), velocities (rad/s) and torques (N m).
 
-        The motor reports positions wrapped into its range; like a recorder that tracks
-        the turns, the result is the continuous angle at the reported resolution.
+        Velocities and torques are clamped to their ranges. Positions are not: the drive's
+        counter wraps and a recorder tracks the turns, so the result is the continuous
+        angle at the reported resolution.
         """
-        q = np.asarray(q, dtype=np.float64)
-        span = 2.0 * self.pos_limit
-        wrapped = np.mod(q + self.pos_limit, span) - self.pos_limit
-        return (quantize(wrapped, self.pos_limit, self.pos_bits) + (q - wrapped),
-                quantize(dq, self.vel_limit, self.vel_bits),
-                quantize(tau, self.tau_limit, self.tau_bits))
+        return (quantize(q, *self.position, self.position_bits, clamp=False),
+                quantize(dq, *self.velocity, self.field_bits),
+                quantize(tau, *self.torque, self.field_bits))
 
 
-#: The AK80-6 with firmware V2 (SPEC.md 10).
-AK80_6_V2 = Quantisation()
+#: The AK80-6 with firmware V2 (SPEC.md 10): 16 bit over +-12.5 rad, 12 bit over
+#: +-76 rad/s and +-12 N m.
+AK80_6_V2 = Quantisation.from_firmware("AK80-6-V2")
 
 
 def synthetic_recording(params: ModelParams, trajectory: Reference, duration: float,

@@ -1,0 +1,48 @@
+"""Shared sys-id fixtures: a designed excitation and the synthetic recording of the issue
+(4 minutes at 500 Hz of model M1, velocity noise 0.05 rad/s, torque noise 0.05 N m,
+AK80-6 V2 quantisation)."""
+
+from __future__ import annotations
+
+import pytest
+
+from pendulab import params as P
+from pendulab import sysid
+
+DURATION, FS, VEL_NOISE, TAU_NOISE = 240.0, 500.0, 0.05, 0.05
+
+
+@pytest.fixture(scope="session")
+def m1():
+    return P.load("M1")
+
+
+@pytest.fixture(scope="session")
+def excitation(m1):
+    return sysid.design_excitation(m1, period=10.0, harmonics=5, seed=0)
+
+
+@pytest.fixture(scope="session")
+def synthetic_recording(m1, excitation):
+    return sysid.synthetic_recording(m1, excitation.trajectory, DURATION, FS,
+                                     vel_noise=VEL_NOISE, tau_noise=TAU_NOISE, seed=1)
+
+
+@pytest.fixture(scope="session")
+def synthetic_data(synthetic_recording):
+    return sysid.preprocess(synthetic_recording)
+
+
+@pytest.fixture(scope="session")
+def synthetic_fit(synthetic_data, m1):
+    return sysid.fit(synthetic_data, m1)
+
+
+@pytest.fixture(scope="session")
+def real_files(shared_data):
+    """The six real sys-id recordings of ``../shared/data/sysid/design_A.0``."""
+    files = sorted((shared_data / "sysid" / "design_A.0").glob("trajectory_*.csv"))
+    if len(files) != 6:
+        pytest.skip(f"the six sys-id recordings are not under {shared_data}/sysid/design_A.0 "
+                    "(set PENDULAB_SHARED_DATA to the shared data directory)")
+    return files
