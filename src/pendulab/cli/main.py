@@ -14,7 +14,7 @@ import sys
 from ..errors import PendulabError
 
 #: Command modules, in the order shown by ``pendulab --help``.
-COMMANDS = ("params", "simulate", "sysid")
+COMMANDS = ("params", "simulate", "swingup", "benchmark", "sysid")
 
 
 def build_parser() -> argparse.ArgumentParser:

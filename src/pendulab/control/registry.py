@@ -46,4 +46,4 @@ def make_controller(name: str, params: ModelParams, **options):
 
 
 def _load_builtins() -> None:
-    from . import builtin  # noqa: F401  (registers on import)
+    from . import builtin, swingup  # noqa: F401  (register on import)

@@ -1,0 +1,88 @@
+"""``pendulab swingup``: the main job, a complete simulated swing-up and balance."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import params as P
+from ..benchmark.scores import performance_criteria, score_v1, score_v2
+from ..control.swingup import SWINGUP_CONTROLLERS, make_swingup, nominal_trajectory
+from ..dynamics.angles import UPRIGHT, state_error
+from ..filters import make_filter
+from ..sim import DEFAULT_EPS, simulate
+from .common import add_effect_options, effects_from_args, out_dir, write_run_outputs
+
+#: Default run settings per controller: (dt, x0); runs last --t-final (10 s by default).
+DEFAULTS = {"tvlqr": (0.002, (0.0, 0.0, 0.0, 0.0)), "ilqr-riccati": (0.002, (0.0,) * 4),
+            "ilqr-mpc": (0.005, (0.0,) * 4), "ilqr-mpc-free": (0.005, (0.0,) * 4),
+            "pfl": (0.002, (0.1, 0.0, 0.0, 0.0))}
+
+
+def register(sub) -> None:
+    parser = sub.add_parser(
+        "swingup", help="simulated swing-up and balance (the main job)",
+        description="Optimise the swing-up (iLQR, cached), stabilise it, hand over to LQR at "
+        "the upright, simulate, and write trajectory.csv, timeseries.png, animation.gif and "
+        "result.json (success, swing-up time, leaderboard criteria, v1/v2 scores, timing).")
+    parser.add_argument("--robot", choices=["acrobot", "pendubot"], default="acrobot")
+    parser.add_argument("--params", default="M2.1",
+                        help="plant parameter set or YAML (default %(default)s: M2, ideal motors)")
+    parser.add_argument("--controller-params", default=None,
+                        help="the controllers' model (default: the plant)")
+    parser.add_argument("--controller", choices=SWINGUP_CONTROLLERS, default="tvlqr")
+    parser.add_argument("--torque-limit", type=float, default=6.0,
+                        help="active joint limit in the simulation (N m)")
+    parser.add_argument("--t-final", type=float, default=10.0)
+    parser.add_argument("--dt", type=float, default=None,
+                        help="step (s); default 0.002, MPCs 0.005")
+    add_effect_options(parser)
+    parser.add_argument("--no-animation", action="store_true")
+    parser.add_argument("--out", default="out/swingup")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> int:
+    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
+    design = plant if args.controller_params is None else \
+        P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit)
+    dt_default, x0 = DEFAULTS[args.controller]
+    dt = args.dt or dt_default
+    out = out_dir(args.out)
+
+    start = time.perf_counter()
+    nominal = None if args.controller in ("pfl", "ilqr-mpc-free") else nominal_trajectory(design)
+    controller = make_swingup(args.controller, design, nominal)
+    build_time = time.perf_counter() - start
+    effects = effects_from_args(args)
+    filt = make_filter(args.filter, dt=dt, params=design)
+    result = simulate(plant, controller, x0, args.t_final, dt, effects=effects, filter=filt,
+                      seed=args.seed)
+
+    crit = performance_criteria(result.t, result.x, result.u, plant.l1, plant.l2, args.t_final)
+    err = state_error(result.final_state, UPRIGHT)
+    balanced_from = result.stays_from(DEFAULT_EPS)
+    summary = {
+        "command": "swingup", "robot": plant.robot, "params": args.params,
+        "controller": args.controller, "x0": x0, "t_final": args.t_final, "dt": dt,
+        "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
+        "success": bool(np.all(np.abs(err) < DEFAULT_EPS)) and balanced_from is not None,
+        "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
+        "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
+        "criteria": crit.to_dict(), "score_v1": score_v1(crit), "score_v2": score_v2(crit),
+        "timing": {"controller_build_s": build_time, "simulation_s": result.meta["wall_time"],
+                   "compiled_loop": result.meta["compiled"]},
+    }
+    x_des = t_des = u_des = None
+    if nominal is not None:
+        t_des, x_des, u_des = nominal.t, nominal.X, nominal.U
+    summary = write_run_outputs(out, plant, result, summary, animation=not args.no_animation,
+                                title=f"{args.controller} swing-up, {args.robot} on {args.params}",
+                                x_des=x_des, t_des=t_des, u_des=u_des)
+    if summary["success"]:
+        print(f"success: swung up at {crit.swingup_time:.2f} s, balanced (within {DEFAULT_EPS.tolist()}) "
+              f"from {balanced_from:.2f} s; v2 score {summary['score_v2']:.3f}; results in {out}/")
+    else:
+        print(f"no success: final error {np.round(err, 3).tolist()}; results in {out}/")
+    return 0
