@@ -20,7 +20,11 @@ __all__ = ["SafetyLimits", "SafetyMonitor"]
 
 
 def _pair(value, name: str, allow_inf: bool = False) -> tuple[float, float]:
-    arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
+    except (TypeError, ValueError):
+        raise OptionError(f"safety limit {name} must be a number or a pair (joint 1, joint 2), "
+                          f"got {value!r}") from None
     if np.any(np.isnan(arr)) or np.any(arr < 0) or (not allow_inf and np.any(np.isinf(arr))):
         kind = "non-negative" + ("" if allow_inf else " and finite")
         raise OptionError(f"safety limit {name} must be {kind}, got {arr.tolist()}")

@@ -1,0 +1,328 @@
+"""A pair of simulated AK80-6 drives answering MIT-mode frames on a python-can bus.
+
+The :class:`MotorEmulator` listens on a bus (e.g. python-can's ``virtual`` interface) in a
+thread, integrates the pendulum model on the wall clock under the drives' impedance law
+(:func:`~pendulab.sim.rig.advance_drives`), and answers every frame after ``latency`` s with
+a quantised reply of the firmware's layout, as the real drives do: so the CAN rig, the
+loop and the CLI run end to end without hardware. Faults (:class:`Fault`) drop or delay
+replies, report error codes or make the position jump, at seeded random.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import threading
+import time
+import uuid
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics.angles import HANGING
+from ..errors import OptionError, require
+from ..hardware.can_rig import CanRig
+from ..hardware.codec import decode_command, encode_reply, special_kind
+from ..hardware.drive import impedance_torque
+from ..hardware.motor import MASTER_ID, MotorConfig, check_motor_pair
+from ..params import ModelParams
+from .integrators import method_id
+from .rig import advance_drives, drive_plant
+
+__all__ = ["DriveEvent", "Fault", "FAULT_KINDS", "MotorEmulator", "emulated_rig"]
+
+#: ``drop``: no reply; ``late``: reply ``value`` s later; ``error``: error code ``value`` in
+#: the replies; ``jump``: the encoder reads ``value`` rad more.
+FAULT_KINDS = ("drop", "late", "error", "jump")
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A fault of motor ``motor_id`` (``None``: both) active from ``start`` to ``stop`` s
+    after the first enable frame, hitting each reply with ``probability``."""
+
+    kind: str
+    motor_id: int | None = None
+    start: float = 0.0
+    stop: float = math.inf
+    probability: float = 1.0
+    value: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in FAULT_KINDS:
+            raise OptionError(f"unknown fault {self.kind!r}; expected one of {FAULT_KINDS}")
+        if not 0.0 <= self.probability <= 1.0:
+            raise OptionError(f"fault probability must be in [0, 1], got {self.probability}")
+        if not self.start < self.stop:
+            raise OptionError(f"fault needs start < stop, got {self.start} and {self.stop}")
+        if self.kind == "late" and not self.value > 0:
+            raise OptionError(f"a late fault needs a delay value > 0 s, got {self.value}")
+        if self.kind == "error" and not 1 <= self.value <= 255:
+            raise OptionError(f"an error fault needs a code in 1..255, got {self.value}")
+
+    def active(self, motor_id: int, t: float) -> bool:
+        """Whether the fault concerns ``motor_id`` at ``t`` s after the first enable."""
+        return (self.motor_id is None or self.motor_id == motor_id) and \
+            self.start <= t < self.stop
+
+
+@dataclass(frozen=True)
+class DriveEvent:
+    """A special frame (``enable``, ``disable``, ``set_zero``) or a change of gains
+    (``gains``: a command whose kp or kd differs from the drive's previous one) received by
+    ``motor_id`` at ``t`` (``time.perf_counter`` s)."""
+
+    t: float
+    motor_id: int
+    kind: str
+    kp: float = 0.0
+    kd: float = 0.0
+    torque: float = 0.0
+
+
+class _Drive:
+    """The state of one emulated drive (motor frame: ``p = sign q + zero``)."""
+
+    def __init__(self, config: MotorConfig) -> None:
+        self.config = config
+        self.zero = config.zero_offset
+        self.enabled = False
+        self.command = (0.0, 0.0, 0.0, 0.0, 0.0)  # p_des, v_des, kp, kd, tau_ff
+        self.silent_until = -math.inf
+
+
+class MotorEmulator:
+    """Two AK80-6 drives on ``bus`` moving the pendulum ``params`` from ``x0``.
+
+    ``motors`` give ids, firmware and mounting (the same as the host's). ``latency`` (s)
+    from a frame to its reply; ``dt_sim`` (s) the largest integration substep;
+    ``zero_silence`` (s) the silent period after set-zero; ``velocity_noise`` (rad/s) and
+    ``torque_noise`` (N m) standard deviations of the replies; ``faults`` a sequence of
+    :class:`Fault` drawn with ``seed``. ``events`` lists the :class:`DriveEvent` received.
+    """
+
+    def __init__(self, bus, params: ModelParams, motors: Sequence[MotorConfig], *,
+                 x0=HANGING, latency: float = 1e-4, dt_sim: float = 1e-4,
+                 integrator: str = "rk4", zero_silence: float = 1.0,
+                 velocity_noise: float = 0.0, torque_noise: float = 0.0,
+                 temperature: float = 30.0, faults: Sequence[Fault] = (), seed: int = 0,
+                 reply_id: int = MASTER_ID) -> None:
+        self._can = require("can", "hardware", "the motor emulator")
+        for name, value in (("latency", latency), ("zero_silence", zero_silence),
+                            ("velocity_noise", velocity_noise), ("torque_noise", torque_noise)):
+            if not (math.isfinite(value) and value >= 0):
+                raise OptionError(f"{name} must be >= 0, got {value}")
+        if not dt_sim > 0:
+            raise OptionError(f"dt_sim must be positive, got {dt_sim}")
+        self.bus = bus
+        self.params = params
+        self._drives = [_Drive(m) for m in check_motor_pair(motors)]
+        self._index = {d.config.motor_id: j for j, d in enumerate(self._drives)}
+        self._pv = drive_plant(params)
+        self._method = method_id(integrator)
+        self.latency, self.dt_sim, self.zero_silence = latency, dt_sim, zero_silence
+        self.velocity_noise, self.torque_noise = velocity_noise, torque_noise
+        self.temperature = temperature
+        self.faults = tuple(faults)
+        self.reply_id = reply_id
+        self._rng = np.random.default_rng(seed)
+        self._x = np.array(x0, dtype=np.float64).reshape(4)
+        self._law = np.zeros((6, 2))  # joint-frame drive array of advance_drives
+        self._applied = advance_drives(self._method, self._pv, self._x.copy(), self._law, 0.0,
+                                       dt_sim)  # compiles or loads the kernel now, not mid-run
+        self._t_sim: float | None = None  # perf_counter time the state refers to
+        self._t_enable: float | None = None
+        self._pending: list[tuple[float, int, bytes]] = []  # (due time, motor index, data)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.events: list[DriveEvent] = []
+        self.counts = {"commands": 0, "replies": 0, "dropped": 0, "late": 0, "ignored": 0}
+
+    # --- life cycle ---------------------------------------------------------------------
+    def start(self) -> MotorEmulator:
+        """Start answering frames (in a daemon thread)."""
+        if self._thread is None:
+            self._t_sim = time.perf_counter()
+            self._thread = threading.Thread(target=self._serve, name="ak80-emulator",
+                                            daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Stop the thread (pending replies are discarded)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+
+    def __enter__(self) -> MotorEmulator:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    # --- observations for tests ---------------------------------------------------------
+    @property
+    def x(self) -> np.ndarray:
+        """The true pendulum state (4,) now."""
+        with self._lock:
+            self._advance(time.perf_counter())
+            return self._x.copy()
+
+    def enabled(self, motor_id: int) -> bool:
+        """Whether the drive ``motor_id`` is in motor mode."""
+        return self._drives[self._index[motor_id]].enabled
+
+    def events_of(self, motor_id: int) -> list[DriveEvent]:
+        """The events of one drive, in order."""
+        return [e for e in self.events if e.motor_id == motor_id]
+
+    # --- the drives ---------------------------------------------------------------------
+    def _serve(self) -> None:
+        while not self._stop.is_set():
+            now = time.perf_counter()
+            due = min((p[0] for p in self._pending), default=now + 0.02)
+            msg = self.bus.recv(max(0.0, min(due - now, 0.02)))
+            now = time.perf_counter()
+            if msg is not None:
+                self._handle(msg, now)
+            self._send_due(time.perf_counter())
+
+    def _send_due(self, now: float) -> None:
+        due = [p for p in self._pending if p[0] <= now]
+        if not due:
+            return
+        self._pending = [p for p in self._pending if p[0] > now]
+        for _, _, data in sorted(due, key=lambda p: p[0]):
+            self.bus.send(self._can.Message(arbitration_id=self.reply_id, data=data,
+                                            is_extended_id=False))
+            self.counts["replies"] += 1
+
+    def _handle(self, msg, now: float) -> None:
+        j = self._index.get(msg.arbitration_id)
+        if j is None or msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame:
+            self.counts["ignored"] += 1
+            return
+        drive = self._drives[j]
+        if now < drive.silent_until:
+            return
+        with self._lock:
+            self._advance(now)
+            kind = special_kind(msg.data)
+            if kind is not None:
+                self._special(j, kind, now)
+            elif len(msg.data) == 8:
+                c = decode_command(drive.config.firmware, msg.data)
+                if (c.kp, c.kd) != drive.command[2:4]:
+                    self.events.append(DriveEvent(now, drive.config.motor_id, "gains", c.kp,
+                                                  c.kd, c.torque))
+                drive.command = (c.position, c.velocity, c.kp, c.kd, c.torque)
+                self.counts["commands"] += 1
+            else:
+                self.counts["ignored"] += 1
+                return
+            self._update_law(j)
+            reply_at = drive.silent_until if kind == "set_zero" else now + self.latency
+            self._schedule(j, reply_at, now)
+
+    def _special(self, j: int, kind: str, now: float) -> None:
+        drive = self._drives[j]
+        self.events.append(DriveEvent(now, drive.config.motor_id, kind))
+        if kind == "enable":
+            drive.enabled = True
+            if self._t_enable is None:
+                self._t_enable = now
+        elif kind == "disable":
+            drive.enabled = False
+        else:  # set_zero: the current position becomes 0
+            drive.zero -= self._motor_position(j, now)
+            drive.silent_until = now + self.zero_silence
+        drive.command = (0.0, 0.0, 0.0, 0.0, 0.0)  # every mode change starts from rest
+
+    def _update_law(self, j: int) -> None:
+        """Joint-frame impedance law of drive ``j`` from its motor-frame command."""
+        drive = self._drives[j]
+        cfg = drive.config
+        p_des, v_des, kp, kd, tau_ff = drive.command
+        s = cfg.sign
+        self._law[:, j] = (kp, kd, s * (p_des - drive.zero - self._jump(j, self._now)),
+                           s * v_des, s * tau_ff,
+                           cfg.firmware.max_torque if drive.enabled else 0.0)
+        self._applied[j] = impedance_torque(*self._law[:5, j], self._x[j], self._x[2 + j],
+                                            self._law[5, j])
+
+    def _advance(self, now: float) -> None:
+        """Integrate the pendulum from the last event to ``now`` (caller holds the lock)."""
+        if self._t_sim is not None and now > self._t_sim:
+            self._applied = advance_drives(self._method, self._pv, self._x, self._law,
+                                           now - self._t_sim, self.dt_sim)
+        self._t_sim = now if self._t_sim is None else max(self._t_sim, now)
+
+    @property
+    def _now(self) -> float:
+        return self._t_sim if self._t_sim is not None else time.perf_counter()
+
+    def _since_enable(self, now: float) -> float:
+        return -math.inf if self._t_enable is None else now - self._t_enable
+
+    def _active(self, kind: str, j: int, now: float):
+        motor_id = self._drives[j].config.motor_id
+        t = self._since_enable(now)
+        return [f for f in self.faults if f.kind == kind and f.active(motor_id, t)]
+
+    def _jump(self, j: int, now: float) -> float:
+        return sum(f.value for f in self._active("jump", j, now))
+
+    def _motor_position(self, j: int, now: float) -> float:
+        drive = self._drives[j]
+        return drive.config.sign * self._x[j] + drive.zero + self._jump(j, now)
+
+    def _schedule(self, j: int, reply_at: float, now: float) -> None:
+        """Queue drive ``j``'s reply (sampled now), unless a fault drops it."""
+        if any(self._rng.random() < f.probability for f in self._active("drop", j, now)):
+            self.counts["dropped"] += 1
+            return
+        late = [f.value for f in self._active("late", j, now)
+                if self._rng.random() < f.probability]
+        if late:
+            self.counts["late"] += 1
+            reply_at += max(late)
+        drive = self._drives[j]
+        s = drive.config.sign
+        errors = self._active("error", j, now)
+        noise_v = self.velocity_noise * self._rng.standard_normal() if self.velocity_noise else 0.0
+        noise_t = self.torque_noise * self._rng.standard_normal() if self.torque_noise else 0.0
+        data = encode_reply(drive.config.firmware, drive.config.motor_id,
+                            self._motor_position(j, now), s * self._x[2 + j] + noise_v,
+                            s * self._applied[j] + noise_t, self.temperature,
+                            int(errors[-1].value) if errors else 0)
+        self._pending.append((reply_at, j, data))
+
+
+@contextlib.contextmanager
+def emulated_rig(params: ModelParams, motors: Sequence[MotorConfig], *, x0=HANGING,
+                 channel: str | None = None, emulator: dict | None = None, **rig_options):
+    """A :class:`~pendulab.hardware.CanRig` and a :class:`MotorEmulator` on one python-can
+    ``virtual`` channel (a fresh one unless ``channel`` is given): hardware in the loop.
+
+    ``emulator`` holds :class:`MotorEmulator` options, ``rig_options`` those of the rig.
+    Yields ``(rig, emulator)``; on exit disables the motors if still enabled and closes both.
+    """
+    can = require("can", "hardware", "the motor emulator")
+    channel = channel or f"pendulab-{uuid.uuid4().hex[:12]}"
+    drive_bus = can.Bus(interface="virtual", channel=channel)
+    host_bus = can.Bus(interface="virtual", channel=channel)
+    try:
+        emu = MotorEmulator(drive_bus, params, motors, x0=x0, **(emulator or {}))
+        rig = CanRig(host_bus, motors, **rig_options)
+        with emu:
+            try:
+                yield rig, emu
+            finally:
+                if rig.enabled:
+                    rig.stop()
+    finally:
+        host_bus.shutdown()
+        drive_bus.shutdown()
