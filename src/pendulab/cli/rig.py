@@ -1,0 +1,219 @@
+"""``pendulab rig``: run a controller on the rig, or check the motors.
+
+``--interface virtual`` starts the motor emulator on a python-can virtual bus (hardware in
+the loop); any other python-can interface (socketcan, pcan, ...) talks to the real drives.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import sys
+
+import numpy as np
+
+from .. import params as P
+from ..control.registry import available_controllers, make_controller
+from ..dynamics.angles import HANGING
+from ..hardware import (
+    DEFAULT_FIRMWARE,
+    FIRMWARES,
+    CanRig,
+    LoopOptions,
+    MotorConfig,
+    SafetyLimits,
+    check_motor_pair,
+    run,
+)
+from ..hardware.codec import error_name
+from .common import add_model_options, floats, out_dir
+
+#: Exit codes by stop reason (``completed`` is 0).
+_EXIT = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def register(sub) -> None:
+    parser = sub.add_parser("rig", help="run a controller on the rig or its emulator",
+                            description="Run controllers on the two-motor rig over CAN "
+                            "('--interface virtual' runs the motor emulator instead).")
+    cmd = parser.add_subparsers(dest="rig_command", metavar="ACTION")
+    cmd.required = True
+    run_p = cmd.add_parser("run", help="run a controller in the real-time loop",
+                           description="Run a controller at a fixed rate with safety checks; "
+                           "always brake and disable at the end. Writes experiment.csv, "
+                           "brake.csv, timing.csv, result.json and timeseries.png to --out.")
+    add_model_options(run_p, default_params="design_C.1/model_1.0", default_robot="acrobot")
+    run_p.add_argument("--controller", default="lqr",
+                       help=f"one of: {', '.join(available_controllers())}")
+    run_p.add_argument("--rate", type=float, default=500.0, help="control rate in Hz "
+                       "(100..1000, default %(default)s)")
+    run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
+    _add_connection_options(run_p)
+    _add_safety_options(run_p)
+    g = run_p.add_argument_group("real time")
+    g.add_argument("--realtime-priority", type=int, default=None,
+                   help="SCHED_FIFO priority 1..99 (tried; needs CAP_SYS_NICE)")
+    g.add_argument("--cpu", type=int, default=None, help="pin the loop to this CPU")
+    run_p.add_argument("--no-plot", action="store_true", help="skip timeseries.png")
+    run_p.add_argument("--out", required=True, help="output directory")
+    run_p.set_defaults(func=_run)
+
+    check = cmd.add_parser("check", help="enable both motors, read them, report, disable")
+    check.add_argument("--params", default="design_C.1/model_1.0",
+                       help="plant of the emulator (virtual interface only)")
+    _add_connection_options(check)
+    check.set_defaults(func=_check)
+
+
+def _add_connection_options(parser) -> None:
+    g = parser.add_argument_group("motors and bus")
+    g.add_argument("--interface", default="virtual",
+                   help="python-can interface: virtual (emulator), socketcan, pcan, ... "
+                   "(default %(default)s)")
+    g.add_argument("--channel", default=None,
+                   help="bus channel, e.g. can0 (virtual: a fresh channel)")
+    g.add_argument("--bitrate", type=int, default=1_000_000, help="bit/s (default 1 Mbit/s)")
+    g.add_argument("--motor-ids", type=int, nargs=2, default=[1, 2], metavar=("SHOULDER", "ELBOW"))
+    g.add_argument("--firmware", default=DEFAULT_FIRMWARE,
+                   help=f"one of {', '.join(FIRMWARES)} (default %(default)s)")
+    g.add_argument("--direction", type=int, nargs=2, default=[1, 1], metavar=("D1", "D2"),
+                   help="mounting direction per motor (+1/-1)")
+    g.add_argument("--zero-offset", type=float, nargs=2, default=[0.0, 0.0],
+                   metavar=("P1", "P2"), help="motor position (rad) at the joint zero")
+    g.add_argument("--set-zero", action="store_true",
+                   help="declare the current pose the zero (pendulum hanging at rest)")
+    g.add_argument("--zero-silence", type=float, default=1.5,
+                   help="wait after set-zero (s, default %(default)s)")
+    g.add_argument("--reply-timeout", type=float, default=None,
+                   help="wait for the replies of a cycle (s, default min(3 ms, 0.9 period))")
+    g.add_argument("--x0", type=floats(4), default=list(HANGING),
+                   help="emulator only: initial state 'q1 q2 dq1 dq2' (default hanging)")
+    g.add_argument("--emulator-latency", type=float, default=1e-4,
+                   help="emulator only: reply latency (s)")
+    g.add_argument("--seed", type=int, default=0, help="emulator only: seed of its noise")
+
+
+def _add_safety_options(parser) -> None:
+    d = SafetyLimits()
+    g = parser.add_argument_group("safety")
+    g.add_argument("--position-limit", type=float, nargs=2, default=list(d.position),
+                   metavar=("Q1", "Q2"), help="max |q| per joint (rad; inf: none)")
+    g.add_argument("--velocity-limit", type=float, nargs=2, default=list(d.velocity),
+                   metavar=("V1", "V2"), help="max |dq| per joint (rad/s)")
+    g.add_argument("--strict-torque", action="store_true",
+                   help="stop on a torque command beyond the limit instead of clipping it")
+    g.add_argument("--watchdog", type=float, default=d.watchdog,
+                   help="max time without a reply (s, default %(default)s)")
+    g.add_argument("--max-overruns", type=int, default=d.max_overruns,
+                   help="max consecutive late cycles (default %(default)s)")
+    g.add_argument("--brake-time", type=float, default=1.0, help="damping brake (s)")
+    g.add_argument("--brake-kd", type=float, default=1.0, help="brake damping (N m s/rad)")
+
+
+def _motors(args) -> tuple[MotorConfig, MotorConfig]:
+    return check_motor_pair(
+        MotorConfig(int(i), args.firmware, int(d), float(z))
+        for i, d, z in zip(args.motor_ids, args.direction, args.zero_offset, strict=True))
+
+
+@contextlib.contextmanager
+def _open_rig(args, plant, rate: float | None = None):
+    """Yield ``(rig, emulator or None)``; the motors are checked before anything opens."""
+    motors = _motors(args)
+    period = 1.0 / rate if rate else 0.01
+    options = {"reply_timeout": args.reply_timeout or min(0.003, 0.9 * period),
+               "set_zero": args.set_zero, "zero_silence": args.zero_silence}
+    if args.interface == "virtual":
+        from ..sim.emulator import emulated_rig
+
+        emulator = {"latency": args.emulator_latency, "seed": args.seed,
+                    "zero_silence": min(args.zero_silence, 1.0)}
+        with emulated_rig(plant, motors, x0=args.x0, channel=args.channel, emulator=emulator,
+                          **options) as pair:
+            yield pair
+        return
+    rig = CanRig.open(args.interface, args.channel, motors, bitrate=args.bitrate, **options)
+    try:
+        yield rig, None
+    finally:
+        if rig.enabled:
+            rig.stop()
+        rig.close()
+
+
+def _run(args) -> int:
+    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
+    design = (plant if args.controller_params is None else
+              P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit))
+    controller = make_controller(args.controller, design)
+    limits = SafetyLimits.for_params(
+        plant, position=args.position_limit, velocity=args.velocity_limit,
+        clip_torque=not args.strict_torque, watchdog=args.watchdog,
+        max_overruns=args.max_overruns)
+    options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
+                          brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
+    out = out_dir(args.out)
+    meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
+            "x0_emulator": args.x0 if args.interface == "virtual" else None}
+
+    def announce() -> None:
+        print(f"running {args.controller} at {args.rate:g} Hz for {args.t_final:g} s; "
+              "Ctrl-C stops (brake, then disable)", flush=True)
+
+    with _open_rig(args, plant, args.rate) as (rig, emulator):
+        result = run(rig, controller, limits, options, params=plant, metadata=meta, out=out,
+                     on_start=announce)
+    if not args.no_plot and result.recording.n > 1:
+        _plot(result, out, f"{args.controller} on the {plant.robot} ({args.interface})")
+    stats = result.stats
+    print(f"{result.stop_reason}: {result.message}")
+    print(f"  {stats['cycles']} cycles at {_fmt(stats['achieved_rate'], '.1f')} Hz "
+          f"(nominal {args.rate:g}), period jitter p99 {_ms(stats['jitter']['p99'])}, "
+          f"max {_ms(stats['jitter']['max'])}, overruns {stats['overruns']}")
+    print(f"  motors {'disabled' if result.disabled else 'NOT CONFIRMED DISABLED'}; "
+          f"files in {out}")
+    if result.ok:
+        return 0
+    return _EXIT.get(result.stop_reason, 1)
+
+
+def _plot(result, out, title: str) -> None:
+    """The time-series figure (viz is optional here: a failure only warns)."""
+    try:
+        from ..viz import plot_timeseries
+
+        cols = result.recording.columns()
+        plot_timeseries(cols["time"], cols["x"], cols["u"], u_des=cols["tau_con"],
+                        title=title, path=out / "timeseries.png")
+    except Exception as exc:  # noqa: BLE001 - the run's data is already on disk
+        print(f"pendulab: warning: no timeseries.png ({type(exc).__name__}: {exc})",
+              file=sys.stderr)
+
+
+def _check(args) -> int:
+    plant = P.load(args.params)
+    with _open_rig(args, plant) as (rig, _):
+        rig.start()
+        rig.command(np.zeros(2))
+        state = rig.read()
+        rig.stop()
+    ok = True
+    for j, motor in enumerate(rig.motors):
+        err = state.error[j]
+        ok &= err == 0 and state.age[j] < 1.0
+        temp = state.temperature[j]
+        print(f"joint {j + 1}: motor {motor.motor_id} ({motor.firmware.name}, sign "
+              f"{motor.sign:+d}): q = {state.x[j]:+.4f} rad, dq = {state.x[2 + j]:+.3f} rad/s, "
+              f"tau = {state.tau[j]:+.3f} N m, "
+              f"temperature {'n/a' if math.isnan(temp) else f'{temp:.0f} C'}, "
+              f"error {err} ({error_name(err)})")
+    print(f"disable confirmed: {rig.disable_confirmed}")
+    return 0 if ok and all(rig.disable_confirmed) else 1
+
+
+def _fmt(value, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def _ms(value) -> str:
+    return "n/a" if value is None else f"{value * 1e3:.3f} ms"

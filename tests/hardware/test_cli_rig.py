@@ -1,0 +1,84 @@
+"""``pendulab rig run`` / ``rig check`` against the emulator, bad options, Ctrl-C in a
+subprocess."""
+
+from __future__ import annotations
+
+import json
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from pendulab.cli.main import main
+from pendulab.io import read_csv
+
+pytest.importorskip("can")
+
+RUN = ["rig", "run", "--robot", "pendubot", "--controller", "lqr", "--x0", "3.09 0.05 0 0",
+       "--brake-time", "0.05", "--watchdog", "0.5", "--max-overruns", "1000"]
+
+
+def test_rig_check_reports_both_motors(capsys):
+    assert main(["rig", "check", "--x0", "0.2 -0.1 0 0"]) == 0
+    out = capsys.readouterr().out
+    assert "joint 1: motor 1 (AK80-6-V2, sign +1): q = " in out
+    q = [float(v) for v in re.findall(r"\bq = ([+-][0-9.]+) rad", out)]
+    assert q == pytest.approx([0.2, -0.1], abs=0.01)  # the emulator's pose, falling slowly
+    assert "joint 2: motor 2" in out and "error 0 (none)" in out
+    assert "disable confirmed: [True, True]" in out
+
+
+def test_rig_run_writes_the_experiment(tmp_path, capsys):
+    assert main(RUN + ["--t-final", "0.3", "--rate", "250", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("running lqr at 250 Hz") and "completed: t_final reached" in out
+    assert "motors disabled" in out
+    for name in ("experiment.csv", "brake.csv", "timing.csv", "result.json",
+                 "timeseries.png"):
+        assert (tmp_path / name).is_file(), name
+    summary = json.loads((tmp_path / "result.json").read_text())
+    assert summary["ok"] and summary["metadata"]["command"] == "rig run"
+    assert summary["metadata"]["rig"]["motors"][1]["firmware"] == "AK80-6-V2"
+    assert len(read_csv(tmp_path / "experiment.csv")["time"]) == summary["cycles"]
+
+
+@pytest.mark.parametrize("extra,match", [
+    (["--motor-ids", "1", "1"], "different CAN ids, got 1 twice"),
+    (["--firmware", "AK80-9"], "unknown motor firmware 'AK80-9'"),
+    (["--position-limit", "13", "1"], "joint 1 position limit 13 rad is beyond the motor's"),
+    (["--zero-offset", "0", "12", "--position-limit", "1", "1"],
+     "joint 2 position limit 1 rad is beyond the motor's range \\+-0.5 rad"),
+    (["--rate", "2000"], "100..1000 Hz"),
+    (["--controller", "nope"], "unknown controller 'nope'"),
+])
+def test_bad_configuration_is_refused(tmp_path, capsys, extra, match):
+    assert main(RUN + ["--t-final", "0.2", "--out", str(tmp_path)] + extra) == 2
+    err = capsys.readouterr().err
+    assert re.search(match, err), err
+    assert not (tmp_path / "experiment.csv").exists()
+
+
+@pytest.mark.parametrize("signame,code", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_signal_stops_the_command_cleanly(tmp_path, signame, code):
+    proc = subprocess.Popen([sys.executable, "-m", "pendulab.cli.main"] + RUN +
+                            ["--t-final", "60", "--no-plot", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()  # printed once the motors are enabled
+        assert line.startswith("running lqr"), line + proc.stderr.read()
+        time.sleep(0.3)
+        proc.send_signal(getattr(signal, signame))
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == code, out + err
+    assert f"{signame}: interrupted by {signame}" in out
+    summary = json.loads((tmp_path / "result.json").read_text())
+    assert summary["stop_reason"] == signame and summary["disabled"]
+    assert summary["brake_cycles"] > 0
+    rows = read_csv(tmp_path / "experiment.csv")["time"]
+    assert len(rows) == summary["cycles"] > 10 and rows[-1] < 30
