@@ -1,0 +1,113 @@
+"""``pendulab tune``: CMA-ES tuning of a controller's parameters on a simulation loss."""
+
+from __future__ import annotations
+
+import numpy as np
+import yaml
+
+from .. import params as P
+from ..control.tune import LOSSES, SPACES, SimulationLoss, tune_controller
+from ..errors import OptionError
+from ..io import write_json
+from .common import add_model_options, floats, out_dir
+
+#: The paper's PFL torque limit (N m), the default of ``--controller pfl``.
+PFL_TORQUE_LIMIT = 5.0
+#: Per family: default start state, run length (s) and loss.
+_DEFAULTS = {
+    "pfl": {"x0": [0.1, 0.0, 0.0, 0.0], "t_final": 20.0, "loss": "swingup"},
+    "lqr": {"x0": [np.pi - 0.2, 0.2, 0.0, 0.0], "t_final": 5.0, "loss": "final"},
+}
+
+
+def register(sub) -> None:
+    parser = sub.add_parser(
+        "tune", help="tune controller parameters with CMA-ES on a simulation loss",
+        description="CMA-ES (log10 parameter space) over PFL gains and LQR cut (pfl) or LQR "
+        "weights (lqr); writes result.json and tuned.yml to --out.")
+    parser.add_argument("--controller", choices=sorted(SPACES), default="pfl")
+    add_model_options(parser, default_params="M1")  # pfl: --torque-limit defaults to 5 N m
+    parser.add_argument("--variant", type=int, choices=[0, 1, 2], default=1,
+                        help="parameter variant (1: ideal, Ir = b = cf = 0; default %(default)s)")
+    parser.add_argument("--loss", choices=LOSSES, default=None,
+                        help="run score (default: swingup for pfl, final for lqr)")
+    parser.add_argument("--x0", type=floats(4), default=None, help="initial state 'q1 q2 dq1 dq2'")
+    parser.add_argument("--t-final", type=float, default=None, help="run length (s)")
+    parser.add_argument("--dt", type=float, default=0.002, help="integration step (s)")
+    parser.add_argument("--perturbations", type=int, default=0,
+                        help="extra runs with random torque pulses per evaluation")
+    parser.add_argument("--start", type=floats(), default=None,
+                        help="start values in the order " + "; ".join(
+                            f"{k}: {' '.join(s.names)}" for k, s in SPACES.items()))
+    parser.add_argument("--sigma0", type=float, default=0.3, help="initial step (decades)")
+    parser.add_argument("--budget", type=int, default=200, help="number of simulations")
+    parser.add_argument("--popsize", type=int, default=None, help="CMA-ES population size")
+    parser.add_argument("--workers", type=int, default=1, help="parallel processes")
+    parser.add_argument("--seed", type=int, default=0, help="seed of CMA-ES and perturbations")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.set_defaults(func=run)
+
+
+def _start(args, names: tuple[str, ...]) -> dict | None:
+    if args.start is not None:
+        if len(args.start) != len(names):
+            raise OptionError(f"--start needs {len(names)} values ({' '.join(names)}), "
+                              f"got {len(args.start)}")
+        return dict(zip(names, args.start, strict=True))
+    if args.controller == "pfl" and args.robot in ("acrobot", "pendubot"):
+        from ..control.pfl import pfl_preset
+
+        try:
+            preset = pfl_preset(args.robot, args.params)
+        except OptionError:  # no preset for this model: use the space's defaults
+            return None
+        return {k: preset[k] for k in names}
+    return None
+
+
+def _preset_entry(args, robot: str, values: dict) -> dict:
+    """The tuned values in the layout of the shipped preset files (to paste into them)."""
+    if args.controller == "pfl":
+        entry = dict(values) | {"source": f"pendulab tune, seed {args.seed}"}
+        return {robot: {"models": {f"{args.params}/collocated": entry}}}
+    return {robot: {"Q": [values[k] for k in ("q1", "q2", "q3", "q4")], "R": values["r"]}}
+
+
+def run(args) -> int:
+    limit = args.torque_limit
+    if limit is None and args.controller == "pfl":
+        limit = PFL_TORQUE_LIMIT
+    plant = P.load(args.params, robot=args.robot, variant=args.variant, torque_limit=limit)
+    design = plant if args.controller_params is None else P.load(
+        args.controller_params, robot=args.robot, torque_limit=limit)
+    defaults = _DEFAULTS[args.controller]
+    fixed = {}
+    if args.controller == "pfl":
+        from ..control.combinators import load_preset
+
+        fixed = {k: load_preset("pfl", plant.robot)[k] for k in ("Q", "R")}
+    loss = SimulationLoss(args.controller, plant, design=design, fixed=fixed,
+                          x0=tuple(args.x0 or defaults["x0"]),
+                          t_final=args.t_final or defaults["t_final"], dt=args.dt,
+                          kind=args.loss or defaults["loss"], perturbations=args.perturbations,
+                          seed=args.seed)
+    result = tune_controller(loss, _start(args, loss.space.names), sigma0=args.sigma0,
+                             budget=args.budget, popsize=args.popsize, workers=args.workers,
+                             seed=args.seed, progress=not args.quiet)
+    out = out_dir(args.out)
+    summary = {"command": "tune", "controller": args.controller, "params": args.params,
+               "variant": args.variant, "robot": plant.robot,
+               "torque_limit": plant.torque_limit, "budget": args.budget,
+               "workers": args.workers, "seed": args.seed, "loss": loss.kind,
+               "loss_start": result.loss0, "loss_best": result.loss_best,
+               "best": result.values, "start": result.meta["start"],
+               "evaluations": result.evaluations, "generations": result.generations,
+               "history": result.history, "wall_time": result.wall_time, "meta": result.meta}
+    write_json(out / "result.json", summary)
+    (out / "tuned.yml").write_text(yaml.safe_dump(_preset_entry(args, plant.robot, result.values),
+                                                  sort_keys=False))
+    print(f"loss {result.loss0:.4g} -> {result.loss_best:.4g} after {result.evaluations} "
+          f"simulations ({result.wall_time:.1f} s): "
+          + ", ".join(f"{k} = {v:.6g}" for k, v in result.values.items()) + f"; results in {out}/")
+    return 0
