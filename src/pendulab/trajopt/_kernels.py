@@ -160,29 +160,10 @@ def _linearize_range(pv, dt, X, U, F, start, stop):
                      work)
 
 
-@numba.njit(cache=True, parallel=True)
-def _linearize_parallel(pv, dt, X, U, F):
-    N = X.shape[0] - 1
-    chunks = 16
-    for c in numba.prange(chunks):
-        _linearize_range(pv, dt, X, U, F, (c * N) // chunks, ((c + 1) * N) // chunks)
-
-
-#: Horizons from which the linearisation runs on all cores.
-PARALLEL_MIN_STEPS = 1000
-
-
 @numba.njit(cache=True)
 def linearize(pv, dt, X, U, F):
-    """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step along (X, U).
-
-    Long horizons (``N >= PARALLEL_MIN_STEPS``) are split over the cores.
-    """
-    N = X.shape[0] - 1
-    if N >= PARALLEL_MIN_STEPS:
-        _linearize_parallel(pv, dt, X, U, F)
-    else:
-        _linearize_range(pv, dt, X, U, F, 0, N)
+    """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step along (X, U)."""
+    _linearize_range(pv, dt, X, U, F, 0, X.shape[0] - 1)
 
 
 @numba.njit(cache=True)
@@ -347,11 +328,11 @@ def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scal
 
 @numba.njit(cache=True)
 def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts,
-          X, U, Xn, Un, F, K, k, hist):
+          X, U, Xn, Un, F, K, k, hist, final_gains=True):
     """iLQR from the initial inputs ``U`` (N+1, 2; row N unused), in place.
 
-    On return ``X``, ``U`` hold the solution and ``K``, ``k`` the gains of the last backward
-    pass at it; ``hist[0..n]`` the cost after each iteration. Returns
+    On return ``X``, ``U`` hold the solution and (with ``final_gains``) ``K``, ``k`` the
+    gains of a last backward pass at it; ``hist[0..n]`` the cost after each iteration. Returns
     ``(n_iterations, status, mu)`` with the ``ST_*`` status codes.
     """
     max_iter = int(opts[O_MAX_ITER])
@@ -409,8 +390,40 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
             if mu > opts[O_MU_MAX]:
                 status = ST_REG_LIMIT
                 break
-    if not fresh:
+    if final_gains and not fresh:
         linearize(pv, dt, X, U, F)
         backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
                       lo, hi)
     return it, status, mu
+
+
+@numba.njit(cache=True)
+def cost_gradient(pv, X, U, F, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, G):
+    """Open-loop gradient ``G[i] = dJ / du_i`` (N, 2) by the adjoint sweep along (X, U).
+
+    ``F`` are the step Jacobians of :func:`linearize`; the energy term's gradient is exact.
+    """
+    N = X.shape[0] - 1
+    e = np.empty(4)
+    lam = np.zeros(4)
+    nxt = np.zeros(4)
+    gx = np.zeros(4)
+    Hxx = np.zeros((4, 4))
+    ph = 0 if N < n_track else 1
+    _state_derivs(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, 1.0, lam, Hxx, e)
+    for i in range(N - 1, -1, -1):
+        ph = 0 if i < n_track else 1
+        R = Wu[ph]
+        for a in range(2):
+            s = 2.0 * scale * (R[a, 0] * (U[i, 0] - Uref[i, 0]) + R[a, 1] * (U[i, 1] - Uref[i, 1]))
+            for r in range(4):
+                s += F[i, r, 4 + a] * lam[r]
+            G[i, a] = s
+        gx[:] = 0.0
+        _state_derivs(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, scale, gx, Hxx, e)
+        for c in range(4):
+            s = gx[c]
+            for r in range(4):
+                s += F[i, r, c] * lam[r]
+            nxt[c] = s
+        lam[:] = nxt

@@ -25,68 +25,74 @@ __all__ = ["rk4_jacobian", "energy", "energy_gradient"]
 _CSTEP = 1e-30
 
 
-@register_jitable
-def _stage(pv, y, u1, u2, dy, dk):
-    """One RK4 stage: returns ``k = f(y, u)`` and writes ``dk = d k / d z`` (4, 6)."""
-    j = eq.jacobian(pv, y[0], y[1], y[2], y[3], u1, u2)
-    k = eq.state_derivative(pv, y[0], y[1], y[2], y[3], u1, u2)
-    for c in range(6):
-        dk[0, c] = dy[2, c]
-        dk[1, c] = dy[3, c]
-        dk[2, c] = j[0] * dy[0, c] + j[1] * dy[1, c] + j[2] * dy[2, c] + j[3] * dy[3, c]
-        dk[3, c] = j[6] * dy[0, c] + j[7] * dy[1, c] + j[8] * dy[2, c] + j[9] * dy[3, c]
-    dk[2, 4] += j[4]
-    dk[2, 5] += j[5]
-    dk[3, 4] += j[10]
-    dk[3, 5] += j[11]
-    return k
+# Rows of 4 x 6 derivative matrices travel as 6-tuples (kept in registers).
+_E = ((1.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
+      (0.0, 0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0, 0.0, 0.0))
 
 
 @register_jitable
-def _advance(x, dk, k, a, dy):
-    """Next stage point ``y = x + a k`` and its derivative ``dy = [I | 0] + a dk``."""
-    for r in range(4):
-        for c in range(6):
-            dy[r, c] = a * dk[r, c]
-        dy[r, r] += 1.0
-    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3])
+def _axpy6(r, a, s):
+    """``r + a s`` for 6-tuples."""
+    return (r[0] + a * s[0], r[1] + a * s[1], r[2] + a * s[2], r[3] + a * s[3],
+            r[4] + a * s[4], r[5] + a * s[5])
 
 
 @register_jitable
-def rk4_jacobian(pv, x, u, dt, F, work):
+def _jrow(j, o, d0, d1, d2, d3):
+    """Row ``j[o:o+4] @ dy + [0 | j[o+4:o+6]]`` of ``dk/dz``."""
+    a, b, c, e = j[o], j[o + 1], j[o + 2], j[o + 3]
+    return (a * d0[0] + b * d1[0] + c * d2[0] + e * d3[0],
+            a * d0[1] + b * d1[1] + c * d2[1] + e * d3[1],
+            a * d0[2] + b * d1[2] + c * d2[2] + e * d3[2],
+            a * d0[3] + b * d1[3] + c * d2[3] + e * d3[3],
+            a * d0[4] + b * d1[4] + c * d2[4] + e * d3[4] + j[o + 4],
+            a * d0[5] + b * d1[5] + c * d2[5] + e * d3[5] + j[o + 5])
+
+
+@register_jitable
+def _stage(pv, x, k, a, dk, u):
+    """Stage at ``y = x + a k`` with ``dy/dz = [I | 0] + a dk``: returns ``(k', dk')``."""
+    y0, y1, y2, y3 = x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3]
+    d0 = _axpy6(_E[0], a, dk[0])
+    d1 = _axpy6(_E[1], a, dk[1])
+    d2 = _axpy6(_E[2], a, dk[2])
+    d3 = _axpy6(_E[3], a, dk[3])
+    j = eq.jacobian(pv, y0, y1, y2, y3, u[0], u[1])
+    kn = eq.state_derivative(pv, y0, y1, y2, y3, u[0], u[1])
+    return kn, (d2, d3, _jrow(j, 0, d0, d1, d2, d3), _jrow(j, 6, d0, d1, d2, d3))
+
+
+@register_jitable
+def _frow(F, r, w, a, b, c, d):
+    """Row ``r`` of ``F = [I | 0] + w (dk1 + 2 dk2 + 2 dk3 + dk4)``."""
+    F[r, 0] = w * (a[0] + 2.0 * (b[0] + c[0]) + d[0])
+    F[r, 1] = w * (a[1] + 2.0 * (b[1] + c[1]) + d[1])
+    F[r, 2] = w * (a[2] + 2.0 * (b[2] + c[2]) + d[2])
+    F[r, 3] = w * (a[3] + 2.0 * (b[3] + c[3]) + d[3])
+    F[r, 4] = w * (a[4] + 2.0 * (b[4] + c[4]) + d[4])
+    F[r, 5] = w * (a[5] + 2.0 * (b[5] + c[5]) + d[5])
+    F[r, r] += 1.0
+
+
+@register_jitable
+def rk4_jacobian(pv, x, u, dt, F, work=None):
     """RK4 step from ``x`` (4-tuple) with ``u`` (2-tuple) held; writes ``F`` (4, 6).
 
-    ``work`` is a scratch array of shape (2, 4, 6). Returns the next state (4-tuple), equal
-    to :func:`pendulab.sim.integrators.rk4`.
+    Returns the next state (4-tuple), equal to :func:`pendulab.sim.integrators.rk4`.
+    (``work`` is unused, kept for callers of the first version.)
     """
-    dy = work[0]
-    dk = work[1]
+    j = eq.jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+    k1 = eq.state_derivative(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+    dk1 = (_E[2], _E[3], (j[0], j[1], j[2], j[3], j[4], j[5]),
+           (j[6], j[7], j[8], j[9], j[10], j[11]))
+    k2, dk2 = _stage(pv, x, k1, 0.5 * dt, dk1, u)
+    k3, dk3 = _stage(pv, x, k2, 0.5 * dt, dk2, u)
+    k4, dk4 = _stage(pv, x, k3, dt, dk3, u)
     w = dt / 6.0
-    for r in range(4):
-        for c in range(6):
-            dy[r, c] = 0.0
-        dy[r, r] = 1.0
-    # F accumulates dt/6 sum(b_s dk_s) + [I | 0]
-    k1 = _stage(pv, x, u[0], u[1], dy, dk)
-    for r in range(4):
-        for c in range(6):
-            F[r, c] = w * dk[r, c]
-        F[r, r] += 1.0
-    y = _advance(x, dk, k1, 0.5 * dt, dy)
-    k2 = _stage(pv, y, u[0], u[1], dy, dk)
-    for r in range(4):
-        for c in range(6):
-            F[r, c] += 2.0 * w * dk[r, c]
-    y = _advance(x, dk, k2, 0.5 * dt, dy)
-    k3 = _stage(pv, y, u[0], u[1], dy, dk)
-    for r in range(4):
-        for c in range(6):
-            F[r, c] += 2.0 * w * dk[r, c]
-    y = _advance(x, dk, k3, dt, dy)
-    k4 = _stage(pv, y, u[0], u[1], dy, dk)
-    for r in range(4):
-        for c in range(6):
-            F[r, c] += w * dk[r, c]
+    _frow(F, 0, w, dk1[0], dk2[0], dk3[0], dk4[0])
+    _frow(F, 1, w, dk1[1], dk2[1], dk3[1], dk4[1])
+    _frow(F, 2, w, dk1[2], dk2[2], dk3[2], dk4[2])
+    _frow(F, 3, w, dk1[3], dk2[3], dk3[3], dk4[3])
     return (x[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
             x[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
             x[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),

@@ -1,0 +1,233 @@
+"""iLQR model-predictive control (SPEC.md 4.3): stabilising a nominal trajectory, or free.
+
+At every call the controller solves a horizon-``N`` iLQR problem (RK4 steps of ``dt`` on
+its model, exact derivatives, box-constrained inputs) from the measured state, warm-started
+with its previous solution shifted by the whole steps elapsed, and applies the first input.
+
+- **Stabilising** (a nominal :class:`~pendulab.trajopt.Trajectory` given): the stage cost
+  tracks the nominal window ``x_d(t + i dt)``, ``u_d(t + i dt)``; knots past the nominal end
+  track the goal with the final-phase weights.
+- **Free** (no nominal): a fixed goal (default ``x* = [pi, 0, 0, 0]``), optional energy
+  terms.
+
+One control step is one compiled call; all work arrays are allocated once. The paper's
+settings ship as presets (``presets/ilqr_mpc.yml``, ``presets/ilqr_mpc_free.yml``):
+:func:`stabilizing_mpc` and :func:`free_mpc` build controllers from them.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..dynamics.angles import UPRIGHT, wrap_to_pi
+from ..errors import OptionError
+from ..params import ModelParams
+from ..trajopt import _kernels as kn
+from ..trajopt.derivatives import energy
+from ..trajopt.ilqr import STATUS, ILQROptions
+from ..trajopt.problem import QuadraticCost, check_actuated
+from .base import Controller, as_state
+from .combinators import Nominal, knot, load_preset
+
+__all__ = ["ILQRMPCController", "stabilizing_mpc", "free_mpc", "mpc_preset"]
+
+# slots of the controller's state vector
+_T_LAST, _HAS_LAST, _MU, _ITERS, _STATUS = range(5)  # _T_LAST: time of the warm start
+
+
+@numba.njit(cache=True)
+def _window(t, dt, goal, header, Xnom, Unom, Xref, Uref):
+    """Fill the reference window from the nominal; return the number of tracked knots."""
+    N = Xref.shape[0] - 1
+    t_end = header[1] + (header[0] - 1) * header[2]
+    n_track = 0
+    for i in range(N + 1):
+        ti = t + i * dt
+        if ti <= t_end + 1e-9:
+            n_track = i + 1
+            j, frac = knot(header, ti)
+            jn = min(j + 1, Xnom.shape[0] - 1)
+            for c in range(4):
+                Xref[i, c] = Xnom[j, c] + frac * (Xnom[jn, c] - Xnom[j, c])
+            Uref[i, 0] = Unom[j, 0]
+            Uref[i, 1] = Unom[j, 1]
+        else:
+            for c in range(4):
+                Xref[i, c] = goal[c]
+            Uref[i, 0] = 0.0
+            Uref[i, 1] = 0.0
+    return n_track
+
+
+@numba.njit(cache=True)
+def _shift(U, Uref, m):
+    """Shift the warm start ``U`` (N+1, 2) by ``m`` whole steps; the tail takes ``Uref``."""
+    N = U.shape[0] - 1
+    for i in range(N):
+        for c in range(2):
+            U[i, c] = U[i + m, c] if i + m < N else Uref[i, c]
+
+
+@numba.njit(cache=True)
+def _mpc_step(t, x, tracking, pv, dt, goal, Eref, scale, Wx, Wu, We, lo, hi, opts,
+              header, Xnom, Unom, Xref, Uref, X, U, Xn, Un, F, K, k, hist, st):
+    """One control step: window, warm start, iLQR; returns the first input (u1, u2)."""
+    N = X.shape[0] - 1
+    x0 = np.empty(4)
+    x0[0] = wrap_to_pi(x[0])
+    x0[1] = wrap_to_pi(x[1])
+    x0[2] = x[2]
+    x0[3] = x[3]
+    n_track = N + 1
+    if tracking:
+        n_track = _window(t, dt, goal, header, Xnom, Unom, Xref, Uref)
+    if st[_HAS_LAST] == 0.0:
+        st[_T_LAST] = t
+    m = int(np.floor((t - st[_T_LAST]) / dt + 1e-9))
+    if m > 0:
+        _shift(U, Uref, m)
+        st[_T_LAST] += m * dt
+    opts[kn.O_MU0] = st[_MU]
+    it, status, mu = kn.solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo,
+                              hi, opts, X, U, Xn, Un, F, K, k, hist, False)
+    st[_HAS_LAST] = 1.0
+    st[_MU] = min(max(mu, opts[kn.O_MU_MIN]), opts[kn.O_MU_MAX])
+    st[_ITERS] = it
+    st[_STATUS] = status
+    if status == kn.ST_NONFINITE:
+        return min(max(Uref[0, 0], lo[0]), hi[0]), min(max(Uref[0, 1], lo[1]), hi[1])
+    return U[0, 0], U[0, 1]
+
+
+class ILQRMPCController(Controller):
+    """iLQR-MPC on the model ``params`` (same ``Ir`` and ``gr`` as given).
+
+    Parameters
+    ----------
+    params : the controller's model; its actuation and torque limits bound the inputs
+        (``torque_limit`` in N m overrides the limits).
+    trajectory : nominal to stabilise (any object with ``t``, ``X``, ``U``), or ``None`` for
+        the free MPC with a fixed ``goal`` (4,).
+    cost : stage/final weights (:class:`~pendulab.trajopt.QuadraticCost`).
+    final_phase : weights for knots past the nominal end (default ``cost``).
+    N, dt : horizon in steps and step (s).
+    options : :class:`~pendulab.trajopt.ILQROptions` per control step (``max_iter``,
+        ``atol``, ``mu_*``).
+
+    After each call, ``last_iterations`` and ``last_status`` describe the solve, and
+    ``prediction`` holds the predicted states (N+1, 4).
+    """
+
+    def __init__(self, params: ModelParams, trajectory=None, *, cost: QuadraticCost,
+                 final_phase: QuadraticCost | None = None, N: int = 100, dt: float = 0.005,
+                 options: ILQROptions | None = None, goal=UPRIGHT, torque_limit=None) -> None:
+        check_actuated(params)
+        if isinstance(N, bool) or int(N) != N or N < 2:
+            raise OptionError(f"MPC horizon N must be an integer >= 2, got {N!r}")
+        if not (np.isfinite(dt) and dt > 0):
+            raise OptionError(f"MPC step dt must be positive (s), got {dt!r}")
+        self.params = params
+        self.robot = params.robot
+        self.N, self.dt = int(N), float(dt)
+        self.goal = as_state(goal, "goal").copy()
+        self.options = options or ILQROptions(max_iter=10, rtol=0.0, atol=1e-6, mu_init=1.0,
+                                              mu_min=0.01, mu_max=1e4)
+        self.cost = cost
+        self.final_phase = final_phase or cost
+        limit = params.torque_limit if torque_limit is None else torque_limit
+        self.torque_limit = np.broadcast_to(np.asarray(limit, dtype=np.float64), (2,)) * \
+            params.selection
+        self.tracking = trajectory is not None
+        nominal = Nominal.of(trajectory) if self.tracking else \
+            Nominal.of(np.array([0.0, 1.0]), np.tile(self.goal, (2, 1)))
+        self.nominal = nominal if self.tracking else None
+        self._pv = params.as_array()
+        self._header = nominal.header()
+        self._Xnom, self._Unom = nominal.X.copy(), nominal.U * params.selection
+        self._Wx = np.empty((2, 2, 4, 4))
+        self._Wu = np.empty((2, 2, 2))
+        self._We = np.empty((2, 2))
+        for ph, c in enumerate((self.cost, self.final_phase)):
+            self._Wx[ph, 0], self._Wx[ph, 1], self._Wu[ph] = c.Q, c.Qf, c.R
+            self._We[ph] = c.energy, c.energy_final
+        self._Eref = float(energy(self._pv, *self.goal))
+        n = self.N + 1
+        self._Xref, self._Uref = np.zeros((n, 4)), np.zeros((n, 2))
+        self._X, self._U = np.zeros((n, 4)), np.zeros((n, 2))
+        self._arrays = (self._Xref, self._Uref, self._X, self._U, np.zeros((n, 4)),
+                        np.zeros((n, 2)), np.zeros((self.N, 4, 6)), np.zeros((n, 2, 4)),
+                        np.zeros((n, 2)), np.zeros(self.options.max_iter + 1))
+        self._opts = self.options.as_array()
+        self._st = np.zeros(5)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the warm start (zero inputs, or the nominal's inputs when tracking)."""
+        self._Xref[:] = self.goal
+        self._Uref[:] = 0.0
+        self._U[:] = 0.0
+        if self.tracking:
+            _window(float(self._header[1]), self.dt, self.goal, self._header, self._Xnom,
+                    self._Unom, self._Xref, self._Uref)
+            self._U[:] = self._Uref
+        self._st[:] = 0.0
+        self._st[_MU] = self.options.mu_init
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        x = as_state(x)
+        u = _mpc_step(float(t), (x[0], x[1], x[2], x[3]), self.tracking, self._pv, self.dt,
+                      self.goal, self._Eref, 1.0 / (self.N - 1), self._Wx, self._Wu, self._We,
+                      -self.torque_limit, self.torque_limit, self._opts, self._header,
+                      self._Xnom, self._Unom, *self._arrays, self._st)
+        return np.array((u[0], u[1]))
+
+    @property
+    def last_iterations(self) -> int:
+        """iLQR iterations of the last control step."""
+        return int(self._st[_ITERS])
+
+    @property
+    def last_status(self) -> str:
+        """Solver status of the last control step (see :data:`pendulab.trajopt.STATUS`)."""
+        return STATUS[int(self._st[_STATUS])]
+
+    @property
+    def prediction(self) -> np.ndarray:
+        """Predicted states of the last solve, (N+1, 4)."""
+        return self._X.copy()
+
+
+def mpc_preset(robot: str, free: bool = False) -> dict:
+    """The paper's MPC settings for ``robot`` (from ``presets/ilqr_mpc[_free].yml``)."""
+    return load_preset("ilqr_mpc_free" if free else "ilqr_mpc", robot)
+
+
+def _from_preset(params: ModelParams, trajectory, free: bool, overrides: dict):
+    p = mpc_preset(params.robot, free) | overrides
+    sel = params.selection
+    cost = QuadraticCost.from_weights(p["Q"], p["R"], p["Qf"], energy=p.get("energy", 0.0),
+                                      energy_final=p.get("energy_final", 0.0), selection=sel)
+    fp = p.get("final_phase")
+    final = None if fp is None else QuadraticCost.from_weights(
+        fp["Q"], fp["R"], fp["Qf"], energy=fp.get("energy", 0.0),
+        energy_final=fp.get("energy_final", 0.0), selection=sel)
+    options = ILQROptions(max_iter=int(p["max_iter"]), rtol=0.0, atol=float(p["atol"]),
+                          mu_init=float(p["mu_init"]), mu_min=float(p["mu_min"]),
+                          mu_max=float(p["mu_max"]))
+    return ILQRMPCController(params, trajectory, cost=cost, final_phase=final, N=int(p["N"]),
+                             dt=float(p["dt"]), options=options,
+                             goal=p.get("goal", UPRIGHT), torque_limit=p.get("torque_limit"))
+
+
+def stabilizing_mpc(params: ModelParams, trajectory, **overrides) -> ILQRMPCController:
+    """iLQR-MPC stabilising ``trajectory`` with the paper's settings for ``params.robot``;
+    keyword ``overrides`` replace preset entries (``N``, ``dt``, ``max_iter``, ``Q``, ...)."""
+    if trajectory is None:
+        raise OptionError("stabilizing_mpc needs a nominal trajectory; use free_mpc without")
+    return _from_preset(params, trajectory, False, overrides)
+
+
+def free_mpc(params: ModelParams, **overrides) -> ILQRMPCController:
+    """Free iLQR-MPC (fixed goal, no nominal) with the paper's settings for ``params.robot``."""
+    return _from_preset(params, None, True, overrides)

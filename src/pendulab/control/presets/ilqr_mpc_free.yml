@@ -1,0 +1,26 @@
+# Free iLQR-MPC (fixed goal x* = [pi, 0, 0, 0], no nominal trajectory): the paper's settings
+# (SPEC.md 4.3), for pendulab.control.ilqr_mpc. Same conventions as ilqr_mpc.yml;
+# energy_final weighs (E - E*)^2 at the end of the horizon (J^-2).
+acrobot:
+  N: 200
+  dt: 0.005
+  max_iter: 2
+  mu_init: 1.0
+  mu_min: 1.0e-4
+  mu_max: 1.0e+4
+  atol: 1.0e-6
+  R: 1.0e-4
+  Q: [0.1, 0.1, 0.01, 0.5]
+  Qf: [10.0, 10.0, 1.0, 1.0]
+  energy_final: 1.0
+pendubot:
+  N: 200
+  dt: 0.005
+  max_iter: 2
+  mu_init: 1.0
+  mu_min: 1.0e-4
+  mu_max: 1.0e+4
+  atol: 1.0e-6
+  R: 1.0e-4
+  Q: [0.0, 0.0, 0.0, 0.0]
+  Qf: [10.0, 10.0, 0.5, 0.5]

@@ -1,0 +1,145 @@
+"""iLQR: gradients, expected decrease, box QP, the paper problems, bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pendulab.dynamics.angles import state_error
+from pendulab.errors import OptionError, ParameterError, ShapeError
+from pendulab.trajopt import ILQROptions, QuadraticCost, TrajOptProblem, ilqr, paper_problem
+from pendulab.trajopt import _kernels as kn
+from pendulab.trajopt.ilqr import problem_arrays
+
+
+def _small_problem(robot="acrobot", energy=0.0):
+    p = paper_problem(robot, "M1", N=40, dt=0.01)
+    cost = dataclasses.replace(p.cost, energy=energy, energy_final=2 * energy)
+    return dataclasses.replace(p, cost=cost)
+
+
+def _state(problem, rng):
+    """A random nominal (X, U) well inside the torque limits, and its Jacobians."""
+    a = problem_arrays(problem)
+    n = problem.N + 1
+    U = np.zeros((n, 2))
+    U[:-1] = rng.uniform(-1, 1, size=(problem.N, 2)) * problem.params.selection
+    X = np.zeros((n, 4))
+    kn.rollout(a["pv"], a["x0"], a["dt"], U, X, a["Xref"], a["Uref"], a["Wx"], a["Wu"],
+               a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
+    F = np.zeros((problem.N, 4, 6))
+    kn.linearize(a["pv"], a["dt"], X, U, F)
+    return a, X, U, F
+
+
+def _cost(a, U):
+    X = np.zeros((U.shape[0], 4))
+    return kn.rollout(a["pv"], a["x0"], a["dt"], U.copy(), X, a["Xref"], a["Uref"], a["Wx"],
+                      a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
+
+
+@pytest.mark.parametrize("robot,energy", [("acrobot", 0.0), ("pendubot", 0.5)])
+def test_cost_gradient_matches_finite_differences(robot, energy, rng):
+    problem = _small_problem(robot, energy)
+    a, X, U, F = _state(problem, rng)
+    G = np.zeros((problem.N, 2))
+    kn.cost_gradient(a["pv"], X, U, F, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"],
+                     a["Eref"], a["n_track"], a["scale"], G)
+    j = problem.params.active_joints[0]
+    for i in (0, 7, 20, problem.N - 1):
+        dU = np.zeros_like(U)
+        dU[i, j] = 1e-6
+        fd = (_cost(a, U + dU) - _cost(a, U - dU)) / 2e-6
+        assert G[i, j] == pytest.approx(fd, rel=1e-5, abs=1e-9)
+    assert np.all(G[:, 1 - j] == 0.0)
+
+
+def test_expected_decrease_matches_actual(rng):
+    problem = _small_problem("acrobot", energy=0.3)
+    a, X, U, F = _state(problem, rng)
+    n = problem.N + 1
+    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
+    Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
+    ok, dv1, dv2 = kn.backward_pass(a["pv"], X, U, F, K, k, a["Xref"], a["Uref"], a["Wx"],
+                                    a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"],
+                                    1e-12, a["lo"] * 100, a["hi"] * 100)
+    assert ok and dv1 < 0
+    J0 = _cost(a, U)
+    ratios = []
+    for alpha in (1e-2, 1e-3, 1e-4):
+        J = kn.forward_pass(a["pv"], a["dt"], X, U, K, k, alpha, Xn, Un, a["Xref"], a["Uref"],
+                            a["Wx"], a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"],
+                            a["lo"] * 100, a["hi"] * 100)
+        ratios.append((J - J0) / (alpha * dv1 + alpha ** 2 * dv2))
+    assert abs(ratios[-1] - 1.0) < 1e-3
+    assert abs(ratios[-1] - 1.0) < abs(ratios[0] - 1.0) + 1e-9
+
+
+def test_boxqp_is_exact(rng):
+    d, free = np.zeros(2), np.zeros(2, dtype=bool)
+    act = np.array([True, True])
+    grid = np.stack(np.meshgrid(np.linspace(-1, 1, 401), np.linspace(-1, 1, 401)), -1)
+    for _ in range(20):
+        A = rng.normal(size=(2, 2))
+        H = A @ A.T + 0.1 * np.eye(2)
+        g = rng.normal(size=2) * 3
+        lo, hi = -rng.uniform(0.2, 1, 2), rng.uniform(0.2, 1, 2)
+        assert kn._boxqp(H, g, lo, hi, act, d, free)
+        pts = np.clip(grid, lo, hi).reshape(-1, 2)
+        vals = pts @ g + 0.5 * np.einsum("ni,ij,nj->n", pts, H, pts)
+        best = d @ g + 0.5 * d @ H @ d
+        assert best <= vals.min() + 1e-9
+        assert np.all((d >= lo - 1e-12) & (d <= hi + 1e-12))
+
+
+def test_paper_problem_swings_up(paper_solution):
+    problem, traj = paper_solution
+    assert traj.converged, traj.metadata["status"]
+    assert traj.metadata["iterations"] < 400
+    err = state_error(traj.X[-1], problem.goal)
+    assert np.all(np.abs(err) < [0.05, 0.05, 0.1, 0.1]), err
+    assert np.all(np.diff(traj.cost_history) <= 1e-12)
+    lo, hi = problem.bounds
+    assert np.all(traj.U >= lo - 1e-12) and np.all(traj.U <= hi + 1e-12)
+    assert traj.X.shape == (6001, 4) and traj.K.shape == (6001, 2, 4)
+    assert np.all(traj.K[:, 1 - problem.params.active_joints[0]] == 0.0)
+
+
+def test_acrobot_m1_cost_matches_reference():
+    from .conftest import solved
+
+    _, traj = solved("acrobot", "M1")
+    # the community's C++ iLQR reaches about 353 after ~930 iterations
+    assert 300 < traj.cost < 365
+
+
+def test_limits_are_active_and_respected():
+    problem = paper_problem("acrobot", "M1", N=1500, dt=0.002)
+    problem = dataclasses.replace(problem, params=problem.params.replace(tl2=2.0))
+    traj = ilqr(problem, options=ILQROptions(max_iter=30))
+    assert np.max(np.abs(traj.U[:, 1])) == pytest.approx(2.0)
+    assert np.all(traj.U[:, 0] == 0.0)
+
+
+def test_bad_input():
+    problem = paper_problem("acrobot", "M1", N=100)
+    with pytest.raises(ShapeError, match="goal"):
+        dataclasses.replace(problem, goal=np.zeros(3))
+    with pytest.raises(ParameterError, match="torque limit"):
+        dataclasses.replace(problem, params=problem.params.replace(tl2=0.0))
+    with pytest.raises(OptionError, match="N"):
+        dataclasses.replace(problem, N=1)
+    with pytest.raises(OptionError, match="dt"):
+        dataclasses.replace(problem, dt=0.0)
+    with pytest.raises(ShapeError, match="U0"):
+        ilqr(problem, U0=np.zeros((7, 2)))
+    with pytest.raises(OptionError, match="positive semi-definite"):
+        QuadraticCost.from_weights([-1, 0, 0, 0], 1.0, np.ones(4))
+    with pytest.raises(OptionError):
+        ILQROptions(mu_init=0.0)
+    with pytest.raises(OptionError, match="robot"):
+        paper_problem("unicycle")
+    with pytest.raises(ParameterError):
+        TrajOptProblem(params="M1", cost=problem.cost, N=10, dt=0.01)
