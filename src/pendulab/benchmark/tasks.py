@@ -142,9 +142,10 @@ def _plant_and_effects(spec: BenchmarkSpec, crit: Criterion | None, task: Task,
     return plant, SimEffects(**effects), filt
 
 
-def run_cost(result, protocol: Protocol, goal=(np.pi, 0.0, 0.0, 0.0)) -> float:
-    """``J = mean_t e^T Q e + mean_t u^T R u + e_N^T Qf e_N`` with wrapped errors to the goal."""
-    e = result.error(np.asarray(goal))
+def run_cost(result, protocol: Protocol, error: np.ndarray | None = None) -> float:
+    """``J = mean_t e^T Q e + mean_t u^T R u + e_N^T Qf e_N`` with wrapped errors to the goal
+    (``error`` (N+1, 4): the run's errors, if already computed)."""
+    e = result.error() if error is None else error
     Q, Qf = np.asarray(protocol.cost_Q), np.asarray(protocol.cost_Qf)
     return float(np.mean((e ** 2) @ Q) + protocol.cost_R * np.mean(np.sum(result.u ** 2, axis=1))
                  + (e[-1] ** 2) @ Qf)
@@ -180,8 +181,10 @@ def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
         res = simulate(plant, ctrl, spec.controller.x0, settings.t_final, settings.dt,
                        integrator=protocol.integrator, effects=effects, filter=filt,
                        seed=rng_sim)
-        reached, final = res.reached(protocol.eps), res.ends_at(protocol.eps)
-        cost = run_cost(res, protocol)
+        deviation = res.error()
+        inside = np.all(np.abs(deviation) < np.asarray(protocol.eps), axis=-1)
+        reached, final = bool(inside.any()), bool(inside[-1])
+        cost = run_cost(res, protocol, deviation)
     except PendulabError as exc:
         error = f"{type(exc).__name__}: {exc}"
     success = reached if protocol.success_rule == "reached" else final

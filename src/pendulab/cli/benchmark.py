@@ -9,6 +9,7 @@ from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchma
 from ..benchmark.performance import PerformanceTask, run_performance, run_v3
 from ..benchmark.report import write_benchmark_outputs
 from ..control.registry import available_controllers, make_controller
+from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
 from ..io import write_json
 from ..parallel import executor_scope
@@ -58,6 +59,7 @@ def register(sub) -> None:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True)
     s.set_defaults(func=run_score_command)
+    register_study(sub)
 
 
 def _x0(text, controller):
@@ -101,4 +103,36 @@ def run_score_command(args) -> int:
     write_json(out / "result.json", {"protocol": args.protocol, "robot": args.robot,
                                      "controller": args.controller, "score": score, **entry})
     print(f"{args.protocol} score of {args.controller} ({args.robot}): {score:.3f}")
+    return 0
+
+
+def register_study(sub) -> None:
+    s = sub.add_parser("study", help="the paper's full robustness study (20 benchmarks)",
+                       description="5 controllers x 2 robots x 2 models under the paper's "
+                       "protocol; each benchmark resumes from its checkpoint in --out.")
+    s.add_argument("--controllers", default=",".join(SWINGUP_CONTROLLERS))
+    s.add_argument("--robots", default="acrobot,pendubot")
+    s.add_argument("--models", default="M1,M2")
+    s.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
+    s.add_argument("--workers", type=int, default=1)
+    s.add_argument("--scheduler", default=None)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True)
+    s.set_defaults(func=run_study_command)
+
+
+def run_study_command(args) -> int:
+    from ..benchmark.result import success_table, table_markdown
+    from ..benchmark.study import run_study, study_specs
+
+    names = [n for n in args.controllers.split(",") if n]
+    unknown = sorted(set(names) - set(SWINGUP_CONTROLLERS))
+    if unknown:
+        raise OptionError(f"unknown controllers {unknown}; expected {SWINGUP_CONTROLLERS}")
+    specs = study_specs(args.protocol, names, args.robots.split(","), args.models.split(","),
+                        args.seed)
+    out = out_dir(args.out)
+    with executor_scope(args.workers, args.scheduler) as ex:
+        results = run_study(out, ex, specs=specs)
+    print(table_markdown(*success_table(results)))
     return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 from importlib import resources
@@ -17,6 +18,7 @@ __all__ = ["load", "from_dict", "to_yaml", "available", "design_model", "ALIASES
 #: Short names of the paper's models.
 ALIASES = {"M1": "design_A.0/model_2.0", "M2": "design_C.0/model_3.0"}
 _VARIANT = re.compile(r"^(?P<base>.+/model_\d+)\.(?P<v>[012])$")
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _DEFAULTS = {"Ir": 0.0, "gr": 6.0, "b1": 0.0, "b2": 0.0, "cf1": 0.0, "cf2": 0.0, "g": 9.81,
              "tl1": 6.0, "tl2": 6.0}
 
@@ -129,11 +131,24 @@ def _load_shipped(name: str) -> ModelParams:
         match = _VARIANT.match(name)
         if match:
             key, variant = f"{match['base']}.0", int(match["v"])
+    params = from_dict(_shipped_values(key, name), name=name)
+    return _apply_variant(params, variant)
+
+
+@functools.lru_cache(maxsize=None)
+def _shipped_values_cached(key: str) -> dict | None:
     resource = _shipped_dir() / f"{key}.yml"
     if not resource.is_file():
+        return None
+    return yaml.load(resource.read_text(), Loader=_LOADER)
+
+
+def _shipped_values(key: str, name: str) -> dict:
+    """The values of a shipped set (parsed once per process)."""
+    values = _shipped_values_cached(key)
+    if values is None:
         raise ParameterError(f"unknown parameter set {name!r}; available: {', '.join(available())}")
-    params = from_dict(yaml.safe_load(resource.read_text()), name=name)
-    return _apply_variant(params, variant)
+    return dict(values)
 
 
 def to_yaml(params: ModelParams, path: str | os.PathLike) -> Path:
