@@ -1,0 +1,43 @@
+import json
+
+import numpy as np
+import pytest
+
+from pendulab.cli.main import main
+
+
+def test_main_job_default_swingup(tmp_path):
+    """The README's main job: `pendulab swingup --out DIR` with its defaults."""
+    out = tmp_path / "swingup"
+    assert main(["swingup", "--out", str(out)]) == 0
+    r = json.loads((out / "result.json").read_text())
+    assert r["success"] is True
+    assert 3.0 < r["swingup_time"] < 8.0
+    assert np.all(np.abs(r["final_error"]) < np.array(r["eps"]))
+    assert 0.0 < r["score_v2"] < 1.0 and 0.0 < r["score_v1"] < 1.0
+    assert r["criteria"]["success"] is True
+    for name in ("trajectory.csv", "timeseries.png", "animation.gif"):
+        assert (out / name).stat().st_size > 1000
+
+
+@pytest.mark.parametrize("robot,params", [("pendubot", "M1.1"), ("acrobot", "M1.1")])
+def test_swingup_other_robot_and_model(tmp_path, robot, params):
+    out = tmp_path / robot
+    assert main(["swingup", "--robot", robot, "--params", params, "--no-animation",
+                 "--out", str(out)]) == 0
+    r = json.loads((out / "result.json").read_text())
+    assert r["success"] is True and r["balanced_from"] < 8.0
+
+
+def test_leaderboard_score_command(tmp_path):
+    out = tmp_path / "score"
+    assert main(["score", "--protocol", "v2", "--robot", "pendubot", "--controller", "tvlqr",
+                 "--out", str(out)]) == 0
+    r = json.loads((out / "result.json").read_text())
+    assert r["criteria"]["success"] is True
+    assert r["score"] == pytest.approx(r["score_v2"]) and 0.2 < r["score"] < 1.0
+
+
+def test_swingup_bad_options(tmp_path, capsys):
+    assert main(["swingup", "--params", "M7", "--out", str(tmp_path)]) == 2
+    assert "unknown parameter set 'M7'" in capsys.readouterr().err
