@@ -6,7 +6,7 @@ import pytest
 from pendulab import params as P
 from pendulab import sysid
 from pendulab.dynamics import REGRESSOR_KEYS, composed_parameters
-from pendulab.errors import OptionError
+from pendulab.errors import OptionError, ParameterError
 from pendulab.filters.offline import zero_phase
 
 from .conftest import FS, TAU_NOISE
@@ -120,6 +120,8 @@ def test_unidentifiable_and_bad_choices_are_refused(synthetic_data, m1):
         sysid.fit(synthetic_data, m1, ["I1"], fixed={"I1": 0.1})
     with pytest.raises(OptionError, match="not free"):
         sysid.fit(synthetic_data, m1, ["I1"], bounds={"I2": (0, 1)})
+    with pytest.raises(OptionError, match="must be below the upper bounds"):
+        sysid.fit(synthetic_data, m1, ["I1"], bounds={"I1": (0.1, 0.1)})
     with pytest.raises(OptionError, match="no free parameters"):
         sysid.fit(synthetic_data, m1, [])
 
@@ -131,3 +133,12 @@ def test_a_joint_that_never_moves(m1):
     rec = sysid.Recording(t, q, np.column_stack([0.3 * np.cos(t), 0 * t]), z)
     with pytest.raises(OptionError, match="do not enter these data"):
         sysid.fit(sysid.preprocess(rec), m1, ["m1r1", "b2"])
+
+
+def test_values_that_are_not_a_valid_model_still_give_a_report(tmp_path, synthetic_data, m1):
+    result = sysid.fit(synthetic_data, m1, ["m1r1", "I1"], bounds={"m1r1": (-1.0, 0.0)})
+    assert result.params is None and "m1 must be positive" in result.invalid_model
+    assert any("no parameter file" in w for w in result.warnings)
+    assert result.to_dict()["model"] is None and np.all(np.isfinite(result.rmse))
+    with pytest.raises(ParameterError, match="m1 must be positive"):
+        result.to_yaml(tmp_path / "m.yml")

@@ -161,7 +161,7 @@ def _fit(args) -> int:
     data = _load_data(args)
     result = sysid.fit(data, base, free, fixed=values, block=args.block)
     out = out_dir(args.out)
-    files = {"model": str(result.to_yaml(out / "model.yml"))}
+    files = {} if result.params is None else {"model": str(result.to_yaml(out / "model.yml"))}
     plot_torque_fit(result, out / "torque_fit.png", title=f"sysid on {len(args.data)} file(s)")
     plot_torque_scatter(result, out / "torque_scatter.png")
     files |= {"torque_fit": str(out / "torque_fit.png"),

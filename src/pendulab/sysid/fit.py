@@ -16,7 +16,7 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from ..dynamics import REGRESSOR_KEYS, composed_parameters, regressor
-from ..errors import OptionError
+from ..errors import OptionError, ParameterError
 from ..filters.offline import edge_samples, zero_phase
 from ..params import ModelParams
 from .preprocess import SysIdData
@@ -67,11 +67,21 @@ def scaled_condition(A: np.ndarray) -> float:
     return float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
 
 
-def _smooth(Z: np.ndarray, cutoff: float, fs: float, order: int) -> np.ndarray:
-    """Zero-phase filter ``Z`` (m, ...) along time, skipping columns that are all zero."""
+def _structure(base: ModelParams, free_idx, p_fixed) -> np.ndarray:
+    """Indices of the entries of ``[Y_free | Y p_fixed]`` (flattened (2, k + 1)) that are not
+    identically zero (e.g. joint 2's row of ``m1r1``), from random probe states."""
+    rng = np.random.default_rng(0)
+    Y = regressor(base, rng.uniform(-3, 3, (16, 4)), rng.uniform(-3, 3, (16, 2)))
+    Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None]], axis=-1)
+    return np.flatnonzero(np.any(Z.reshape(16, -1) != 0.0, axis=0))
+
+
+def _smooth(Z: np.ndarray, used: np.ndarray, cutoff: float, fs: float, order: int
+            ) -> np.ndarray:
+    """Zero-phase filter ``Z`` (m, ...) along time; only the flat columns ``used`` (the rest
+    are zero)."""
     flat = Z.reshape(Z.shape[0], -1)
     out = np.zeros_like(flat)
-    used = np.flatnonzero(np.any(flat != 0.0, axis=0))
     out[:, used] = zero_phase(flat[:, used], cutoff, fs, order)
     return out.reshape(Z.shape)
 
@@ -89,6 +99,7 @@ def _columns(data: SysIdData, base: ModelParams, free_idx, p_fixed, chunk: int, 
     bounds = np.r_[0, np.flatnonzero(np.diff(data.segment)) + 1, n]
     settings = data.settings
     margin = 2 * edge_samples(settings["cutoff"], data.fs) if smooth else 0
+    used = _structure(base, free_idx, p_fixed) if smooth else None
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         for start in range(a, b, chunk):
             end = min(start + chunk, b)
@@ -96,7 +107,7 @@ def _columns(data: SysIdData, base: ModelParams, free_idx, p_fixed, chunk: int, 
             Y = regressor(base, data.x[lo:hi], data.ddq[lo:hi])
             Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None]], axis=-1)
             if smooth:
-                Z = _smooth(Z, settings["cutoff"], data.fs, settings["order"])
+                Z = _smooth(Z, used, settings["cutoff"], data.fs, settings["order"])
             Z = Z[start - lo:end - lo]
             yield slice(start, end), Z[..., :-1], Z[..., -1]
 
@@ -148,6 +159,35 @@ def _block_ids(data: SysIdData, block: float) -> np.ndarray:
     return np.cumsum(pos % length == 0) - 1
 
 
+def _setup(base, free, fixed, bounds):
+    """Validate the choice of parameters: ``(free, free_idx, p_fixed, lower, upper)``.
+
+    ``p_fixed`` (10,) holds the fixed values (the base's, overridden by ``fixed``) and
+    zeros at the free parameters; ``lower``, ``upper`` (k,) are the bounds of the free ones.
+    """
+    free = parse_keys(free, "free parameters")
+    if not free:
+        raise OptionError("no free parameters to fit")
+    fixed, bounds = dict(fixed or {}), dict(bounds or {})
+    overlap = sorted(set(parse_keys(list(fixed), "fixed parameters")) & set(free))
+    if overlap:
+        raise OptionError(f"parameters {overlap} are both free and fixed")
+    stray = sorted(set(parse_keys(list(bounds), "bounded parameters")) - set(free))
+    if stray:
+        raise OptionError(f"bounds given for parameters {stray} that are not free")
+    p_fixed = composed_parameters(base)
+    for key, value in fixed.items():
+        p_fixed[_INDEX[key]] = float(value)
+    free_idx = [_INDEX[k] for k in free]
+    p_fixed[free_idx] = 0.0
+    lo, hi = (np.array([bounds.get(k, (0.0, np.inf))[i] for k in free], dtype=np.float64)
+              for i in (0, 1))
+    if np.any(lo >= hi):
+        raise OptionError(f"lower bounds {lo.tolist()} must be below the upper bounds "
+                          f"{hi.tolist()}")
+    return free, free_idx, p_fixed, lo, hi
+
+
 def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_FREE, *,
         fixed: Mapping[str, float] | None = None,
         bounds: Mapping[str, tuple[float, float]] | None = None, block: float = 1.0,
@@ -171,27 +211,9 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
         (without it, the smeared torque steps at velocity reversals bias ``cf``).
     chunk : samples per chunk of the stacked regressor (memory vs. speed).
     """
-    free = parse_keys(free, "free parameters")
-    if not free:
-        raise OptionError("no free parameters to fit")
-    fixed = dict(fixed or {})
-    overlap = sorted(set(parse_keys(list(fixed), "fixed parameters")) & set(free))
-    if overlap:
-        raise OptionError(f"parameters {overlap} are both free and fixed")
-    bounds = dict(bounds or {})
-    stray = sorted(set(parse_keys(list(bounds), "bounded parameters")) - set(free))
-    if stray:
-        raise OptionError(f"bounds given for parameters {stray} that are not free")
+    free, free_idx, p_fixed, lo, hi = _setup(base, free, fixed, bounds)
     if len(data) * 2 <= len(free):
         raise OptionError(f"{len(data)} samples cannot determine {len(free)} parameters")
-
-    p0 = composed_parameters(base)
-    for key, value in fixed.items():
-        p0[_INDEX[key]] = float(value)
-    free_idx = [_INDEX[k] for k in free]
-    p_fixed = p0.copy()
-    p_fixed[free_idx] = 0.0
-
     comp = _compress(data, base, free_idx, p_fixed, chunk, filter_regressor)
     scale = np.linalg.norm(comp.R, axis=0)
     silent = [free[i] for i in np.flatnonzero(scale == 0)]
@@ -200,10 +222,6 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
                           "columns are zero, e.g. a joint never moves); fix them")
     Rs = comp.R / scale
     cond = _check_identifiable(Rs, free)
-    lo = np.array([bounds.get(k, (0.0, np.inf))[0] for k in free], dtype=np.float64)
-    hi = np.array([bounds.get(k, (0.0, np.inf))[1] for k in free], dtype=np.float64)
-    if np.any(lo > hi):
-        raise OptionError(f"lower bounds {lo} exceed upper bounds {hi}")
     sol = lsq_linear(Rs, comp.c, bounds=(lo * scale, hi * scale), method="bvls")
     p = p_fixed.copy()
     p[free_idx] = sol.x / scale
@@ -219,8 +237,13 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
     if at_bounds:
         warnings.append(f"parameters {at_bounds} ended at their bounds; their standard "
                         "errors are not meaningful")
+    try:
+        model, invalid = identified_params(base, values, free), None
+    except ParameterError as exc:
+        model, invalid = None, str(exc)
+        warnings.append(f"{exc}; no parameter file can be written")
     return SysIdResult(
-        params=identified_params(base, values, free), base=base.name or "base",
+        params=model, invalid_model=invalid, base=base.name or "base", l1=base.l1,
         free=free, fixed={k: values[k] for k in REGRESSOR_KEYS if k not in free},
         values=values, std_error=std, covariance=cov, condition_number=cond,
         n_samples=len(data), duration=data.duration, torque=data.torque,
@@ -251,7 +274,9 @@ def _residual_stats(data, base, p_free, p_fixed, free_idx, block, chunk, smooth)
         pred[sl] = A @ p_free + y
         r = data.tau[sl] - pred[sl]
         if scores is not None:
-            np.add.at(scores, ids[sl], np.einsum("nik,ni->nk", A, r))
+            g = np.einsum("nik,ni->nk", A, r)
+            for j in range(k):
+                scores[:, j] += np.bincount(ids[sl], weights=g[:, j], minlength=len(scores))
         else:
             gram += np.einsum("nik,njl->ijkl", A, A)
     res, res_raw = data.tau - pred, data.tau_raw - pred

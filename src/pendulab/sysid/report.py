@@ -38,6 +38,9 @@ def identified_params(base: ModelParams, values: dict[str, float],
 class SysIdResult:
     """Identified parameters with their statistics.
 
+    ``params`` is the full identified model (None, with the reason in ``invalid_model``,
+    when the values do not make a valid one); ``l1`` that of the base model.
+
     ``values`` holds all 10 composed parameters (fitted and fixed), ``std_error`` the
     standard errors of the free ones, ``covariance`` their (k, k) covariance in the order
     of ``free``. ``rmse`` (2,) N m is the per-joint residual against the filtered torque the
@@ -47,8 +50,9 @@ class SysIdResult:
     and ``tau_pred`` ((n,), (n,), (n, 2), (n, 2)) are kept for plots, not written to JSON.
     """
 
-    params: ModelParams
+    params: ModelParams | None
     base: str
+    l1: float
     free: tuple[str, ...]
     fixed: dict[str, float]
     values: dict[str, float]
@@ -67,6 +71,7 @@ class SysIdResult:
     at_bounds: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     friction: dict | None = None
+    invalid_model: str | None = None
     time: np.ndarray = field(default=None, repr=False)
     segment: np.ndarray = field(default=None, repr=False)
     tau: np.ndarray = field(default=None, repr=False)
@@ -91,8 +96,8 @@ class SysIdResult:
         """
         ref = dict(zip(REGRESSOR_KEYS, composed_parameters(reference), strict=True))
         own = dict(self.values)
+        l1 = self.l1
         for values in (own, ref):
-            l1 = self.params.l1
             values["m1r1 + l1 m2"] = values["m1r1"] + l1 * values["m2"]
             values["I1 + l1^2 m2"] = values["I1"] + l1 ** 2 * values["m2"]
         return {k: {"value": v, "reference": ref[k],
@@ -107,7 +112,7 @@ class SysIdResult:
             "parameters": {k: {"value": v, "std_error": self.std_error.get(k),
                                "relative_std_error": rel.get(k), "free": k in self.free}
                            for k, v in self.values.items()},
-            "model": self.params.to_dict(),
+            "model": None if self.params is None else self.params.to_dict(),
             "condition_number": self.condition_number,
             "rmse": {"joint1": self.rmse[0], "joint2": self.rmse[1],
                      "total": float(np.sqrt(np.mean(self.rmse ** 2)))},
@@ -124,7 +129,13 @@ class SysIdResult:
         return write_json(path, self.to_dict())
 
     def to_yaml(self, path: str | os.PathLike) -> Path:
-        """Write the identified model as a parameter YAML (``pendulab.params.load`` reads it)."""
+        """Write the identified model as a parameter YAML (``pendulab.params.load`` reads it).
+
+        Raises :class:`ParameterError` when the values are not a valid model (e.g. a mass
+        at its lower bound 0).
+        """
+        if self.params is None:
+            raise ParameterError(self.invalid_model or "no valid model was identified")
         return self.params.to_yaml(path)
 
     def summary(self) -> str:
