@@ -20,6 +20,17 @@ def test_excite_writes_a_trajectory(tmp_path):
     assert (out / "excitation.png").stat().st_size > 1000
 
 
+def test_excite_with_a_simulated_tracking_run(tmp_path):
+    out = tmp_path / "track"
+    assert main(["sysid", "excite", "--period", "4", "--harmonics", "3", "--repeats", "2",
+                 "--track", "--plant", "M1", "--out", str(out)]) == 0
+    result = json.loads((out / "result.json").read_text())
+    assert result["tracking"]["duration"] == 8.0
+    assert max(result["tracking"]["rms_tracking_error"][:2]) < 0.05
+    cols = read_csv(out / "recording.csv")
+    assert {"pos_meas1", "vel_meas2", "tau_con1", "tau_meas2", "pos_des1"} <= set(cols)
+
+
 @pytest.fixture(scope="module")
 def recording_csv(tmp_path_factory, synthetic_recording):
     return synthetic_recording.to_csv(tmp_path_factory.mktemp("rec") / "synthetic.csv")

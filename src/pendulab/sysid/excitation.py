@@ -134,6 +134,7 @@ class ExcitationDesign:
     message: str
     seed: int | None
     iterations: int = 0
+    #: Objective at the start and after every SLSQP iteration.
     history: list = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict:
@@ -208,10 +209,12 @@ class _Problem:
                         "jac": lambda c, G=G: -G})
             out.append({"type": "ineq", "fun": lambda c, G=G, lo=lo: lo + G @ c,
                         "jac": lambda c, G=G: G})
-        tau_max = self.limits["tau"]
-        out.append({"type": "ineq",
-                    "fun": lambda c: np.concatenate([(tau_max - self.torque(c)).ravel(),
-                                                     (tau_max + self.torque(c)).ravel()])})
+        def torque_room(c):
+            tau = self.torque(c)
+            return np.concatenate([(self.limits["tau"] - tau).ravel(),
+                                   (self.limits["tau"] + tau).ravel()])
+
+        out.append({"type": "ineq", "fun": torque_room})
         return out
 
     def peaks(self, c, t) -> dict:
@@ -274,7 +277,7 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
     rng = np.random.default_rng(seed)
     c0 = rng.standard_normal(problem.n_coef)
     c0 = problem.shrink(c0, problem.t, target=0.5)
-    history: list[float] = []
+    history = [problem.objective(c0)]
     sol = minimize(problem.objective, c0, method="SLSQP", constraints=problem.constraints(),
                    options={"maxiter": int(maxiter), "ftol": 1e-6},
                    callback=lambda c: history.append(problem.objective(c)))

@@ -70,7 +70,6 @@ class SysIdResult:
     block: float
     at_bounds: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
-    friction: dict | None = None
     invalid_model: str | None = None
     time: np.ndarray = field(default=None, repr=False)
     segment: np.ndarray = field(default=None, repr=False)
@@ -121,7 +120,7 @@ class SysIdResult:
             "n_samples": self.n_samples, "duration": self.duration, "torque": self.torque,
             "sources": self.sources, "preprocessing": self.preprocessing,
             "std_error_block": self.block, "at_bounds": self.at_bounds,
-            "warnings": self.warnings, "friction": self.friction,
+            "warnings": self.warnings, "invalid_model": self.invalid_model,
         }
 
     def to_json(self, path: str | os.PathLike) -> Path:

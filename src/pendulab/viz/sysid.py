@@ -104,6 +104,8 @@ def plot_friction(friction, path: str | os.PathLike | None = None):
         ax.set_xlabel("velocity (rad/s)")
         ax.set_ylabel("friction torque (N m)")
         if v.size == 0:
+            ax.text(0.5, 0.5, "not identified", ha="center", va="center",
+                    transform=ax.transAxes, color="0.5")
             continue
         ax.plot(v, tau, "o", ms=4, label="constant-velocity segments")
         grid = np.linspace(v.min(), v.max(), 400)
