@@ -24,7 +24,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..dynamics.angles import UPRIGHT, wrap_to_pi
+from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt.derivatives import rk4_jacobian
@@ -167,8 +167,6 @@ class TVLQRController(Controller):
 
     def cost_to_go(self, t: float, x) -> float:
         """``e^T S(t) e`` with the wrapped error to the nominal state at ``t``."""
-        from ..dynamics.angles import state_error
-
         e = state_error(x, self.nominal.state(t))
         return float(e @ self.S[self.nominal.index(t)] @ e)
 
@@ -193,7 +191,8 @@ def tvlqr_with_lqr(params: ModelParams, trajectory, *, lqr: LQRController | None
     Weights default to the paper preset of ``params.robot`` (keyword ``Q``, ``R``, ``Qf``
     override). The handover happens when the LQR cost-to-go drops below ``cut``, or, with
     ``cut=None``, at the end of the nominal trajectory. ``lqr`` defaults to an LQR with the
-    same Q and R.
+    same Q and R. A cut-based handover helps where the nominal ends outside the saturated
+    LQR's basin (the acrobot on M1 with 5 N m is the tight case).
     """
     w = tvlqr_preset(params.robot) | weights
     tv = TVLQRController(params, trajectory, Q=w["Q"], R=w["R"], Qf=w["Qf"],
