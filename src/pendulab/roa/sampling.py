@@ -1,0 +1,167 @@
+"""Sampling estimators of the ROA level rho and the simulation check of any estimate.
+
+* :func:`najafi`: sample inside the current ellipsoid; where ``dV/dt >= 0`` along the
+  closed loop, shrink rho to ``V(sample)`` (Najafi et al.). Converges from above to the
+  largest level on which V decreases.
+* :func:`simulation`: simulate the closed loop from samples inside the current ellipsoid;
+  shrink rho to ``V(sample)`` for every run that does not converge. Converges from above to
+  the largest level set inside the true region of attraction.
+* :func:`verify`: simulate from states on and just inside the boundary of a level set.
+
+Samples are drawn in batches (vectorised numpy); with sequential shrinking, a batch's
+samples that fall outside the shrunk ellipsoid are simply discarded, so batching changes
+the cost, not the estimator.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import OptionError
+from .closed_loop import ClosedLoop, stable_step
+from .ellipsoid import level_in_box, sample_ellipsoid
+from .result import ROAEstimate, Verification
+
+__all__ = ["RunSettings", "najafi", "simulation", "verify", "seed_streams", "initial_level",
+           "verified_estimate", "DEFAULT_RUNS"]
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """How a closed-loop run is judged: it lasts ``t_final`` s (RK4, step ``dt`` s; ``None``
+    picks a stable step for the loop) and converges if its final wrapped error is within
+    ``atol`` (rad, rad/s) in every coordinate."""
+
+    t_final: float = 5.0
+    dt: float | None = None
+    atol: float = 0.01
+
+    def step(self, loop: ClosedLoop) -> float:
+        """The integration step for ``loop`` (checked against RK4's stability limit)."""
+        if not self.t_final > 0:
+            raise OptionError(f"t_final must be positive, got {self.t_final}")
+        return stable_step(loop.fastest_rate(), self.dt)
+
+
+#: Default judgement of closed-loop runs (5 s, automatic RK4 step, atol 0.01).
+DEFAULT_RUNS = RunSettings()
+
+
+def seed_streams(seed, n: int = 2) -> tuple[int, list[np.random.Generator]]:
+    """The entropy of ``SeedSequence(seed)`` and ``n`` independent child generators."""
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return int(ss.entropy), [np.random.default_rng(c) for c in ss.spawn(n)]
+
+
+def initial_level(loop: ClosedLoop, rho0: float | None = None, box=None) -> float:
+    """The starting level: ``rho0``, or the largest ellipsoid inside the search ``box``
+    (default: the plant's box)."""
+    if rho0 is not None:
+        if not rho0 > 0:
+            raise OptionError(f"rho0 must be positive, got {rho0}")
+        return float(rho0)
+    box = loop.plant.box if box is None else box
+    if box is None:
+        raise OptionError("give rho0 or a search box (the plant has no default box)")
+    return level_in_box(loop.S, box)
+
+
+def _check_counts(n_samples: int, batch: int) -> None:
+    if n_samples < 1 or batch < 1:
+        raise OptionError(f"n_samples and batch must be positive, got {n_samples}, {batch}")
+
+
+def _shrink(loop: ClosedLoop, rho: float, n_samples: int, batch: int,
+            rng: np.random.Generator, fails) -> tuple[float, int]:
+    """Sample batches inside ``{V <= rho}``; shrink rho to the least V where ``fails``.
+
+    ``fails(E) -> bool (n,)``. Returns the final rho and the number of samples that were
+    still inside the ellipsoid when they were drawn.
+    """
+    _check_counts(n_samples, batch)
+    drawn = 0
+    used = 0
+    while drawn < n_samples:
+        m = min(batch, n_samples - drawn)
+        E = sample_ellipsoid(loop.S, rho, m, rng)
+        drawn += m
+        used += m
+        bad = fails(E)
+        if np.any(bad):
+            v = loop.V(E)
+            rho_new = float(np.min(v[bad]))
+            used -= int(np.count_nonzero(v > rho_new))
+            rho = min(rho, rho_new)
+    return rho, used
+
+
+def verify(loop: ClosedLoop, rho: float, n_samples: int = 200, shell: float = 0.9,
+           runs: RunSettings = DEFAULT_RUNS, seed=None) -> Verification:
+    """Simulate the closed loop from ``n_samples`` states: half on the boundary
+    ``V = rho``, half uniform in ``shell rho <= V <= rho``; count the runs that converge."""
+    if not 0.0 <= shell <= 1.0:
+        raise OptionError(f"shell must be in [0, 1], got {shell}")
+    dt = runs.step(loop)
+    if n_samples <= 0 or rho <= 0:
+        return Verification(0, 0, (shell, 1.0), runs.t_final, dt, runs.atol,
+                            np.zeros((0, loop.dim)))
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    n_on = n_samples // 2
+    E = np.vstack([sample_ellipsoid(loop.S, rho, n_on, rng, (1.0, 1.0)),
+                   sample_ellipsoid(loop.S, rho, n_samples - n_on, rng, (shell, 1.0))])
+    ok = loop.converges(E, runs.t_final, dt, runs.atol)
+    return Verification(n_samples, int(np.count_nonzero(ok)), (shell, 1.0), runs.t_final, dt,
+                        runs.atol, E[~ok][:20])
+
+
+def verified_estimate(loop: ClosedLoop, rho: float, method: str, entropy: int, rng_verify,
+                      n_verify: int, shell: float, runs: RunSettings, t_estimate: float,
+                      info: dict, solver: str | None = None) -> ROAEstimate:
+    """The :class:`ROAEstimate` of ``rho``, checked by :func:`verify` (timed separately)."""
+    start = time.perf_counter()
+    check = verify(loop, rho, n_verify, shell, runs, rng_verify)
+    timings = {"estimate": t_estimate, "verification": time.perf_counter() - start}
+    return ROAEstimate(rho=rho, S=loop.S.copy(), method=method, solver=solver, seed=entropy,
+                       verification=check, timings=timings,
+                       info={"loop": loop.name, **info})
+
+
+def najafi(loop: ClosedLoop, n_samples: int = 100_000, rho0: float | None = None, box=None,
+           batch: int = 10_000, seed=None, n_verify: int = 200, shell: float = 0.9,
+           runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
+    """Najafi sampling: shrink rho wherever ``dV/dt >= 0`` inside the ellipsoid.
+
+    ``rho0`` (default: the largest ellipsoid in ``box``) is where the search starts; the
+    estimate is verified by :func:`verify` with ``n_verify`` runs.
+    """
+    entropy, (rng, rng_verify) = seed_streams(seed)
+    start = time.perf_counter()
+    rho_start = initial_level(loop, rho0, box)
+    rho, used = _shrink(loop, rho_start, n_samples, batch, rng,
+                        lambda E: loop.Vdot(E) >= 0.0)
+    info = {"n_samples": n_samples, "samples_inside": used, "rho0": rho_start}
+    return verified_estimate(loop, rho, "najafi", entropy, rng_verify, n_verify, shell, runs,
+                   time.perf_counter() - start, info)
+
+
+def simulation(loop: ClosedLoop, n_samples: int = 2_000, rho0: float | None = None, box=None,
+               batch: int = 250, seed=None, n_verify: int = 200, shell: float = 0.9,
+               runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
+    """Simulation-based estimate: shrink rho to V of every sample whose run fails.
+
+    Runs follow ``runs`` (5 s, RK4, converged within 0.01 of the goal by default); each
+    batch of ``batch`` samples is integrated at once.
+    """
+    entropy, (rng, rng_verify) = seed_streams(seed)
+    start = time.perf_counter()
+    dt = runs.step(loop)
+    rho_start = initial_level(loop, rho0, box)
+    rho, used = _shrink(loop, rho_start, n_samples, batch, rng,
+                        lambda E: ~loop.converges(E, runs.t_final, dt, runs.atol))
+    info = {"n_samples": n_samples, "samples_inside": used, "rho0": rho_start,
+            "t_final": runs.t_final, "dt": dt, "atol": runs.atol}
+    return verified_estimate(loop, rho, "simulation", entropy, rng_verify, n_verify, shell, runs,
+                   time.perf_counter() - start, info)
