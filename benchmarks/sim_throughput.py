@@ -14,9 +14,8 @@ from __future__ import annotations
 
 import argparse
 
-from _common import median_time
-
 import numpy as np
+from _common import median_time
 
 from pendulab import params as P
 from pendulab.control import LQRController

@@ -21,7 +21,8 @@ def derive():
     q1, q2, dq1, dq2, u1, u2, d1, d2 = sp.symbols("q1 q2 dq1 dq2 u1 u2 d1 d2")
     q, dq = sp.Matrix([q1, q2]), sp.Matrix([dq1, dq2])
     # centre of mass of link 2 and its velocity
-    c2 = sp.Matrix([l1 * sp.sin(q1) + r2 * sp.sin(q1 + q2), -l1 * sp.cos(q1) - r2 * sp.cos(q1 + q2)])
+    c2 = sp.Matrix([l1 * sp.sin(q1) + r2 * sp.sin(q1 + q2),
+                    -l1 * sp.cos(q1) - r2 * sp.cos(q1 + q2)])
     v2 = c2.jacobian(q) * dq
     T = (sp.Rational(1, 2) * I1 * dq1 ** 2
          + sp.Rational(1, 2) * m2 * (v2.T * v2)[0]

@@ -82,8 +82,8 @@ def test_analytic_jacobians_match_finite_differences(rng, robot):
         x[2:] = rng.choice([-1, 1], 2) * rng.uniform(0.2, 8, 2)  # keep away from the atan kink
         u = rng.uniform(-6, 6, 2)
         A, B = dyn.linearize(p, x, u)
-        A_fd = _central_difference(lambda z: dyn.state_derivative(p, z, u), x, 1e-6)
-        B_fd = _central_difference(lambda v: dyn.state_derivative(p, x, v), u, 1e-6)
+        A_fd = _central_difference(lambda z, p=p, u=u: dyn.state_derivative(p, z, u), x, 1e-6)
+        B_fd = _central_difference(lambda v, p=p, x=x: dyn.state_derivative(p, x, v), u, 1e-6)
         scale = max(1.0, np.abs(A_fd).max())
         assert np.abs(A - A_fd).max() / scale < 1e-6
         assert np.abs(B - B_fd).max() / max(1.0, np.abs(B_fd).max()) < 1e-6

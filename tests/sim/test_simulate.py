@@ -5,7 +5,7 @@ from pendulab import params as P
 from pendulab.control import LQRController
 from pendulab.errors import OptionError, ShapeError
 from pendulab.filters import LowPass
-from pendulab.sim import GaussianPulses, SimEffects, SimResult, SimulationError, simulate
+from pendulab.sim import GaussianPulses, SimResult, SimulationError, simulate
 
 NEAR_TOP = [[np.pi - 0.02, 0.02, 0.0, 0.0], [np.pi + 0.02, -0.03, 0.0, 0.0],
             [np.pi, 0.0, 0.1, -0.1]]

@@ -73,9 +73,9 @@ def _x0(text, controller):
 def run_benchmark_command(args) -> int:
     protocol = get_protocol(args.protocol)
     P.load(args.params)  # fail early on a bad name
-    spec = BenchmarkSpec(protocol, args.robot, args.params,
-                         ControllerSpec(args.controller, _controller_options(args.controller_options),
-                                        args.family, _x0(args.x0, args.controller)), args.seed)
+    controller = ControllerSpec(args.controller, _controller_options(args.controller_options),
+                                args.family, _x0(args.x0, args.controller))
+    spec = BenchmarkSpec(protocol, args.robot, args.params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
     out = out_dir(args.out)
     with executor_scope(args.workers, args.scheduler) as ex:

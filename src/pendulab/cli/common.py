@@ -74,7 +74,8 @@ def out_dir(path: str) -> Path:
 
 def write_run_outputs(out: Path, params, result, summary: dict, *, animation: bool,
                       title: str, x_des=None, t_des=None, u_des=None) -> dict:
-    """Write ``trajectory.csv``, ``timeseries.png``, ``animation.gif`` (optional), ``result.json``."""
+    """Write ``trajectory.csv``, ``timeseries.png``, ``animation.gif`` (optional) and
+    ``result.json``."""
     from ..io import write_json
     from ..viz import animate, plot_result
 

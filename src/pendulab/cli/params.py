@@ -10,7 +10,8 @@ def register(sub) -> None:
     cmd = parser.add_subparsers(dest="params_command", metavar="ACTION")
     cmd.required = True
     show = cmd.add_parser("show", help="print a parameter set")
-    show.add_argument("name", help="shipped name (M1, M2, design_C.1/model_1.0, M1.1, ...) or YAML path")
+    show.add_argument("name", help="shipped name (M1, M2, design_C.1/model_1.0, M1.1, ...) "
+                      "or YAML path")
     show.add_argument("--robot", choices=["full", "acrobot", "pendubot"], default=None)
     show.add_argument("--yaml", action="store_true", help="print as flat YAML")
     show.set_defaults(func=_show)

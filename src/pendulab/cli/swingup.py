@@ -81,8 +81,9 @@ def run(args) -> int:
                                 title=f"{args.controller} swing-up, {args.robot} on {args.params}",
                                 x_des=x_des, t_des=t_des, u_des=u_des)
     if summary["success"]:
-        print(f"success: swung up at {crit.swingup_time:.2f} s, balanced (within {DEFAULT_EPS.tolist()}) "
-              f"from {balanced_from:.2f} s; v2 score {summary['score_v2']:.3f}; results in {out}/")
+        print(f"success: swung up at {crit.swingup_time:.2f} s, balanced (within "
+              f"{DEFAULT_EPS.tolist()}) from {balanced_from:.2f} s; v2 score "
+              f"{summary['score_v2']:.3f}; results in {out}/")
     else:
         print(f"no success: final error {np.round(err, 3).tolist()}; results in {out}/")
     return 0

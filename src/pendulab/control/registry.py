@@ -6,7 +6,7 @@ register their controllers with :func:`register`; built-ins are registered on im
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from ..errors import OptionError
 from ..params import ModelParams

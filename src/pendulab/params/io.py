@@ -135,7 +135,7 @@ def _load_shipped(name: str) -> ModelParams:
     return _apply_variant(params, variant)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _shipped_values_cached(key: str) -> dict | None:
     resource = _shipped_dir() / f"{key}.yml"
     if not resource.is_file():

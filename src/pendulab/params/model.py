@@ -45,7 +45,8 @@ class Actuation(str, enum.Enum):
             return cls(str(value).strip().lower())
         except ValueError:
             names = ", ".join(a.value for a in cls)
-            raise ParameterError(f"unknown robot/actuation {value!r}; expected one of {names}") from None
+            raise ParameterError(
+                f"unknown robot/actuation {value!r}; expected one of {names}") from None
 
     @property
     def selection(self) -> tuple[float, float]:
@@ -92,7 +93,8 @@ class ModelParams:
         object.__setattr__(self, "actuation", Actuation.parse(self.actuation))
         for key in FILE_KEYS:
             value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            real = isinstance(value, (int, float, np.floating, np.integer))
+            if isinstance(value, bool) or not real:
                 raise ParameterError(f"parameter {key} must be a real number, got {value!r}")
             value = float(value)
             if not math.isfinite(value):
@@ -159,7 +161,7 @@ class ModelParams:
         """The flat file layout: the 17 keys of :data:`FILE_KEYS`."""
         return {k: float(getattr(self, k)) for k in FILE_KEYS}
 
-    def to_yaml(self, path) -> "Path":
+    def to_yaml(self, path):
         """Write the flat parameter YAML (see :func:`pendulab.params.to_yaml`)."""
         from .io import to_yaml
 

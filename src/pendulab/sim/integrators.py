@@ -25,7 +25,8 @@ from numba.extending import register_jitable
 from ..dynamics import equations as eq
 from ..errors import OptionError
 
-__all__ = ["make_euler", "make_rk4", "pendulum_xdot", "euler", "rk4", "midpoint", "INTEGRATORS", "ORDER", "step", "method_id",
+__all__ = ["make_euler", "make_rk4", "pendulum_xdot", "euler", "rk4", "midpoint", "INTEGRATORS",
+           "ORDER", "step", "method_id",
            "step_by_id"]
 
 #: Integrator names and their convergence order.

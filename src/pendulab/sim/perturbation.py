@@ -13,7 +13,7 @@ __all__ = ["GaussianPulses"]
 
 @dataclass(frozen=True)
 class GaussianPulses:
-    """Pulses ``a exp(-(t - t0)^2 / (2 s^2))``: arrays ``joint`` (n,) int, ``t0``, ``s``, ``a`` (n,)."""
+    """Pulses ``a exp(-(t - t0)^2 / (2 s^2))``: ``joint`` (n,) int, ``t0``, ``s``, ``a`` (n,)."""
 
     joint: np.ndarray
     t0: np.ndarray

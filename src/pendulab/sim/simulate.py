@@ -7,7 +7,7 @@ import time as _time
 import numpy as np
 
 from ..control.base import as_state, as_torque
-from ..errors import ControllerError, OptionError, PendulabError
+from ..errors import OptionError, PendulabError
 from ..filters import LinearFilter, NoFilter
 from ..params import ModelParams
 from .effects import SimEffects
