@@ -234,3 +234,21 @@ def test_bad_rig_configuration(plant):
         bus.shutdown()
     with pytest.raises(OptionError, match="cannot open CAN interface"):
         CanRig.open("socketcan", "no-such-can9", (MotorConfig(1), MotorConfig(2)))
+
+
+def test_a_refused_send_counts_as_a_missing_reply(plant, motors, monkeypatch):
+    with emulated_rig(plant, motors, reply_timeout=0.01) as (rig, _):
+        rig.start()
+        send = rig.bus.send
+
+        def flaky_send(msg, timeout=None):
+            if msg.arbitration_id == 2:
+                raise can.CanOperationError("Transmit buffer full")
+            send(msg, timeout)
+
+        monkeypatch.setattr(rig.bus, "send", flaky_send)
+        rig.command([0.0, 0.0])
+        assert rig.counts["bus_errors"] == 1 and rig.counts["missed"] == [0, 1]
+        monkeypatch.setattr(rig.bus, "send", send)
+        rig.command([0.0, 0.0])
+        assert rig.counts["missed"] == [0, 1] and rig.read().age[1] < 0.5

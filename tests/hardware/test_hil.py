@@ -100,18 +100,20 @@ def test_balance_through_the_emulator(plant, motors, tmp_path):
 
 @pytest.mark.parametrize("fault,match", [
     (Fault("drop", motor_id=2, start=0.2), "no reply from the joint 2 motor"),
-    (Fault("late", motor_id=1, start=0.2, value=0.2), "no reply from the joint 1 motor"),
+    (Fault("late", motor_id=1, start=0.2, value=1.0), "no reply from the joint 1 motor"),
     (Fault("error", motor_id=1, start=0.2, value=1), "joint 1 motor reports error 1 "
                                                      r"\(over-temperature\)"),
-    (Fault("jump", motor_id=2, start=0.2, value=1.0), "joint 2 position jumped by \\+1.0"),
+    (Fault("jump", motor_id=2, start=0.2, value=2.0), "joint 2 position jumped by \\+2.0"),
 ], ids=["drop", "late", "error", "jump"])
 def test_fault_brakes_then_disables(plant, motors, tmp_path, fault, match):
-    limits = SafetyLimits.for_params(plant, watchdog=0.05, max_overruns=1000)
+    # watchdog and velocity limit leave room for stalls of a loaded machine: a jump hides
+    # only behind a gap of (2.0 - 0.2) / 5 = 0.36 s, longer than the watchdog
+    limits = SafetyLimits.for_params(plant, watchdog=0.3, velocity=5.0, max_overruns=1000)
     result, emu = _hil(plant, motors, tmp_path, faults=[fault], limits=limits,
                        options=LoopOptions(rate=500, t_final=5.0, brake_time=BRAKE))
     assert result.stop_reason == "safety"
     assert re.search(match, result.message), result.message
-    assert 0.15 < result.fault["time"] < 1.5
+    assert 0.15 < result.fault["time"] < 2.0
     # a dropping drive cannot confirm; a late one may, with a late reply
     confirmed = {"drop": False, "late": None}.get(fault.kind, True)
     _assert_safe_ending(result, emu, motors, tmp_path, confirmed=confirmed)

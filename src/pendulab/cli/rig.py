@@ -30,6 +30,8 @@ from .common import add_model_options, floats, out_dir
 
 #: Exit codes by stop reason (``completed`` is 0).
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
+#: Default watchdog (s) with the emulator: a stall of the shared process is not a silent motor.
+VIRTUAL_WATCHDOG = 0.25
 
 
 def register(sub) -> None:
@@ -102,8 +104,10 @@ def _add_safety_options(parser) -> None:
                    metavar=("V1", "V2"), help="max |dq| per joint (rad/s)")
     g.add_argument("--strict-torque", action="store_true",
                    help="stop on a torque command beyond the limit instead of clipping it")
-    g.add_argument("--watchdog", type=float, default=d.watchdog,
-                   help="max time without a reply (s, default %(default)s)")
+    g.add_argument("--watchdog", type=float, default=None,
+                   help=f"max time without a reply (s, default {d.watchdog:g}; "
+                   f"{VIRTUAL_WATCHDOG:g} on the virtual interface, whose emulator shares "
+                   "the machine with the loop)")
     g.add_argument("--max-overruns", type=int, default=d.max_overruns,
                    help="max consecutive late cycles (default %(default)s)")
     g.add_argument("--brake-time", type=float, default=1.0, help="damping brake (s)")
@@ -148,7 +152,9 @@ def _run(args) -> int:
     controller = make_controller(args.controller, design)
     limits = SafetyLimits.for_params(
         plant, position=args.position_limit, velocity=args.velocity_limit,
-        clip_torque=not args.strict_torque, watchdog=args.watchdog,
+        clip_torque=not args.strict_torque,
+        watchdog=args.watchdog or (VIRTUAL_WATCHDOG if args.interface == "virtual"
+                                   else SafetyLimits.watchdog),
         max_overruns=args.max_overruns)
     options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
@@ -172,6 +178,9 @@ def _run(args) -> int:
           f"max {_ms(stats['jitter']['max'])}, overruns {stats['overruns']}")
     print(f"  motors {'disabled' if result.disabled else 'NOT CONFIRMED DISABLED'}; "
           f"files in {out}")
+    if args.realtime_priority is not None or args.cpu is not None:
+        granted = result.metadata["realtime"]
+        print(f"  real time: SCHED_FIFO {granted['sched_fifo']}, pinned {granted['cpu']}")
     if result.ok:
         return 0
     return _EXIT.get(result.stop_reason, 1)

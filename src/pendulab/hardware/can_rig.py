@@ -4,7 +4,8 @@ Any python-can interface works (socketcan, pcan, virtual, ...). Every cycle send
 command frames first and then awaits both replies (SPEC.md 10: USB adapters add latency),
 until ``reply_timeout``. A missing reply leaves that motor's reading stale (its ``age``
 grows; the loop's watchdog decides); a reply that arrives late is used at the next
-exchange, counted as late. python-can is the optional extra ``hardware``.
+exchange, counted as late; a frame the bus refuses to send counts as a bus error and its
+reply as missing. python-can is the optional extra ``hardware``.
 """
 
 from __future__ import annotations
@@ -213,13 +214,18 @@ class CanRig:
         ``timeout`` (``None``: do not wait). Returns which motors answered."""
         self._drain()
         can = self._can
+        got = [data is None for data in payloads]
         for j, (motor, data) in enumerate(zip(self.motors, payloads, strict=True)):
-            if data is not None:
-                self._unanswered[j].append(time.perf_counter())
+            if data is None:
+                continue
+            try:
                 self.bus.send(can.Message(arbitration_id=motor.motor_id, data=data,
                                           is_extended_id=False))
+            except can.CanError:  # e.g. a full transmit queue: no reply will come
+                self.counts["bus_errors"] += 1
+                continue
+            self._unanswered[j].append(time.perf_counter())
         self.counts["exchanges"] += 1
-        got = [data is None for data in payloads]
         if timeout is None:
             return got
         deadline = time.perf_counter() + timeout
