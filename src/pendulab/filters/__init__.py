@@ -9,6 +9,7 @@ from .online import (
     NoFilter,
     make_filter,
 )
+from .offline import butter_sos, derivative, edge_samples, zero_phase
 
 __all__ = ["Butterworth", "FilterMatrices", "KalmanFilter", "LinearFilter", "LowPass",
-           "NoFilter", "make_filter"]
+           "NoFilter", "butter_sos", "derivative", "edge_samples", "make_filter", "zero_phase"]

@@ -1,6 +1,10 @@
 """Plots and animations (matplotlib lives here and in the CLI only)."""
 
 from .animation import animate, ffmpeg_available
+from .benchmark import plot_category_scores, plot_relative_costs
+from .sysid import plot_friction, plot_torque_fit, plot_torque_scatter
 from .timeseries import plot_result, plot_timeseries
 
-__all__ = ["animate", "ffmpeg_available", "plot_result", "plot_timeseries"]
+__all__ = ["animate", "ffmpeg_available", "plot_category_scores", "plot_friction",
+           "plot_relative_costs", "plot_result", "plot_timeseries", "plot_torque_fit",
+           "plot_torque_scatter"]
