@@ -1,0 +1,82 @@
+"""iLQR-MPC: exact tracking without model error, swing-up and balance, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pendulab.control.ilqr_mpc import ILQRMPCController, free_mpc, mpc_preset, stabilizing_mpc
+from pendulab.errors import OptionError, ParameterError, ShapeError
+from pendulab.sim import simulate
+from pendulab.trajopt import ILQROptions, ilqr, paper_problem
+from tests.trajopt.conftest import solved
+
+EPS = np.array([0.1, 0.1, 0.5, 0.5])
+PROBLEMS = [("acrobot", "M1"), ("acrobot", "M2"), ("pendubot", "M1"), ("pendubot", "M2")]
+
+
+def test_zero_model_error_reproduces_the_nominal():
+    # nominal on the MPC's own grid: the nominal is the MPC's optimum at every step
+    problem = paper_problem("acrobot", "M1", N=1200, dt=0.005)
+    traj = ilqr(problem, options=ILQROptions(max_iter=60))
+    ctrl = stabilizing_mpc(problem.params, traj)
+    res = simulate(problem.params, ctrl, traj.X[0], traj.duration, 0.005)
+    # exact while the window lies inside the nominal; then it tracks the goal instead
+    inside = traj.t <= traj.t[-1] - ctrl.N * ctrl.dt
+    assert np.max(np.abs(res.x - traj.X)[inside]) < 1e-9
+    assert np.max(np.abs(res.u - traj.U)[inside]) < 1e-9
+
+
+@pytest.mark.parametrize("robot,model", PROBLEMS)
+def test_stabilizing_mpc_swings_up_and_balances(robot, model):
+    problem, traj = solved(robot, model)
+    ctrl = stabilizing_mpc(problem.params, traj)
+    # the MPC runs at its own step (5 ms), as in the paper
+    res = simulate(problem.params, ctrl, traj.X[0], 9.0, 0.001, control_dt=ctrl.dt)
+    inside = res.inside(EPS)
+    assert inside[-1500:].all(), res.final_state
+    assert np.all(np.abs(res.u[:, problem.params.active_joints[0]]) <= 5.0 + 1e-12)
+
+
+@pytest.mark.parametrize("robot,model", PROBLEMS)
+def test_free_mpc_swings_up_and_balances(robot, model):
+    params = paper_problem(robot, model).params
+    ctrl = free_mpc(params)
+    assert ctrl.N == 200 and ctrl.options.max_iter == 2
+    res = simulate(params, ctrl, np.zeros(4), 10.0, 0.001, control_dt=ctrl.dt)
+    assert res.inside(EPS)[-2000:].all(), res.final_state
+
+
+def test_reset_makes_runs_repeatable():
+    params = paper_problem("acrobot", "M1").params
+    ctrl = free_mpc(params, N=50)
+    x = np.array([0.1, -0.2, 0.3, 0.0])
+    first = [ctrl(0.001 * i, x) for i in range(12)]
+    ctrl.reset()
+    second = [ctrl(0.001 * i, x) for i in range(12)]
+    np.testing.assert_array_equal(first, second)
+    assert ctrl.prediction.shape == (51, 4)
+    assert ctrl.last_status in ("converged", "max_iter", "regularisation_limit")
+
+
+def test_presets_match_the_paper():
+    p = mpc_preset("acrobot")
+    assert (p["N"], p["dt"], p["max_iter"]) == (100, 0.005, 10)
+    assert p["final_phase"]["Qf"] == [10.0, 10.0, 1.0, 1.0]
+    f = mpc_preset("pendubot", free=True)
+    assert (f["N"], f["max_iter"], f["mu_min"]) == (200, 2, 1e-4)
+
+
+def test_bad_input():
+    problem, traj = solved("acrobot", "M1")
+    params = problem.params
+    with pytest.raises(ShapeError, match="goal"):
+        free_mpc(params, goal=[np.pi, 0.0])
+    with pytest.raises(ParameterError, match="torque limit"):
+        free_mpc(params.replace(tl2=0.0))
+    with pytest.raises(OptionError, match="nominal"):
+        stabilizing_mpc(params, None)
+    with pytest.raises(OptionError, match="horizon"):
+        ILQRMPCController(params, cost=problem.cost, N=1)
+    with pytest.raises(OptionError, match="robot"):
+        mpc_preset("unicycle")
