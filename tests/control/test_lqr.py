@@ -61,3 +61,19 @@ def test_bad_weights():
         LQRController(p, R=-1.0)
     with pytest.raises(ShapeError, match="Q must be"):
         LQRController(p, Q=[1, 1, 1])
+
+
+def test_scalar_R_weights_every_active_input():
+    p = P.load("M1", robot="full")
+    a, b = LQRController(p, R=0.5), LQRController(p, R=np.eye(2) * 0.5)
+    np.testing.assert_allclose(a.K, b.K)
+
+
+def test_commissioning_controllers():
+    from pendulab.control.registry import make_controller
+
+    p = P.load("M1", robot="full")
+    x = np.array([0.1, 0.2, 1.0, -2.0])
+    np.testing.assert_allclose(make_controller("damping", p, kd=0.5)(0.0, x), [-0.5, 1.0])
+    pd = make_controller("pd", p, goal=[1.0, 0, 0, 0], kp=5.0, kd=0.5)
+    np.testing.assert_allclose(pd(0.0, x), [4.0, 0.0], atol=1e-12)

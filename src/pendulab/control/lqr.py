@@ -17,7 +17,9 @@ __all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_mat
 
 def _weights(Q, R, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
     Q = np.diag(Q) if np.ndim(Q) == 1 else np.atleast_2d(np.asarray(Q, dtype=np.float64))
-    R = np.diag(np.atleast_1d(R)) if np.ndim(R) <= 1 else np.asarray(R, dtype=np.float64)
+    if np.ndim(R) == 0:
+        R = float(R) * np.eye(m)  # one weight for every active input
+    R = np.diag(np.atleast_1d(R)) if np.ndim(R) == 1 else np.asarray(R, dtype=np.float64)
     if Q.shape != (n, n):
         raise ShapeError(f"Q must be ({n}, {n}) or ({n},), got {Q.shape}")
     if R.shape != (m, m):

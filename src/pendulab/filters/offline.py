@@ -8,7 +8,6 @@ control loop (use :mod:`pendulab.filters.online` there).
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
 
 from ..errors import DataFormatError, OptionError
 
@@ -27,6 +26,8 @@ def butter_sos(cutoff: float, fs: float, order: int = 3) -> np.ndarray:
                           f"got {cutoff} Hz")
     if int(order) != order or order < 1:
         raise OptionError(f"filter order must be a positive integer, got {order}")
+    import scipy.signal  # heavy import, only where needed
+
     return scipy.signal.butter(int(order), cutoff, btype="low", fs=fs, output="sos")
 
 
@@ -47,6 +48,8 @@ def zero_phase(x, cutoff: float, fs: float, order: int = 3, axis: int = 0) -> np
     if x.ndim == 0 or x.shape[axis] <= pad:
         n = 0 if x.ndim == 0 else x.shape[axis]
         raise DataFormatError(f"signal too short to filter: {n} samples, need more than {pad}")
+    import scipy.signal
+
     return scipy.signal.sosfiltfilt(sos, x, axis=axis)
 
 

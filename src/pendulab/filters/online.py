@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from ..dynamics import linearize
 from ..dynamics.angles import UPRIGHT
@@ -124,6 +123,8 @@ class Butterworth(LinearFilter):
                               f"got {cutoff}")
         if order < 1:
             raise OptionError(f"Butterworth order must be >= 1, got {order}")
+        import scipy.signal  # heavy import, only where needed
+
         num, den = scipy.signal.butter(order, cutoff, fs=fs)
         a1, b1, c1, d1 = scipy.signal.tf2ss(num, den)
         comps = sorted(set(int(c) for c in components))
