@@ -15,10 +15,11 @@ from pendulab.sim import DEFAULT_EPS, simulate
 ROBOTS = ("acrobot", "pendubot")
 
 
-def _paper(robot: str, model: str):
+def _paper(robot: str, model: str, tuned: bool = False):
     """The paper's setting: ideal model, 5 N m, the shipped preset, PFL + LQR."""
     params = load(model, robot=robot, variant=1, torque_limit=5.0)
-    p = pfl_preset(robot, model)
+    p = pfl_preset(robot, model, tuned=tuned)
+    assert p["source"] == ("tuned" if tuned else "paper")
     return params, pfl_with_lqr(params, p["kp"], p["kd"], p["ke"], p["cut"], Q=p["Q"], R=p["R"])
 
 
@@ -33,6 +34,17 @@ def test_paper_preset_swings_up_and_balances(robot, model):
     assert t_up < 18.0
     assert controller.switch_time is not None and controller.switch_time <= t_up
     assert np.all(np.abs(run.error()[-1]) < 1e-3)  # balanced, not just passing by
+
+
+@pytest.mark.parametrize("model", ["M1", "M2"])
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_tuned_preset_is_fast_from_several_starts(robot, model):
+    params, controller = _paper(robot, model, tuned=True)
+    times = []
+    for x0 in ([0.1, 0, 0, 0], [0.08, 0, 0, 0], [0.1, 0.02, 0, 0], [0, 0, 0, 0]):
+        times.append(simulate(params, controller, x0, 20.0, 0.002).stays_from(DEFAULT_EPS))
+        assert times[-1] is not None and times[-1] < 18.0, f"from {x0}"
+    assert times[0] < 8.0
 
 
 @pytest.mark.parametrize("method", ["collocated", "noncollocated"])

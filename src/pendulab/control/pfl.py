@@ -139,10 +139,15 @@ class PFLController(Controller):
         return CompiledPolicy(_pfl_policy, self._data.copy())
 
 
-def pfl_preset(robot: str, model: str, method: str = "collocated") -> dict:
+def pfl_preset(robot: str, model: str, method: str = "collocated", *,
+               tuned: bool = False) -> dict:
     """Shipped PFL + LQR settings (presets/pfl.yml) for ``robot`` on ``model`` (M1, M2):
-    ``kp, kd, ke, cut, Q, R`` (LQR weights) and the provenance note ``source``."""
-    return load_preset("pfl", robot, f"{model}/{method}")
+    ``kp, kd, ke, cut, Q, R`` (LQR weights) and the provenance note ``source``.
+
+    ``tuned=True`` selects the CMA-ES-tuned gains (robust to starts and perturbations)
+    instead of the paper's.
+    """
+    return load_preset("pfl", robot, f"{model}/{method}" + ("/tuned" if tuned else ""))
 
 
 def pfl_with_lqr(params: ModelParams, kp: float, kd: float, ke: float, cut: float, *,
