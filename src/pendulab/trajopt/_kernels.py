@@ -103,52 +103,52 @@ def _clip(v, lo, hi):
 
 
 @numba.njit(cache=True)
+def _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track, e):
+    """Stage cost of knot ``i`` (unscaled); writes ``X[i+1]`` (RK4 step with ``U[i]``)."""
+    ph = 0 if i < n_track else 1
+    c = _state_cost(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, e)
+    c += _input_cost(U[i], Uref[i], Wu[ph])
+    xn = rk4(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt)
+    for j in range(4):
+        X[i + 1, j] = xn[j]
+    return c
+
+
+@numba.njit(cache=True)
+def _final(pv, X, Xref, Wx, We, Eref, n_track, e):
+    N = X.shape[0] - 1
+    ph = 0 if N < n_track else 1
+    return _state_cost(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, e)
+
+
+@numba.njit(cache=True)
 def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi):
     """Clip ``U`` (N, 2+) into the bounds, roll out into ``X`` (N+1, 4); return the cost."""
-    N = X.shape[0] - 1
     e = np.empty(4)
-    for j in range(4):
-        X[0, j] = x0[j]
+    X[0, :] = x0
     J = 0.0
-    for i in range(N):
-        ph = 0 if i < n_track else 1
+    for i in range(X.shape[0] - 1):
         for j in range(2):
             U[i, j] = _clip(U[i, j], lo[j], hi[j])
-        J += _state_cost(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, e)
-        J += _input_cost(U[i], Uref[i], Wu[ph])
-        xn = rk4(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt)
-        for j in range(4):
-            X[i + 1, j] = xn[j]
-    ph = 0 if N < n_track else 1
-    return scale * J + _state_cost(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, e)
+        J += _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track, e)
+    return scale * J + _final(pv, X, Xref, Wx, We, Eref, n_track, e)
 
 
 @numba.njit(cache=True)
 def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref, n_track,
                  scale, lo, hi):
     """Roll out ``u = clip(U + alpha k + K (x - X))`` into ``Xn``, ``Un``; return the cost."""
-    N = X.shape[0] - 1
     e = np.empty(4)
-    dx = np.empty(4)
-    for j in range(4):
-        Xn[0, j] = X[0, j]
+    Xn[0, :] = X[0]
     J = 0.0
-    for i in range(N):
-        ph = 0 if i < n_track else 1
-        for j in range(4):
-            dx[j] = Xn[i, j] - X[i, j]
+    for i in range(X.shape[0] - 1):
         for r in range(2):
             v = U[i, r] + alpha * k[i, r]
             for j in range(4):
-                v += K[i, r, j] * dx[j]
+                v += K[i, r, j] * (Xn[i, j] - X[i, j])
             Un[i, r] = _clip(v, lo[r], hi[r])
-        J += _state_cost(pv, Xn[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, e)
-        J += _input_cost(Un[i], Uref[i], Wu[ph])
-        xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1]), dt)
-        for j in range(4):
-            Xn[i + 1, j] = xn[j]
-    ph = 0 if N < n_track else 1
-    J = scale * J + _state_cost(pv, Xn[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, e)
+        J += _stage(pv, dt, Xn, Un, i, Xref, Uref, Wx, Wu, We, Eref, n_track, e)
+    J = scale * J + _final(pv, Xn, Xref, Wx, We, Eref, n_track, e)
     return J if np.isfinite(J) else np.inf
 
 
