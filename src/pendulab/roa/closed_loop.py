@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
+import numba
 import numpy as np
 
-from ..control.lqr import LQRController
+from ..control.lqr import LQRController, _lqr_policy
 from ..dynamics import equations as eq
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
 from ..errors import OptionError, ShapeError
@@ -71,6 +72,36 @@ class Plant:
     def symbolic(self, e: Sequence, u: Sequence) -> tuple:
         """The vector field on symbolic ``e``, ``u`` (for the SOS polynomial model)."""
         return tuple(self.fn(tuple(e), tuple(u)))
+
+    def wrap(self, E) -> np.ndarray:
+        """Errors with the angle coordinates wrapped into (-pi, pi], (n, d)."""
+        E = np.array(E, dtype=np.float64)
+        if self.angles:
+            E[..., list(self.angles)] = wrap_to_pi(E[..., list(self.angles)])
+        return E
+
+    def feedback(self, E, K: np.ndarray, u_max: np.ndarray) -> np.ndarray:
+        """Saturated linear feedback ``clip(-K wrap(e), -u_max, u_max)``, (n, m)."""
+        return np.clip(-self.wrap(E) @ K.T, -u_max, u_max)
+
+    def run_feedback(self, E0, K: np.ndarray, u_max: np.ndarray, n_steps: int,
+                     dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Integrate ``n_steps`` RK4 steps under :meth:`feedback` (held over each step) from
+        every row of ``E0`` (n, d) at once.
+
+        Returns the final states (n, d) and a mask (n,) of runs that stayed finite and
+        bounded; diverged runs are frozen at zero.
+        """
+        E = np.array(E0, dtype=np.float64, ndmin=2)
+        alive = np.ones(E.shape[0], dtype=bool)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for _ in range(n_steps):
+                E = self.step(E, self.feedback(E, K, u_max), dt)
+                bad = ~np.all(np.isfinite(E) & (np.abs(E) < _DIVERGED), axis=1)
+                if np.any(bad):
+                    alive &= ~bad
+                    E[bad] = 0.0
+        return E, alive
 
 
 class LinearPlant(Plant):
@@ -138,6 +169,36 @@ class PendulumPlant(Plant):
         ideal = self.params.replace(cf1=0.0, cf2=0.0)
         return tuple(self._field_fn(ideal.as_array().tolist())(tuple(e), tuple(u)))
 
+    def run_feedback(self, E0, K: np.ndarray, u_max: np.ndarray, n_steps: int,
+                     dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Compiled version of :meth:`Plant.run_feedback` (one numba loop over the runs,
+        with the LQR policy of :class:`~pendulab.control.lqr.LQRController`)."""
+        K_full = np.zeros((2, 4))
+        limits = np.zeros(2)
+        K_full[list(self.active)] = K
+        limits[list(self.active)] = u_max
+        data = np.concatenate([K_full.reshape(-1), self.goal, limits])
+        X = np.array(E0, dtype=np.float64, ndmin=2) + self.goal
+        alive = np.ones(X.shape[0], dtype=bool)
+        _run_lqr(self.pv, data, X, int(n_steps), float(dt), alive)
+        return X - self.goal, alive
+
+
+@numba.njit(cache=True)
+def _run_lqr(pv, data, X, n_steps, dt, alive):
+    """RK4 runs under ``_lqr_policy`` from every row of ``X`` (n, 4), overwritten with the
+    final states (zero where a run diverged, which clears ``alive``)."""
+    for i in range(X.shape[0]):
+        x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
+        for _ in range(n_steps):
+            x = integrators.rk4(pv, x, _lqr_policy(0.0, x, data), dt)
+            if not (abs(x[0]) < _DIVERGED and abs(x[1]) < _DIVERGED
+                    and abs(x[2]) < _DIVERGED and abs(x[3]) < _DIVERGED):
+                alive[i] = False
+                break
+        for j in range(4):
+            X[i, j] = x[j] if alive[i] else 0.0
+
 
 def stable_step(rate: float, dt: float | None = None) -> float:
     """An RK4 step for a closed loop whose fastest linear mode has ``|lambda| = rate`` (1/s).
@@ -178,8 +239,6 @@ class ClosedLoop:
             raise OptionError(f"torque limits of the active inputs must be positive, got "
                               f"{self.u_max}")
         self.name = name or plant.name
-        self._angle_mask = np.zeros(plant.dim, dtype=bool)
-        self._angle_mask[list(plant.angles)] = True
 
     @property
     def dim(self) -> int:
@@ -187,12 +246,11 @@ class ClosedLoop:
 
     def wrap(self, E: np.ndarray) -> np.ndarray:
         """Errors with the angle coordinates wrapped into (-pi, pi], (n, d)."""
-        E = np.asarray(E, dtype=np.float64)
-        return np.where(self._angle_mask, wrap_to_pi(E), E) if self.plant.angles else E
+        return self.plant.wrap(E)
 
     def control(self, E: np.ndarray) -> np.ndarray:
         """Saturated feedback (n, m) for states (n, d)."""
-        return np.clip(-self.wrap(E) @ self.K.T, -self.u_max, self.u_max)
+        return self.plant.feedback(E, self.K, self.u_max)
 
     def field(self, E: np.ndarray) -> np.ndarray:
         """Closed-loop vector field (n, d)."""
@@ -227,22 +285,10 @@ class ClosedLoop:
             return float(np.min(self.u_max ** 2 / gains))
 
     def simulate(self, E0, t_final: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Integrate many initial states at once (RK4, feedback held over each step).
-
-        Returns the final states (n, d) and a mask (n,) of runs that stayed finite and
-        bounded; diverged runs are frozen at zero.
-        """
-        E = np.array(E0, dtype=np.float64, ndmin=2)
-        alive = np.ones(E.shape[0], dtype=bool)
+        """Runs of ``ceil(t_final / dt)`` RK4 steps from every row of ``E0`` (n, d); see
+        :meth:`Plant.run_feedback` (final states (n, d), mask of bounded runs (n,))."""
         n_steps = int(np.ceil(t_final / dt - 1e-9))
-        with np.errstate(over="ignore", invalid="ignore"):
-            for _ in range(n_steps):
-                E = self.plant.step(E, self.control(E), dt)
-                bad = ~np.all(np.isfinite(E) & (np.abs(E) < _DIVERGED), axis=1)
-                if np.any(bad):
-                    alive &= ~bad
-                    E[bad] = 0.0
-        return E, alive
+        return self.plant.run_feedback(E0, self.K, self.u_max, n_steps, dt)
 
     def converges(self, E0, t_final: float, dt: float, atol=0.01) -> np.ndarray:
         """Boolean (n,): the run from each state ends within ``atol`` of the goal (wrapped)."""
@@ -251,13 +297,17 @@ class ClosedLoop:
 
 
 def lqr_closed_loop(params: ModelParams, Q=(1.0, 1.0, 1.0, 1.0), R=1.0, S=None,
-                    goal=UPRIGHT) -> ClosedLoop:
-    """The pendulum at ``goal`` under the saturated LQR of :class:`LQRController`.
+                    goal=UPRIGHT, design: ModelParams | None = None) -> ClosedLoop:
+    """The pendulum ``params`` at ``goal`` under the saturated LQR of :class:`LQRController`.
 
-    ``Q`` (4,) or (4, 4), ``R`` for the active input(s); the torque limits are the model's.
-    ``S`` (4, 4) overrides the Lyapunov matrix (default: the LQR cost-to-go).
+    The LQR is designed on ``design`` (default: the plant itself) with ``Q`` (4,) or (4, 4)
+    and ``R`` for the active input(s); the torque limits are the design model's. ``S``
+    (4, 4) overrides the Lyapunov matrix (default: the LQR cost-to-go).
     """
-    ctrl = LQRController(params, Q=Q, R=R, goal=goal)
+    design = params if design is None else design
+    if design.actuation is not params.actuation:
+        raise OptionError(f"the design model is a {design.robot}, the plant a {params.robot}")
+    ctrl = LQRController(design, Q=Q, R=R, goal=goal)
     active = list(params.active_joints)
     return ClosedLoop(PendulumPlant(params, goal), ctrl.K[active],
                       ctrl.S if S is None else S, ctrl.torque_limit[active],

@@ -1,0 +1,82 @@
+"""``pendulab roa``: estimate the LQR region of attraction and check it by simulation."""
+
+from __future__ import annotations
+
+from .. import params as P
+from ..errors import OptionError
+from ..io import write_json
+from ..roa import FORMS, METHODS, SOLVERS, RunSettings, estimate, lqr_closed_loop
+from .common import add_model_options, floats, out_dir
+
+
+def add_estimator_options(parser) -> None:
+    """Options of the ROA estimators (shared with ``pendulab design``)."""
+    parser.add_argument("--method", choices=METHODS, default="najafi",
+                        help="ROA estimator (default %(default)s)")
+    parser.add_argument("--solver", choices=SOLVERS, default="clarabel",
+                        help="SDP solver of the sos method (default %(default)s)")
+    parser.add_argument("--form", choices=FORMS, default="saturation",
+                        help="SOS program: plain, or split by saturation (default %(default)s)")
+    parser.add_argument("--multiplier-degree", type=int, choices=[2, 4], default=2,
+                        help="degree of the SOS multipliers (default %(default)s)")
+    parser.add_argument("--n-samples", type=int, default=None,
+                        help="samples of najafi (default 100000) or simulation (default 2000)")
+    parser.add_argument("--n-verify", type=int, default=200,
+                        help="boundary runs of the verification (default %(default)s)")
+    parser.add_argument("--t-final", type=float, default=5.0,
+                        help="length of each closed-loop run in s (default %(default)s)")
+    parser.add_argument("--dt", type=float, default=None,
+                        help="RK4 step in s (default: 0.01 or smaller for stiff loops)")
+    parser.add_argument("--Q", type=floats(4), default=[1.0, 1.0, 1.0, 1.0],
+                        help="LQR state weights 'q1 q2 dq1 dq2' (default 1 1 1 1)")
+    parser.add_argument("--R", type=float, default=1.0, help="LQR input weight (default 1)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+
+
+def estimator_options(args) -> dict:
+    """Keyword options of :func:`pendulab.roa.estimate` from the parsed arguments."""
+    opts = {"n_verify": args.n_verify, "runs": RunSettings(args.t_final, args.dt)}
+    if args.n_samples is not None:
+        if args.method == "sos":
+            raise OptionError("--n-samples does not apply to --method sos")
+        opts["n_samples"] = args.n_samples
+    if args.method == "sos":
+        opts.update(solver=args.solver, form=args.form,
+                    multiplier_degree=args.multiplier_degree)
+    return opts
+
+
+def register(sub) -> None:
+    parser = sub.add_parser(
+        "roa", help="estimate the region of attraction of the upright LQR",
+        description="Estimate the ROA {(x - x*)^T S (x - x*) <= rho} of the saturated LQR at "
+        "the upright, verify it by simulating from its boundary, and write result.json and "
+        "slices.png to --out. The sos method needs pydrake (pip install \"pendulab[sos]\").")
+    add_model_options(parser, default_params="M1.1")
+    add_estimator_options(parser)
+    parser.add_argument("--no-plot", action="store_true", help="skip slices.png")
+    parser.add_argument("--out", required=True, help="output directory")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> int:
+    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
+    design = (None if args.controller_params is None else
+              P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit))
+    loop = lqr_closed_loop(plant, Q=args.Q, R=args.R, design=design)
+    out = out_dir(args.out)
+    est = estimate(loop, args.method, seed=args.seed, **estimator_options(args))
+    files = {"result": str(out / "result.json")}
+    if not args.no_plot:
+        from ..viz.roa import plot_roa_slices
+
+        plot_roa_slices(loop, [est], seed=args.seed, path=out / "slices.png")
+        files["slices"] = str(out / "slices.png")
+    summary = {"command": "roa", "params": args.params, "robot": plant.robot,
+               "controller_params": args.controller_params, "Q": args.Q, "R": args.R,
+               "K": loop.K, "u_max": loop.u_max, "rho": est.rho, "volume": est.volume,
+               "status": est.status, "estimate": est.to_dict(), "files": files}
+    write_json(out / "result.json", summary)
+    print(est.summary())
+    print(f"results in {out}/")
+    return 0

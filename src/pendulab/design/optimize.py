@@ -1,0 +1,81 @@
+"""The design with the largest ROA volume in a box of link lengths, by CMA-ES."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import cma
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..errors import OptionError
+from ..io.results import write_json
+from .parallel import WorkerPool
+from .study import DesignPoint, DesignStudy
+
+__all__ = ["DesignOptimum", "optimize"]
+
+
+@dataclass
+class DesignOptimum:
+    """The best design found: ``best`` (a :class:`DesignPoint`), every evaluation in
+    ``history``, the CMA-ES ``stop`` reasons and the wall time (s)."""
+
+    study: DesignStudy
+    best: DesignPoint
+    history: list[DesignPoint]
+    bounds: tuple[float, float]
+    seed: int
+    stop: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.history)
+
+    def to_dict(self) -> dict:
+        return {"study": self.study.to_dict(), "best": asdict(self.best),
+                "bounds": list(self.bounds), "seed": self.seed, "stop": self.stop,
+                "evaluations": self.evaluations, "wall_time": self.wall_time,
+                "history": [asdict(p) for p in self.history]}
+
+    def to_json(self, path: str | os.PathLike) -> Path:
+        return write_json(path, self.to_dict())
+
+
+def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=None,
+             sigma0: float | None = None, max_evals: int = 120, seed: int = 0,
+             workers: int = 1, progress: bool = True) -> DesignOptimum:
+    """Maximise the ROA volume over ``l1, l2 in [low, high]`` (m) with CMA-ES (``cma``).
+
+    ``x0`` defaults to the box centre, ``sigma0`` to a quarter of its width; each
+    generation is evaluated over ``workers`` processes; ``seed`` seeds CMA-ES.
+    """
+    low, high = (float(b) for b in bounds)
+    if not 0 < low < high:
+        raise OptionError(f"bounds must satisfy 0 < low < high, got {bounds}")
+    x0 = [0.5 * (low + high)] * 2 if x0 is None else [float(v) for v in x0]
+    sigma0 = 0.25 * (high - low) if sigma0 is None else float(sigma0)
+    opts = {"bounds": [[low, low], [high, high]], "seed": int(seed) + 1,
+            "maxfevals": int(max_evals), "verbose": -9, "tolx": 1e-4 * (high - low)}
+    es = cma.CMAEvolutionStrategy(x0, sigma0, opts)
+    history: list[DesignPoint] = []
+    start = time.perf_counter()
+    bar = tqdm(total=int(max_evals), desc=f"CMA-ES ({study.robot})", disable=not progress,
+               leave=False)
+    with WorkerPool(workers, progress=False) as pool, bar:
+        while not es.stop():
+            X = es.ask()
+            points = pool.map(study.evaluate, [tuple(x) for x in X])
+            history += points
+            es.tell(X, [-p.volume for p in points])
+            best = max(history, key=lambda p: p.volume)
+            bar.update(len(points))
+            bar.set_postfix(volume=f"{best.volume:.4g}", l1=f"{best.l1:.4f}",
+                            l2=f"{best.l2:.4f}")
+    return DesignOptimum(study, best, history, (low, high), int(seed),
+                         {k: (float(v) if isinstance(v, (int, float, np.floating)) else str(v))
+                          for k, v in es.stop().items()}, time.perf_counter() - start)
