@@ -14,7 +14,7 @@ import sys
 from ..errors import PendulabError
 
 #: Command modules, in the order shown by ``pendulab --help``.
-COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig")
+COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig", "roa", "design")
 
 
 def build_parser() -> argparse.ArgumentParser:
