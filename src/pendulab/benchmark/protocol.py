@@ -65,7 +65,7 @@ class RunSettings:
 #: nominal trajectory at 1 ms, MPCs 10 s at 5 ms, PFL 20 s at 2 ms.
 PAPER_TIMING = {"tvlqr": RunSettings(6.0, 0.001), "ilqr-riccati": RunSettings(6.0, 0.001),
                 "ilqr-mpc": RunSettings(10.0, 0.005), "ilqr-mpc-free": RunSettings(10.0, 0.005),
-                "pfl": RunSettings(20.0, 0.002)}
+                "pfl": RunSettings(20.0, 0.002), "pfl-tuned": RunSettings(20.0, 0.002)}
 
 
 @dataclass(frozen=True)

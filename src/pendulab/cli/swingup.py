@@ -8,7 +8,7 @@ import numpy as np
 
 from .. import params as P
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
-from ..control.swingup import SWINGUP_CONTROLLERS, make_swingup, nominal_trajectory
+from ..control.swingup import ALL_SWINGUP_CONTROLLERS, make_swingup, nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..filters import make_filter
 from ..sim import DEFAULT_EPS, simulate
@@ -17,7 +17,7 @@ from .common import add_effect_options, effects_from_args, out_dir, write_run_ou
 #: Default run settings per controller: (dt, x0); runs last --t-final (10 s by default).
 DEFAULTS = {"tvlqr": (0.002, (0.0, 0.0, 0.0, 0.0)), "ilqr-riccati": (0.002, (0.0,) * 4),
             "ilqr-mpc": (0.005, (0.0,) * 4), "ilqr-mpc-free": (0.005, (0.0,) * 4),
-            "pfl": (0.002, (0.1, 0.0, 0.0, 0.0))}
+            "pfl": (0.002, (0.1, 0.0, 0.0, 0.0)), "pfl-tuned": (0.002, (0.1, 0.0, 0.0, 0.0))}
 
 
 def register(sub) -> None:
@@ -31,7 +31,7 @@ def register(sub) -> None:
                         help="plant parameter set or YAML (default %(default)s: M2, ideal motors)")
     parser.add_argument("--controller-params", default=None,
                         help="the controllers' model (default: the plant)")
-    parser.add_argument("--controller", choices=SWINGUP_CONTROLLERS, default="tvlqr")
+    parser.add_argument("--controller", choices=ALL_SWINGUP_CONTROLLERS, default="tvlqr")
     parser.add_argument("--torque-limit", type=float, default=6.0,
                         help="active joint limit in the simulation (N m)")
     parser.add_argument("--t-final", type=float, default=10.0)
@@ -52,7 +52,8 @@ def run(args) -> int:
     out = out_dir(args.out)
 
     start = time.perf_counter()
-    nominal = None if args.controller in ("pfl", "ilqr-mpc-free") else nominal_trajectory(design)
+    needs_nominal = args.controller not in ("pfl", "pfl-tuned", "ilqr-mpc-free")
+    nominal = nominal_trajectory(design) if needs_nominal else None
     controller = make_swingup(args.controller, design, nominal)
     build_time = time.perf_counter() - start
     effects = effects_from_args(args)

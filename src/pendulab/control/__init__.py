@@ -1,7 +1,32 @@
-"""Controllers: ``reset()`` and ``__call__(t, x) -> u`` (DESIGN.md principle 4)."""
+"""Controllers: ``reset()`` and ``__call__(t, x) -> u`` (DESIGN.md principle 4).
+
+Controllers by name (for the CLI, the benchmark and the rig): :func:`make_controller`.
+"""
 
 from .base import CompiledPolicy, Controller, as_state, as_torque
+from .combinators import (
+    AfterTime,
+    CostToGoBelow,
+    FeedForward,
+    FrictionCompensated,
+    GravityCompensation,
+    PointPID,
+    RandomExploration,
+    Saturated,
+    StateInBox,
+    SwitchingController,
+    TrajectoryPID,
+)
 from .lqr import LQRController, dlqr, lqr, riccati_residual
+from .pfl import PFLController, pfl_preset, pfl_with_lqr
+from .registry import available_controllers, make_controller
+from .tvlqr import TVLQRController, tvlqr_preset, tvlqr_with_lqr
 
-__all__ = ["CompiledPolicy", "Controller", "LQRController", "as_state", "as_torque", "dlqr",
-           "lqr", "riccati_residual"]
+__all__ = [
+    "AfterTime", "CompiledPolicy", "Controller", "CostToGoBelow", "FeedForward",
+    "FrictionCompensated", "GravityCompensation", "LQRController", "PFLController", "PointPID",
+    "RandomExploration", "Saturated", "StateInBox", "SwitchingController", "TVLQRController",
+    "TrajectoryPID", "as_state", "as_torque", "available_controllers", "dlqr", "lqr",
+    "make_controller", "pfl_preset", "pfl_with_lqr", "riccati_residual", "tvlqr_preset",
+    "tvlqr_with_lqr",
+]

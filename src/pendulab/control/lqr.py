@@ -12,10 +12,11 @@ from ..errors import OptionError, ShapeError
 from ..params import ModelParams
 from .base import CompiledPolicy, Controller, as_state
 
-__all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_matrix"]
+__all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_matrix", "check_weights"]
 
 
-def _weights(Q, R, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+def check_weights(Q, R, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Validated weights: ``Q`` (n, n) or its diagonal (n,); ``R`` (m, m), (m,) or a scalar."""
     Q = np.diag(Q) if np.ndim(Q) == 1 else np.atleast_2d(np.asarray(Q, dtype=np.float64))
     if np.ndim(R) == 0:
         R = float(R) * np.eye(m)  # one weight for every active input
@@ -38,7 +39,7 @@ def lqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     """
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
-    Q, R = _weights(Q, R, A.shape[0], B.shape[1])
+    Q, R = check_weights(Q, R, A.shape[0], B.shape[1])
     try:
         S = scipy.linalg.solve_continuous_are(A, B, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
@@ -52,7 +53,7 @@ def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     """Discrete-time LQR: ``K = (R + B^T S B)^-1 B^T S A``; returns ``K`` (m, n), ``S`` (n, n)."""
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
-    Q, R = _weights(Q, R, A.shape[0], B.shape[1])
+    Q, R = check_weights(Q, R, A.shape[0], B.shape[1])
     S = scipy.linalg.solve_discrete_are(A, B, Q, R)
     K = np.linalg.solve(R + B.T @ S @ B, B.T @ S @ A)
     return K, S
@@ -60,7 +61,7 @@ def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
 
 def riccati_residual(A, B, Q, R, S) -> float:
     """Max-abs residual of ``A^T S + S A - S B R^-1 B^T S + Q`` relative to ``|Q|``."""
-    Q, R = _weights(Q, R, np.shape(A)[0], np.shape(B)[1])
+    Q, R = check_weights(Q, R, np.shape(A)[0], np.shape(B)[1])
     res = A.T @ S + S @ A - S @ B @ np.linalg.solve(R, B.T @ S) + Q
     return float(np.max(np.abs(res)) / max(1.0, np.max(np.abs(Q))))
 
@@ -100,7 +101,7 @@ class LQRController(Controller):
         Kact, self.S = lqr(A, B[:, active], Q, R)
         self.K = np.zeros((2, 4))
         self.K[active] = Kact
-        self.Q, self.R = _weights(Q, R, 4, len(active))
+        self.Q, self.R = check_weights(Q, R, 4, len(active))
         self.A, self.B = A, B
         limit = params.torque_limit if torque_limit is None else torque_limit
         self.torque_limit = np.broadcast_to(np.asarray(limit, dtype=np.float64), (2,)) * \

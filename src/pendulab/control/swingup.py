@@ -25,10 +25,12 @@ from .combinators import CostToGoBelow, SwitchingController
 from .lqr import LQRController
 from .registry import register
 
-__all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "nominal_trajectory", "make_swingup", "cache_dir",
+__all__ = ["ALL_SWINGUP_CONTROLLERS", "HANDOVER_CUT", "SWINGUP_CONTROLLERS", "nominal_trajectory", "make_swingup", "cache_dir",
            "model_family", "HANDOVER_LQR"]
 
+#: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
+ALL_SWINGUP_CONTROLLERS = SWINGUP_CONTROLLERS + ("pfl-tuned",)
 #: LQR used after the nominal trajectory ends (weights of SPEC.md 4.4, the paper's LQR).
 HANDOVER_LQR = {"acrobot": {"Q": (0.97, 0.93, 0.39, 0.26), "R": 0.11},
                 "pendubot": {"Q": (0.00125, 0.65, 0.000688, 0.000936), "R": 25.0}}
@@ -104,10 +106,11 @@ def make_swingup(name: str, params: ModelParams, trajectory=None, **options):
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"swing-up controllers are for the acrobot or the pendubot, "
                           f"not {params.robot!r}")
-    if name == "pfl":
+    if name in ("pfl", "pfl-tuned"):
         from .pfl import pfl_preset, pfl_with_lqr
 
-        preset = pfl_preset(params.robot, options.pop("model", model_family(params)))
+        preset = pfl_preset(params.robot, options.pop("model", model_family(params)),
+                            tuned=name == "pfl-tuned")
         preset = {k: v for k, v in preset.items() if k != "source"} | options
         return pfl_with_lqr(params, **preset)
     if name == "ilqr-mpc-free":
@@ -145,5 +148,6 @@ for _name, _help in (("tvlqr", "TVLQR along the iLQR swing-up, then LQR"),
                      ("ilqr-riccati", "iLQR swing-up replayed with its Riccati gains, then LQR"),
                      ("ilqr-mpc", "iLQR-MPC stabilising the iLQR swing-up"),
                      ("ilqr-mpc-free", "free iLQR-MPC to the upright (no nominal)"),
-                     ("pfl", "partial feedback linearisation with energy shaping, then LQR")):
+                     ("pfl", "partial feedback linearisation with energy shaping, then LQR"),
+                     ("pfl-tuned", "PFL with CMA-ES-tuned gains (robust presets), then LQR")):
     register(_name, _help)(_factory(_name))

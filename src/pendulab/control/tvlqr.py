@@ -38,7 +38,7 @@ from .combinators import (
     knot,
     load_preset,
 )
-from .lqr import LQRController, _weights
+from .lqr import LQRController, check_weights
 
 __all__ = ["TVLQRController", "tvlqr_gains", "rk4_jacobians", "riccati_residuals",
            "tvlqr_preset", "tvlqr_with_lqr"]
@@ -142,8 +142,8 @@ class TVLQRController(Controller):
         active = list(params.active_joints)
         if not active:
             raise OptionError("TVLQR needs at least one actuated joint")
-        self.Q, self.R = _weights(Q, R, 4, len(active))
-        self.Qf = self.Q if Qf is None else _weights(Qf, R, 4, len(active))[0]
+        self.Q, self.R = check_weights(Q, R, 4, len(active))
+        self.Qf = self.Q if Qf is None else check_weights(Qf, R, 4, len(active))[0]
         limit = params.torque_limit if torque_limit is None else torque_limit
         self.torque_limit = np.broadcast_to(np.asarray(limit, dtype=np.float64), (2,)) * \
             params.selection
