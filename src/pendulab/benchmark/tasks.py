@@ -81,16 +81,10 @@ class Task:
     repetition: int
 
 
-@dataclass
-class TaskResult:
+@dataclass(frozen=True)
+class TaskResult(Task):
     """Outcome of one task (``cost`` is None when the run failed)."""
 
-    index: int
-    criterion: str
-    value_index: int
-    value: float
-    variant: str
-    repetition: int
     success: bool
     reached: bool
     final: bool
@@ -188,6 +182,6 @@ def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
     except PendulabError as exc:
         error = f"{type(exc).__name__}: {exc}"
     success = reached if protocol.success_rule == "reached" else final
-    return TaskResult(task.index, task.criterion, task.value_index, task.value, task.variant,
-                      task.repetition, bool(success), bool(reached), bool(final), cost, error,
-                      time.perf_counter() - start)
+    return TaskResult(**asdict(task), success=bool(success), reached=bool(reached),
+                      final=bool(final), cost=cost, error=error,
+                      wall_time=time.perf_counter() - start)

@@ -17,16 +17,18 @@ from .combinators import (
     SwitchingController,
     TrajectoryPID,
 )
+from .ilqr_mpc import ILQRMPCController, free_mpc, mpc_preset, stabilizing_mpc
 from .lqr import LQRController, dlqr, lqr, riccati_residual
 from .pfl import PFLController, pfl_preset, pfl_with_lqr
 from .registry import available_controllers, make_controller
+from .riccati import RiccatiController
 from .tvlqr import TVLQRController, tvlqr_preset, tvlqr_with_lqr
 
 __all__ = [
     "AfterTime", "CompiledPolicy", "Controller", "CostToGoBelow", "FeedForward",
-    "FrictionCompensated", "GravityCompensation", "LQRController", "PFLController", "PointPID",
-    "RandomExploration", "Saturated", "StateInBox", "SwitchingController", "TVLQRController",
+    "FrictionCompensated", "GravityCompensation", "ILQRMPCController", "LQRController", "PFLController", "PointPID",
+    "RandomExploration", "RiccatiController", "Saturated", "StateInBox", "SwitchingController", "TVLQRController",
     "TrajectoryPID", "as_state", "as_torque", "available_controllers", "dlqr", "lqr",
-    "make_controller", "pfl_preset", "pfl_with_lqr", "riccati_residual", "tvlqr_preset",
+    "free_mpc", "make_controller", "mpc_preset", "pfl_preset", "pfl_with_lqr", "riccati_residual", "stabilizing_mpc", "tvlqr_preset",
     "tvlqr_with_lqr",
 ]

@@ -17,7 +17,7 @@ from ..trajopt import Trajectory
 from ..trajopt.problem import check_actuated
 from .base import CompiledPolicy, Controller
 from .combinators import Nominal, call_policy
-from .tvlqr import _tvlqr_policy
+from .tvlqr import tracking_policy
 
 __all__ = ["RiccatiController"]
 
@@ -48,7 +48,7 @@ class RiccatiController(Controller):
                                      -K.reshape(-1)])
 
     def __call__(self, t: float, x) -> np.ndarray:
-        return call_policy(_tvlqr_policy, t, x, self._data)
+        return call_policy(tracking_policy, t, x, self._data)
 
     def compiled(self) -> CompiledPolicy:
-        return CompiledPolicy(_tvlqr_policy, self._data.copy())
+        return CompiledPolicy(tracking_policy, self._data.copy())

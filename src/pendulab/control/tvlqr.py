@@ -99,7 +99,7 @@ def riccati_residuals(A, B, Q, R, K, S, dt: float) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _tvlqr_policy(t, x, data):
+def tracking_policy(t, x, data):
     """``u = clip(U_i - K_i wrap(x - x_d(t)))``.
 
     data = [n, t0, dt, limit1, limit2, X (n*4), U (n*2), K (n*8, row-major (2, 4))].
@@ -171,10 +171,10 @@ class TVLQRController(Controller):
         return float(e @ self.S[self.nominal.index(t)] @ e)
 
     def __call__(self, t: float, x) -> np.ndarray:
-        return call_policy(_tvlqr_policy, t, x, self._data)
+        return call_policy(tracking_policy, t, x, self._data)
 
     def compiled(self) -> CompiledPolicy:
-        return CompiledPolicy(_tvlqr_policy, self._data.copy())
+        return CompiledPolicy(tracking_policy, self._data.copy())
 
 
 def tvlqr_preset(robot: str) -> dict:
