@@ -24,7 +24,7 @@ __all__ = ["DesignStudy", "DesignPoint"]
 @dataclass(frozen=True)
 class DesignPoint:
     """One scored design: lengths (m), ROA level and volume, verification fraction and
-    status of the estimate, wall time (s)."""
+    status of the estimate, wall time (s, not compared)."""
 
     l1: float
     l2: float
@@ -32,7 +32,7 @@ class DesignPoint:
     volume: float
     fraction: float
     status: str
-    seconds: float
+    seconds: float = field(default=0.0, compare=False)
 
 
 @dataclass(frozen=True)

@@ -149,7 +149,8 @@ class PolynomialModel:
 
     def _region(self, e, L, inputs, cons, contains_goal) -> _Region:
         sym, z, deg = self.sym, self.z, self.degree
-        f_e = self.loop.plant.symbolic(e, inputs)
+        with np.errstate(invalid="ignore"):  # numpy's object loops over symbolic terms
+            f_e = self.loop.plant.symbolic(e, inputs)
         d = len(z)
         f_z = [sum(L[j, i] * f_e[j] for j in range(d)) for i in range(d)]  # dz/dt = L^T de/dt
         origin = {zi: 0.0 for zi in z}
