@@ -111,7 +111,9 @@ def make_swingup(name: str, params: ModelParams, trajectory=None, **options):
 
         preset = pfl_preset(params.robot, options.pop("model", model_family(params)),
                             tuned=name == "pfl-tuned")
-        preset = {k: v for k, v in preset.items() if k != "source"} | options
+        preset = {k: v for k, v in preset.items() if k != "source"}
+        # PFL saturates at the paper's 5 N m (SPEC.md 2.3), whatever the plant allows
+        preset = preset | {"torque_limit": TRAJOPT_TORQUE_LIMIT} | options
         return pfl_with_lqr(params, **preset)
     if name == "ilqr-mpc-free":
         from .ilqr_mpc import free_mpc
