@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from .figure import finish  # noqa: E402
 
 __all__ = ["plot_category_scores", "plot_relative_costs"]
 
@@ -28,11 +29,7 @@ def plot_category_scores(results, path: str | os.PathLike | None = None):
     ax.set_ylabel("score")
     ax.legend(fontsize=7, ncol=2)
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(Path(path), dpi=110)
-        plt.close(fig)
-    return fig
+    return finish(fig, path)
 
 
 def plot_relative_costs(result, path: str | os.PathLike | None = None):
@@ -59,8 +56,4 @@ def plot_relative_costs(result, path: str | os.PathLike | None = None):
         ax.axis("off")
     fig.suptitle(f"relative cost: {result.info.get('controller')} {result.info.get('robot')} "
                  f"{result.info.get('model')}", fontsize=10)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(Path(path), dpi=110)
-        plt.close(fig)
-    return fig
+    return finish(fig, path)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import matplotlib
 
@@ -12,16 +11,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..dynamics.equations import K_COULOMB  # noqa: E402
+from .figure import finish  # noqa: E402
 
 __all__ = ["plot_torque_fit", "plot_torque_scatter", "plot_friction"]
 
 
-def _finish(fig, path):
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(Path(path), dpi=110)
-        plt.close(fig)
-    return fig
 
 
 def _timeline(result) -> np.ndarray:
@@ -70,7 +64,7 @@ def plot_torque_fit(result, path: str | os.PathLike | None = None, *, title: str
             ax.axvline(x, color="k", ls=":", lw=0.6)
     if title:
         fig.suptitle(title)
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 def plot_torque_scatter(result, path: str | os.PathLike | None = None, *,
@@ -88,7 +82,7 @@ def plot_torque_scatter(result, path: str | os.PathLike | None = None, *,
         ax.set_title(f"R^2 {result.r2[j]:.3f}", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
-    return _finish(fig, path)
+    return finish(fig, path)
 
 
 def plot_friction(friction, path: str | os.PathLike | None = None):
@@ -113,4 +107,4 @@ def plot_friction(friction, path: str | os.PathLike | None = None):
         ax.plot(grid, b * grid + cf * np.arctan(K_COULOMB * grid), "k-", lw=1,
                 label=f"b = {b:.4g}, cf = {cf:.4g}")
         ax.legend(fontsize=8)
-    return _finish(fig, path)
+    return finish(fig, path)

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from .figure import finish  # noqa: E402
 
 __all__ = ["plot_timeseries", "plot_result"]
 
@@ -57,11 +58,7 @@ def plot_timeseries(t, x, u=None, *, x_des=None, x_meas=None, x_est=None, u_des=
     axes[-1].set_xlabel("time (s)")
     if title:
         axes[0].set_title(title)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(Path(path), dpi=110)
-        plt.close(fig)
-    return fig
+    return finish(fig, path)
 
 
 def plot_result(result, path=None, title: str = "", x_des=None, t_des=None, u_des=None):
