@@ -26,7 +26,7 @@ from .ellipsoid import level_in_box, sample_ellipsoid
 from .result import ROAEstimate, Verification
 
 __all__ = ["RunSettings", "najafi", "simulation", "verify", "seed_streams", "initial_level",
-           "verified_estimate", "DEFAULT_RUNS"]
+           "verified_estimate", "boundary_samples", "DEFAULT_RUNS", "BOUNDARY_SHELL"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,8 @@ class RunSettings:
 
 #: Default judgement of closed-loop runs (5 s, automatic RK4 step, atol 0.01).
 DEFAULT_RUNS = RunSettings()
+#: Inner edge (as a fraction of rho) of the shell of boundary samples.
+BOUNDARY_SHELL = 0.9
 
 
 def seed_streams(seed, n: int = 2) -> tuple[int, list[np.random.Generator]]:
@@ -74,32 +76,39 @@ def _check_counts(n_samples: int, batch: int) -> None:
         raise OptionError(f"n_samples and batch must be positive, got {n_samples}, {batch}")
 
 
+def boundary_samples(S, rho: float, n: int, rng: np.random.Generator,
+                     shell: float = BOUNDARY_SHELL) -> np.ndarray:
+    """``n`` states (n, d): half on the boundary ``V = rho``, half uniform in
+    ``shell rho <= V <= rho``."""
+    half = n // 2
+    return np.vstack([sample_ellipsoid(S, rho, half, rng, (1.0, 1.0)),
+                      sample_ellipsoid(S, rho, n - half, rng, (shell, 1.0))])
+
+
 def _shrink(loop: ClosedLoop, rho: float, n_samples: int, batch: int,
-            rng: np.random.Generator, fails) -> tuple[float, int]:
+            rng: np.random.Generator, fails, boundary_rounds: int) -> float:
     """Sample batches inside ``{V <= rho}``; shrink rho to the least V where ``fails``.
 
-    ``fails(E) -> bool (n,)``. Returns the final rho and the number of samples that were
-    still inside the ellipsoid when they were drawn.
+    ``fails(E) -> bool (n,)``. After the ``n_samples`` volume samples, ``boundary_rounds``
+    batches of :func:`boundary_samples` shrink rho further: in 4-D the failures that volume
+    sampling misses sit on small patches of the boundary.
     """
     _check_counts(n_samples, batch)
-    drawn = 0
-    used = 0
-    while drawn < n_samples:
-        m = min(batch, n_samples - drawn)
-        E = sample_ellipsoid(loop.S, rho, m, rng)
-        drawn += m
-        used += m
+    if boundary_rounds < 0:
+        raise OptionError(f"boundary_rounds must be >= 0, got {boundary_rounds}")
+    rounds = [(min(batch, n_samples - k), False) for k in range(0, n_samples, batch)]
+    for m, on_boundary in rounds + [(batch, True)] * boundary_rounds:
+        E = (boundary_samples(loop.S, rho, m, rng) if on_boundary
+             else sample_ellipsoid(loop.S, rho, m, rng))
         bad = fails(E)
         if np.any(bad):
-            v = loop.V(E)
-            rho_new = float(np.min(v[bad]))
-            used -= int(np.count_nonzero(v > rho_new))
-            rho = min(rho, rho_new)
-    return rho, used
+            rho = min(rho, float(np.min(loop.V(E)[bad])))
+    return rho
 
 
-def verify(loop: ClosedLoop, rho: float, n_samples: int = 200, shell: float = 0.9,
-           runs: RunSettings = DEFAULT_RUNS, seed=None) -> Verification:
+def verify(loop: ClosedLoop, rho: float, n_samples: int = 200,
+           shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS,
+           seed=None) -> Verification:
     """Simulate the closed loop from ``n_samples`` states: half on the boundary
     ``V = rho``, half uniform in ``shell rho <= V <= rho``; count the runs that converge."""
     if not 0.0 <= shell <= 1.0:
@@ -109,9 +118,7 @@ def verify(loop: ClosedLoop, rho: float, n_samples: int = 200, shell: float = 0.
         return Verification(0, 0, (shell, 1.0), runs.t_final, dt, runs.atol,
                             np.zeros((0, loop.dim)))
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    n_on = n_samples // 2
-    E = np.vstack([sample_ellipsoid(loop.S, rho, n_on, rng, (1.0, 1.0)),
-                   sample_ellipsoid(loop.S, rho, n_samples - n_on, rng, (shell, 1.0))])
+    E = boundary_samples(loop.S, rho, n_samples, rng, shell)
     ok = loop.converges(E, runs.t_final, dt, runs.atol)
     return Verification(n_samples, int(np.count_nonzero(ok)), (shell, 1.0), runs.t_final, dt,
                         runs.atol, E[~ok][:20])
@@ -130,38 +137,42 @@ def verified_estimate(loop: ClosedLoop, rho: float, method: str, entropy: int, r
 
 
 def najafi(loop: ClosedLoop, n_samples: int = 100_000, rho0: float | None = None, box=None,
-           batch: int = 10_000, seed=None, n_verify: int = 200, shell: float = 0.9,
-           runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
+           batch: int = 10_000, boundary_rounds: int = 4, seed=None, n_verify: int = 200,
+           shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
     """Najafi sampling: shrink rho wherever ``dV/dt >= 0`` inside the ellipsoid.
 
-    ``rho0`` (default: the largest ellipsoid in ``box``) is where the search starts; the
-    estimate is verified by :func:`verify` with ``n_verify`` runs.
+    ``rho0`` (default: the largest ellipsoid in ``box``) is where the search starts;
+    ``n_samples`` fill the ellipsoid, then ``boundary_rounds`` batches probe its boundary.
+    The estimate is verified by :func:`verify` with ``n_verify`` runs.
     """
     entropy, (rng, rng_verify) = seed_streams(seed)
     start = time.perf_counter()
     rho_start = initial_level(loop, rho0, box)
-    rho, used = _shrink(loop, rho_start, n_samples, batch, rng,
-                        lambda E: loop.Vdot(E) >= 0.0)
-    info = {"n_samples": n_samples, "samples_inside": used, "rho0": rho_start}
+    rho = _shrink(loop, rho_start, n_samples, batch, rng, lambda E: loop.Vdot(E) >= 0.0,
+                  boundary_rounds)
+    info = {"n_samples": n_samples, "boundary_samples": boundary_rounds * batch,
+            "rho0": rho_start}
     return verified_estimate(loop, rho, "najafi", entropy, rng_verify, n_verify, shell, runs,
                    time.perf_counter() - start, info)
 
 
 def simulation(loop: ClosedLoop, n_samples: int = 2_000, rho0: float | None = None, box=None,
-               batch: int = 250, seed=None, n_verify: int = 200, shell: float = 0.9,
-               runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
+               batch: int = 250, boundary_rounds: int = 4, seed=None, n_verify: int = 200,
+               shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
     """Simulation-based estimate: shrink rho to V of every sample whose run fails.
 
     Runs follow ``runs`` (5 s, RK4, converged within 0.01 of the goal by default); each
-    batch of ``batch`` samples is integrated at once.
+    batch of ``batch`` samples is integrated at once; ``n_samples`` fill the ellipsoid,
+    then ``boundary_rounds`` batches probe its boundary.
     """
     entropy, (rng, rng_verify) = seed_streams(seed)
     start = time.perf_counter()
     dt = runs.step(loop)
     rho_start = initial_level(loop, rho0, box)
-    rho, used = _shrink(loop, rho_start, n_samples, batch, rng,
-                        lambda E: ~loop.converges(E, runs.t_final, dt, runs.atol))
-    info = {"n_samples": n_samples, "samples_inside": used, "rho0": rho_start,
+    rho = _shrink(loop, rho_start, n_samples, batch, rng,
+                  lambda E: ~loop.converges(E, runs.t_final, dt, runs.atol), boundary_rounds)
+    info = {"n_samples": n_samples, "boundary_samples": boundary_rounds * batch,
+            "rho0": rho_start,
             "t_final": runs.t_final, "dt": dt, "atol": runs.atol}
     return verified_estimate(loop, rho, "simulation", entropy, rng_verify, n_verify, shell, runs,
                    time.perf_counter() - start, info)

@@ -32,7 +32,14 @@ import numpy as np
 from ..errors import OptionError, require
 from .closed_loop import ClosedLoop
 from .result import FORMS, SOLVERS, ROAEstimate
-from .sampling import DEFAULT_RUNS, RunSettings, initial_level, seed_streams, verified_estimate
+from .sampling import (
+    BOUNDARY_SHELL,
+    DEFAULT_RUNS,
+    RunSettings,
+    initial_level,
+    seed_streams,
+    verified_estimate,
+)
 
 __all__ = ["SOLVERS", "FORMS", "PolynomialModel", "sos", "sos_feasible"]
 
@@ -82,7 +89,7 @@ def make_solver(name: str, options: dict | None = None):
     return solver, settings
 
 
-def _homogeneous_parts(sym, poly, variables, degree: int, rtol: float = 1e-10) -> list:
+def _homogeneous_parts(sym, poly, degree: int, rtol: float = 1e-10) -> list:
     """Split a polynomial into homogeneous parts of degree 0..degree (small terms dropped)."""
     coeffs = {m: float(c.Evaluate()) for m, c in poly.monomial_to_coefficient_map().items()}
     scale = max((abs(c) for c in coeffs.values()), default=0.0)
@@ -155,7 +162,7 @@ class PolynomialModel:
         f_z = [sum(L[j, i] * f_e[j] for j in range(d)) for i in range(d)]  # dz/dt = L^T de/dt
         origin = {zi: 0.0 for zi in z}
         parts = [_homogeneous_parts(sym, sym.Polynomial(sym.TaylorExpand(f, origin, deg),
-                                                        self.variables), self.variables, deg)
+                                                        self.variables), deg)
                  for f in f_z]
         # dV/dt = 2 z . dz/dt, split by the degree of dz/dt's terms
         vdot = [sum((2.0 * sym.Polynomial(z[i], self.variables) * parts[i][j]
@@ -203,7 +210,7 @@ def sos_feasible(model: PolynomialModel, rho: float, solver, multiplier_degree: 
 def sos(loop: ClosedLoop, solver: str = "clarabel", form: str = "saturation",
         taylor_degree: int = 3, multiplier_degree: int = 2, rho_max: float | None = None,
         box=None, rtol: float = 0.01, rho_min_ratio: float = 1e-6, seed=None,
-        n_verify: int = 200, shell: float = 0.9, runs: RunSettings = DEFAULT_RUNS,
+        n_verify: int = 200, shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS,
         solver_options=None) -> ROAEstimate:
     """The largest SOS-certified level (of the Taylor model) by geometric bisection.
 
