@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from pathlib import Path
 
 import matplotlib
 
@@ -22,6 +21,7 @@ from ..errors import OptionError  # noqa: E402
 from ..roa import DEFAULT_RUNS, ClosedLoop, ROAEstimate, RunSettings  # noqa: E402
 from ..roa.ellipsoid import slice_ellipse  # noqa: E402
 from ..roa.slices import slice_extent, slice_outcomes  # noqa: E402
+from .figure import finish  # noqa: E402
 
 __all__ = ["plot_roa_slices", "plot_volume_map", "PENDULUM_LABELS", "DEFAULT_PLANES"]
 
@@ -76,15 +76,7 @@ def plot_roa_slices(loop: ClosedLoop, estimates: Sequence[ROAEstimate],
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7, loc="upper right")
     fig.suptitle(title or f"ROA slices: {loop.name}")
-    return _finish(fig, path)
-
-
-def _finish(fig, path):
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(Path(path), dpi=110)
-        plt.close(fig)
-    return fig
+    return finish(fig, path)
 
 
 def plot_volume_map(maps: Sequence, optima: Sequence | None = None, log: bool = True,
@@ -123,4 +115,4 @@ def plot_volume_map(maps: Sequence, optima: Sequence | None = None, log: bool = 
         method = dmap.study.method
         ax.set_title(f"{dmap.study.robot}: {method}, {len(dmap.l1)}x{len(dmap.l2)} grid")
         ax.legend(fontsize=7, loc="upper right")
-    return _finish(fig, path)
+    return finish(fig, path)
