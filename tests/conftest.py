@@ -29,6 +29,8 @@ def shared_data() -> Path:
     """``../shared/data`` (real recordings and trajectories from the community's rig)."""
     path = _shared_data()
     if path is None:
+        if os.environ.get("CI"):  # in CI the data is beside the clone: never skip silently
+            pytest.fail("../shared/data not found beside the repository in CI")
         pytest.skip("../shared/data not found (set PENDULAB_SHARED_DATA)")
     return path
 
