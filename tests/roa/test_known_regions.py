@@ -37,6 +37,8 @@ def test_saturated_scalar_sampling_estimates_converge_from_above(saturated_scala
     inside = verify(loop, 0.99 * rho_true, 40, runs=SLOW_RUNS, seed=0)
     outside = verify(loop, 1.05 * rho_true, 40, runs=SLOW_RUNS, seed=0)
     assert inside.passed and outside.n_converged < 40
+    # in 1-D, V decreases exactly where the runs converge
+    assert inside.n_decreasing == 40 and outside.n_decreasing == outside.n_converged
 
 
 def test_saturation_aware_sos_is_inside_the_true_region(saturated_scalar):

@@ -5,7 +5,7 @@ from pendulab.roa import ROAEstimate, Verification
 
 def _estimate(converged=20, n=20):
     fails = np.zeros((n - converged, 4)) + 0.3
-    ver = Verification(n, converged, (0.9, 1.0), 5.0, 0.01, 0.01, fails)
+    ver = Verification(n, converged, (0.9, 1.0), 5.0, 0.01, 0.01, fails, converged - 1)
     return ROAEstimate(0.5, np.diag([1.0, 2.0, 3.0, 4.0]), "sos", "clarabel", 123, ver,
                        {"estimate": 1.0, "verification": 0.2}, {"form": "saturation"})
 
@@ -15,7 +15,8 @@ def test_json_round_trip(tmp_path):
     back = ROAEstimate.from_json(est.to_json(tmp_path / "e.json"))
     assert back.rho == est.rho and back.solver == "clarabel" and back.seed == 123
     np.testing.assert_array_equal(back.S, est.S)
-    assert back.verification.n_converged == 17
+    assert back.verification.n_converged == 17 and back.verification.n_decreasing == 16
+    assert "dV/dt >= 0 at 4 of them" in back.summary()
     np.testing.assert_array_equal(back.verification.failures, est.verification.failures)
     assert back.volume == est.volume and back.info == est.info and back.status == "refuted"
 

@@ -28,7 +28,9 @@ class Verification:
 
     ``n_samples`` runs of ``t_final`` s (RK4 step ``dt``) from states with
     ``V / rho`` in ``shell``; ``n_converged`` ended within ``atol`` of the goal.
-    ``failures`` (k, d) are up to 20 error states that did not converge.
+    ``failures`` (k, d) are up to 20 error states that did not converge. ``n_decreasing``
+    counts the samples where ``dV/dt < 0`` along the true closed loop (the Lyapunov
+    condition an SOS certificate claims for its Taylor model).
     """
 
     n_samples: int
@@ -38,6 +40,7 @@ class Verification:
     dt: float
     atol: float
     failures: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    n_decreasing: int | None = None
 
     @property
     def fraction(self) -> float:
@@ -53,14 +56,14 @@ class Verification:
         return {"n_samples": self.n_samples, "n_converged": self.n_converged,
                 "fraction": self.fraction, "passed": self.passed, "shell": list(self.shell),
                 "t_final": self.t_final, "dt": self.dt, "atol": self.atol,
-                "failures": self.failures}
+                "failures": self.failures, "n_decreasing": self.n_decreasing}
 
     @classmethod
     def from_dict(cls, data: dict) -> Verification:
         fails = np.asarray(data.get("failures") or [], dtype=np.float64)
         return cls(int(data["n_samples"]), int(data["n_converged"]), tuple(data["shell"]),
                    float(data["t_final"]), float(data["dt"]), float(data["atol"]),
-                   fails if fails.ndim == 2 else np.zeros((0, 0)))
+                   fails if fails.ndim == 2 else np.zeros((0, 0)), data.get("n_decreasing"))
 
 
 @dataclass
@@ -103,6 +106,8 @@ class ROAEstimate:
         if v is None or v.n_samples == 0:
             return text + "; NOT verified"
         text += f"; {v.n_converged}/{v.n_samples} boundary runs converge"
+        if v.n_decreasing is not None and v.n_decreasing < v.n_samples:
+            text += f" (dV/dt >= 0 at {v.n_samples - v.n_decreasing} of them)"
         if not v.passed:
             text += " -> REFUTED: the estimate is too large"
         return text

@@ -110,7 +110,8 @@ def verify(loop: ClosedLoop, rho: float, n_samples: int = 200,
            shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS,
            seed=None) -> Verification:
     """Simulate the closed loop from ``n_samples`` states: half on the boundary
-    ``V = rho``, half uniform in ``shell rho <= V <= rho``; count the runs that converge."""
+    ``V = rho``, half uniform in ``shell rho <= V <= rho``; count the runs that converge
+    (and the states where ``dV/dt < 0``)."""
     if not 0.0 <= shell <= 1.0:
         raise OptionError(f"shell must be in [0, 1], got {shell}")
     dt = runs.step(loop)
@@ -120,8 +121,9 @@ def verify(loop: ClosedLoop, rho: float, n_samples: int = 200,
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     E = boundary_samples(loop.S, rho, n_samples, rng, shell)
     ok = loop.converges(E, runs.t_final, dt, runs.atol)
+    decreasing = int(np.count_nonzero(loop.Vdot(E) < 0.0))
     return Verification(n_samples, int(np.count_nonzero(ok)), (shell, 1.0), runs.t_final, dt,
-                        runs.atol, E[~ok][:20])
+                        runs.atol, E[~ok][:20], decreasing)
 
 
 def verified_estimate(loop: ClosedLoop, rho: float, method: str, entropy: int, rng_verify,
