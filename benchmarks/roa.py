@@ -46,8 +46,11 @@ def per_estimate(quick: bool) -> None:
             slow = method == "sos" and opts["solver"] == "scs"
             repeats = 1 if (slow or quick) else 3
             found = []
-            t, _ = median_time(lambda m=method, o=opts: found.append(
-                _estimator(m)(loop, seed=0, **o)), repeats=repeats, warmup=0 if slow else 1)
+
+            def run(loop=loop, method=method, opts=opts, found=found):
+                found.append(_estimator(method)(loop, seed=0, **opts))
+
+            t, _ = median_time(run, repeats=repeats, warmup=0 if slow else 1)
             est = found[-1]
             name = method + (f"/{opts['solver']}" if opts else "")
             extra = (f", {len(est.info['bisection'])} SDPs" if method == "sos" else "")
