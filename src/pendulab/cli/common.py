@@ -9,8 +9,8 @@ import numpy as np
 
 from ..errors import OptionError
 
-__all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats", "out_dir",
-           "write_run_outputs"]
+__all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
+           "load_models", "out_dir", "write_run_outputs"]
 
 
 def floats(n: int | None = None):
@@ -40,6 +40,19 @@ def add_model_options(parser: argparse.ArgumentParser, default_params: str = "M2
                         help="torque limit of the active joint(s) in N m (default: the set's)")
     parser.add_argument("--controller-params", default=None,
                         help="design model of the controller (default: the plant)")
+
+
+def load_models(args, torque_limit="args"):
+    """The plant (``--params``) and the controller's model (``--controller-params``, default
+    the plant), for ``--robot`` and the torque limit (default ``--torque-limit``)."""
+    from .. import params as P
+
+    limit = args.torque_limit if torque_limit == "args" else torque_limit
+    plant = P.load(args.params, robot=args.robot, torque_limit=limit,
+                   variant=getattr(args, "variant", None))
+    if getattr(args, "controller_params", None) is None:
+        return plant, plant
+    return plant, P.load(args.controller_params, robot=args.robot, torque_limit=limit)
 
 
 def add_effect_options(parser: argparse.ArgumentParser) -> None:

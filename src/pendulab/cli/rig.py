@@ -26,7 +26,7 @@ from ..hardware import (
     run,
 )
 from ..hardware.codec import error_name
-from .common import add_model_options, floats, out_dir
+from .common import add_model_options, floats, load_models, out_dir
 
 #: Exit codes by stop reason (``completed`` is 0).
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
@@ -146,9 +146,7 @@ def _open_rig(args, plant, rate: float | None = None):
 
 
 def _run(args) -> int:
-    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
-    design = (plant if args.controller_params is None else
-              P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit))
+    plant, design = load_models(args)
     controller = make_controller(args.controller, design)
     limits = SafetyLimits.for_params(
         plant, position=args.position_limit, velocity=args.velocity_limit,

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from .. import params as P
 from ..errors import OptionError
 from ..io import write_json
 from ..roa import FORMS, METHODS, SOLVERS, RunSettings, estimate, lqr_closed_loop
-from .common import add_model_options, floats, out_dir
+from .common import add_model_options, floats, load_models, out_dir
 
 
 def add_estimator_options(parser) -> None:
@@ -60,9 +59,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
-    design = (None if args.controller_params is None else
-              P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit))
+    plant, design = load_models(args)
     loop = lqr_closed_loop(plant, Q=args.Q, R=args.R, design=design)
     out = out_dir(args.out)
     est = estimate(loop, args.method, seed=args.seed, **estimator_options(args))

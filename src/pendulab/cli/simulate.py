@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import params as P
 from ..control.registry import available_controllers, make_controller
 from ..dynamics.angles import UPRIGHT, state_error
 from ..filters import make_filter
@@ -14,6 +13,7 @@ from .common import (
     add_model_options,
     effects_from_args,
     floats,
+    load_models,
     out_dir,
     write_run_outputs,
 )
@@ -39,9 +39,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
-    design = (plant if args.controller_params is None else
-              P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit))
+    plant, design = load_models(args)
     controller = make_controller(args.controller, design)
     effects = effects_from_args(args)
     filt = make_filter(args.filter, dt=args.control_dt or args.dt, params=design)

@@ -6,13 +6,18 @@ import time
 
 import numpy as np
 
-from .. import params as P
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
 from ..control.swingup import ALL_SWINGUP_CONTROLLERS, make_swingup, nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..filters import make_filter
 from ..sim import DEFAULT_EPS, simulate
-from .common import add_effect_options, effects_from_args, out_dir, write_run_outputs
+from .common import (
+    add_effect_options,
+    effects_from_args,
+    load_models,
+    out_dir,
+    write_run_outputs,
+)
 
 #: Default run settings per controller: (dt, x0); runs last --t-final (10 s by default).
 DEFAULTS = {"tvlqr": (0.002, (0.0, 0.0, 0.0, 0.0)), "ilqr-riccati": (0.002, (0.0,) * 4),
@@ -44,9 +49,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    plant = P.load(args.params, robot=args.robot, torque_limit=args.torque_limit)
-    design = plant if args.controller_params is None else \
-        P.load(args.controller_params, robot=args.robot, torque_limit=args.torque_limit)
+    plant, design = load_models(args)
     dt_default, x0 = DEFAULTS[args.controller]
     dt = args.dt or dt_default
     out = out_dir(args.out)

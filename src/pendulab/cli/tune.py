@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
-from .. import params as P
 from ..control.tune import LOSSES, SPACES, SimulationLoss, tune_controller
 from ..errors import OptionError
 from ..io import write_json
-from .common import add_model_options, floats, out_dir
+from .common import add_model_options, floats, load_models, out_dir
 
 #: The paper's PFL torque limit (N m), the default of ``--controller pfl``.
 PFL_TORQUE_LIMIT = 5.0
@@ -78,9 +77,7 @@ def run(args) -> int:
     limit = args.torque_limit
     if limit is None and args.controller == "pfl":
         limit = PFL_TORQUE_LIMIT
-    plant = P.load(args.params, robot=args.robot, variant=args.variant, torque_limit=limit)
-    design = plant if args.controller_params is None else P.load(
-        args.controller_params, robot=args.robot, torque_limit=limit)
+    plant, design = load_models(args, torque_limit=limit)
     defaults = _DEFAULTS[args.controller]
     fixed = {}
     if args.controller == "pfl":
