@@ -12,7 +12,8 @@ from ..errors import OptionError, ShapeError
 from ..params import ModelParams
 from .base import CompiledPolicy, Controller, as_state
 
-__all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_matrix", "check_weights"]
+__all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_matrix",
+           "check_weights", "lqr_policy"]
 
 
 def check_weights(Q, R, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -72,7 +73,7 @@ def active_input_matrix(params: ModelParams, B: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _lqr_policy(t, x, data):
+def lqr_policy(t, x, data):
     """u = clip(-K wrap(x - goal)); data = [K (8, row-major), goal (4), limits (2)]."""
     e0 = wrap_to_pi(x[0] - data[8])
     e1 = wrap_to_pi(x[1] - data[9])
@@ -118,4 +119,4 @@ class LQRController(Controller):
 
     def compiled(self) -> CompiledPolicy:
         data = np.concatenate([self.K.reshape(-1), self.goal, self.torque_limit])
-        return CompiledPolicy(_lqr_policy, data)
+        return CompiledPolicy(lqr_policy, data)

@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 import numba
 import numpy as np
 
-from ..control.lqr import LQRController, _lqr_policy
+from ..control.lqr import LQRController, lqr_policy
 from ..dynamics import equations as eq
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
 from ..errors import OptionError, ShapeError
@@ -186,12 +186,12 @@ class PendulumPlant(Plant):
 
 @numba.njit(cache=True)
 def _run_lqr(pv, data, X, n_steps, dt, alive):
-    """RK4 runs under ``_lqr_policy`` from every row of ``X`` (n, 4), overwritten with the
+    """RK4 runs under ``lqr_policy`` from every row of ``X`` (n, 4), overwritten with the
     final states (zero where a run diverged, which clears ``alive``)."""
     for i in range(X.shape[0]):
         x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
         for _ in range(n_steps):
-            x = integrators.rk4(pv, x, _lqr_policy(0.0, x, data), dt)
+            x = integrators.rk4(pv, x, lqr_policy(0.0, x, data), dt)
             if not (abs(x[0]) < _DIVERGED and abs(x[1]) < _DIVERGED
                     and abs(x[2]) < _DIVERGED and abs(x[3]) < _DIVERGED):
                 alive[i] = False
