@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dynamics.angles import state_error
 from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr, paper_problem
@@ -25,8 +26,8 @@ from .combinators import CostToGoBelow, SwitchingController
 from .lqr import LQRController
 from .registry import register
 
-__all__ = ["ALL_SWINGUP_CONTROLLERS", "HANDOVER_CUT", "SWINGUP_CONTROLLERS", "nominal_trajectory", "make_swingup", "cache_dir",
-           "model_family", "HANDOVER_LQR"]
+__all__ = ["ALL_SWINGUP_CONTROLLERS", "HANDOVER_CUT", "SWINGUP_CONTROLLERS", "nominal_trajectory",
+           "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -76,8 +77,7 @@ def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:
     if cache and path.is_file():
         return Trajectory.from_csv(path)
     traj = ilqr(problem)
-    err = np.abs(traj.X[-1] - problem.goal)
-    err[:2] = np.abs(np.angle(np.exp(1j * (traj.X[-1, :2] - problem.goal[:2]))))
+    err = np.abs(state_error(traj.X[-1], problem.goal))
     if np.any(err > [0.2, 0.2, 1.0, 1.0]):
         raise ConvergenceError(f"iLQR did not reach the upright for {params.name} "
                                f"({params.robot}): final state {np.round(traj.X[-1], 3)}")

@@ -122,7 +122,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     if compiled and policy is None:
         raise OptionError(f"{type(controller).__name__} has no compiled form")
     start = _time.perf_counter()
-    failure = None
+    failure, cause = None, None
     if policy is not None:
         last = run_compiled(policy.fn, policy.data, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U,
                             delay_steps, vel_only, meas, fm.A, fm.B, fm.C, fm.D, fm.e_z,
@@ -167,8 +167,6 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         partial = SimResult(t[:end], X[:end], U[:end], Ucon[:end], pert_full[:end], Xm[:end],
                             Xe[:end], meta | {"failed": msg})
         err = SimulationError(msg, partial)
-        if policy is None and "cause" in locals():
-            raise err from cause
-        raise err
+        raise err from cause
     return SimResult(t, X, U, Ucon, pert_full, Xm, Xe, meta)
 
