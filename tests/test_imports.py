@@ -1,0 +1,36 @@
+"""Every public module imports on its own, as the first import of a fresh interpreter."""
+
+from __future__ import annotations
+
+import pkgutil
+import subprocess
+import sys
+
+import pytest
+
+import pendulab
+
+MODULES = sorted(m.name for m in pkgutil.walk_packages(pendulab.__path__, "pendulab.")
+                 if not m.name.rsplit(".", 1)[-1].startswith("_"))
+
+
+def test_every_module_is_listed():
+    assert {"pendulab.trajopt", "pendulab.sim.integrators", "pendulab.control.ilqr_mpc"} \
+        <= set(MODULES)
+
+
+@pytest.mark.parametrize("package", sorted({m for m in MODULES if m.count(".") == 1}))
+def test_imports_first(package):
+    """Subpackages must not depend on being imported after another (circular imports)."""
+    done = subprocess.run([sys.executable, "-c", f"import {package}"], capture_output=True,
+                          text=True)
+    assert done.returncode == 0, done.stderr
+
+
+def test_lazy_sim_names_resolve_to_objects():
+    import pendulab.sim as sim
+    import pendulab.sim.simulation  # noqa: F401  (the submodule first, then the name)
+
+    assert callable(sim.simulate) and sim.simulate.__module__ == "pendulab.sim.simulation"
+    with pytest.raises(AttributeError):
+        sim.no_such_name  # noqa: B018
