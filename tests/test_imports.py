@@ -34,3 +34,14 @@ def test_lazy_sim_names_resolve_to_objects():
     assert callable(sim.simulate) and sim.simulate.__module__ == "pendulab.sim.simulation"
     with pytest.raises(AttributeError):
         sim.no_such_name  # noqa: B018
+
+
+def test_numba_cache_folder_applies_even_if_numba_came_first(tmp_path):
+    """The source-keyed cache folder must win over numba's default (``__pycache__``)."""
+    code = ("import os, numba, pendulab, numba.core.config as c; "
+            "assert c.CACHE_DIR == os.environ['NUMBA_CACHE_DIR'], c.CACHE_DIR; "
+            "assert 'pendulab' in c.CACHE_DIR and 'numba' in c.CACHE_DIR")
+    env = {k: v for k, v in __import__("os").environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["PENDULAB_CACHE"] = str(tmp_path / "pendulab")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr

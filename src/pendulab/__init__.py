@@ -32,6 +32,10 @@ def _configure_numba_cache() -> None:
     if not folder.exists():
         _prune_old_caches(folder.parent)
     _os.environ["NUMBA_CACHE_DIR"] = str(folder)
+    import sys
+
+    if "numba" in sys.modules:  # numba read its settings at import: make it read them again
+        sys.modules["numba"].core.config.reload_config()
 
 
 def _prune_old_caches(parent: _Path, max_age_s: float = 86400.0) -> None:

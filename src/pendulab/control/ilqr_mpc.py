@@ -214,7 +214,8 @@ def _from_preset(params: ModelParams, trajectory, free: bool, overrides: dict):
         energy_final=fp.get("energy_final", 0.0), selection=sel)
     options = ILQROptions(max_iter=int(p["max_iter"]), rtol=0.0, atol=float(p["atol"]),
                           mu_init=float(p["mu_init"]), mu_min=float(p["mu_min"]),
-                          mu_max=float(p["mu_max"]))
+                          mu_max=float(p["mu_max"]),
+                          ls_steps=int(p.get("ls_steps", ILQROptions.ls_steps)))
     return ILQRMPCController(params, trajectory, cost=cost, final_phase=final, N=int(p["N"]),
                              dt=float(p["dt"]), options=options,
                              goal=p.get("goal", UPRIGHT), torque_limit=p.get("torque_limit"))

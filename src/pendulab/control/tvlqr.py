@@ -48,9 +48,8 @@ __all__ = ["TVLQRController", "tvlqr_gains", "rk4_jacobians", "riccati_residuals
 def _rk4_jacobians(pv, X, U, dt, A, B):
     """Fill ``A`` (N, 4, 4), ``B`` (N, 4, 2) with the RK4 step Jacobians at ``(X_i, U_i)``."""
     F = np.empty((4, 6))
-    work = np.empty((2, 4, 6))
     for i in range(A.shape[0]):
-        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, work)
+        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F)
         A[i] = F[:, :4]
         B[i] = F[:, 4:]
 

@@ -107,6 +107,13 @@ def jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     Returns the 12 numbers ``(d ddq1 / d q1, ..., d ddq1 / d u2, d ddq2 / d q1, ...)``:
     ``dddq/dz = M^-1 (dh/dz - dM/dz ddq)``, where only ``q2`` enters M.
     """
+    return acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2)[2]
+
+
+@register_jitable
+def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
+    """``(ddq1, ddq2, jacobian)``: the accelerations and :func:`jacobian` from one evaluation
+    (derivative code needs both at the same point)."""
     m11, m12, m22 = mass(pv, q2)
     h1, h2 = bias(pv, q1, q2, dq1, dq2, u1, u2)
     a1, a2 = solve2(m11, m12, m22, h1, h2)
@@ -133,15 +140,18 @@ def jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     h1_d2 = 2.0 * a * s2 * (dq1 + dq2)
     h2_d1 = -2.0 * a * s2 * dq1
     h2_d2 = -df2
-    j_q1 = solve2(m11, m12, m22, h1_q1, h2_q1)
-    j_q2 = solve2(m11, m12, m22, h1_q2, h2_q2)
-    j_d1 = solve2(m11, m12, m22, h1_d1, h2_d1)
-    j_d2 = solve2(m11, m12, m22, h1_d2, h2_d2)
+    # M^-1 once (three divisions rather than two per column)
+    det = m11 * m22 - m12 * m12
+    i11, i12, i22 = m22 / det, -m12 / det, m11 / det
+    j_q1 = (i11 * h1_q1 + i12 * h2_q1, i12 * h1_q1 + i22 * h2_q1)
+    j_q2 = (i11 * h1_q2 + i12 * h2_q2, i12 * h1_q2 + i22 * h2_q2)
+    j_d1 = (i11 * h1_d1 + i12 * h2_d1, i12 * h1_d1 + i22 * h2_d1)
+    j_d2 = (i11 * h1_d2 + i12 * h2_d2, i12 * h1_d2 + i22 * h2_d2)
     zero = 0.0 * q1
-    j_u1 = solve2(m11, m12, m22, pv[D1] + zero, zero)
-    j_u2 = solve2(m11, m12, m22, zero, pv[D2] + zero)
-    return (j_q1[0], j_q2[0], j_d1[0], j_d2[0], j_u1[0], j_u2[0],
-            j_q1[1], j_q2[1], j_d1[1], j_d2[1], j_u1[1], j_u2[1])
+    j_u1 = (i11 * pv[D1] + zero, i12 * pv[D1] + zero)
+    j_u2 = (i12 * pv[D2] + zero, i22 * pv[D2] + zero)
+    return a1, a2, (j_q1[0], j_q2[0], j_d1[0], j_d2[0], j_u1[0], j_u2[0],
+                    j_q1[1], j_q2[1], j_d1[1], j_d2[1], j_u1[1], j_u2[1])
 
 
 @register_jitable

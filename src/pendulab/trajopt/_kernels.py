@@ -25,7 +25,7 @@ import numpy as np
 from ..dynamics import equations as eq
 from ..dynamics.angles import wrap_to_pi
 from ..sim.integrators import rk4
-from .derivatives import energy, energy_gradient, rk4_jacobian
+from .derivatives import energy, energy_gradient, rk4_jacobian, rk4_jacobian_at
 
 # indices into ``opts``
 O_MAX_ITER, O_RTOL, O_ATOL, O_MU0, O_MU_MIN, O_MU_MAX, O_MU_UP, O_MU_DOWN, O_LS_STEPS, \
@@ -38,108 +38,111 @@ ST_MAX_ITER, ST_CONVERGED, ST_REG_LIMIT, ST_NONFINITE = 0, 1, 2, 3
 @numba.njit(cache=True)
 def step_jacobian(pv, x, u, dt, F):
     """RK4 step and its Jacobian from arrays: returns ``x_next`` (4,), writes ``F`` (4, 6)."""
-    work = np.empty((2, 4, 6))
-    xn = rk4_jacobian(pv, (x[0], x[1], x[2], x[3]), (u[0], u[1]), dt, F, work)
+    xn = rk4_jacobian(pv, (x[0], x[1], x[2], x[3]), (u[0], u[1]), dt, F)
     return np.array(xn)
 
 
-@numba.njit(cache=True)
-def _error(x, xr, e):
-    e[0] = wrap_to_pi(x[0] - xr[0])
-    e[1] = wrap_to_pi(x[1] - xr[1])
-    e[2] = x[2] - xr[2]
-    e[3] = x[3] - xr[3]
+# The helpers below take whole arrays plus row indices rather than row views: in numba every
+# view is a reference-counted object, and creating them per knot cost a third of the time.
 
 
-@numba.njit(cache=True)
-def _quad4(W, e):
+@numba.njit(cache=True, inline="always")
+def _error(X, i, Xr):
+    """``X[i] - Xr[i]`` with wrapped angles (4-tuple)."""
+    return (wrap_to_pi(X[i, 0] - Xr[i, 0]), wrap_to_pi(X[i, 1] - Xr[i, 1]),
+            X[i, 2] - Xr[i, 2], X[i, 3] - Xr[i, 3])
+
+
+@numba.njit(cache=True, inline="always")
+def _quad4(W, ph, f, e):
+    """``e^T W[ph, f] e`` for the 4-tuple ``e``."""
     s = 0.0
     for a in range(4):
         for b in range(4):
-            s += e[a] * W[a, b] * e[b]
+            s += e[a] * W[ph, f, a, b] * e[b]
     return s
 
 
-@numba.njit(cache=True)
-def _state_cost(pv, x, xr, W, w_e, e_ref, e):
-    """``e^T W e + w (E - Eref)^2`` for one state (``e`` scratch (4,))."""
-    _error(x, xr, e)
-    c = _quad4(W, e)
+@numba.njit(cache=True, inline="always")
+def _state_cost(pv, X, i, Xref, Wx, ph, f, We, e_ref):
+    """``e^T W e + w (E - Eref)^2`` of knot ``i`` (weights ``[ph, f]``, f: 0 stage, 1 final)."""
+    c = _quad4(Wx, ph, f, _error(X, i, Xref))
+    w_e = We[ph, f]
     if w_e != 0.0:
-        de = energy(pv, x[0], x[1], x[2], x[3]) - e_ref
+        de = energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
         c += w_e * de * de
     return c
 
 
-@numba.njit(cache=True)
-def _input_cost(u, ur, R):
-    d1 = u[0] - ur[0]
-    d2 = u[1] - ur[1]
-    return R[0, 0] * d1 * d1 + 2.0 * R[0, 1] * d1 * d2 + R[1, 1] * d2 * d2
+@numba.njit(cache=True, inline="always")
+def _input_cost(U, Uref, i, Wu, ph):
+    d1 = U[i, 0] - Uref[i, 0]
+    d2 = U[i, 1] - Uref[i, 1]
+    return Wu[ph, 0, 0] * d1 * d1 + 2.0 * Wu[ph, 0, 1] * d1 * d2 + Wu[ph, 1, 1] * d2 * d2
 
 
-@numba.njit(cache=True)
-def _state_derivs(pv, x, xr, W, w_e, e_ref, c, gx, Hxx, e):
-    """Add ``c d/dx`` and ``c d2/dx2`` (Gauss-Newton) of the state cost to ``gx``, ``Hxx``."""
-    _error(x, xr, e)
+@numba.njit(cache=True, inline="always")
+def _state_derivs(pv, X, i, Xref, Wx, ph, f, We, e_ref, c, gx, Hxx):
+    """Add ``c d/dx`` and ``c d2/dx2`` (Gauss-Newton) of knot ``i``'s state cost to
+    ``gx[:4]``, ``Hxx[:4, :4]``."""
+    e = _error(X, i, Xref)
     for a in range(4):
         s = 0.0
         for b in range(4):
-            s += W[a, b] * e[b]
-            Hxx[a, b] += 2.0 * c * W[a, b]
+            s += Wx[ph, f, a, b] * e[b]
+            Hxx[a, b] += 2.0 * c * Wx[ph, f, a, b]
         gx[a] += 2.0 * c * s
+    w_e = We[ph, f]
     if w_e != 0.0:
-        de = energy(pv, x[0], x[1], x[2], x[3]) - e_ref
-        ex = energy_gradient(pv, x[0], x[1], x[2], x[3])
+        de = energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
+        ex = energy_gradient(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3])
         for a in range(4):
             gx[a] += 2.0 * c * w_e * de * ex[a]
             for b in range(4):
                 Hxx[a, b] += 2.0 * c * w_e * ex[a] * ex[b]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _clip(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
 
-@numba.njit(cache=True)
-def _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track, e):
+@numba.njit(cache=True, inline="always")
+def _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track):
     """Stage cost of knot ``i`` (unscaled); writes ``X[i+1]`` (RK4 step with ``U[i]``)."""
     ph = 0 if i < n_track else 1
-    c = _state_cost(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, e)
-    c += _input_cost(U[i], Uref[i], Wu[ph])
+    c = _state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref) + _input_cost(U, Uref, i, Wu, ph)
     xn = rk4(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt)
     for j in range(4):
         X[i + 1, j] = xn[j]
     return c
 
 
-@numba.njit(cache=True)
-def _final(pv, X, Xref, Wx, We, Eref, n_track, e):
+@numba.njit(cache=True, inline="always")
+def _final(pv, X, Xref, Wx, We, Eref, n_track):
     N = X.shape[0] - 1
-    ph = 0 if N < n_track else 1
-    return _state_cost(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, e)
+    return _state_cost(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref)
 
 
 @numba.njit(cache=True)
 def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi):
     """Clip ``U`` (N, 2+) into the bounds, roll out into ``X`` (N+1, 4); return the cost."""
-    e = np.empty(4)
-    X[0, :] = x0
+    for j in range(4):
+        X[0, j] = x0[j]
     J = 0.0
     for i in range(X.shape[0] - 1):
         for j in range(2):
             U[i, j] = _clip(U[i, j], lo[j], hi[j])
-        J += _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track, e)
-    return scale * J + _final(pv, X, Xref, Wx, We, Eref, n_track, e)
+        J += _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track)
+    return scale * J + _final(pv, X, Xref, Wx, We, Eref, n_track)
 
 
 @numba.njit(cache=True)
 def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref, n_track,
                  scale, lo, hi):
     """Roll out ``u = clip(U + alpha k + K (x - X))`` into ``Xn``, ``Un``; return the cost."""
-    e = np.empty(4)
-    Xn[0, :] = X[0]
+    for j in range(4):
+        Xn[0, j] = X[0, j]
     J = 0.0
     for i in range(X.shape[0] - 1):
         for r in range(2):
@@ -147,23 +150,16 @@ def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref
             for j in range(4):
                 v += K[i, r, j] * (Xn[i, j] - X[i, j])
             Un[i, r] = _clip(v, lo[r], hi[r])
-        J += _stage(pv, dt, Xn, Un, i, Xref, Uref, Wx, Wu, We, Eref, n_track, e)
-    J = scale * J + _final(pv, Xn, Xref, Wx, We, Eref, n_track, e)
+        J += _stage(pv, dt, Xn, Un, i, Xref, Uref, Wx, Wu, We, Eref, n_track)
+    J = scale * J + _final(pv, Xn, Xref, Wx, We, Eref, n_track)
     return J if np.isfinite(J) else np.inf
-
-
-@numba.njit(cache=True)
-def _linearize_range(pv, dt, X, U, F, start, stop):
-    work = np.empty((2, 4, 6))
-    for i in range(start, stop):
-        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F[i],
-                     work)
 
 
 @numba.njit(cache=True)
 def linearize(pv, dt, X, U, F):
     """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step along (X, U)."""
-    _linearize_range(pv, dt, X, U, F, 0, X.shape[0] - 1)
+    for i in range(X.shape[0] - 1):
+        rk4_jacobian_at(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, i)
 
 
 @numba.njit(cache=True)
@@ -226,7 +222,6 @@ def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scal
     cost change of a step ``alpha`` is ``alpha dv1 + alpha^2 dv2``.
     """
     N = X.shape[0] - 1
-    e = np.empty(4)
     Vx = np.zeros(4)
     Vxx = np.zeros((4, 4))
     P = np.empty((4, 6))
@@ -241,40 +236,36 @@ def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scal
     act = np.empty(2, dtype=np.bool_)
     act[0] = pv[eq.D1] != 0.0 and hi[0] > lo[0]
     act[1] = pv[eq.D2] != 0.0 and hi[1] > lo[1]
-    ph = 0 if N < n_track else 1
-    _state_derivs(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, 1.0, Vx, Vxx, e)
+    _state_derivs(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref, 1.0, Vx, Vxx)
     dv1 = 0.0
     dv2 = 0.0
     for i in range(N - 1, -1, -1):
         ph = 0 if i < n_track else 1
-        Fi = F[i]
         # Qz = F^T Vx, Qzz = F^T Vxx F
         for r in range(4):
             for c in range(6):
                 s = 0.0
                 for m in range(4):
-                    s += Vxx[r, m] * Fi[m, c]
+                    s += Vxx[r, m] * F[i, m, c]
                 P[r, c] = s
         for a in range(6):
             s = 0.0
             for r in range(4):
-                s += Fi[r, a] * Vx[r]
+                s += F[i, r, a] * Vx[r]
             Qz[a] = s
             for b in range(a, 6):
                 s = 0.0
                 for r in range(4):
-                    s += Fi[r, a] * P[r, b]
+                    s += F[i, r, a] * P[r, b]
                 Qzz[a, b] = s
                 Qzz[b, a] = s
-        # stage cost
-        Qxx = Qzz[:4, :4]
-        _state_derivs(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, scale, Qz[:4], Qxx, e)
-        R = Wu[ph]
+        # stage cost (its state part goes into Qz[:4], Qzz[:4, :4])
+        _state_derivs(pv, X, i, Xref, Wx, ph, 0, We, Eref, scale, Qz, Qzz)
         for a in range(2):
-            Qz[4 + a] += 2.0 * scale * (R[a, 0] * (U[i, 0] - Uref[i, 0])
-                                        + R[a, 1] * (U[i, 1] - Uref[i, 1]))
+            Qz[4 + a] += 2.0 * scale * (Wu[ph, a, 0] * (U[i, 0] - Uref[i, 0])
+                                        + Wu[ph, a, 1] * (U[i, 1] - Uref[i, 1]))
             for b in range(2):
-                Qzz[4 + a, 4 + b] += 2.0 * scale * R[a, b]
+                Qzz[4 + a, 4 + b] += 2.0 * scale * Wu[ph, a, b]
         # box-constrained step
         for a in range(2):
             g[a] = Qz[4 + a]
@@ -306,21 +297,20 @@ def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scal
             for b in range(2):
                 kQk += d[a] * Qzz[4 + a, 4 + b] * d[b]
         dv2 += 0.5 * kQk
-        Ki = K[i]
         for r in range(4):
             s = Qz[r]
             for a in range(2):
-                s += Ki[a, r] * g[a] + Qzz[4 + a, r] * d[a]
+                s += K[i, a, r] * g[a] + Qzz[4 + a, r] * d[a]
                 for b in range(2):
-                    s += Ki[a, r] * Qzz[4 + a, 4 + b] * d[b]
+                    s += K[i, a, r] * Qzz[4 + a, 4 + b] * d[b]
             Vx[r] = s
         for r in range(4):
             for c in range(r, 4):
                 s = Qzz[r, c]
                 for a in range(2):
-                    s += Ki[a, r] * Qzz[4 + a, c] + Qzz[4 + a, r] * Ki[a, c]
+                    s += K[i, a, r] * Qzz[4 + a, c] + Qzz[4 + a, r] * K[i, a, c]
                     for b in range(2):
-                        s += Ki[a, r] * Qzz[4 + a, 4 + b] * Ki[b, c]
+                        s += K[i, a, r] * Qzz[4 + a, 4 + b] * K[i, b, c]
                 Vxx[r, c] = s
                 Vxx[c, r] = s
     return True, dv1, dv2
@@ -404,23 +394,21 @@ def cost_gradient(pv, X, U, F, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, G):
     ``F`` are the step Jacobians of :func:`linearize`; the energy term's gradient is exact.
     """
     N = X.shape[0] - 1
-    e = np.empty(4)
     lam = np.zeros(4)
     nxt = np.zeros(4)
     gx = np.zeros(4)
     Hxx = np.zeros((4, 4))
-    ph = 0 if N < n_track else 1
-    _state_derivs(pv, X[N], Xref[N], Wx[ph, 1], We[ph, 1], Eref, 1.0, lam, Hxx, e)
+    _state_derivs(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref, 1.0, lam, Hxx)
     for i in range(N - 1, -1, -1):
         ph = 0 if i < n_track else 1
-        R = Wu[ph]
         for a in range(2):
-            s = 2.0 * scale * (R[a, 0] * (U[i, 0] - Uref[i, 0]) + R[a, 1] * (U[i, 1] - Uref[i, 1]))
+            s = 2.0 * scale * (Wu[ph, a, 0] * (U[i, 0] - Uref[i, 0])
+                               + Wu[ph, a, 1] * (U[i, 1] - Uref[i, 1]))
             for r in range(4):
                 s += F[i, r, 4 + a] * lam[r]
             G[i, a] = s
         gx[:] = 0.0
-        _state_derivs(pv, X[i], Xref[i], Wx[ph, 0], We[ph, 0], Eref, scale, gx, Hxx, e)
+        _state_derivs(pv, X, i, Xref, Wx, ph, 0, We, Eref, scale, gx, Hxx)
         for c in range(4):
             s = gx[c]
             for r in range(4):

@@ -19,7 +19,7 @@ from numba.extending import register_jitable
 
 from ..dynamics import equations as eq
 
-__all__ = ["rk4_jacobian", "energy", "energy_gradient"]
+__all__ = ["rk4_rows", "rk4_jacobian", "rk4_jacobian_at", "energy", "energy_gradient"]
 
 #: Complex-step size for the exact first derivative of the kinetic energy in q2.
 _CSTEP = 1e-30
@@ -57,46 +57,67 @@ def _stage(pv, x, k, a, dk, u):
     d1 = _axpy6(_E[1], a, dk[1])
     d2 = _axpy6(_E[2], a, dk[2])
     d3 = _axpy6(_E[3], a, dk[3])
-    j = eq.jacobian(pv, y0, y1, y2, y3, u[0], u[1])
-    kn = eq.state_derivative(pv, y0, y1, y2, y3, u[0], u[1])
-    return kn, (d2, d3, _jrow(j, 0, d0, d1, d2, d3), _jrow(j, 6, d0, d1, d2, d3))
+    a1, a2, j = eq.acceleration_and_jacobian(pv, y0, y1, y2, y3, u[0], u[1])
+    return (y2, y3, a1, a2), (d2, d3, _jrow(j, 0, d0, d1, d2, d3), _jrow(j, 6, d0, d1, d2, d3))
 
 
 @register_jitable
-def _frow(F, r, w, a, b, c, d):
-    """Row ``r`` of ``F = [I | 0] + w (dk1 + 2 dk2 + 2 dk3 + dk4)``."""
-    F[r, 0] = w * (a[0] + 2.0 * (b[0] + c[0]) + d[0])
-    F[r, 1] = w * (a[1] + 2.0 * (b[1] + c[1]) + d[1])
-    F[r, 2] = w * (a[2] + 2.0 * (b[2] + c[2]) + d[2])
-    F[r, 3] = w * (a[3] + 2.0 * (b[3] + c[3]) + d[3])
-    F[r, 4] = w * (a[4] + 2.0 * (b[4] + c[4]) + d[4])
-    F[r, 5] = w * (a[5] + 2.0 * (b[5] + c[5]) + d[5])
-    F[r, r] += 1.0
+def _frow(w, r, a, b, c, d):
+    """Row ``r`` of ``F = [I | 0] + w (dk1 + 2 dk2 + 2 dk3 + dk4)`` (6-tuple)."""
+    e = _E[r]
+    return (e[0] + w * (a[0] + 2.0 * (b[0] + c[0]) + d[0]),
+            e[1] + w * (a[1] + 2.0 * (b[1] + c[1]) + d[1]),
+            e[2] + w * (a[2] + 2.0 * (b[2] + c[2]) + d[2]),
+            e[3] + w * (a[3] + 2.0 * (b[3] + c[3]) + d[3]),
+            e[4] + w * (a[4] + 2.0 * (b[4] + c[4]) + d[4]),
+            e[5] + w * (a[5] + 2.0 * (b[5] + c[5]) + d[5]))
 
 
 @register_jitable
-def rk4_jacobian(pv, x, u, dt, F, work=None):
-    """RK4 step from ``x`` (4-tuple) with ``u`` (2-tuple) held; writes ``F`` (4, 6).
+def rk4_rows(pv, x, u, dt):
+    """RK4 step from ``x`` (4-tuple) with ``u`` (2-tuple) held, and its Jacobian.
 
-    Returns the next state (4-tuple), equal to :func:`pendulab.sim.integrators.rk4`.
-    (``work`` is unused, kept for callers of the first version.)
+    Returns ``(x_next, rows)``: the next state (4-tuple, equal to
+    :func:`pendulab.sim.integrators.rk4`) and the four rows (6-tuples) of ``F`` (4, 6).
     """
-    j = eq.jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
-    k1 = eq.state_derivative(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+    a1, a2, j = eq.acceleration_and_jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+    k1 = (x[2], x[3], a1, a2)
     dk1 = (_E[2], _E[3], (j[0], j[1], j[2], j[3], j[4], j[5]),
            (j[6], j[7], j[8], j[9], j[10], j[11]))
     k2, dk2 = _stage(pv, x, k1, 0.5 * dt, dk1, u)
     k3, dk3 = _stage(pv, x, k2, 0.5 * dt, dk2, u)
     k4, dk4 = _stage(pv, x, k3, dt, dk3, u)
     w = dt / 6.0
-    _frow(F, 0, w, dk1[0], dk2[0], dk3[0], dk4[0])
-    _frow(F, 1, w, dk1[1], dk2[1], dk3[1], dk4[1])
-    _frow(F, 2, w, dk1[2], dk2[2], dk3[2], dk4[2])
-    _frow(F, 3, w, dk1[3], dk2[3], dk3[3], dk4[3])
-    return (x[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            x[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            x[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            x[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
+    rows = (_frow(w, 0, dk1[0], dk2[0], dk3[0], dk4[0]),
+            _frow(w, 1, dk1[1], dk2[1], dk3[1], dk4[1]),
+            _frow(w, 2, dk1[2], dk2[2], dk3[2], dk4[2]),
+            _frow(w, 3, dk1[3], dk2[3], dk3[3], dk4[3]))
+    xn = (x[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+          x[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+          x[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+          x[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
+    return xn, rows
+
+
+@register_jitable
+def rk4_jacobian(pv, x, u, dt, F):
+    """RK4 step (see :func:`rk4_rows`) writing its Jacobian into ``F`` (4, 6); returns the
+    next state (4-tuple)."""
+    xn, rows = rk4_rows(pv, x, u, dt)
+    for r in range(4):
+        for c in range(6):
+            F[r, c] = rows[r][c]
+    return xn
+
+
+@register_jitable
+def rk4_jacobian_at(pv, x, u, dt, F, i):
+    """As :func:`rk4_jacobian`, into ``F[i]`` of a stack ``F`` (N, 4, 6) (no row view)."""
+    xn, rows = rk4_rows(pv, x, u, dt)
+    for r in range(4):
+        for c in range(6):
+            F[i, r, c] = rows[r][c]
+    return xn
 
 
 @register_jitable
