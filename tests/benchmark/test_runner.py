@@ -154,7 +154,8 @@ def test_resume_after_kill_loses_nothing_and_repeats_nothing(tmp_path):
     fresh = run_benchmark(s, progress=False)
     assert _rows(resumed) == _rows(fresh)
     lines = (out / "tasks.jsonl").read_text().splitlines()
-    indices = [json.loads(line)["index"] for line in lines[1:] if line.endswith("}")]
+    rows = [json.loads(line) for line in lines[1:] if line.endswith("}")]
+    indices = [row["index"] for row in rows if "session" not in row]
     assert sorted(indices) == sorted(set(indices))
 
 
@@ -164,3 +165,21 @@ def test_checkpoint_of_another_benchmark_is_refused(tmp_path):
     run_benchmark(spec(1), tmp_path, progress=False, max_tasks=3)
     with pytest.raises(OptionError, match="belongs to another benchmark"):
         run_benchmark(spec(2), tmp_path, progress=False)
+
+
+def test_wall_time_adds_up_over_resumed_sessions(tmp_path):
+    s = spec()
+    first = run_benchmark(s, tmp_path, progress=False, max_tasks=7)
+    assert first.info["sessions"] == 1 and not first.info["complete"]
+    assert first.info["wall_time_total"] == pytest.approx(first.info["wall_time"])
+    second = run_benchmark(s, tmp_path, progress=False)
+    assert second.info["complete"] and second.info["sessions"] == 2
+    assert second.info["wall_time_total"] == pytest.approx(first.info["wall_time"]
+                                                           + second.info["wall_time"])
+    assert second.info["task_time"] == pytest.approx(sum(t.wall_time for t in second.tasks))
+    again = run_benchmark(s, tmp_path, progress=False)  # nothing left to run: no new session
+    assert again.info["sessions"] == 2
+    lines = (tmp_path / "tasks.jsonl").read_text().splitlines()
+    assert sum('"session"' in line for line in lines) == 2
+    assert len(load_checkpoint(tmp_path / "tasks.jsonl", s.key)) == len(make_tasks(s.protocol))
+    assert _rows(second) == _rows(run_benchmark(s, progress=False))

@@ -123,7 +123,8 @@ class BenchmarkResult:
 
         data = read_json(path)
         protocol = get_protocol(data["protocol"])
-        fields_ = ("robot", "model", "controller", "seed", "wall_time", "workers")
+        fields_ = ("robot", "model", "controller", "seed", "wall_time", "workers",
+                   "wall_time_total", "sessions", "task_time", "complete")
         info = {k: data[k] for k in fields_ if k in data}
         tasks = [TaskResult(**{k: (float("nan") if (k == "value" and v is None) else v)
                                for k, v in t.items()}) for t in data["tasks"]]

@@ -2,7 +2,9 @@
 
 Finished tasks are appended to ``OUT/tasks.jsonl`` (one JSON line each, flushed to disk), so
 an interrupted benchmark resumes without redoing finished simulations; a torn last line
-(the process was killed while writing) is ignored.
+(the process was killed while writing) is ignored. Each run that finishes (or is
+interrupted by an exception) appends a ``{"session": {...}}`` line with its wall time, so the
+total wall time of a benchmark run in several sessions is known.
 """
 
 from __future__ import annotations
@@ -31,13 +33,19 @@ def _run_chunk(spec: BenchmarkSpec, tasks: list[Task]) -> list[TaskResult]:
 
 def load_checkpoint(path: Path, key: str) -> dict[int, TaskResult]:
     """Finished tasks of the benchmark ``key`` in a checkpoint file (empty if none)."""
-    if not path.is_file():
-        return {}
+    return _read_checkpoint(path, key)[0]
+
+
+def _read_checkpoint(path: Path, key: str) -> tuple[dict[int, TaskResult], list[dict]]:
+    """``(finished tasks by index, session records)`` of a checkpoint file."""
     done: dict[int, TaskResult] = {}
+    sessions: list[dict] = []
+    if not path.is_file():
+        return done, sessions
     with path.open() as f:
         lines = f.read().splitlines()
     if not lines:
-        return {}
+        return done, sessions
     try:
         head = json.loads(lines[0])
     except json.JSONDecodeError:
@@ -50,9 +58,12 @@ def load_checkpoint(path: Path, key: str) -> dict[int, TaskResult]:
             row = json.loads(line)
         except json.JSONDecodeError:
             continue  # torn last line of a killed run
+        if "session" in row:
+            sessions.append(row["session"])
+            continue
         done[row["index"]] = TaskResult(**{k: (float("nan") if k == "value" and v is None else v)
                                            for k, v in row.items()})
-    return done
+    return done, sessions
 
 
 def _append(f, results: list[TaskResult]) -> None:
@@ -76,11 +87,12 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
     tasks = make_tasks(spec.protocol)
     ckpt = None if out is None else Path(out) / CHECKPOINT
     done: dict[int, TaskResult] = {}
+    sessions: list[dict] = []
     if ckpt is not None:
         ckpt.parent.mkdir(parents=True, exist_ok=True)
         if fresh and ckpt.exists():
             ckpt.unlink()
-        done = load_checkpoint(ckpt, spec.key)
+        done, sessions = _read_checkpoint(ckpt, spec.key)
     pending = [t for t in tasks if t.index not in done]
     if max_tasks is not None:
         pending = pending[:max_tasks]
@@ -101,12 +113,14 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
     bar = tqdm(total=len(tasks), initial=len(done), disable=not progress, unit="sim",
                desc=f"{spec.controller.name} {spec.robot} {spec.protocol.model or spec.model}")
     futures = []
+    n_new = 0
     try:
         futures = [executor.submit(_run_chunk, spec, c) for c in chunks]
         for fut in cf.as_completed(futures):
             results = fut.result()
             for r in results:
                 done[r.index] = r
+            n_new += len(results)
             if f is not None:
                 _append(f, results)
             bar.update(len(results))
@@ -114,10 +128,16 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
         for fut in futures:
             fut.cancel()
         bar.close()
+        session = {"wall_time": time.perf_counter() - start, "tasks": n_new, "workers": workers}
         if f is not None:
+            if n_new:
+                f.write(json.dumps({"session": session}) + "\n")
             f.close()
+    totals = sessions + [session] if n_new else sessions
     info = {"robot": spec.robot, "model": spec.protocol.model or spec.model,
             "controller": spec.controller.name, "controller_options": spec.controller.options,
-            "seed": spec.seed, "wall_time": time.perf_counter() - start, "workers": workers,
+            "seed": spec.seed, "wall_time": session["wall_time"], "workers": workers,
+            "wall_time_total": sum(r["wall_time"] for r in totals), "sessions": len(totals),
+            "task_time": sum(r.wall_time for r in done.values()),
             "complete": len(done) == len(tasks)}
     return BenchmarkResult(spec.protocol, info, [done[i] for i in sorted(done)])

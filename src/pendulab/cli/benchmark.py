@@ -81,9 +81,12 @@ def run_benchmark_command(args) -> int:
     with executor_scope(args.workers, args.scheduler) as ex:
         result = run_benchmark(spec, out, ex, fresh=args.fresh)
     files = write_benchmark_outputs(result, out, figures=not args.no_figures)
-    print(f"{args.controller} {args.robot} {result.info['model']}: score {result.score:.3f} "
+    info = result.info
+    sessions = (f" ({info['wall_time_total']:.1f} s over {info['sessions']} sessions)"
+                if info["sessions"] > 1 else "")
+    print(f"{args.controller} {args.robot} {info['model']}: score {result.score:.3f} "
           f"({sum(result.to_dict()['counts'].values())} counted) in "
-          f"{result.info['wall_time']:.1f} s; {files['table_md']}")
+          f"{info['wall_time']:.1f} s{sessions}; {files['table_md']}")
     return 0
 
 
