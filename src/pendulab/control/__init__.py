@@ -25,10 +25,10 @@ from .riccati import RiccatiController
 from .tvlqr import TVLQRController, tvlqr_preset, tvlqr_with_lqr
 
 __all__ = [
-    "AfterTime", "CompiledPolicy", "Controller", "CostToGoBelow", "FeedForward",
-    "FrictionCompensated", "GravityCompensation", "ILQRMPCController", "LQRController", "PFLController", "PointPID",
-    "RandomExploration", "RiccatiController", "Saturated", "StateInBox", "SwitchingController", "TVLQRController",
-    "TrajectoryPID", "as_state", "as_torque", "available_controllers", "dlqr", "lqr",
-    "free_mpc", "make_controller", "mpc_preset", "pfl_preset", "pfl_with_lqr", "riccati_residual", "stabilizing_mpc", "tvlqr_preset",
-    "tvlqr_with_lqr",
+    "AfterTime", "as_state", "as_torque", "available_controllers", "CompiledPolicy", "Controller",
+    "CostToGoBelow", "dlqr", "FeedForward", "free_mpc", "FrictionCompensated",
+    "GravityCompensation", "ILQRMPCController", "lqr", "LQRController", "make_controller",
+    "mpc_preset", "pfl_preset", "pfl_with_lqr", "PFLController", "PointPID", "RandomExploration",
+    "riccati_residual", "RiccatiController", "Saturated", "stabilizing_mpc", "StateInBox",
+    "SwitchingController", "TrajectoryPID", "tvlqr_preset", "tvlqr_with_lqr", "TVLQRController",
 ]

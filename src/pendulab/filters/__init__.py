@@ -1,5 +1,6 @@
 """State filters: online (causal) filters for control loops; zero-phase filters offline."""
 
+from .offline import butter_sos, derivative, edge_samples, zero_phase
 from .online import (
     Butterworth,
     FilterMatrices,
@@ -9,7 +10,6 @@ from .online import (
     NoFilter,
     make_filter,
 )
-from .offline import butter_sos, derivative, edge_samples, zero_phase
 
 __all__ = ["Butterworth", "FilterMatrices", "KalmanFilter", "LinearFilter", "LowPass",
            "NoFilter", "butter_sos", "derivative", "edge_samples", "make_filter", "zero_phase"]
