@@ -49,6 +49,11 @@ def main() -> None:
             results = run_study(out, ex, specs=specs, progress=True, figures=False)
             wall = time.perf_counter() - start
         print(table_markdown(*success_table(results)))
+        print(f"{'benchmark':<34}{'wall [s]':>10}{'sessions':>10}{'task time [s]':>15}")
+        for r in results:
+            name = f"{r.info['controller']} {r.info['robot']} {r.info['model']}"
+            print(f"{name:<34}{r.info['wall_time_total']:>10.1f}{r.info['sessions']:>10}"
+                  f"{r.info['task_time']:>15.1f}")
         print(f"full study (20 benchmarks, {sum(r.protocol.n_runs for r in results)} "
               f"simulations), {args.workers} workers: {wall / 60:.1f} min; target < 60 min")
         return
