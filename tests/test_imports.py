@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pkgutil
 import subprocess
 import sys
@@ -41,7 +42,7 @@ def test_numba_cache_folder_applies_even_if_numba_came_first(tmp_path):
     code = ("import os, numba, pendulab, numba.core.config as c; "
             "assert c.CACHE_DIR == os.environ['NUMBA_CACHE_DIR'], c.CACHE_DIR; "
             "assert 'pendulab' in c.CACHE_DIR and 'numba' in c.CACHE_DIR")
-    env = {k: v for k, v in __import__("os").environ.items() if k != "NUMBA_CACHE_DIR"}
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["PENDULAB_CACHE"] = str(tmp_path / "pendulab")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert done.returncode == 0, done.stderr

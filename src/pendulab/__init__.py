@@ -9,6 +9,7 @@ Subpackages: :mod:`~pendulab.params` (model parameters), :mod:`~pendulab.dynamic
 
 import hashlib as _hashlib
 import os as _os
+import sys as _sys
 from pathlib import Path as _Path
 
 
@@ -32,10 +33,8 @@ def _configure_numba_cache() -> None:
     if not folder.exists():
         _prune_old_caches(folder.parent)
     _os.environ["NUMBA_CACHE_DIR"] = str(folder)
-    import sys
-
-    if "numba" in sys.modules:  # numba read its settings at import: make it read them again
-        sys.modules["numba"].core.config.reload_config()
+    if "numba" in _sys.modules:  # numba read its settings at import: make it read them again
+        _sys.modules["numba"].core.config.reload_config()
 
 
 def _prune_old_caches(parent: _Path, max_age_s: float = 86400.0) -> None:

@@ -27,7 +27,7 @@ import numpy as np
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import OptionError
 from ..params import ModelParams
-from ..trajopt.derivatives import rk4_jacobian
+from ..trajopt._kernels import linearize
 from .base import CompiledPolicy, Controller
 from .combinators import (
     AfterTime,
@@ -44,24 +44,13 @@ __all__ = ["TVLQRController", "tvlqr_gains", "rk4_jacobians", "riccati_residuals
            "tvlqr_preset", "tvlqr_with_lqr"]
 
 
-@numba.njit(cache=True)
-def _rk4_jacobians(pv, X, U, dt, A, B):
-    """Fill ``A`` (N, 4, 4), ``B`` (N, 4, 2) with the RK4 step Jacobians at ``(X_i, U_i)``."""
-    F = np.empty((4, 6))
-    for i in range(A.shape[0]):
-        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F)
-        A[i] = F[:, :4]
-        B[i] = F[:, 4:]
-
-
 def rk4_jacobians(params: ModelParams, X, U, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact Jacobians of the RK4 step along ``X`` (N, 4), ``U`` (N, 2): (N, 4, 4), (N, 4, 2)."""
     X = np.ascontiguousarray(X, dtype=np.float64)
     U = np.ascontiguousarray(U, dtype=np.float64)
-    A = np.empty((X.shape[0], 4, 4))
-    B = np.empty((X.shape[0], 4, 2))
-    _rk4_jacobians(params.as_array(), X, U, float(dt), A, B)
-    return A, B
+    F = np.empty((X.shape[0], 4, 6))
+    linearize(params.as_array(), float(dt), X, U, F)
+    return F[:, :, :4].copy(), F[:, :, 4:].copy()
 
 
 def tvlqr_gains(A, B, Q, R, Qf, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -25,7 +25,7 @@ import numpy as np
 from ..dynamics import equations as eq
 from ..dynamics.angles import wrap_to_pi
 from ..sim.integrators import rk4
-from .derivatives import energy, energy_gradient, rk4_jacobian, rk4_jacobian_at
+from .derivatives import energy, energy_gradient, rk4_jacobian
 
 # indices into ``opts``
 O_MAX_ITER, O_RTOL, O_ATOL, O_MU0, O_MU_MIN, O_MU_MAX, O_MU_UP, O_MU_DOWN, O_LS_STEPS, \
@@ -38,7 +38,7 @@ ST_MAX_ITER, ST_CONVERGED, ST_REG_LIMIT, ST_NONFINITE = 0, 1, 2, 3
 @numba.njit(cache=True)
 def step_jacobian(pv, x, u, dt, F):
     """RK4 step and its Jacobian from arrays: returns ``x_next`` (4,), writes ``F`` (4, 6)."""
-    xn = rk4_jacobian(pv, (x[0], x[1], x[2], x[3]), (u[0], u[1]), dt, F)
+    xn = rk4_jacobian(pv, (x[0], x[1], x[2], x[3]), (u[0], u[1]), dt, F.reshape((1, 4, 6)), 0)
     return np.array(xn)
 
 
@@ -157,9 +157,10 @@ def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref
 
 @numba.njit(cache=True)
 def linearize(pv, dt, X, U, F):
-    """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step along (X, U)."""
-    for i in range(X.shape[0] - 1):
-        rk4_jacobian_at(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, i)
+    """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step at the first
+    N knots of (X, U)."""
+    for i in range(F.shape[0]):
+        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, i)
 
 
 @numba.njit(cache=True)

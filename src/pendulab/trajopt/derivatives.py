@@ -19,7 +19,7 @@ from numba.extending import register_jitable
 
 from ..dynamics import equations as eq
 
-__all__ = ["rk4_rows", "rk4_jacobian", "rk4_jacobian_at", "energy", "energy_gradient"]
+__all__ = ["rk4_rows", "rk4_jacobian", "energy", "energy_gradient"]
 
 #: Complex-step size for the exact first derivative of the kinetic energy in q2.
 _CSTEP = 1e-30
@@ -100,19 +100,9 @@ def rk4_rows(pv, x, u, dt):
 
 
 @register_jitable
-def rk4_jacobian(pv, x, u, dt, F):
-    """RK4 step (see :func:`rk4_rows`) writing its Jacobian into ``F`` (4, 6); returns the
-    next state (4-tuple)."""
-    xn, rows = rk4_rows(pv, x, u, dt)
-    for r in range(4):
-        for c in range(6):
-            F[r, c] = rows[r][c]
-    return xn
-
-
-@register_jitable
-def rk4_jacobian_at(pv, x, u, dt, F, i):
-    """As :func:`rk4_jacobian`, into ``F[i]`` of a stack ``F`` (N, 4, 6) (no row view)."""
+def rk4_jacobian(pv, x, u, dt, F, i):
+    """RK4 step (see :func:`rk4_rows`) writing its Jacobian into ``F[i]`` of a stack ``F``
+    (N, 4, 6), without a row view; returns the next state (4-tuple)."""
     xn, rows = rk4_rows(pv, x, u, dt)
     for r in range(4):
         for c in range(6):
