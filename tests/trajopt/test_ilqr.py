@@ -77,6 +77,46 @@ def test_expected_decrease_matches_actual(rng):
     assert abs(ratios[-1] - 1.0) < abs(ratios[0] - 1.0) + 1e-9
 
 
+def test_line_search_trial_stops_only_when_it_cannot_be_accepted(rng):
+    problem = _small_problem("pendubot", energy=0.3)
+    a, X, U, F = _state(problem, rng)
+    assert kn.costs_nonnegative(a["Wx"], a["Wu"], a["We"])
+    n = problem.N + 1
+    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
+    kn.backward_pass(a["pv"], X, U, F, K, k, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"],
+                     a["Eref"], a["n_track"], a["scale"], 1.0, a["lo"], a["hi"])
+
+    def trial(cap):
+        Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
+        J = kn.forward_pass(a["pv"], a["dt"], X, U, K, k, 0.5, Xn, Un, a["Xref"], a["Uref"],
+                            a["Wx"], a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"],
+                            a["lo"], a["hi"], cap)
+        return J, Xn
+
+    J_full, X_full = trial(np.inf)
+    assert np.isfinite(J_full)
+    J, Xn = trial(np.nextafter(J_full, np.inf))  # just above: must run to the end
+    assert J == J_full and np.array_equal(Xn, X_full)
+    J, Xn = trial(1e-3 * J_full)  # below the stage costs alone
+    assert J == np.inf and not np.array_equal(Xn[-1], X_full[-1])  # stopped early
+
+
+def test_costs_nonnegative_needs_diagonal_nonnegative_weights():
+    def weights():
+        Wx, Wu, We = np.zeros((2, 2, 4, 4)), np.zeros((2, 2, 2)), np.zeros((2, 2))
+        Wx[:] = np.eye(4)
+        Wu[:] = np.eye(2)
+        return {"Wx": Wx, "Wu": Wu, "We": We}
+
+    assert kn.costs_nonnegative(**weights())
+    for name, idx, value in (("Wx", (1, 0, 0, 1), 0.1), ("Wx", (0, 1, 2, 2), -1.0),
+                             ("Wu", (0, 0, 1), 0.1), ("Wu", (1, 1, 1), -1.0),
+                             ("We", (1, 1), -1.0)):
+        w = weights()
+        w[name][idx] = value
+        assert not kn.costs_nonnegative(**w), (name, idx, value)
+
+
 def test_boxqp_is_exact(rng):
     d, free = np.zeros(2), np.zeros(2, dtype=bool)
     act = np.array([True, True])

@@ -49,8 +49,9 @@ def gravity(pv, q1, q2):
 @register_jitable
 def friction(pv, dq1, dq2):
     """Joint friction ``F(dq) = b dq + cf atan(100 dq)`` (N m)."""
-    f1 = pv[B1] * dq1 + pv[CF1] * np.arctan(K_COULOMB * dq1)
-    f2 = pv[B2] * dq2 + pv[CF2] * np.arctan(K_COULOMB * dq2)
+    # skipping the arctan when cf = 0 saves a quarter of an RK4 step
+    f1 = pv[B1] * dq1 + (pv[CF1] * np.arctan(K_COULOMB * dq1) if pv[CF1] != 0.0 else 0.0 * dq1)
+    f2 = pv[B2] * dq2 + (pv[CF2] * np.arctan(K_COULOMB * dq2) if pv[CF2] != 0.0 else 0.0 * dq2)
     return f1, f2
 
 
@@ -134,8 +135,10 @@ def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     h1_q2 = h1_q2 - (dm11 * a1 + dm12 * a2)
     h2_q2 = h2_q2 - dm12 * a1
     # dh/ddq (Coriolis and friction)
-    df1 = pv[B1] + pv[CF1] * K_COULOMB / (1.0 + (K_COULOMB * dq1) ** 2)
-    df2 = pv[B2] + pv[CF2] * K_COULOMB / (1.0 + (K_COULOMB * dq2) ** 2)
+    df1 = pv[B1] + (pv[CF1] * K_COULOMB / (1.0 + (K_COULOMB * dq1) ** 2)
+                    if pv[CF1] != 0.0 else 0.0 * dq1)
+    df2 = pv[B2] + (pv[CF2] * K_COULOMB / (1.0 + (K_COULOMB * dq2) ** 2)
+                    if pv[CF2] != 0.0 else 0.0 * dq2)
     h1_d1 = 2.0 * a * s2 * dq2 - df1
     h1_d2 = 2.0 * a * s2 * (dq1 + dq2)
     h2_d1 = -2.0 * a * s2 * dq1

@@ -139,8 +139,14 @@ def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, 
 
 @numba.njit(cache=True)
 def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref, n_track,
-                 scale, lo, hi):
-    """Roll out ``u = clip(U + alpha k + K (x - X))`` into ``Xn``, ``Un``; return the cost."""
+                 scale, lo, hi, J_cap=np.inf):
+    """Roll out ``u = clip(U + alpha k + K (x - X))`` into ``Xn``, ``Un``; return the cost.
+
+    With nonnegative costs (:func:`costs_nonnegative`), a pass whose partial cost reaches
+    ``J_cap`` cannot end below it: it stops there and returns ``inf`` (``Xn``, ``Un`` then
+    hold a partial rollout). Partial sums of nonnegative terms only grow, also in floating
+    point, so the pass is abandoned exactly when its full cost would be ``>= J_cap``.
+    """
     for j in range(4):
         Xn[0, j] = X[0, j]
     J = 0.0
@@ -151,8 +157,31 @@ def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref
                 v += K[i, r, j] * (Xn[i, j] - X[i, j])
             Un[i, r] = _clip(v, lo[r], hi[r])
         J += _stage(pv, dt, Xn, Un, i, Xref, Uref, Wx, Wu, We, Eref, n_track)
+        if scale * J >= J_cap:
+            return np.inf
     J = scale * J + _final(pv, Xn, Xref, Wx, We, Eref, n_track)
     return J if np.isfinite(J) else np.inf
+
+
+@numba.njit(cache=True)
+def costs_nonnegative(Wx, Wu, We):
+    """Is every stage and final cost term ``>= 0`` in floating point? True for diagonal
+    nonnegative ``Wx``, ``Wu`` and nonnegative ``We`` (sums of nonnegative products)."""
+    for ph in range(Wx.shape[0]):
+        for f in range(2):
+            if We[ph, f] < 0.0:
+                return False
+            for a in range(4):
+                for b in range(4):
+                    w = Wx[ph, f, a, b]
+                    if (a == b and w < 0.0) or (a != b and w != 0.0):
+                        return False
+        for a in range(2):
+            for b in range(2):
+                w = Wu[ph, a, b]
+                if (a == b and w < 0.0) or (a != b and w != 0.0):
+                    return False
+    return True
 
 
 @numba.njit(cache=True)
@@ -333,6 +362,7 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
         return 0, ST_NONFINITE, opts[O_MU0]
     mu = opts[O_MU0]
     status = ST_MAX_ITER
+    abandon = costs_nonnegative(Wx, Wu, We)  # may line-search trials stop early?
     fresh = False       # are F, K, k those of the current (X, U)?
     it = 0
     while it < max_iter:
@@ -357,8 +387,9 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
         accepted = False
         Jn = J
         for _ in range(int(opts[O_LS_STEPS])):
+            # a trial is only accepted below J, so it may stop as soon as it reaches J
             Jn = forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We,
-                              Eref, n_track, scale, lo, hi)
+                              Eref, n_track, scale, lo, hi, J if abandon else np.inf)
             expected = -(alpha * dv1 + alpha * alpha * dv2)
             if J - Jn > opts[O_LS_ACCEPT] * max(expected, 0.0) and Jn < J:
                 accepted = True
