@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pendulab.control import ilqr_mpc
 from pendulab.control.ilqr_mpc import ILQRMPCController, free_mpc, mpc_preset, stabilizing_mpc
+from pendulab.dynamics.angles import UPRIGHT, state_error
 from pendulab.errors import OptionError, ParameterError, ShapeError
 from pendulab.sim import simulate
 from pendulab.trajopt import ILQROptions, ilqr, paper_problem
@@ -45,6 +47,30 @@ def test_free_mpc_swings_up_and_balances(robot, model):
     assert ctrl.N == 200 and ctrl.options.max_iter == 2
     res = simulate(params, ctrl, np.zeros(4), 10.0, 0.001, control_dt=ctrl.dt)
     assert res.inside(EPS)[-2000:].all(), res.final_state
+
+
+def test_free_mpc_warm_starts_from_its_online_initial_guess():
+    params = paper_problem("pendubot", "M1").params
+    ctrl = free_mpc(params)
+    guess = ctrl.initial_guess
+    assert guess.n == 1001 and guess.dt == pytest.approx(ctrl.dt)
+    assert np.all(np.abs(state_error(guess.X[-1], UPRIGHT)[:2]) < 0.3)  # near the top
+    sel = params.selection
+    np.testing.assert_array_equal(ctrl._U[:ctrl.N], guess.U[:ctrl.N] * sel)
+    # receding: after m steps the inputs entering the horizon are the guess's, then 0
+    header, Xg, Ug = ctrl._guess
+    U = ctrl._U.copy()
+    Xw, Uw = np.zeros((ctrl.N + 1, 4)), np.zeros((ctrl.N + 1, 2))
+    for m, t in ((3, 3 * ctrl.dt), (900, 900 * ctrl.dt)):
+        ilqr_mpc._window(t, ctrl.dt, ctrl.goal, header, Xg, Ug, Xw, Uw)
+        shifted = U.copy()
+        ilqr_mpc._shift(shifted, Uw, m)
+        n_left = max(ctrl.N - m, 0)
+        np.testing.assert_array_equal(shifted[:n_left], U[m:ctrl.N])
+        expected = np.vstack([guess.U[m:m + ctrl.N] * sel, np.zeros((ctrl.N, 2))])[:ctrl.N]
+        np.testing.assert_array_equal(shifted[n_left:ctrl.N], expected[n_left:])
+    cold = free_mpc(params, initial_guess=None)
+    assert cold.initial_guess is None and not cold._U.any()
 
 
 def test_reset_makes_runs_repeatable():

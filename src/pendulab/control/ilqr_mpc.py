@@ -8,7 +8,9 @@ with its previous solution shifted by the whole steps elapsed, and applies the f
   tracks the nominal window ``x_d(t + i dt)``, ``u_d(t + i dt)``; knots past the nominal end
   track the goal with the final-phase weights.
 - **Free** (no nominal): a fixed goal (default ``x* = [pi, 0, 0, 0]``), optional energy
-  terms.
+  terms. An ``initial_guess`` trajectory (the presets compute one online with iLQR over a
+  long horizon from the start state, as the reference implementation does) gives the first
+  warm start and the inputs that enter the horizon as it recedes; without one, both are 0.
 
 One control step is one compiled call; all work arrays are allocated once. The paper's
 settings ship as presets (``presets/ilqr_mpc.yml``, ``presets/ilqr_mpc_free.yml``):
@@ -20,7 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..dynamics.angles import UPRIGHT, wrap_to_pi
+from ..dynamics.angles import HANGING, UPRIGHT, wrap_to_pi
 from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt import _kernels as kn
@@ -30,7 +32,8 @@ from ..trajopt.problem import QuadraticCost, check_actuated
 from .base import Controller, as_state
 from .combinators import Nominal, knot, load_preset
 
-__all__ = ["ILQRMPCController", "stabilizing_mpc", "free_mpc", "mpc_preset"]
+__all__ = ["ILQRMPCController", "stabilizing_mpc", "free_mpc", "mpc_preset",
+           "online_initial_guess"]
 
 # slots of the controller's state vector
 _T_LAST, _HAS_LAST, _MU, _ITERS, _STATUS = range(5)  # _T_LAST: time of the warm start
@@ -61,18 +64,22 @@ def _window(t, dt, goal, header, Xnom, Unom, Xref, Uref):
 
 
 @numba.njit(cache=True)
-def _shift(U, Uref, m):
-    """Shift the warm start ``U`` (N+1, 2) by ``m`` whole steps; the tail takes ``Uref``."""
+def _shift(U, Utail, m):
+    """Shift the warm start ``U`` (N+1, 2) by ``m`` whole steps; the tail takes ``Utail``."""
     N = U.shape[0] - 1
     for i in range(N):
         for c in range(2):
-            U[i, c] = U[i + m, c] if i + m < N else Uref[i, c]
+            U[i, c] = U[i + m, c] if i + m < N else Utail[i, c]
 
 
 @numba.njit(cache=True)
 def _mpc_step(t, x, tracking, pv, dt, goal, Eref, scale, Wx, Wu, We, lo, hi, opts,
-              header, Xnom, Unom, Xref, Uref, X, U, Xn, Un, F, K, k, hist, st):
-    """One control step: window, warm start, iLQR; returns the first input (u1, u2)."""
+              header, Xnom, Unom, Xref, Uref, guess, Xg, Ug, Xgw, Ugw, X, U, Xn, Un, F, K, k,
+              hist, st):
+    """One control step: window, warm start, iLQR; returns the first input (u1, u2).
+
+    ``guess``, ``Xg``, ``Ug``: header and knots of the warm-start trajectory; ``Xgw``,
+    ``Ugw`` (N+1, 4/2) receive its window (inputs entering the horizon)."""
     N = X.shape[0] - 1
     x0 = np.empty(4)
     x0[0] = wrap_to_pi(x[0])
@@ -86,7 +93,8 @@ def _mpc_step(t, x, tracking, pv, dt, goal, Eref, scale, Wx, Wu, We, lo, hi, opt
         st[_T_LAST] = t
     m = int(np.floor((t - st[_T_LAST]) / dt + 1e-9))
     if m > 0:
-        _shift(U, Uref, m)
+        _window(t, dt, goal, guess, Xg, Ug, Xgw, Ugw)
+        _shift(U, Ugw, m)
         st[_T_LAST] += m * dt
     opts[kn.O_MU0] = st[_MU]
     it, status, mu = kn.solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo,
@@ -109,6 +117,8 @@ class ILQRMPCController(Controller):
         (``torque_limit`` in N m overrides the limits).
     trajectory : nominal to stabilise (any object with ``t``, ``X``, ``U``), or ``None`` for
         the free MPC with a fixed ``goal`` (4,).
+    initial_guess : warm-start trajectory (``t``, ``X``, ``U``; default: the nominal when
+        tracking, else zero inputs); its inputs past its end are 0.
     cost : stage/final weights (:class:`~pendulab.trajopt.QuadraticCost`).
     final_phase : weights for knots past the nominal end (default ``cost``).
     N, dt : horizon in steps and step (s).
@@ -121,7 +131,8 @@ class ILQRMPCController(Controller):
 
     def __init__(self, params: ModelParams, trajectory=None, *, cost: QuadraticCost,
                  final_phase: QuadraticCost | None = None, N: int = 100, dt: float = 0.005,
-                 options: ILQROptions | None = None, goal=UPRIGHT, torque_limit=None) -> None:
+                 options: ILQROptions | None = None, goal=UPRIGHT, torque_limit=None,
+                 initial_guess=None) -> None:
         check_actuated(params)
         if isinstance(N, bool) or int(N) != N or N < 2:
             raise OptionError(f"MPC horizon N must be an integer >= 2, got {N!r}")
@@ -145,6 +156,13 @@ class ILQRMPCController(Controller):
         self._pv = params.as_array()
         self._header = nominal.header()
         self._Xnom, self._Unom = nominal.X.copy(), nominal.U * params.selection
+        if initial_guess is None:
+            guess = nominal if self.tracking else Nominal.of(np.array([0.0, 1.0]),
+                                                              np.tile(self.goal, (2, 1)))
+        else:
+            guess = Nominal.of(initial_guess)
+        self.initial_guess = None if initial_guess is None else guess
+        self._guess = (guess.header(), guess.X.copy(), guess.U * params.selection)
         self._Wx = np.empty((2, 2, 4, 4))
         self._Wu = np.empty((2, 2, 2))
         self._We = np.empty((2, 2))
@@ -155,7 +173,9 @@ class ILQRMPCController(Controller):
         n = self.N + 1
         self._Xref, self._Uref = np.zeros((n, 4)), np.zeros((n, 2))
         self._X, self._U = np.zeros((n, 4)), np.zeros((n, 2))
-        self._arrays = (self._Xref, self._Uref, self._X, self._U, np.zeros((n, 4)),
+        self._Xgw, self._Ugw = np.zeros((n, 4)), np.zeros((n, 2))
+        self._arrays = (self._Xref, self._Uref, *self._guess, self._Xgw, self._Ugw, self._X,
+                        self._U, np.zeros((n, 4)),
                         np.zeros((n, 2)), np.zeros((self.N, 4, 6)), np.zeros((n, 2, 4)),
                         np.zeros((n, 2)), np.zeros(self.options.max_iter + 1))
         self._opts = self.options.as_array()
@@ -163,14 +183,15 @@ class ILQRMPCController(Controller):
         self.reset()
 
     def reset(self) -> None:
-        """Forget the warm start (zero inputs, or the nominal's inputs when tracking)."""
+        """Forget the warm start: back to the start of the initial guess."""
         self._Xref[:] = self.goal
         self._Uref[:] = 0.0
-        self._U[:] = 0.0
         if self.tracking:
             _window(float(self._header[1]), self.dt, self.goal, self._header, self._Xnom,
                     self._Unom, self._Xref, self._Uref)
-            self._U[:] = self._Uref
+        header, Xg, Ug = self._guess
+        _window(float(header[1]), self.dt, self.goal, header, Xg, Ug, self._Xgw, self._Ugw)
+        self._U[:] = self._Ugw
         self._st[:] = 0.0
         self._st[_MU] = self.options.mu_init
 
@@ -203,22 +224,42 @@ def mpc_preset(robot: str, free: bool = False) -> dict:
     return load_preset("ilqr_mpc_free" if free else "ilqr_mpc", robot)
 
 
+def _options(p: dict, prefix: str = "") -> ILQROptions:
+    """iLQR options from preset entries (``prefix`` + ``max_iter``, ``atol``, ...)."""
+    return ILQROptions(max_iter=int(p[prefix + "max_iter"]), rtol=0.0,
+                       atol=float(p["atol"]), mu_init=float(p["mu_init"]),
+                       mu_min=float(p["mu_min"]), mu_max=float(p["mu_max"]),
+                       ls_steps=int(p.get("ls_steps", ILQROptions.ls_steps)))
+
+
+def online_initial_guess(params: ModelParams, cost: QuadraticCost, N: int, dt: float,
+                         options: ILQROptions, x0=HANGING, goal=UPRIGHT):
+    """The free MPC's initial guess: iLQR on its own cost over ``N`` steps of ``dt`` s from
+    ``x0`` (zero initial inputs), as the reference implementation computes it at start-up.
+    Returns the :class:`~pendulab.trajopt.Trajectory` (converged or not)."""
+    from ..trajopt import TrajOptProblem, ilqr
+
+    problem = TrajOptProblem(params, cost, int(N), float(dt), x0=x0, goal=goal)
+    return ilqr(problem, options=options)
+
+
 def _from_preset(params: ModelParams, trajectory, free: bool, overrides: dict):
     p = mpc_preset(params.robot, free) | overrides
     sel = params.selection
     cost = QuadraticCost.from_weights(p["Q"], p["R"], p["Qf"], energy=p.get("energy", 0.0),
                                       energy_final=p.get("energy_final", 0.0), selection=sel)
+    goal = p.get("goal", UPRIGHT)
+    guess = p.get("initial_guess")
+    if guess is not None and not hasattr(guess, "X"):  # preset settings: compute it
+        guess = online_initial_guess(params, cost, guess["N"], p["dt"],
+                                     _options(p | guess), x0=p.get("x0", HANGING), goal=goal)
     fp = p.get("final_phase")
     final = None if fp is None else QuadraticCost.from_weights(
         fp["Q"], fp["R"], fp["Qf"], energy=fp.get("energy", 0.0),
         energy_final=fp.get("energy_final", 0.0), selection=sel)
-    options = ILQROptions(max_iter=int(p["max_iter"]), rtol=0.0, atol=float(p["atol"]),
-                          mu_init=float(p["mu_init"]), mu_min=float(p["mu_min"]),
-                          mu_max=float(p["mu_max"]),
-                          ls_steps=int(p.get("ls_steps", ILQROptions.ls_steps)))
     return ILQRMPCController(params, trajectory, cost=cost, final_phase=final, N=int(p["N"]),
-                             dt=float(p["dt"]), options=options,
-                             goal=p.get("goal", UPRIGHT), torque_limit=p.get("torque_limit"))
+                             dt=float(p["dt"]), options=_options(p), goal=goal,
+                             torque_limit=p.get("torque_limit"), initial_guess=guess)
 
 
 def stabilizing_mpc(params: ModelParams, trajectory, **overrides) -> ILQRMPCController:
@@ -230,5 +271,9 @@ def stabilizing_mpc(params: ModelParams, trajectory, **overrides) -> ILQRMPCCont
 
 
 def free_mpc(params: ModelParams, **overrides) -> ILQRMPCController:
-    """Free iLQR-MPC (fixed goal, no nominal) with the paper's settings for ``params.robot``."""
+    """Free iLQR-MPC (fixed goal, no nominal) with the paper's settings for ``params.robot``.
+
+    The preset's ``initial_guess`` (``N``, ``max_iter``) is computed online at construction
+    by :func:`online_initial_guess` from ``x0``; ``initial_guess=None`` starts from zero
+    inputs, a trajectory object is used as given."""
     return _from_preset(params, None, True, overrides)
