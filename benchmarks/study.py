@@ -54,8 +54,10 @@ def main() -> None:
             name = f"{r.info['controller']} {r.info['robot']} {r.info['model']}"
             print(f"{name:<34}{r.info['wall_time_total']:>10.1f}{r.info['sessions']:>10}"
                   f"{r.info['task_time']:>15.1f}")
+        total = sum(r.info["wall_time_total"] for r in results)
         print(f"full study (20 benchmarks, {sum(r.protocol.n_runs for r in results)} "
-              f"simulations), {args.workers} workers: {wall / 60:.1f} min; target < 60 min")
+              f"simulations), {args.workers} workers: {total / 60:.1f} min over all sessions "
+              f"({wall / 60:.1f} min in this one); target < 60 min")
         return
     tvlqr = next(s for s in specs if s.controller.name == "tvlqr" and s.robot == "pendubot"
                  and s.model == "M1")
