@@ -76,7 +76,7 @@ def main() -> None:
     parser.add_argument("--robot", default="acrobot", choices=["acrobot", "pendubot"])
     args = parser.parse_args()
     params = P.load(args.model, robot=args.robot, variant=1, torque_limit=6.0)
-    pv = params.as_array()
+    pv = tuple(params.as_array())  # as kn.solve passes it (eq.param_tuple)
     rng = np.random.default_rng(0)
     U = np.zeros((N + 1, 2))
     U[:, :] = rng.normal(0.0, 1.0, (N + 1, 2)) * params.selection

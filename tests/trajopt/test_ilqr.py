@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from pendulab.dynamics import equations as eq
 from pendulab.dynamics.angles import state_error
 from pendulab.errors import OptionError, ParameterError, ShapeError
 from pendulab.trajopt import ILQROptions, QuadraticCost, TrajOptProblem, ilqr, paper_problem
@@ -75,6 +76,22 @@ def test_expected_decrease_matches_actual(rng):
         ratios.append((J - J0) / (alpha * dv1 + alpha ** 2 * dv2))
     assert abs(ratios[-1] - 1.0) < 1e-3
     assert abs(ratios[-1] - 1.0) < abs(ratios[0] - 1.0) + 1e-9
+
+
+def test_parameter_tuple_gives_the_same_numbers_as_the_vector(rng):
+    # kn.solve and simulate() pass the parameters as a tuple (faster): same results
+    problem = _small_problem("acrobot", energy=0.3)
+    a, X, U, F = _state(problem, rng)
+    pt = tuple(a["pv"])
+    assert pt == eq.param_tuple(a["pv"])
+    X2, F2 = np.zeros_like(X), np.zeros_like(F)
+    J1 = _cost(a, U)
+    J2 = kn.rollout(pt, a["x0"], a["dt"], U.copy(), X2, a["Xref"], a["Uref"], a["Wx"], a["Wu"],
+                    a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
+    kn.linearize(pt, a["dt"], X2, U, F2)
+    assert J1 == J2
+    np.testing.assert_array_equal(X2, X)
+    np.testing.assert_array_equal(F2, F)
 
 
 def test_line_search_trial_stops_only_when_it_cannot_be_accepted(rng):

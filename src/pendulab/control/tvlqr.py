@@ -49,7 +49,7 @@ def rk4_jacobians(params: ModelParams, X, U, dt: float) -> tuple[np.ndarray, np.
     X = np.ascontiguousarray(X, dtype=np.float64)
     U = np.ascontiguousarray(U, dtype=np.float64)
     F = np.empty((X.shape[0], 4, 6))
-    linearize(params.as_array(), float(dt), X, U, F)
+    linearize(tuple(params.as_array()), float(dt), X, U, F)
     return F[:, :, :4].copy(), F[:, :, 4:].copy()
 
 

@@ -19,6 +19,17 @@ K_COULOMB = 100.0
 
 
 @register_jitable
+def param_tuple(pv):
+    """The parameter vector (19,) as a tuple, for compiled hot loops: every function here
+    accepts it in place of ``pv``. Unlike array entries, tuple entries cannot change when a
+    loop writes to other arrays, so the compiler keeps them (and products of them) in
+    registers: an RK4 step takes a third less time. The values, and so the results, are
+    the same."""
+    return (pv[0], pv[1], pv[2], pv[3], pv[4], pv[5], pv[6], pv[7], pv[8], pv[9], pv[10],
+            pv[11], pv[12], pv[13], pv[14], pv[15], pv[16], pv[17], pv[18])
+
+
+@register_jitable
 def mass(pv, q2):
     """Mass matrix entries ``(M11, M12, M22)`` (kg m^2)."""
     a = pv[M2] * pv[L1] * pv[R2] * np.cos(q2)

@@ -111,7 +111,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     Xm, Xe = np.zeros((rows, 4)), np.zeros((rows, 4))
     Ucon, U = np.zeros((rows, 2)), np.zeros((rows, 2))
     z = np.concatenate([filt.initial_state(x0), np.zeros(fm.nz)])  # state + work area
-    pv = params.as_array()
+    pv = tuple(params.as_array())  # register-resident constants (eq.param_tuple)
     limit, sel = params.torque_limit, params.selection
     vel_only = effects.delay_mode == "vel"
     if reset_controller and hasattr(controller, "reset"):

@@ -355,8 +355,9 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
     gains of a last backward pass at it; ``hist[0..n]`` the cost after each iteration. Returns
     ``(n_iterations, status, mu)`` with the ``ST_*`` status codes.
     """
+    p = eq.param_tuple(pv)  # constants in registers (see param_tuple)
     max_iter = int(opts[O_MAX_ITER])
-    J = rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi)
+    J = rollout(p, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi)
     hist[0] = J
     if not np.isfinite(J):
         return 0, ST_NONFINITE, opts[O_MU0]
@@ -368,8 +369,8 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
     while it < max_iter:
         it += 1
         if not fresh:
-            linearize(pv, dt, X, U, F)
-        ok, dv1, dv2 = backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref,
+            linearize(p, dt, X, U, F)
+        ok, dv1, dv2 = backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref,
                                      n_track, scale, mu, lo, hi)
         fresh = True
         if not ok:
@@ -388,7 +389,7 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
         Jn = J
         for _ in range(int(opts[O_LS_STEPS])):
             # a trial is only accepted below J, so it may stop as soon as it reaches J
-            Jn = forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We,
+            Jn = forward_pass(p, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We,
                               Eref, n_track, scale, lo, hi, J if abandon else np.inf)
             expected = -(alpha * dv1 + alpha * alpha * dv2)
             if J - Jn > opts[O_LS_ACCEPT] * max(expected, 0.0) and Jn < J:
@@ -413,8 +414,8 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
                 status = ST_REG_LIMIT
                 break
     if final_gains and not fresh:
-        linearize(pv, dt, X, U, F)
-        backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
+        linearize(p, dt, X, U, F)
+        backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
                       lo, hi)
     return it, status, mu
 
