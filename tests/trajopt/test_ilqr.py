@@ -78,7 +78,7 @@ def test_expected_decrease_matches_actual(rng):
     assert abs(ratios[-1] - 1.0) < abs(ratios[0] - 1.0) + 1e-9
 
 
-def test_parameter_tuple_gives_the_same_numbers_as_the_vector(rng):
+def test_parameter_tuple_and_fused_linearisation_give_the_same_numbers(rng):
     # kn.solve and simulate() pass the parameters as a tuple (faster): same results
     problem = _small_problem("acrobot", energy=0.3)
     a, X, U, F = _state(problem, rng)
@@ -92,6 +92,13 @@ def test_parameter_tuple_gives_the_same_numbers_as_the_vector(rng):
     assert J1 == J2
     np.testing.assert_array_equal(X2, X)
     np.testing.assert_array_equal(F2, F)
+    # the rollout that also linearises (kn.solve's first) matches rollout + linearize
+    X3, F3 = np.zeros_like(X), np.zeros_like(F)
+    J3 = kn.rollout(pt, a["x0"], a["dt"], U.copy(), X3, a["Xref"], a["Uref"], a["Wx"],
+                    a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"], F3)
+    assert J3 == J1
+    np.testing.assert_array_equal(X3, X)
+    np.testing.assert_array_equal(F3, F)
 
 
 def test_line_search_trial_stops_only_when_it_cannot_be_accepted(rng):

@@ -125,15 +125,27 @@ def _final(pv, X, Xref, Wx, We, Eref, n_track):
 
 
 @numba.njit(cache=True)
-def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi):
-    """Clip ``U`` (N, 2+) into the bounds, roll out into ``X`` (N+1, 4); return the cost."""
+def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, F=None):
+    """Clip ``U`` (N, 2+) into the bounds, roll out into ``X`` (N+1, 4); return the cost.
+
+    With ``F`` (N, 4, 6), also write the step Jacobians (as :func:`linearize` would after
+    the rollout, from the same RK4 stages)."""
     for j in range(4):
         X[0, j] = x0[j]
     J = 0.0
     for i in range(X.shape[0] - 1):
         for j in range(2):
             U[i, j] = _clip(U[i, j], lo[j], hi[j])
-        J += _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track)
+        if F is None:
+            J += _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track)
+        else:
+            ph = 0 if i < n_track else 1
+            J += (_state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref)
+                  + _input_cost(U, Uref, i, Wu, ph))
+            xn = rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt,
+                              F, i)
+            for j in range(4):
+                X[i + 1, j] = xn[j]
     return scale * J + _final(pv, X, Xref, Wx, We, Eref, n_track)
 
 
@@ -357,19 +369,22 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
     """
     p = eq.param_tuple(pv)  # constants in registers (see param_tuple)
     max_iter = int(opts[O_MAX_ITER])
-    J = rollout(p, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi)
+    # the first rollout also linearises (saves a second pass over the same RK4 stages)
+    J = rollout(p, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, F)
     hist[0] = J
     if not np.isfinite(J):
         return 0, ST_NONFINITE, opts[O_MU0]
     mu = opts[O_MU0]
     status = ST_MAX_ITER
     abandon = costs_nonnegative(Wx, Wu, We)  # may line-search trials stop early?
-    fresh = False       # are F, K, k those of the current (X, U)?
+    linear = True       # is F that of the current (X, U)?
+    fresh = False       # are K, k those of the current (X, U)?
     it = 0
     while it < max_iter:
         it += 1
-        if not fresh:
+        if not linear:
             linearize(p, dt, X, U, F)
+            linear = True
         ok, dv1, dv2 = backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref,
                                      n_track, scale, mu, lo, hi)
         fresh = True
@@ -403,6 +418,7 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
             J = Jn
             hist[it] = J
             fresh = False
+            linear = False
             mu = max(mu * opts[O_MU_DOWN], opts[O_MU_MIN])
             if reduction <= opts[O_ATOL] + opts[O_RTOL] * abs(J):
                 status = ST_CONVERGED
@@ -414,7 +430,8 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
                 status = ST_REG_LIMIT
                 break
     if final_gains and not fresh:
-        linearize(p, dt, X, U, F)
+        if not linear:
+            linearize(p, dt, X, U, F)
         backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
                       lo, hi)
     return it, status, mu
