@@ -106,3 +106,7 @@ def test_bad_input():
         ILQRMPCController(params, cost=problem.cost, N=1)
     with pytest.raises(OptionError, match="robot"):
         mpc_preset("unicycle")
+    with pytest.raises(OptionError, match="initial_guess"):
+        free_mpc(params, initial_guess={"max_iter": 5})
+    with pytest.raises(OptionError, match="initial_guess"):
+        free_mpc(params, initial_guess=1000)

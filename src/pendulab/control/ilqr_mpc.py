@@ -27,8 +27,8 @@ from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt import _kernels as kn
 from ..trajopt.derivatives import energy
-from ..trajopt.ilqr import STATUS, ILQROptions
-from ..trajopt.problem import QuadraticCost, check_actuated
+from ..trajopt.ilqr import STATUS, ILQROptions, ilqr
+from ..trajopt.problem import QuadraticCost, TrajOptProblem, check_actuated
 from .base import Controller, as_state
 from .combinators import Nominal, knot, load_preset
 
@@ -156,11 +156,8 @@ class ILQRMPCController(Controller):
         self._pv = params.as_array()
         self._header = nominal.header()
         self._Xnom, self._Unom = nominal.X.copy(), nominal.U * params.selection
-        if initial_guess is None:
-            guess = nominal if self.tracking else Nominal.of(np.array([0.0, 1.0]),
-                                                              np.tile(self.goal, (2, 1)))
-        else:
-            guess = Nominal.of(initial_guess)
+        # default warm start: the nominal, or (free) the goal placeholder with zero inputs
+        guess = nominal if initial_guess is None else Nominal.of(initial_guess)
         self.initial_guess = None if initial_guess is None else guess
         self._guess = (guess.header(), guess.X.copy(), guess.U * params.selection)
         self._Wx = np.empty((2, 2, 4, 4))
@@ -224,9 +221,9 @@ def mpc_preset(robot: str, free: bool = False) -> dict:
     return load_preset("ilqr_mpc_free" if free else "ilqr_mpc", robot)
 
 
-def _options(p: dict, prefix: str = "") -> ILQROptions:
-    """iLQR options from preset entries (``prefix`` + ``max_iter``, ``atol``, ...)."""
-    return ILQROptions(max_iter=int(p[prefix + "max_iter"]), rtol=0.0,
+def _options(p: dict) -> ILQROptions:
+    """iLQR options from preset entries (``max_iter``, ``atol``, ``mu_*``, ``ls_steps``)."""
+    return ILQROptions(max_iter=int(p["max_iter"]), rtol=0.0,
                        atol=float(p["atol"]), mu_init=float(p["mu_init"]),
                        mu_min=float(p["mu_min"]), mu_max=float(p["mu_max"]),
                        ls_steps=int(p.get("ls_steps", ILQROptions.ls_steps)))
@@ -237,8 +234,6 @@ def online_initial_guess(params: ModelParams, cost: QuadraticCost, N: int, dt: f
     """The free MPC's initial guess: iLQR on its own cost over ``N`` steps of ``dt`` s from
     ``x0`` (zero initial inputs), as the reference implementation computes it at start-up.
     Returns the :class:`~pendulab.trajopt.Trajectory` (converged or not)."""
-    from ..trajopt import TrajOptProblem, ilqr
-
     problem = TrajOptProblem(params, cost, int(N), float(dt), x0=x0, goal=goal)
     return ilqr(problem, options=options)
 
@@ -251,6 +246,9 @@ def _from_preset(params: ModelParams, trajectory, free: bool, overrides: dict):
     goal = p.get("goal", UPRIGHT)
     guess = p.get("initial_guess")
     if guess is not None and not hasattr(guess, "X"):  # preset settings: compute it
+        if not (isinstance(guess, dict) and "N" in guess):
+            raise OptionError("initial_guess must be a trajectory (t, X, U), None, or preset "
+                              f"settings {{N: steps, max_iter: iterations}}; got {guess!r}")
         guess = online_initial_guess(params, cost, guess["N"], p["dt"],
                                      _options(p | guess), x0=p.get("x0", HANGING), goal=goal)
     fp = p.get("final_phase")
