@@ -73,6 +73,30 @@ def test_free_mpc_warm_starts_from_its_online_initial_guess():
     assert cold.initial_guess is None and not cold._U.any()
 
 
+@pytest.mark.parametrize("free", [False, True])
+def test_compiled_loop_equals_the_python_loop(free):
+    # noise, delay and a slow torque response: the compiled closed loop (the default) and the
+    # Python one compute the same run bit for bit, and leave the controller in the same state
+    problem, traj = solved("pendubot", "M1")
+    params = problem.params
+    effects = dict(meas_noise=np.array([0.01, 0.01, 0.2, 0.2]), delay=0.01,
+                   torque_response=0.8, torque_noise=np.array([0.05, 0.05]))
+    runs, states = [], []
+    for compiled in (True, False):
+        ctrl = free_mpc(params, N=60, initial_guess={"N": 300, "max_iter": 20}) if free else \
+            stabilizing_mpc(params, traj, N=40)
+        res = simulate(params, ctrl, traj.X[0], 1.5, 0.001, control_dt=ctrl.dt, seed=7,
+                       compiled=compiled, **effects)
+        assert res.meta["compiled"] is compiled
+        runs.append(res)
+        states.append((ctrl.prediction, ctrl.last_iterations, ctrl.last_status))
+    np.testing.assert_array_equal(runs[0].x, runs[1].x)
+    np.testing.assert_array_equal(runs[0].u, runs[1].u)
+    np.testing.assert_array_equal(states[0][0], states[1][0])
+    assert states[0][1:] == states[1][1:] and states[0][1] > 0
+    assert np.ptp(runs[0].u) > 0.1  # the run did something
+
+
 def test_reset_makes_runs_repeatable():
     params = paper_problem("acrobot", "M1").params
     ctrl = free_mpc(params, N=50)

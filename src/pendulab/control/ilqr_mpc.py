@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from ..dynamics.angles import HANGING, UPRIGHT, wrap_to_pi
 from ..errors import OptionError
@@ -29,11 +30,11 @@ from ..trajopt import _kernels as kn
 from ..trajopt.derivatives import energy
 from ..trajopt.ilqr import STATUS, ILQROptions, ilqr
 from ..trajopt.problem import QuadraticCost, TrajOptProblem, check_actuated
-from .base import Controller, as_state
+from .base import CompiledPolicy, Controller, as_state
 from .combinators import Nominal, knot, load_preset
 
 __all__ = ["ILQRMPCController", "stabilizing_mpc", "free_mpc", "mpc_preset",
-           "online_initial_guess"]
+           "online_initial_guess", "mpc_policy"]
 
 # slots of the controller's state vector
 _T_LAST, _HAS_LAST, _MU, _ITERS, _STATUS = range(5)  # _T_LAST: time of the warm start
@@ -108,6 +109,82 @@ def _mpc_step(t, x, tracking, pv, dt, goal, Eref, scale, Wx, Wu, We, lo, hi, opt
     return U[0, 0], U[0, 1]
 
 
+# The controller's flat buffer: a header ``[tracking, dt, Eref, scale, N, n_nominal,
+# n_guess, n_hist]``, then the arrays in the order of :func:`_views`.
+_HEAD = 8
+
+
+def _buffer_size(N: int, n_nominal: int, n_guess: int, n_hist: int) -> int:
+    """Length of the arrays after the header (see :func:`_views`)."""
+    n = N + 1
+    return (19 + 4 + 2 + 2 + kn.N_OPTS + 64 + 8 + 4 + 3 + 6 * n_nominal + 3 + 6 * n_guess
+            + 6 * 6 * n + 24 * N + 8 * n + 2 * n + n_hist + 5)
+
+
+@register_jitable
+def _views(data):
+    """The arrays in the buffer ``data`` (views, in compiled code as in Python): ``pv``
+    (19,), ``goal`` (4,), ``lo``, ``hi`` (2,), ``opts``, ``Wx`` (2, 2, 4, 4), ``Wu`` (2, 2,
+    2), ``We`` (2, 2), the nominal's header (3,), ``Xnom``, ``Unom``, the guess's header,
+    ``Xg``, ``Ug``, then ``Xref``, ``Uref``, ``Xgw``, ``Ugw``, ``X``, ``U``, ``Xn``, ``Un``
+    (N+1, 4/2), ``F`` (N, 4, 6), ``K`` (N+1, 2, 4), ``k`` (N+1, 2), ``hist``, ``st`` (5,)."""
+    N = int(data[4])
+    n, nn, ng, nh = N + 1, int(data[5]), int(data[6]), int(data[7])
+    o = _HEAD
+    pv = data[o:o + 19]
+    goal = data[o + 19:o + 23]
+    lo = data[o + 23:o + 25]
+    hi = data[o + 25:o + 27]
+    o += 27
+    opts = data[o:o + kn.N_OPTS]
+    o += kn.N_OPTS
+    Wx = data[o:o + 64].reshape((2, 2, 4, 4))
+    Wu = data[o + 64:o + 72].reshape((2, 2, 2))
+    We = data[o + 72:o + 76].reshape((2, 2))
+    o += 76
+    hn = data[o:o + 3]
+    Xnom = data[o + 3:o + 3 + 4 * nn].reshape((nn, 4))
+    o += 3 + 4 * nn
+    Unom = data[o:o + 2 * nn].reshape((nn, 2))
+    o += 2 * nn
+    hg = data[o:o + 3]
+    Xg = data[o + 3:o + 3 + 4 * ng].reshape((ng, 4))
+    o += 3 + 4 * ng
+    Ug = data[o:o + 2 * ng].reshape((ng, 2))
+    o += 2 * ng
+    Xref = data[o:o + 4 * n].reshape((n, 4))
+    Uref = data[o + 4 * n:o + 6 * n].reshape((n, 2))
+    Xgw = data[o + 6 * n:o + 10 * n].reshape((n, 4))
+    Ugw = data[o + 10 * n:o + 12 * n].reshape((n, 2))
+    X = data[o + 12 * n:o + 16 * n].reshape((n, 4))
+    U = data[o + 16 * n:o + 18 * n].reshape((n, 2))
+    Xn = data[o + 18 * n:o + 22 * n].reshape((n, 4))
+    Un = data[o + 22 * n:o + 24 * n].reshape((n, 2))
+    o += 24 * n
+    F = data[o:o + 24 * N].reshape((N, 4, 6))
+    o += 24 * N
+    K = data[o:o + 8 * n].reshape((n, 2, 4))
+    k = data[o + 8 * n:o + 10 * n].reshape((n, 2))
+    o += 10 * n
+    hist = data[o:o + nh]
+    st = data[o + nh:o + nh + 5]
+    return (pv, goal, lo, hi, opts, Wx, Wu, We, hn, Xnom, Unom, hg, Xg, Ug, Xref, Uref, Xgw,
+            Ugw, X, U, Xn, Un, F, K, k, hist, st)
+
+
+@numba.njit(cache=True)
+def mpc_policy(t, x, data):
+    """One MPC control step on the controller buffer ``data``: ``(u1, u2)`` (N m).
+
+    ``x`` is the measured state (4-tuple); the compiled policy of
+    :meth:`ILQRMPCController.compiled` and the Python calls both run this."""
+    (pv, goal, lo, hi, opts, Wx, Wu, We, hn, Xnom, Unom, hg, Xg, Ug, Xref, Uref, Xgw, Ugw,
+     X, U, Xn, Un, F, K, k, hist, st) = _views(data)
+    return _mpc_step(t, x, data[0] > 0.5, pv, data[1], goal, data[2], data[3], Wx, Wu, We,
+                     lo, hi, opts, hn, Xnom, Unom, Xref, Uref, hg, Xg, Ug, Xgw, Ugw, X, U, Xn,
+                     Un, F, K, k, hist, st)
+
+
 class ILQRMPCController(Controller):
     """iLQR-MPC on the model ``params`` (same ``Ir`` and ``gr`` as given).
 
@@ -125,8 +202,11 @@ class ILQRMPCController(Controller):
     options : :class:`~pendulab.trajopt.ILQROptions` per control step (``max_iter``,
         ``atol``, ``mu_*``).
 
-    After each call, ``last_iterations`` and ``last_status`` describe the solve, and
-    ``prediction`` holds the predicted states (N+1, 4).
+    All data and work arrays live in one flat buffer (layout: :func:`_views`), which is
+    also the data of the compiled form (:meth:`compiled`), so a run inside
+    :func:`~pendulab.sim.simulate`'s compiled loop computes exactly what the Python calls
+    compute. After each call, ``last_iterations`` and ``last_status`` describe the solve,
+    and ``prediction`` holds the predicted states (N+1, 4).
     """
 
     def __init__(self, params: ModelParams, trajectory=None, *, cost: QuadraticCost,
@@ -153,30 +233,28 @@ class ILQRMPCController(Controller):
         nominal = Nominal.of(trajectory) if self.tracking else \
             Nominal.of(np.array([0.0, 1.0]), np.tile(self.goal, (2, 1)))
         self.nominal = nominal if self.tracking else None
-        self._pv = params.as_array()
-        self._header = nominal.header()
-        self._Xnom, self._Unom = nominal.X.copy(), nominal.U * params.selection
         # default warm start: the nominal, or (free) the goal placeholder with zero inputs
         guess = nominal if initial_guess is None else Nominal.of(initial_guess)
         self.initial_guess = None if initial_guess is None else guess
-        self._guess = (guess.header(), guess.X.copy(), guess.U * params.selection)
-        self._Wx = np.empty((2, 2, 4, 4))
-        self._Wu = np.empty((2, 2, 2))
-        self._We = np.empty((2, 2))
+        pv = params.as_array()
+        sizes = (self.N, nominal.X.shape[0], guess.X.shape[0], self.options.max_iter + 1)
+        self._data = np.zeros(_HEAD + _buffer_size(*sizes))
+        self._data[:_HEAD] = (float(self.tracking), self.dt, energy(pv, *self.goal),
+                              1.0 / (self.N - 1), *sizes)
+        (self._pv, goal_, lo, hi, self._opts, Wx, Wu, We, self._header, Xnom, Unom,
+         *self._guess, self._Xref, self._Uref, self._Xgw, self._Ugw, self._X, self._U, _, _,
+         _, _, _, _, self._st) = _views(self._data)
+        self._pv[:], goal_[:], lo[:], hi[:] = pv, self.goal, -self.torque_limit, \
+            self.torque_limit
+        self._opts[:] = self.options.as_array()
         for ph, c in enumerate((self.cost, self.final_phase)):
-            self._Wx[ph, 0], self._Wx[ph, 1], self._Wu[ph] = c.Q, c.Qf, c.R
-            self._We[ph] = c.energy, c.energy_final
-        self._Eref = float(energy(self._pv, *self.goal))
-        n = self.N + 1
-        self._Xref, self._Uref = np.zeros((n, 4)), np.zeros((n, 2))
-        self._X, self._U = np.zeros((n, 4)), np.zeros((n, 2))
-        self._Xgw, self._Ugw = np.zeros((n, 4)), np.zeros((n, 2))
-        self._arrays = (self._Xref, self._Uref, *self._guess, self._Xgw, self._Ugw, self._X,
-                        self._U, np.zeros((n, 4)),
-                        np.zeros((n, 2)), np.zeros((self.N, 4, 6)), np.zeros((n, 2, 4)),
-                        np.zeros((n, 2)), np.zeros(self.options.max_iter + 1))
-        self._opts = self.options.as_array()
-        self._st = np.zeros(5)
+            Wx[ph, 0], Wx[ph, 1], Wu[ph] = c.Q, c.Qf, c.R
+            We[ph] = c.energy, c.energy_final
+        self._header[:], Xnom[:], Unom[:] = nominal.header(), nominal.X, \
+            nominal.U * params.selection
+        for view, value in zip(self._guess, (guess.header(), guess.X,
+                                             guess.U * params.selection)):
+            view[:] = value
         self.reset()
 
     def reset(self) -> None:
@@ -184,8 +262,9 @@ class ILQRMPCController(Controller):
         self._Xref[:] = self.goal
         self._Uref[:] = 0.0
         if self.tracking:
-            _window(float(self._header[1]), self.dt, self.goal, self._header, self._Xnom,
-                    self._Unom, self._Xref, self._Uref)
+            _, _, _, _, _, _, _, _, header, Xnom, Unom, *_ = _views(self._data)
+            _window(float(header[1]), self.dt, self.goal, header, Xnom, Unom, self._Xref,
+                    self._Uref)
         header, Xg, Ug = self._guess
         _window(float(header[1]), self.dt, self.goal, header, Xg, Ug, self._Xgw, self._Ugw)
         self._U[:] = self._Ugw
@@ -194,11 +273,13 @@ class ILQRMPCController(Controller):
 
     def __call__(self, t: float, x) -> np.ndarray:
         x = as_state(x)
-        u = _mpc_step(float(t), (x[0], x[1], x[2], x[3]), self.tracking, self._pv, self.dt,
-                      self.goal, self._Eref, 1.0 / (self.N - 1), self._Wx, self._Wu, self._We,
-                      -self.torque_limit, self.torque_limit, self._opts, self._header,
-                      self._Xnom, self._Unom, *self._arrays, self._st)
+        u = mpc_policy(float(t), (x[0], x[1], x[2], x[3]), self._data)
         return np.array((u[0], u[1]))
+
+    def compiled(self) -> CompiledPolicy:
+        """The compiled form: :func:`mpc_policy` on the controller's own buffer (a run
+        continues from, and leaves, the same warm start as the Python calls)."""
+        return CompiledPolicy(mpc_policy, self._data)
 
     @property
     def last_iterations(self) -> int:
