@@ -16,6 +16,7 @@ from pendulab.benchmark import (
     make_tasks,
     run_benchmark,
 )
+from pendulab.benchmark.runner import make_chunks
 from pendulab.parallel import make_executor
 
 NEAR_TOP = (np.pi - 0.15, 0.15, 0.0, 0.0)
@@ -65,6 +66,16 @@ def test_serial_process_pool_and_dask_agree_bit_for_bit():
     # noise really enters: noisy runs differ from the nominal cost
     costs = {t.criterion: t.cost for t in serial.tasks if t.value_index == 2}
     assert costs["velocity_noise"] != serial.nominal.cost
+
+
+@pytest.mark.parametrize("n,workers", [(882, 2), (315, 4), (7, 2), (1, 1)])
+def test_guided_chunks_cover_every_task_once_and_shrink(n, workers):
+    chunks = make_chunks(list(range(n)), workers)
+    assert [t for c in chunks for t in c] == list(range(n))  # in order, none lost or repeated
+    sizes = [len(c) for c in chunks]
+    assert min(sizes) >= 1 and max(sizes) <= 25
+    assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+    assert [len(c) for c in make_chunks(list(range(12)), 2, chunk_size=5)] == [5, 5, 2]
 
 
 def test_seed_changes_noisy_runs_only():

@@ -74,6 +74,22 @@ def _append(f, results: list[TaskResult]) -> None:
     os.fsync(f.fileno())
 
 
+def make_chunks(tasks: list, workers: int, chunk_size: int | None = None,
+                max_size: int = 25) -> list[list]:
+    """Split ``tasks`` (in order) into the chunks sent to workers.
+
+    With ``chunk_size``, chunks of that size. Otherwise guided: each chunk takes a quarter
+    of the remaining tasks per worker, at most ``max_size``, so chunks shrink to single
+    tasks towards the end and no worker idles long while the last chunk runs.
+    """
+    chunks, i = [], 0
+    while i < len(tasks):
+        size = chunk_size or max(1, min(max_size, (len(tasks) - i) // (4 * max(1, workers))))
+        chunks.append(tasks[i:i + size])
+        i += size
+    return chunks
+
+
 def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
                   executor: cf.Executor | None = None, *, chunk_size: int | None = None,
                   progress: bool = True, fresh: bool = False,
@@ -97,8 +113,7 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
     if max_tasks is not None:
         pending = pending[:max_tasks]
     workers = getattr(executor, "_max_workers", 1)
-    size = chunk_size or max(1, min(25, len(pending) // (4 * max(1, workers)) or 1))
-    chunks = [pending[i:i + size] for i in range(0, len(pending), size)]
+    chunks = make_chunks(pending, workers, chunk_size)
     start = time.perf_counter()
     f = None
     if ckpt is not None:
