@@ -262,7 +262,34 @@ def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scal
     Regularisation is Levenberg-Marquardt style, ``Quu + mu diag(Quu)`` (dimensionless
     ``mu``). Writes ``K`` (N, 2, 4), ``k`` (N, 2). Returns ``(ok, dv1, dv2)``: the expected
     cost change of a step ``alpha`` is ``alpha dv1 + alpha^2 dv2``.
+
+    An input is free when its actuation ``D`` and its bounds' range are nonzero. With one
+    free input (acrobot, pendubot) the sweep runs on the 5 columns ``[x | u_free]`` of
+    ``F`` only; the passive input's gains are 0, as the full sweep gives them.
     """
+    act0 = pv[eq.D1] != 0.0 and hi[0] > lo[0]
+    act1 = pv[eq.D2] != 0.0 and hi[1] > lo[1]
+    if act0 != act1:  # one free input: the passive one's terms are zero, skip them
+        return _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
+                         lo, hi, (0,) if act0 else (1,), act0, act1)
+    return _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
+                     lo, hi, (0, 1), act0, act1)
+
+
+@numba.njit(cache=True, inline="always")
+def _col(ins, c):
+    """Column of ``F`` for the reduced index ``c``: the states, then the inputs ``ins``."""
+    return c if c < 4 else 4 + ins[c - 4]
+
+
+@numba.njit(cache=True)
+def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu, lo, hi,
+              ins, act0, act1):
+    """:func:`backward_pass` over the inputs ``ins`` (a 1- or 2-tuple of input indices; its
+    length is a compile-time constant, so each case compiles to its own unrolled loops).
+    ``Qz``, ``Qzz``, ``H``, ... use reduced indices: states 0-3, then ``ins``."""
+    m = len(ins)
+    nz = 4 + m
     N = X.shape[0] - 1
     Vx = np.zeros(4)
     Vxx = np.zeros((4, 4))
@@ -273,86 +300,100 @@ def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scal
     g = np.empty(2)
     blo = np.empty(2)
     bhi = np.empty(2)
-    d = np.empty(2)
+    d = np.zeros(2)
     free = np.zeros(2, dtype=np.bool_)
     act = np.empty(2, dtype=np.bool_)
-    act[0] = pv[eq.D1] != 0.0 and hi[0] > lo[0]
-    act[1] = pv[eq.D2] != 0.0 and hi[1] > lo[1]
+    act[0] = act0
+    act[1] = act1
     _state_derivs(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref, 1.0, Vx, Vxx)
     dv1 = 0.0
     dv2 = 0.0
     for i in range(N - 1, -1, -1):
         ph = 0 if i < n_track else 1
-        # Qz = F^T Vx, Qzz = F^T Vxx F
+        # Qz = F^T Vx, Qzz = F^T Vxx F (used columns)
         for r in range(4):
-            for c in range(6):
+            for c in range(nz):
                 s = 0.0
-                for m in range(4):
-                    s += Vxx[r, m] * F[i, m, c]
+                for q in range(4):
+                    s += Vxx[r, q] * F[i, q, _col(ins, c)]
                 P[r, c] = s
-        for a in range(6):
+        for a in range(nz):
+            ca = _col(ins, a)
             s = 0.0
             for r in range(4):
-                s += F[i, r, a] * Vx[r]
+                s += F[i, r, ca] * Vx[r]
             Qz[a] = s
-            for b in range(a, 6):
+            for b in range(a, nz):
                 s = 0.0
                 for r in range(4):
-                    s += F[i, r, a] * P[r, b]
+                    s += F[i, r, ca] * P[r, b]
                 Qzz[a, b] = s
                 Qzz[b, a] = s
         # stage cost (its state part goes into Qz[:4], Qzz[:4, :4])
         _state_derivs(pv, X, i, Xref, Wx, ph, 0, We, Eref, scale, Qz, Qzz)
-        for a in range(2):
-            Qz[4 + a] += 2.0 * scale * (Wu[ph, a, 0] * (U[i, 0] - Uref[i, 0])
-                                        + Wu[ph, a, 1] * (U[i, 1] - Uref[i, 1]))
-            for b in range(2):
-                Qzz[4 + a, 4 + b] += 2.0 * scale * Wu[ph, a, b]
+        for a in range(m):
+            ia = ins[a]
+            Qz[4 + a] += 2.0 * scale * (Wu[ph, ia, 0] * (U[i, 0] - Uref[i, 0])
+                                        + Wu[ph, ia, 1] * (U[i, 1] - Uref[i, 1]))
+            for b in range(m):
+                Qzz[4 + a, 4 + b] += 2.0 * scale * Wu[ph, ia, ins[b]]
         # box-constrained step
-        for a in range(2):
+        for a in range(m):
+            ia = ins[a]
             g[a] = Qz[4 + a]
-            for b in range(2):
+            for b in range(m):
                 H[a, b] = Qzz[4 + a, 4 + b]
             H[a, a] += mu * max(Qzz[4 + a, 4 + a], 1e-12)
-            blo[a] = lo[a] - U[i, a]
-            bhi[a] = hi[a] - U[i, a]
-        if not _boxqp(H, g, blo, bhi, act, d, free):
-            return False, 0.0, 0.0
+            blo[a] = lo[ia] - U[i, ia]
+            bhi[a] = hi[ia] - U[i, ia]
+        if m == 2:
+            if not _boxqp(H, g, blo, bhi, act, d, free):
+                return False, 0.0, 0.0
+        else:  # one free input: the 1-D case of _boxqp
+            if H[0, 0] <= 0.0:
+                return False, 0.0, 0.0
+            raw = -g[0] / H[0, 0]
+            d[0] = _clip(raw, blo[0], bhi[0])
+            free[0] = d[0] == raw
         for a in range(2):
-            k[i, a] = d[a]
+            k[i, a] = 0.0
             for j in range(4):
                 K[i, a, j] = 0.0
-        if free[0] and free[1]:
+        for a in range(m):
+            k[i, ins[a]] = d[a]
+        if m == 2 and free[0] and free[1]:
             det = H[0, 0] * H[1, 1] - H[0, 1] * H[0, 1]
             for j in range(4):
                 K[i, 0, j] = -(H[1, 1] * Qzz[4, j] - H[0, 1] * Qzz[5, j]) / det
                 K[i, 1, j] = -(H[0, 0] * Qzz[5, j] - H[0, 1] * Qzz[4, j]) / det
         else:
-            for a in range(2):
+            for a in range(m):
                 if free[a]:
                     for j in range(4):
-                        K[i, a, j] = -Qzz[4 + a, j] / H[a, a]
+                        K[i, ins[a], j] = -Qzz[4 + a, j] / H[a, a]
         # expected change and value function (with the unregularised Quu)
         kQk = 0.0
-        for a in range(2):
+        for a in range(m):
             dv1 += d[a] * g[a]
-            for b in range(2):
+            for b in range(m):
                 kQk += d[a] * Qzz[4 + a, 4 + b] * d[b]
         dv2 += 0.5 * kQk
         for r in range(4):
             s = Qz[r]
-            for a in range(2):
-                s += K[i, a, r] * g[a] + Qzz[4 + a, r] * d[a]
-                for b in range(2):
-                    s += K[i, a, r] * Qzz[4 + a, 4 + b] * d[b]
+            for a in range(m):
+                ka = K[i, ins[a], r]
+                s += ka * g[a] + Qzz[4 + a, r] * d[a]
+                for b in range(m):
+                    s += ka * Qzz[4 + a, 4 + b] * d[b]
             Vx[r] = s
         for r in range(4):
             for c in range(r, 4):
                 s = Qzz[r, c]
-                for a in range(2):
-                    s += K[i, a, r] * Qzz[4 + a, c] + Qzz[4 + a, r] * K[i, a, c]
-                    for b in range(2):
-                        s += K[i, a, r] * Qzz[4 + a, 4 + b] * K[i, b, c]
+                for a in range(m):
+                    ka = K[i, ins[a], r]
+                    s += ka * Qzz[4 + a, c] + Qzz[4 + a, r] * K[i, ins[a], c]
+                    for b in range(m):
+                        s += ka * Qzz[4 + a, 4 + b] * K[i, ins[b], c]
                 Vxx[r, c] = s
                 Vxx[c, r] = s
     return True, dv1, dv2
