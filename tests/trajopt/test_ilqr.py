@@ -207,3 +207,29 @@ def test_bad_input():
         paper_problem("unicycle")
     with pytest.raises(ParameterError):
         TrajOptProblem(params="M1", cost=problem.cost, N=10, dt=0.01)
+
+
+@pytest.mark.parametrize("robot", ["acrobot", "pendubot"])
+@pytest.mark.parametrize("limit", [100.0, 0.3])  # unconstrained, and clipped stages
+def test_one_input_backward_pass_equals_the_full_sweep(rng, robot, limit):
+    # the 5-column sweep of an underactuated robot gives the gains of the 6-column sweep
+    # (the passive column's terms are zeros) bit for bit
+    problem = _small_problem(robot, energy=0.3)
+    a, X, U, F = _state(problem, rng)
+    lo, hi = a["lo"] * limit, a["hi"] * limit
+    n = problem.N + 1
+    act = tuple(bool(v) for v in problem.params.selection)
+    out = []
+    for ins in ((0, 1), None):
+        K, k = np.full((n, 2, 4), np.nan), np.full((n, 2), np.nan)
+        args = (a["pv"], X, U, F, K, k, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"],
+                a["Eref"], a["n_track"], a["scale"], 0.5, lo, hi)
+        res = kn._backward(*args, ins, *act) if ins else kn.backward_pass(*args)
+        out.append((res, K[:-1], k[:-1]))
+    (full, K_full, k_full), (one, K_one, k_one) = out
+    assert full == one and full[0]
+    np.testing.assert_array_equal(K_one, K_full)
+    np.testing.assert_array_equal(k_one, k_full)
+    passive = 1 - problem.params.active_joints[0]
+    assert np.all(K_one[:, passive] == 0) and np.all(k_one[:, passive] == 0)
+    assert np.any(K_one != 0) and (limit > 1 or np.any(K_one[:, 1 - passive] == 0))
