@@ -29,10 +29,21 @@ def param_tuple(pv):
             pv[11], pv[12], pv[13], pv[14], pv[15], pv[16], pv[17], pv[18])
 
 
+# The terms below come in two forms: of the angles (the public functions) and of their sines
+# and cosines (``_..._of``). Compiled callers that need several terms evaluate each angle's
+# sine and cosine side by side, which the compiler fuses into one ``sincos`` call (the same
+# values as separate ``sin`` and ``cos`` calls, in a third less time).
+
+
 @register_jitable
 def mass(pv, q2):
     """Mass matrix entries ``(M11, M12, M22)`` (kg m^2)."""
-    a = pv[M2] * pv[L1] * pv[R2] * np.cos(q2)
+    return _mass_of(pv, np.cos(q2))
+
+
+@register_jitable
+def _mass_of(pv, c2):
+    a = pv[M2] * pv[L1] * pv[R2] * c2
     rotor = pv[GR] * pv[GR] * pv[IR]
     m11 = pv[I1] + pv[I2] + pv[M2] * pv[L1] * pv[L1] + 2.0 * a + rotor + pv[IR]
     m12 = pv[I2] + a - pv[GR] * pv[IR]
@@ -43,15 +54,23 @@ def mass(pv, q2):
 @register_jitable
 def coriolis(pv, q2, dq1, dq2):
     """Velocity product terms ``C(q, dq) dq`` (N m)."""
-    h = pv[M2] * pv[L1] * pv[R2] * np.sin(q2)
+    return _coriolis_of(pv, np.sin(q2), dq1, dq2)
+
+
+@register_jitable
+def _coriolis_of(pv, s2, dq1, dq2):
+    h = pv[M2] * pv[L1] * pv[R2] * s2
     return -h * (2.0 * dq1 * dq2 + dq2 * dq2), h * dq1 * dq1
 
 
 @register_jitable
 def gravity(pv, q1, q2):
     """Gravity torques ``G(q)`` with the sign of SPEC.md (``M ddq = ... + G``) (N m)."""
-    s1 = np.sin(q1)
-    s12 = np.sin(q1 + q2)
+    return _gravity_of(pv, np.sin(q1), np.sin(q1 + q2))
+
+
+@register_jitable
+def _gravity_of(pv, s1, s12):
     g2 = -pv[M2] * pv[G] * pv[R2] * s12
     g1 = -pv[M1] * pv[G] * pv[R1] * s1 - pv[M2] * pv[G] * pv[L1] * s1 + g2
     return g1, g2
@@ -69,8 +88,13 @@ def friction(pv, dq1, dq2):
 @register_jitable
 def bias(pv, q1, q2, dq1, dq2, u1, u2):
     """Right-hand side ``h = D u - C dq + G - F`` of ``M ddq = h`` (N m)."""
-    c1, c2 = coriolis(pv, q2, dq1, dq2)
-    g1, g2 = gravity(pv, q1, q2)
+    return _bias_of(pv, np.sin(q1), np.sin(q2), np.sin(q1 + q2), dq1, dq2, u1, u2)
+
+
+@register_jitable
+def _bias_of(pv, s1, s2, s12, dq1, dq2, u1, u2):
+    c1, c2 = _coriolis_of(pv, s2, dq1, dq2)
+    g1, g2 = _gravity_of(pv, s1, s12)
     f1, f2 = friction(pv, dq1, dq2)
     return pv[D1] * u1 - c1 + g1 - f1, pv[D2] * u2 - c2 + g2 - f2
 
@@ -85,8 +109,10 @@ def solve2(m11, m12, m22, h1, h2):
 @register_jitable
 def acceleration(pv, q1, q2, dq1, dq2, u1, u2):
     """Forward dynamics: joint accelerations ``ddq = M^-1 (D u - C dq + G - F)`` (rad/s^2)."""
-    m11, m12, m22 = mass(pv, q2)
-    h1, h2 = bias(pv, q1, q2, dq1, dq2, u1, u2)
+    s2 = np.sin(q2)
+    c2 = np.cos(q2)
+    m11, m12, m22 = _mass_of(pv, c2)
+    h1, h2 = _bias_of(pv, np.sin(q1), s2, np.sin(q1 + q2), dq1, dq2, u1, u2)
     return solve2(m11, m12, m22, h1, h2)
 
 
@@ -126,13 +152,15 @@ def jacobian(pv, q1, q2, dq1, dq2, u1, u2):
 def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     """``(ddq1, ddq2, jacobian)``: the accelerations and :func:`jacobian` from one evaluation
     (derivative code needs both at the same point)."""
-    m11, m12, m22 = mass(pv, q2)
-    h1, h2 = bias(pv, q1, q2, dq1, dq2, u1, u2)
-    a1, a2 = solve2(m11, m12, m22, h1, h2)
+    s1 = np.sin(q1)
+    c1 = np.cos(q1)
     s2 = np.sin(q2)
     c2 = np.cos(q2)
-    c1 = np.cos(q1)
+    s12 = np.sin(q1 + q2)
     c12 = np.cos(q1 + q2)
+    m11, m12, m22 = _mass_of(pv, c2)
+    h1, h2 = _bias_of(pv, s1, s2, s12, dq1, dq2, u1, u2)
+    a1, a2 = solve2(m11, m12, m22, h1, h2)
     a = pv[M2] * pv[L1] * pv[R2]
     g12 = pv[M2] * pv[G] * pv[R2] * c12
     # dh/dq
