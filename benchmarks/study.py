@@ -4,6 +4,8 @@ Default: the paper benchmark of TVLQR on the pendubot, M1 (882 simulations) with
 2 workers (target < 20 s with 2 workers), plus one benchmark of every other controller on
 the same robot and model. ``--full`` runs the whole 20-benchmark study with 2 workers
 (target < 1 hour) and prints its table. Nominal trajectories are computed before timing.
+Both start with a machine reference (ns per compiled RK4 step): wall times differ
+severalfold between machines.
 
     python benchmarks/study.py [--full] [--workers 2] [--out /tmp/pendulab-study]
 """
@@ -16,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-import _common  # noqa: F401  (pins BLAS threads)
+import _common  # pins BLAS threads
 
 from pendulab.benchmark import run_benchmark, success_table, table_markdown
 from pendulab.benchmark.study import prepare_nominals, run_study, study_specs
@@ -40,6 +42,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None, help="study output folder (with --full)")
     args = ap.parse_args()
+    print(f"machine reference: {_common.machine_reference():.0f} ns per compiled RK4 step "
+          "(wall times scale with it across machines)")
     specs = study_specs()
     prepare_nominals(specs)
     if args.full:
