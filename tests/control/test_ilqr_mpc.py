@@ -97,6 +97,23 @@ def test_compiled_loop_equals_the_python_loop(free):
     assert np.ptp(runs[0].u) > 0.1  # the run did something
 
 
+@pytest.mark.parametrize("free", [False, True])
+def test_buffer_views_tile_the_buffer_exactly(free):
+    # _buffer_size and _views describe one layout: the views follow each other without gap
+    # or overlap from the header to the end of the buffer
+    problem, traj = solved("acrobot", "M1")
+    ctrl = free_mpc(problem.params, N=30, initial_guess={"N": 50, "max_iter": 2}) if free \
+        else stabilizing_mpc(problem.params, traj, N=30)
+    data = ctrl._data
+    base = data.__array_interface__["data"][0]
+    offset = ilqr_mpc._HEAD
+    for view in ilqr_mpc._views(data):
+        assert view.base is data or view.base.base is data
+        assert (view.__array_interface__["data"][0] - base) // data.itemsize == offset
+        offset += view.size
+    assert offset == data.size
+
+
 def test_reset_makes_runs_repeatable():
     params = paper_problem("acrobot", "M1").params
     ctrl = free_mpc(params, N=50)

@@ -118,7 +118,7 @@ def _buffer_size(N: int, n_nominal: int, n_guess: int, n_hist: int) -> int:
     """Length of the arrays after the header (see :func:`_views`)."""
     n = N + 1
     return (19 + 4 + 2 + 2 + kn.N_OPTS + 64 + 8 + 4 + 3 + 6 * n_nominal + 3 + 6 * n_guess
-            + 6 * 6 * n + 24 * N + 8 * n + 2 * n + n_hist + 5)
+            + 24 * n + 24 * N + 8 * n + 2 * n + n_hist + 5)
 
 
 @register_jitable
@@ -241,20 +241,18 @@ class ILQRMPCController(Controller):
         self._data = np.zeros(_HEAD + _buffer_size(*sizes))
         self._data[:_HEAD] = (float(self.tracking), self.dt, energy(pv, *self.goal),
                               1.0 / (self.N - 1), *sizes)
-        (self._pv, goal_, lo, hi, self._opts, Wx, Wu, We, self._header, Xnom, Unom,
-         *self._guess, self._Xref, self._Uref, self._Xgw, self._Ugw, self._X, self._U, _, _,
-         _, _, _, _, self._st) = _views(self._data)
-        self._pv[:], goal_[:], lo[:], hi[:] = pv, self.goal, -self.torque_limit, \
-            self.torque_limit
-        self._opts[:] = self.options.as_array()
+        views = _views(self._data)
+        pv_, goal_, lo, hi, opts, Wx, Wu, We = views[:8]
+        self._nom, self._guess = views[8:11], views[11:14]  # (header, X, U) each
+        (self._Xref, self._Uref, self._Xgw, self._Ugw, self._X, self._U) = views[14:20]
+        self._st = views[-1]
+        pv_[:], goal_[:], lo[:], hi[:] = pv, self.goal, -self.torque_limit, self.torque_limit
+        opts[:] = self.options.as_array()
         for ph, c in enumerate((self.cost, self.final_phase)):
             Wx[ph, 0], Wx[ph, 1], Wu[ph] = c.Q, c.Qf, c.R
             We[ph] = c.energy, c.energy_final
-        self._header[:], Xnom[:], Unom[:] = nominal.header(), nominal.X, \
-            nominal.U * params.selection
-        for view, value in zip(self._guess, (guess.header(), guess.X,
-                                             guess.U * params.selection)):
-            view[:] = value
+        for (header, X, U), traj in ((self._nom, nominal), (self._guess, guess)):
+            header[:], X[:], U[:] = traj.header(), traj.X, traj.U * params.selection
         self.reset()
 
     def reset(self) -> None:
@@ -262,7 +260,7 @@ class ILQRMPCController(Controller):
         self._Xref[:] = self.goal
         self._Uref[:] = 0.0
         if self.tracking:
-            _, _, _, _, _, _, _, _, header, Xnom, Unom, *_ = _views(self._data)
+            header, Xnom, Unom = self._nom
             _window(float(header[1]), self.dt, self.goal, header, Xnom, Unom, self._Xref,
                     self._Uref)
         header, Xg, Ug = self._guess
