@@ -349,7 +349,8 @@ def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, m
         if m == 2:
             if not _boxqp(H, g, blo, bhi, act, d, free):
                 return False, 0.0, 0.0
-        else:  # one free input: the 1-D case of _boxqp
+        else:  # one free input: the 1-D case of _boxqp, inline (calling _boxqp made the
+            # one-input sweep 1.5x slower: benchmarks/ilqr_kernels.py, alternating runs)
             if H[0, 0] <= 0.0:
                 return False, 0.0, 0.0
             raw = -g[0] / H[0, 0]
