@@ -70,16 +70,27 @@ def ns_per_knot(fn, *args) -> float:
     return statistics.median(times)
 
 
+def _setup(robot: str, model: str):
+    """Model (as a tuple, as kn.solve passes it) and a random input sequence (N+1, 2)."""
+    params = P.load(model, robot=robot, variant=1, torque_limit=6.0)
+    rng = np.random.default_rng(0)
+    U = rng.normal(0.0, 1.0, (N + 1, 2)) * params.selection
+    return params, tuple(params.as_array()), U, rng
+
+
+def rk4_step_ns(robot: str = "acrobot", model: str = "M1") -> float:
+    """Median ns per compiled RK4 step (this script's first figure): the machine
+    reference that ``study.py`` prints, so wall times compare across machines."""
+    _, pv, U, _ = _setup(robot, model)
+    return ns_per_knot(_rk4_only, pv, np.zeros((N + 1, 4)), U, np.zeros((N + 1, 4)))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="M1")
     parser.add_argument("--robot", default="acrobot", choices=["acrobot", "pendubot"])
     args = parser.parse_args()
-    params = P.load(args.model, robot=args.robot, variant=1, torque_limit=6.0)
-    pv = tuple(params.as_array())  # as kn.solve passes it (eq.param_tuple)
-    rng = np.random.default_rng(0)
-    U = np.zeros((N + 1, 2))
-    U[:, :] = rng.normal(0.0, 1.0, (N + 1, 2)) * params.selection
+    params, pv, U, rng = _setup(args.robot, args.model)
     X, Xn, Un = np.zeros((N + 1, 4)), np.zeros((N + 1, 4)), U.copy()
     Xref = np.tile([np.pi, 0.0, 0.0, 0.0], (N + 1, 1))
     Uref = np.zeros((N + 1, 2))

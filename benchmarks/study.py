@@ -18,7 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-import _common  # pins BLAS threads
+import _common  # noqa: F401  (pins BLAS threads)
+from ilqr_kernels import rk4_step_ns
 
 from pendulab.benchmark import run_benchmark, success_table, table_markdown
 from pendulab.benchmark.study import prepare_nominals, run_study, study_specs
@@ -42,8 +43,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None, help="study output folder (with --full)")
     args = ap.parse_args()
-    print(f"machine reference: {_common.machine_reference():.0f} ns per compiled RK4 step "
-          "(wall times scale with it across machines)")
+    print(f"machine reference: {rk4_step_ns():.0f} ns per compiled RK4 step (acrobot M1, "
+          "as in ilqr_kernels.py; wall times scale with it across machines)")
     specs = study_specs()
     prepare_nominals(specs)
     if args.full:
