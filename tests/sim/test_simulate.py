@@ -1,10 +1,16 @@
+import dataclasses
+
+import numba
 import numpy as np
 import pytest
 
 from pendulab import params as P
 from pendulab.control import LQRController
+from pendulab.control.base import CompiledPolicy
+from pendulab.control.builtin import ZeroTorque
 from pendulab.errors import OptionError, ShapeError
 from pendulab.filters import LowPass
+from pendulab.params import Actuation
 from pendulab.sim import GaussianPulses, SimResult, SimulationError, simulate
 
 NEAR_TOP = [[np.pi - 0.02, 0.02, 0.0, 0.0], [np.pi + 0.02, -0.03, 0.0, 0.0],
@@ -74,6 +80,35 @@ def test_compiled_and_python_loops_agree_bit_for_bit():
     np.testing.assert_allclose(c.x, a.x, rtol=1e-9, atol=1e-9)  # numpy LQR, other rounding
     assert a.meta["compiled"] and not b.meta["compiled"]
     for name in ("x", "u", "u_con", "u_pert", "x_meas", "x_est"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+@numba.njit(cache=True)
+def _nan_from_half_a_second(t, x, data):
+    return (np.nan, 0.0) if t >= 0.5 - 1e-12 else (0.0, 0.0)
+
+
+class NaNLater:
+    def reset(self):
+        pass
+
+    def __call__(self, t, x):
+        return np.array(_nan_from_half_a_second(t, tuple(x), np.zeros(1)))
+
+    def compiled(self):
+        return CompiledPolicy(_nan_from_half_a_second, np.zeros(1))
+
+
+def test_compiled_and_python_loops_fail_at_the_same_step():
+    plant = P.load("M1", robot="pendubot")
+    partials = []
+    for compiled in (True, False):
+        with pytest.raises(SimulationError, match=r"t = 0\.5 s") as info:
+            simulate(plant, NaNLater(), np.zeros(4), 1.0, 1e-3, compiled=compiled)
+        partials.append(info.value.partial)
+    a, b = partials
+    assert len(a.t) == len(b.t) == 500  # the steps before the failing one
+    for name in ("x", "u", "u_con"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
@@ -167,6 +202,20 @@ def test_perturbation_enters_after_clipping():
     res = simulate(plant, LQRController(plant), NEAR_TOP[0], 0.1, 1e-3, perturbation=pulses)
     np.testing.assert_allclose(res.u_pert, pulses(res.t))
     assert res.u_pert[50, 1] == pytest.approx(-3.0)
+
+
+@pytest.mark.parametrize("robot,passive", [("acrobot", 0), ("pendubot", 1)])
+def test_perturbation_acts_on_the_passive_joint(robot, passive):
+    # SPEC 3: the external torque is added after the D matrix, on both joints; from rest it
+    # moves the passive joint exactly as it moves that joint of the fully actuated model
+    pulse = GaussianPulses([passive], [0.3], [0.05], [3.0])
+    plant = P.load("M1", robot=robot)
+    full = dataclasses.replace(plant, actuation=Actuation.FULL)
+    res = simulate(plant, ZeroTorque(), np.zeros(4), 1.0, 1e-3, perturbation=pulse)
+    ref = simulate(full, ZeroTorque(), np.zeros(4), 1.0, 1e-3, perturbation=pulse)
+    assert np.max(np.abs(res.x[:, passive])) > 0.1
+    np.testing.assert_array_equal(res.x, ref.x)
+    np.testing.assert_array_equal(res.u, 0.0)  # the motor torque stays zero
 
 
 def test_random_perturbation_profile_respects_protocol():

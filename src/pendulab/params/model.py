@@ -157,6 +157,12 @@ class ModelParams:
         values = [getattr(self, k) for k in FILE_KEYS] + list(self.actuation.selection)
         return np.array(values, dtype=np.float64)
 
+    def plant_array(self) -> np.ndarray:
+        """:meth:`as_array` with both joints driven (``D = I``): the vector a simulated plant
+        integrates with. Simulators zero the passive joint's motor torque themselves, so
+        external torques (perturbations, a drive's law) still act on that joint."""
+        return dataclasses.replace(self, actuation=Actuation.FULL).as_array()
+
     def to_dict(self) -> dict[str, float]:
         """The flat file layout: the 17 keys of :data:`FILE_KEYS`."""
         return {k: float(getattr(self, k)) for k in FILE_KEYS}

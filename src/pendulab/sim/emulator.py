@@ -28,7 +28,7 @@ from ..hardware.drive import impedance_torque
 from ..hardware.motor import MASTER_ID, MotorConfig, check_motor_pair
 from ..params import ModelParams
 from .integrators import method_id
-from .rig import advance_drives, drive_plant
+from .rig import advance_drives
 
 __all__ = ["DriveEvent", "Fault", "FAULT_KINDS", "MotorEmulator", "emulated_rig"]
 
@@ -119,7 +119,7 @@ class MotorEmulator:
         self.params = params
         self._drives = [_Drive(m) for m in check_motor_pair(motors)]
         self._index = {d.config.motor_id: j for j, d in enumerate(self._drives)}
-        self._pv = drive_plant(params)
+        self._pv = params.plant_array()
         self._method = method_id(integrator)
         self.latency, self.dt_sim, self.zero_silence = latency, dt_sim, zero_silence
         self.velocity_noise, self.torque_noise = velocity_noise, torque_noise

@@ -132,7 +132,8 @@ def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U, delay_steps,
                  pert, proc_noise, pv, method):
     """The whole closed loop in compiled code, for a numba ``policy(t, x, data) -> (u1, u2)``.
 
-    Returns the last state index written (N on success, ``-(index) - 1`` on divergence).
+    Returns the last state index written (N on success), or ``-k - 1`` with ``k`` the first
+    index not to keep: the non-finite state, or the step whose torque was non-finite.
     """
     n = X.shape[0] - 1
     u_prev = np.zeros(2)
@@ -146,7 +147,7 @@ def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U, delay_steps,
         u_des[0] = u[0]
         u_des[1] = u[1]
         if not (np.isfinite(u_des[0]) and np.isfinite(u_des[1])):
-            return -(k + 1) - 1
+            return -k - 1
         last = actuate_and_advance(k, n_ctrl, u_des, u_prev, k_resp, tau_noise, limit, sel,
                                    X, Xm, Xe, Ucon, U, pert, proc_noise, pv, method, dt)
         if last < 0:

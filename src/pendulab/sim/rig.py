@@ -10,8 +10,6 @@ but it brakes like the real one.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numba
 import numpy as np
 
@@ -19,18 +17,13 @@ from ..dynamics.angles import HANGING
 from ..errors import OptionError
 from ..hardware.drive import impedance_torque
 from ..hardware.rig import RigRanges, RigState, command_array
-from ..params import Actuation, ModelParams
+from ..params import ModelParams
 from .integrators import method_id, step_by_id
 
-__all__ = ["SimulatedRig", "advance_drives", "drive_plant", "DRIVE_ROWS"]
+__all__ = ["SimulatedRig", "advance_drives", "DRIVE_ROWS"]
 
 #: Rows of the (6, 2) drive array of :func:`advance_drives` (joint frame).
 DRIVE_ROWS = ("kp", "kd", "q_des", "dq_des", "tau_ff", "tau_max")
-
-
-def drive_plant(params: ModelParams) -> np.ndarray:
-    """Parameter vector of ``params`` with both joints driven (the motors exist on both)."""
-    return dataclasses.replace(params, actuation=Actuation.FULL).as_array()
 
 
 @numba.njit(cache=True, nogil=True)
@@ -74,7 +67,7 @@ class SimulatedRig:
             if not (np.isfinite(value) and value > 0):
                 raise OptionError(f"{name} must be positive, got {value}")
         self.params = params
-        self._pv = drive_plant(params)
+        self._pv = params.plant_array()
         self._method = method_id(integrator)
         self.integrator = integrator
         self.dt, self.dt_sim, self.torque_range = float(dt), float(dt_sim), float(torque_range)

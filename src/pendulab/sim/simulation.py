@@ -111,7 +111,9 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     Xm, Xe = np.zeros((rows, 4)), np.zeros((rows, 4))
     Ucon, U = np.zeros((rows, 2)), np.zeros((rows, 2))
     z = np.concatenate([filt.initial_state(x0), np.zeros(fm.nz)])  # state + work area
-    pv = tuple(params.as_array())  # register-resident constants (eq.param_tuple)
+    # both joints take torque in the plant: _actuate zeroes the passive joint's motor torque,
+    # the perturbation acts on both (SPEC.md 3); a tuple keeps the constants in registers
+    pv = tuple(params.plant_array())
     limit, sel = params.torque_limit, params.selection
     vel_only = effects.delay_mode == "vel"
     if reset_controller and hasattr(controller, "reset"):
