@@ -166,14 +166,15 @@ def test_set_zero_and_its_silent_period(plant, motors):
     mounted = (MotorConfig(1, zero_offset=0.7), MotorConfig(2, zero_offset=-0.4))
     with _mismatched(plant, mounted, motors) as (rig, emu):
         np.testing.assert_allclose(rig.start().x[:2], [0.7, -0.4], atol=2 * Q_POS)
+    # (replies given 50 ms, not the 3 ms default: a loaded machine may delay the emulator)
     with _mismatched(plant, mounted, motors, {"zero_silence": 0.05}, set_zero=True,
-                     zero_silence=0.12) as (rig, emu):
+                     zero_silence=0.12, reply_timeout=0.05) as (rig, emu):
         state = rig.start()
         np.testing.assert_allclose(state.x[:2], 0.0, atol=2 * Q_POS)
         assert [e.kind for e in emu.events_of(1)][:2] == ["enable", "set_zero"]
         assert rig.motors[0].zero_offset == 0.0
     with _mismatched(plant, mounted, motors, {"zero_silence": 0.5}, set_zero=True,
-                     zero_silence=0.05) as (rig, _):
+                     zero_silence=0.05, reply_timeout=0.05) as (rig, _):
         with pytest.raises(SafetyError, match="no reply 0.05 s after set-zero"):
             rig.start()
 

@@ -202,6 +202,43 @@ def test_unexpected_error_is_reraised_after_stop_and_writing(plant, limits, fast
     assert summary["metadata"]["brake_error"] == "RuntimeError: bus exploded"
 
 
+class Interrupting(SpyRig):
+    """Ctrl-C without the loop's handlers: KeyboardInterrupt at the given command calls
+    (counted over the run, the brake and the stop's own commands)."""
+
+    def __init__(self, rig, at, stop_at=()):
+        super().__init__(rig)
+        self.at, self.stop_at, self.n, self.stops = set(at), set(stop_at), 0, 0
+
+    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0):
+        self.n += 1
+        if self.n in self.at:
+            raise KeyboardInterrupt
+        super().command(tau, kp, kd, q_des, dq_des)
+
+    def stop(self):
+        self.stops += 1
+        if self.stops in self.stop_at:
+            raise KeyboardInterrupt
+        super().stop()
+
+
+@pytest.mark.parametrize("stop_at", [(), (1,)], ids=["in the brake", "also in the stop"])
+def test_second_ctrl_c_still_disables_and_writes(plant, limits, fast_options, tmp_path,
+                                                 stop_at):
+    # one Ctrl-C in the run (an ending like any other), another in the brake (and one in
+    # the disable): the motors are still disabled and the files written, then it re-raises
+    rig = Interrupting(SimulatedRig(plant, NEAR_TOP, dt=0.002), at=(20, 25), stop_at=stop_at)
+    options = dataclasses.replace(fast_options, handle_signals=False)
+    with pytest.raises(KeyboardInterrupt):
+        run(rig, LQRController(plant), limits, options, params=plant, out=tmp_path)
+    assert rig.calls[-1] == "stop" and rig.stops == 1 + len(stop_at)
+    summary, columns = load_run(tmp_path)
+    assert summary["stop_reason"] == "SIGINT" and summary["disabled"]
+    assert len(columns["time"]) == 20  # the cycle whose command was interrupted included
+    assert summary["metadata"]["brake_error"] == "KeyboardInterrupt: "
+
+
 def test_wrong_robot_is_refused_before_start(plant, sim_rig, limits, fast_options):
     acrobot = LQRController(P.load("design_C.1/model_1.0", robot="acrobot"),
                             Q=(10, 10, 1, 1), R=1.0)

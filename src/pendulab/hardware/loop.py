@@ -156,9 +156,17 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
             if not isinstance(exc, (PendulabError, _Interrupted, KeyboardInterrupt)):
                 pending = exc
         finally:
+            # Without the loop's signal handlers a second Ctrl-C can land in the brake or the
+            # disable: both go on (the disable is retried) and the interrupt is re-raised
+            # after the writing.
             if started_ok:  # a rig that failed to start has nothing to brake
-                brake_error = _brake(rig, brake, options)
-            disabled = _stop(rig)
+                cut = _brake(rig, brake, options)
+                if cut is not None:
+                    brake_error = f"{type(cut).__name__}: {cut}"
+                    if not isinstance(cut, Exception):
+                        pending = pending or cut
+            disabled, interrupt = _stop(rig)
+            pending = pending or interrupt
     meta = {"controller": _describe_controller(controller), "started": started,
             "params": None if params is None else {"name": params.name, "robot": params.robot,
                                                     **params.to_dict()},
@@ -232,8 +240,8 @@ def _fault(rec: Recorder, reason: str, message: str) -> dict:
             "x": rec.x[k].tolist()}
 
 
-def _brake(rig: Rig, rec: Recorder, options: LoopOptions) -> str | None:
-    """Damping brake for ``brake_time``; returns the error that cut it short, if any."""
+def _brake(rig: Rig, rec: Recorder, options: LoopOptions) -> BaseException | None:
+    """Damping brake for ``brake_time``; returns what cut it short, if anything."""
     period_ns = round(_NS / options.rate)
     spin_ns = round(options.spin * _NS)
     zero = np.zeros(2)
@@ -249,18 +257,26 @@ def _brake(rig: Rig, rec: Recorder, options: LoopOptions) -> str | None:
             rig.command(zero, kp=0.0, kd=options.brake_kd)
             rec.roundtrip[k] = (time.perf_counter_ns() - sent) / _NS
             deadline += period_ns
-    except Exception as exc:  # noqa: BLE001 - the disable must follow whatever happens
-        return f"{type(exc).__name__}: {exc}"
+    except BaseException as exc:  # noqa: BLE001 - the disable must follow whatever happens
+        return exc
     return None
 
 
-def _stop(rig: Rig) -> bool:
-    try:
-        rig.stop()
-    except Exception:  # noqa: BLE001 - reported through RunResult.disabled
-        return False
-    confirmed = getattr(rig, "disable_confirmed", None)
-    return bool(all(confirmed)) if confirmed is not None else True
+def _stop(rig: Rig) -> tuple[bool, BaseException | None]:
+    """Disable the rig: ``(confirmed, interrupt)``; an interrupt (Ctrl-C without the loop's
+    handlers) during ``rig.stop()`` is kept and the stop tried once more."""
+    interrupt = None
+    for _ in range(2):
+        try:
+            rig.stop()
+        except Exception:  # noqa: BLE001 - reported through RunResult.disabled
+            return False, interrupt
+        except BaseException as exc:  # noqa: BLE001
+            interrupt = exc
+            continue
+        confirmed = getattr(rig, "disable_confirmed", None)
+        return (bool(all(confirmed)) if confirmed is not None else True), interrupt
+    return False, interrupt
 
 
 def _describe_controller(controller) -> dict:
