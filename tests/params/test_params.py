@@ -48,11 +48,20 @@ def test_actuation_is_not_inferred_from_zero_limit(tmp_path):
     assert P.load(f).robot == "full"
 
 
-def test_yaml_round_trip(tmp_path):
-    p = P.load("M2", robot="pendubot")
+@pytest.mark.parametrize("changes", [{}, {"Ir": 1e-5, "b1": -6e-05, "cf2": 2e-7}])
+def test_yaml_round_trip(tmp_path, changes):
+    # values Python writes without a decimal point (6e-05) must still read as numbers
+    p = P.load("M2", robot="pendubot").replace(**changes)
     path = p.to_yaml(tmp_path / "m.yml")
     q = P.load(path)
     assert dataclasses.astuple(q)[:-1] == dataclasses.astuple(p)[:-1]
+
+
+def test_community_style_exponents_read_as_numbers(tmp_path):
+    text = P.load("M1").to_yaml(tmp_path / "a.yml").read_text()
+    path = tmp_path / "b.yml"
+    path.write_text(text.replace("Ir: ", "Ir: 7e-05 #"))
+    assert P.load(path).Ir == 7e-05
 
 
 def test_community_parameter_files_load_unchanged(shared_data):
@@ -103,10 +112,26 @@ def test_unknown_names_and_bad_files(tmp_path):
     missing.write_text("m1: 0.5\nm2: 0.5\nl1: 0.3\n")
     with pytest.raises(ParameterError, match="missing keys"):
         P.load(missing)
+    twice = tmp_path / "twice.yml"
+    twice.write_text(P.load("M1").to_yaml(tmp_path / "ok.yml").read_text() + "m1: 5.0\n")
+    with pytest.raises(DataFormatError, match="found the key 'm1' twice"):
+        P.load(twice)
+    binary = tmp_path / "binary.yml"
+    binary.write_bytes(b"\xff\xfem1: 1\n")
+    with pytest.raises(DataFormatError, match="not UTF-8"):
+        P.load(binary)
     typo = tmp_path / "typo.yml"
     typo.write_text(P.load("M1").to_yaml(tmp_path / "ok.yml").read_text() + "mm1: 3\n")
     with pytest.raises(ParameterError, match="unknown keys \\['mm1'\\]"):
         P.load(typo)
+
+
+def test_variant_argument_overrides_the_names_variant():
+    # load(name, variant=v) reads the .0 set and applies v, whatever the name's suffix
+    assert P.load("M1.1", variant=2) == P.load("M1.2")
+    assert P.load("M1.2", variant=0) == P.load("M1.0")
+    assert P.load("design_C.1/model_1.1", variant=0) == P.load("design_C.1/model_1.0")
+    assert P.load("M1", variant=1) == P.load("M1.1").replace(name="M1")
 
 
 def test_parameter_vector_layout():

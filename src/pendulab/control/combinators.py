@@ -22,7 +22,6 @@ from importlib import resources
 
 import numba
 import numpy as np
-import yaml
 from numba.extending import register_jitable
 
 from ..dynamics import equations as eq
@@ -30,6 +29,7 @@ from ..dynamics import gravity_vector
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import DataFormatError, OptionError, ShapeError
 from ..io.csv import check_time
+from ..io.yaml_format import parse_yaml
 from ..params import ModelParams
 from .base import CompiledPolicy, Controller, as_state, as_torque
 
@@ -66,8 +66,8 @@ def load_preset(file: str, robot: str, model: str | None = None) -> dict:
     """
     path = resources.files("pendulab.control") / "presets" / f"{file}.yml"
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
+        data = parse_yaml(path.read_bytes(), f"preset file {file}.yml")
+    except OSError as exc:
         raise DataFormatError(f"cannot read preset file {file}.yml: {exc}") from None
     if robot not in data:
         raise OptionError(f"no {file} preset for robot {robot!r}; available: "

@@ -8,9 +8,8 @@ import re
 from importlib import resources
 from pathlib import Path
 
-import yaml
-
 from ..errors import DataFormatError, ParameterError
+from ..io.yaml_format import parse_yaml, yaml_float
 from .model import FILE_KEYS, PHYSICAL_KEYS, ModelParams
 
 __all__ = ["load", "from_dict", "to_yaml", "available", "design_model", "ALIASES"]
@@ -18,7 +17,6 @@ __all__ = ["load", "from_dict", "to_yaml", "available", "design_model", "ALIASES
 #: Short names of the paper's models.
 ALIASES = {"M1": "design_A.0/model_2.0", "M2": "design_C.0/model_3.0"}
 _VARIANT = re.compile(r"^(?P<base>.+/model_\d+)\.(?P<v>[012])$")
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 _DEFAULTS = {"Ir": 0.0, "gr": 6.0, "b1": 0.0, "b2": 0.0, "cf1": 0.0, "cf2": 0.0, "g": 9.81,
              "tl1": 6.0, "tl2": 6.0}
 
@@ -51,14 +49,10 @@ def from_dict(data: dict, *, name: str = "", robot: str | None = None,
 
 def _read_yaml(path: Path) -> dict:
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as exc:
         raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise DataFormatError(f"parameter file {path} is not valid YAML: {exc}") from None
-    return data
+    return parse_yaml(data, f"parameter file {path}")
 
 
 def _shipped_dir():
@@ -97,10 +91,10 @@ def load(name_or_path: str | os.PathLike, robot: str | None = None, *,
         if not path.is_file():
             raise ParameterError(f"parameter file {path} does not exist")
         params = from_dict(_read_yaml(path), name=path.stem)
+        if variant is not None:
+            params = _apply_variant(params, int(variant))
     else:
-        params = _load_shipped(text)
-    if variant is not None:
-        params = _apply_variant(params, int(variant))
+        params = _load_shipped(text, None if variant is None else int(variant))
     if robot is not None:
         params = params.with_robot(robot, torque_limit)
     elif torque_limit is not None:
@@ -118,19 +112,24 @@ def _apply_variant(params: ModelParams, variant: int) -> ModelParams:
     raise ParameterError(f"unknown parameter variant {variant}; expected 0, 1 or 2")
 
 
-def _load_shipped(name: str) -> ModelParams:
-    key, variant = name, 0
+def _load_shipped(name: str, override: int | None = None) -> ModelParams:
+    """A shipped set by name; ``override`` replaces the name's variant (``M1.1`` -> ``.2``)."""
+    key, variant, stated = name, 0, False  # stated: the name ends in its variant
     alias, _, suffix = name.partition(".")
     if alias in ALIASES:
         key = ALIASES[alias]
         if suffix:
             if suffix not in ("0", "1", "2"):
                 raise ParameterError(f"unknown variant .{suffix} of {alias}; use .0, .1 or .2")
-            variant = int(suffix)
+            variant, stated = int(suffix), True
     else:
         match = _VARIANT.match(name)
         if match:
-            key, variant = f"{match['base']}.0", int(match["v"])
+            key, variant, stated = f"{match['base']}.0", int(match["v"]), True
+    if override is not None and override != variant:
+        variant = override
+        if stated:
+            name = f"{name[:-1]}{override}"
     params = from_dict(_shipped_values(key, name), name=name)
     return _apply_variant(params, variant)
 
@@ -140,7 +139,7 @@ def _shipped_values_cached(key: str) -> dict | None:
     resource = _shipped_dir() / f"{key}.yml"
     if not resource.is_file():
         return None
-    return yaml.load(resource.read_text(), Loader=_LOADER)
+    return parse_yaml(resource.read_bytes(), f"shipped parameter set {key}")
 
 
 def _shipped_values(key: str, name: str) -> dict:
@@ -154,7 +153,7 @@ def _shipped_values(key: str, name: str) -> dict:
 def to_yaml(params: ModelParams, path: str | os.PathLike) -> Path:
     """Write ``params`` as a flat YAML file (the community's layout plus ``actuation``)."""
     path = Path(path)
-    lines = [f"{k}: {float(getattr(params, k))!r}" for k in FILE_KEYS]
+    lines = [f"{k}: {yaml_float(getattr(params, k))}" for k in FILE_KEYS]
     lines.append(f"actuation: {params.robot}")
     path.write_text("\n".join(lines) + "\n")
     return path

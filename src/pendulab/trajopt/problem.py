@@ -6,10 +6,10 @@ from dataclasses import dataclass, field
 from importlib import resources
 
 import numpy as np
-import yaml
 
 from ..dynamics.angles import HANGING, UPRIGHT
 from ..errors import OptionError, ParameterError, ShapeError
+from ..io.yaml_format import parse_yaml
 from ..params import ModelParams, load
 
 __all__ = ["QuadraticCost", "TrajOptProblem", "paper_problem", "as_weight_matrix",
@@ -143,8 +143,8 @@ class TrajOptProblem:
 
 
 def _presets() -> dict:
-    text = (resources.files("pendulab.trajopt") / "presets" / "paper.yml").read_text()
-    return yaml.safe_load(text)
+    data = (resources.files("pendulab.trajopt") / "presets" / "paper.yml").read_bytes()
+    return parse_yaml(data, "trajopt preset file paper.yml")
 
 
 def paper_problem(robot: str = "acrobot", model: str = "M1", **changes) -> TrajOptProblem:

@@ -1,0 +1,60 @@
+"""YAML reading and number formatting for pendulab's configuration files.
+
+One strict loader serves every YAML file the package reads (parameter sets, presets):
+
+- numbers in exponent form without a decimal point (``6e-05``, as Python's ``repr``
+  writes them) are floats, as in YAML 1.2; PyYAML's YAML 1.1 rules would read a string;
+- a key given twice in one mapping is an error (the later value would silently win);
+- undecodable bytes and syntax errors raise :class:`~pendulab.errors.DataFormatError`.
+"""
+
+from __future__ import annotations
+
+import re
+
+import yaml
+
+from ..errors import DataFormatError
+
+__all__ = ["parse_yaml", "yaml_float"]
+
+_BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _StrictLoader(_BASE):
+    """Safe loader with YAML 1.2 floats that refuses duplicate keys."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark,
+                    f"found the key {key!r} twice", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                              _StrictLoader.construct_mapping)
+# integers with an exponent (1e-05, 2E3): floats, checked after PyYAML's own int/float rules
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float",
+                                    re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"),
+                                    list("-+0123456789"))
+
+
+def parse_yaml(data: bytes | str, source: str) -> object:
+    """Parse YAML ``data`` (bytes are decoded as UTF-8); ``source`` names it in errors."""
+    try:
+        text = data.decode("utf-8") if isinstance(data, bytes) else data
+        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a safe loader
+    except UnicodeDecodeError as exc:
+        raise DataFormatError(f"{source} is not UTF-8 text: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise DataFormatError(f"{source} is not valid YAML: {exc}") from None
+
+
+def yaml_float(value: float) -> str:
+    """``value`` as a YAML float that any YAML reader reads back exactly (``1.0e-05``)."""
+    return yaml.safe_dump(float(value), default_flow_style=True).splitlines()[0]
