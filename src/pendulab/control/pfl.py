@@ -144,7 +144,7 @@ def pfl_preset(robot: str, model: str, method: str = "collocated", *,
     """Shipped PFL + LQR settings (presets/pfl.yml) for ``robot`` on ``model`` (M1, M2):
     ``kp, kd, ke, cut, Q, R`` (LQR weights) and the provenance note ``source``.
 
-    ``tuned=True`` selects the CMA-ES-tuned gains (robust to starts and perturbations)
+    ``tuned=True`` selects the CMA-ES-tuned gains (faster, robust to nearby starts)
     instead of the paper's.
     """
     return load_preset("pfl", robot, f"{model}/{method}" + ("/tuned" if tuned else ""))

@@ -151,5 +151,5 @@ for _name, _help in (("tvlqr", "TVLQR along the iLQR swing-up, then LQR"),
                      ("ilqr-mpc", "iLQR-MPC stabilising the iLQR swing-up"),
                      ("ilqr-mpc-free", "free iLQR-MPC to the upright (no nominal)"),
                      ("pfl", "partial feedback linearisation with energy shaping, then LQR"),
-                     ("pfl-tuned", "PFL with CMA-ES-tuned gains (robust presets), then LQR")):
+                     ("pfl-tuned", "PFL with CMA-ES-tuned gains (faster swing-up), then LQR")):
     register(_name, _help)(_factory(_name))

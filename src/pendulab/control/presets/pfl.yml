@@ -8,7 +8,9 @@
 # setting, on the loss averaged over the nominal run and 2 runs with random torque pulses:
 #   pendulab tune --controller pfl --robot ROBOT --params MODEL --budget 600 --workers 2
 #       --seed 0 --perturbations 2
-# They swing up faster and from more starts, and survive more perturbations.
+# They swing up faster and from more starts; they were tuned while the simulator dropped the
+# pulses on the passive joint, and with those pulses survive few perturbation profiles
+# (docs/control.md, benchmarks/pfl_presets.py).
 acrobot:
   Q: [0.97, 0.93, 0.39, 0.26]
   R: 0.11

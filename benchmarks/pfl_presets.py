@@ -1,0 +1,61 @@
+"""The PFL presets' table in docs/control.md: swing-up time, nearby starts, perturbations.
+
+For the paper's and the tuned presets (``pfl_preset``) on the ideal models (variant 1,
+5 N m), PFL + LQR, dt = 0.002 s, 20 s, success = the state stays within
+``DEFAULT_EPS`` of the goal until the end (``SimResult.stays_from``):
+
+- the time from which it stays, from ``[0.1, 0, 0, 0]``;
+- successes out of the 6 starts ``STARTS``;
+- successes out of 10 seeded random perturbation profiles (``GaussianPulses.random`` with
+  ``numpy.random.default_rng(seed)``, seeds 0-9, the v2 defaults: pulses on both joints),
+  from ``[0.1, 0, 0, 0]``.
+
+    python benchmarks/pfl_presets.py
+"""
+
+from __future__ import annotations
+
+import _common  # noqa: F401  (pins BLAS threads)
+import numpy as np
+
+from pendulab import params as P
+from pendulab.control.pfl import pfl_preset, pfl_with_lqr
+from pendulab.sim import DEFAULT_EPS, GaussianPulses, simulate
+
+T_FINAL, DT, X0 = 20.0, 0.002, [0.1, 0.0, 0.0, 0.0]
+STARTS = ([0.1, 0, 0, 0], [0.08, 0, 0, 0], [0.12, 0, 0, 0], [0.1, 0.02, 0, 0],
+          [0.1, -0.02, 0, 0], [0, 0, 0, 0])
+SEEDS = range(10)
+
+
+def evaluate(robot: str, model: str, tuned: bool) -> tuple[float | None, int, int]:
+    """``(time from [0.1, 0, 0, 0] or None, starts succeeded, perturbed runs succeeded)``."""
+    params = P.load(model, robot=robot, variant=1, torque_limit=5.0)
+    p = pfl_preset(robot, model, tuned=tuned)
+    ctrl = pfl_with_lqr(params, p["kp"], p["kd"], p["ke"], p["cut"], Q=p["Q"], R=p["R"])
+
+    def stays(x0, **effects):
+        return simulate(params, ctrl, x0, T_FINAL, DT, **effects).stays_from(DEFAULT_EPS)
+
+    starts = sum(stays(x0) is not None for x0 in STARTS)
+    perturbed = sum(stays(X0, perturbation=GaussianPulses.random(np.random.default_rng(s),
+                                                                  T_FINAL)) is not None
+                    for s in SEEDS)
+    return stays(X0), starts, perturbed
+
+
+def main() -> None:
+    print("| robot, model | paper | tuned |")
+    print("|---|---|---|")
+    for robot in ("acrobot", "pendubot"):
+        for model in ("M1", "M2"):
+            cells = []
+            for tuned in (False, True):
+                t, starts, perturbed = evaluate(robot, model, tuned)
+                time = "-" if t is None else f"{t:.1f} s"
+                cells.append(f"{time} ({starts}/{len(STARTS)}, {perturbed}/{len(SEEDS)})")
+            print(f"| {robot}, {model} | {cells[0]} | {cells[1]} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
