@@ -30,13 +30,14 @@ def pin_blas_threads() -> None:
 
 
 class SerialExecutor(cf.Executor):
-    """Runs each task at submission, in this process (same API as the pools)."""
+    """Runs each task at submission, in this process (same API as the pools). Errors are
+    delivered through the future; an interrupt (Ctrl-C) propagates at once."""
 
     def submit(self, fn, /, *args, **kwargs):
         future: cf.Future = cf.Future()
         try:
             future.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001 - delivered through the future
+        except Exception as exc:  # noqa: BLE001 - delivered through the future
             future.set_exception(exc)
         return future
 

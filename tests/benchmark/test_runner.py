@@ -170,6 +170,27 @@ def test_resume_after_kill_loses_nothing_and_repeats_nothing(tmp_path):
     assert sorted(indices) == sorted(set(indices))
 
 
+def test_serial_run_checkpoints_each_chunk_and_stops_on_ctrl_c(tmp_path, monkeypatch):
+    # one worker: every finished chunk is on disk before the next runs, and an interrupt in
+    # a simulation ends the run there (no later task runs)
+    import pendulab.benchmark.runner as runner
+
+    ran = []
+    original = runner.run_task
+
+    def interrupted_at_12(spec_, task):
+        ran.append(task.index)
+        if len(ran) == 12:
+            raise KeyboardInterrupt
+        return original(spec_, task)
+
+    monkeypatch.setattr(runner, "run_task", interrupted_at_12)
+    with pytest.raises(KeyboardInterrupt):
+        run_benchmark(spec(), tmp_path, chunk_size=5, progress=False)
+    assert len(ran) == 12
+    assert sorted(load_checkpoint(tmp_path / "tasks.jsonl", spec().key)) == ran[:10]
+
+
 def test_checkpoint_of_another_benchmark_is_refused(tmp_path):
     from pendulab.errors import OptionError
 

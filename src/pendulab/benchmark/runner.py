@@ -10,6 +10,7 @@ total wall time of a benchmark run in several sessions is known.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import itertools
 import json
 import os
 import time
@@ -127,20 +128,30 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
             f.flush()
     bar = tqdm(total=len(tasks), initial=len(done), disable=not progress, unit="sim",
                desc=f"{spec.controller.name} {spec.robot} {spec.protocol.model or spec.model}")
-    futures = []
+    # A serial executor runs a chunk as it is submitted: submit one at a time, so each is
+    # checkpointed before the next runs (and Ctrl-C stops the run). Pools take them all.
+    window = 1 if isinstance(executor, SerialExecutor) else max(1, len(chunks))
+    todo = iter(chunks)
+    running: set = set()
     n_new = 0
     try:
-        futures = [executor.submit(_run_chunk, spec, c) for c in chunks]
-        for fut in cf.as_completed(futures):
-            results = fut.result()
-            for r in results:
-                done[r.index] = r
-            n_new += len(results)
-            if f is not None:
-                _append(f, results)
-            bar.update(len(results))
+        for chunk in itertools.islice(todo, window):
+            running.add(executor.submit(_run_chunk, spec, chunk))
+        while running:
+            finished, running = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                results = fut.result()
+                for r in results:
+                    done[r.index] = r
+                n_new += len(results)
+                if f is not None:
+                    _append(f, results)
+                bar.update(len(results))
+                chunk = next(todo, None)
+                if chunk is not None:
+                    running.add(executor.submit(_run_chunk, spec, chunk))
     finally:
-        for fut in futures:
+        for fut in running:
             fut.cancel()
         bar.close()
         session = {"wall_time": time.perf_counter() - start, "tasks": n_new, "workers": workers}
