@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import subprocess
 import sys
@@ -189,6 +190,56 @@ def test_serial_run_checkpoints_each_chunk_and_stops_on_ctrl_c(tmp_path, monkeyp
         run_benchmark(spec(), tmp_path, chunk_size=5, progress=False)
     assert len(ran) == 12
     assert sorted(load_checkpoint(tmp_path / "tasks.jsonl", spec().key)) == ran[:10]
+
+
+def test_controller_that_cannot_be_built_stops_the_benchmark_before_any_task(tmp_path):
+    from pendulab.errors import OptionError
+
+    for name, options, match in (("tvlqrr", {}, "unknown controller"),
+                                 ("lqr", {"Qq": 1.0}, "Qq")):
+        bad = dataclasses.replace(spec(), controller=ControllerSpec(name, options,
+                                                                    x0=NEAR_TOP))
+        with pytest.raises(OptionError, match=match):
+            run_benchmark(bad, tmp_path / name, progress=False)
+        assert not load_checkpoint(tmp_path / name / "tasks.jsonl", bad.key)
+
+
+def test_controller_cache_tells_nominal_models_apart():
+    # two specs that differ only in the nominal variant get their own controllers
+    from pendulab.benchmark.tasks import benchmark_controller
+
+    ideal = spec()
+    full = dataclasses.replace(ideal, protocol=ideal.protocol.with_changes(nominal_variant=0))
+    assert benchmark_controller(ideal) is benchmark_controller(ideal)
+    assert benchmark_controller(full) is not benchmark_controller(ideal)
+    assert benchmark_controller(full).params == full.nominal_params()
+
+
+def test_leaderboard_study_runs_each_benchmark_once():
+    from pendulab.benchmark.study import study_specs
+
+    for protocol, n in (("paper", 20), ("v1", 10), ("v2", 10)):
+        keys = [s.key for s in study_specs(protocol)]
+        assert len(keys) == len(set(keys)) == n
+
+
+def test_result_json_round_trip_keeps_the_protocol(tmp_path):
+    # the tests' protocol is a changed copy of "paper": result.json must rebuild that one
+    from pendulab.benchmark import BenchmarkResult
+    from pendulab.errors import DataFormatError
+
+    result = run_benchmark(spec(), progress=False, max_tasks=12)
+    path = result.to_json(tmp_path / "result.json")
+    back = BenchmarkResult.from_json(path)
+    assert back.protocol == result.protocol
+    assert back.protocol.version == result.protocol.version != get_protocol("paper").version
+    assert back.score == result.score and back.to_dict()["counts"] == result.to_dict()["counts"]
+    assert back.info["controller_options"] == {"Q": [10, 10, 1, 1], "R": 1.0}
+    data = json.loads(path.read_text())
+    data["protocol_spec"]["cost_R"] = 2.0  # edited by hand: no longer the recorded version
+    path.write_text(json.dumps(data))
+    with pytest.raises(DataFormatError, match="is not"):
+        BenchmarkResult.from_json(path)
 
 
 def test_checkpoint_of_another_benchmark_is_refused(tmp_path):

@@ -32,8 +32,9 @@ def test_swingup_other_robot_and_model(tmp_path, robot, params):
 def test_leaderboard_score_command(tmp_path):
     out = tmp_path / "score"
     assert main(["score", "--protocol", "v2", "--robot", "pendubot", "--controller", "tvlqr",
-                 "--out", str(out)]) == 0
+                 "--seed", "4", "--out", str(out)]) == 0
     r = json.loads((out / "result.json").read_text())
+    assert r["seed"] == 4 and r["controller_options"] == {}  # the entry says how it was made
     assert r["criteria"]["success"] is True
     assert r["score"] == pytest.approx(r["score_v2"]) and 0.2 < r["score"] < 1.0
 

@@ -120,6 +120,19 @@ class Protocol:
     def to_dict(self) -> dict:
         return asdict(self)
 
+    @classmethod
+    def from_dict(cls, data: dict) -> Protocol:
+        """The protocol of :meth:`to_dict` (also after a JSON round trip: lists become the
+        tuples they were, so the version is the same)."""
+        def tuples(d: dict, names) -> dict:
+            return {k: (tuple(v) if k in names and v is not None else v) for k, v in d.items()}
+
+        d = tuples(dict(data), ("eps", "lowpass_alpha", "cost_Q", "cost_Qf"))
+        d["criteria"] = tuple(Criterion(**tuples(c, ("values", "variants")))
+                              for c in d["criteria"])
+        d["run"] = None if d.get("run") is None else RunSettings(**d["run"])
+        return cls(**d)
+
     @property
     def version(self) -> str:
         """``name-<hash>``: changes whenever anything in the specification changes."""

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import DataFormatError
 from ..io import read_json, write_json
-from .protocol import Criterion, Protocol
+from .protocol import Criterion, Protocol, get_protocol
 from .tasks import TaskResult
 
 __all__ = ["BenchmarkResult", "CriterionSummary", "success_table", "table_markdown",
@@ -103,6 +104,7 @@ class BenchmarkResult:
         crit = self.criteria()
         return {
             "protocol": self.protocol.name, "protocol_version": self.protocol.version,
+            "protocol_spec": self.protocol.to_dict(),
             "software_version": __version__, **self.info,
             "n_simulations": sum(1 for t in self.tasks if t.criterion != "nominal"),
             "nominal": None if self.nominal is None else self.nominal.to_dict(),
@@ -119,12 +121,16 @@ class BenchmarkResult:
 
     @classmethod
     def from_json(cls, path: str | os.PathLike) -> BenchmarkResult:
-        from .protocol import get_protocol
-
         data = read_json(path)
-        protocol = get_protocol(data["protocol"])
-        fields_ = ("robot", "model", "controller", "seed", "wall_time", "workers",
-                   "wall_time_total", "sessions", "task_time", "complete")
+        if "protocol_spec" in data:
+            protocol = Protocol.from_dict(data["protocol_spec"])
+        else:  # written before results kept the specification: the shipped one, if it is
+            protocol = get_protocol(data["protocol"])
+        if protocol.version != data["protocol_version"]:
+            raise DataFormatError(f"{path}: protocol {data['protocol_version']} is not "
+                                  f"{protocol.version}, the protocol it can be rebuilt with")
+        fields_ = ("robot", "model", "controller", "controller_options", "seed", "wall_time",
+                   "workers", "wall_time_total", "sessions", "task_time", "complete")
         info = {k: data[k] for k in fields_ if k in data}
         tasks = [TaskResult(**{k: (float("nan") if (k == "value" and v is None) else v)
                                for k, v in t.items()}) for t in data["tasks"]]

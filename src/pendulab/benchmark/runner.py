@@ -21,7 +21,7 @@ from tqdm.auto import tqdm
 from ..errors import DataFormatError, OptionError
 from ..parallel import SerialExecutor
 from .result import BenchmarkResult
-from .tasks import BenchmarkSpec, Task, TaskResult, make_tasks, run_task
+from .tasks import BenchmarkSpec, Task, TaskResult, benchmark_controller, make_tasks, run_task
 
 __all__ = ["run_benchmark", "load_checkpoint"]
 
@@ -113,6 +113,8 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
     pending = [t for t in tasks if t.index not in done]
     if max_tasks is not None:
         pending = pending[:max_tasks]
+    if pending:  # a controller that cannot be built fails here, not in every task
+        benchmark_controller(spec)
     workers = getattr(executor, "_max_workers", 1)
     chunks = make_chunks(pending, workers, chunk_size)
     start = time.perf_counter()

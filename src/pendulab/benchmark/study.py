@@ -20,10 +20,11 @@ MODELS = ("M1", "M2")
 
 def study_specs(protocol: str = "paper", controllers=SWINGUP_CONTROLLERS, robots=ROBOTS,
                 models=MODELS, seed: int = 0) -> list[BenchmarkSpec]:
-    """The benchmarks of the study, in a fixed order."""
+    """The benchmarks of the study, in a fixed order. A protocol with a fixed nominal model
+    (the leaderboards') runs each robot and controller once, whatever ``models`` says."""
     proto = get_protocol(protocol)
     specs = []
-    for model in models:
+    for model in (models if proto.model is None else models[:1]):
         for robot in robots:
             for name in controllers:
                 x0 = (0.1, 0.0, 0.0, 0.0) if name == "pfl" else (0.0, 0.0, 0.0, 0.0)

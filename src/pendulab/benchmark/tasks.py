@@ -24,7 +24,7 @@ from ..sim import GaussianPulses, SimEffects, simulate
 from .protocol import Criterion, Protocol
 
 __all__ = ["ControllerSpec", "BenchmarkSpec", "Task", "TaskResult", "make_tasks", "run_task",
-           "run_cost"]
+           "benchmark_controller", "run_cost"]
 
 
 @dataclass(frozen=True)
@@ -148,9 +148,11 @@ def run_cost(result, protocol: Protocol, error: np.ndarray | None = None) -> flo
 _CONTROLLERS: dict[tuple[str, str], object] = {}
 
 
-def _controller(spec: BenchmarkSpec, nominal: P.ModelParams):
-    """The controller of a benchmark, built once per process (reset before each run)."""
-    key = (spec.controller.key(), spec.robot + "/" + (spec.protocol.model or spec.model))
+def benchmark_controller(spec: BenchmarkSpec, nominal: P.ModelParams | None = None):
+    """The controller of a benchmark on its nominal model, built once per process (reset
+    before each run). Raises what building it raises (unknown name, bad options, ...)."""
+    nominal = spec.nominal_params() if nominal is None else nominal
+    key = (spec.controller.key(), nominal.name, nominal.robot, tuple(nominal.as_array()))
     if key not in _CONTROLLERS:
         _CONTROLLERS[key] = make_controller(spec.controller.name, nominal,
                                             **spec.controller.options)
@@ -158,7 +160,8 @@ def _controller(spec: BenchmarkSpec, nominal: P.ModelParams):
 
 
 def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
-    """Run one task (any process); a failing simulation is a failed task, not an error."""
+    """Run one task (any process); a failing simulation is a failed task, not an error (a
+    controller that cannot be built is an error: see :func:`benchmark_controller`)."""
     start = time.perf_counter()
     protocol = spec.protocol
     settings = protocol.settings_for(spec.controller.timing_family)
@@ -168,10 +171,10 @@ def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
     seed = np.random.SeedSequence(spec.seed, spawn_key=(task.index,))
     rng_pert, rng_sim = (np.random.default_rng(s) for s in seed.spawn(2))
     error, reached, final, cost = None, False, False, None
+    ctrl = benchmark_controller(spec, nominal)
     try:
         plant, effects, filt = _plant_and_effects(spec, crit, task, nominal, rng_pert,
                                                   settings.t_final)
-        ctrl = _controller(spec, nominal)
         res = simulate(plant, ctrl, spec.controller.x0, settings.t_final, settings.dt,
                        integrator=protocol.integrator, effects=effects, filter=filt,
                        seed=rng_sim)

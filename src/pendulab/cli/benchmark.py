@@ -13,7 +13,7 @@ from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
 from ..io import write_json
 from ..parallel import executor_scope
-from .common import out_dir
+from .common import floats, out_dir
 
 
 def _controller_options(text: str | None) -> dict:
@@ -39,7 +39,8 @@ def register(sub) -> None:
                    help=f"one of: {', '.join(available_controllers())}")
     b.add_argument("--controller-options", default=None, help="JSON options of the controller")
     b.add_argument("--family", default=None, help="timing family (default: the controller name)")
-    b.add_argument("--x0", default=None, help="initial state (default 0 0 0 0; PFL 0.1 0 0 0)")
+    b.add_argument("--x0", type=floats(4), default=None,
+                   help="initial state (default 0 0 0 0; PFL 0.1 0 0 0)")
     b.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
     b.add_argument("--workers", type=int, default=1)
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
@@ -62,11 +63,9 @@ def register(sub) -> None:
     register_study(sub)
 
 
-def _x0(text, controller):
-    from .common import floats
-
-    if text is not None:
-        return tuple(floats(4)(text))
+def _x0(values, controller):
+    if values is not None:
+        return tuple(values)
     return (0.1, 0.0, 0.0, 0.0) if controller.startswith("pfl") else (0.0, 0.0, 0.0, 0.0)
 
 
@@ -93,7 +92,8 @@ def run_benchmark_command(args) -> int:
 def run_score_command(args) -> int:
     task = PerformanceTask()
     design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
-    ctrl = make_controller(args.controller, design, **_controller_options(args.controller_options))
+    options = _controller_options(args.controller_options)
+    ctrl = make_controller(args.controller, design, **options)
     out = out_dir(args.out)
     if args.protocol == "v3":
         entry = run_v3(ctrl, args.robot, seed=args.seed)
@@ -104,7 +104,9 @@ def run_score_command(args) -> int:
     run = entry.pop("result")
     run.to_csv(out / "trajectory.csv")
     write_json(out / "result.json", {"protocol": args.protocol, "robot": args.robot,
-                                     "controller": args.controller, "score": score, **entry})
+                                     "controller": args.controller,
+                                     "controller_options": options, "seed": args.seed,
+                                     "score": score, **entry})
     print(f"{args.protocol} score of {args.controller} ({args.robot}): {score:.3f}")
     return 0
 
