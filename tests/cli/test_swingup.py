@@ -42,3 +42,18 @@ def test_leaderboard_score_command(tmp_path):
 def test_swingup_bad_options(tmp_path, capsys):
     assert main(["swingup", "--params", "M7", "--out", str(tmp_path)]) == 2
     assert "unknown parameter set 'M7'" in capsys.readouterr().err
+    for option, value in (("--dt", "0"), ("--dt", "-0.001"), ("--t-final", "0")):
+        assert main(["swingup", option, value, "--out", str(tmp_path)]) == 2
+        assert f"{option} must be a positive number" in capsys.readouterr().err
+
+
+def test_swingup_options_a_controller_would_ignore_are_refused():
+    from pendulab import params as P
+    from pendulab.control.swingup import make_swingup
+    from pendulab.errors import OptionError
+
+    design = P.load("M1", robot="pendubot", variant=1)
+    with pytest.raises(OptionError, match="takes no 'cut'"):
+        make_swingup("ilqr-mpc", design, cut=5.0)
+    with pytest.raises(OptionError, match="has no nominal trajectory"):
+        make_swingup("ilqr-mpc-free", design, trajectory="nominal.csv")

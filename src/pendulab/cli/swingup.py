@@ -9,6 +9,7 @@ import numpy as np
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
 from ..control.swingup import ALL_SWINGUP_CONTROLLERS, make_swingup, nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
+from ..errors import OptionError
 from ..filters import make_filter
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
@@ -51,7 +52,10 @@ def register(sub) -> None:
 def run(args) -> int:
     plant, design = load_models(args)
     dt_default, x0 = DEFAULTS[args.controller]
-    dt = args.dt or dt_default
+    dt = dt_default if args.dt is None else args.dt
+    for name, value in (("--dt", dt), ("--t-final", args.t_final)):
+        if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
+            raise OptionError(f"{name} must be a positive number of seconds, got {value}")
     out = out_dir(args.out)
 
     start = time.perf_counter()

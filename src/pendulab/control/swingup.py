@@ -1,8 +1,9 @@
 """Swing-up controllers by name, with their nominal trajectories computed and cached.
 
 ``make_swingup(name, params)`` builds one of the paper's five controllers for the design
-model ``params`` (its robot decides the presets): ``tvlqr``, ``ilqr-riccati``, ``ilqr-mpc``
-(each stabilising the nominal iLQR swing-up, then handing over to LQR at the upright),
+model ``params`` (its robot decides the presets): ``tvlqr`` and ``ilqr-riccati`` (each
+stabilising the nominal iLQR swing-up, then handing over to LQR at the upright),
+``ilqr-mpc`` (stabilising the nominal, then tracking the goal past its end, SPEC.md 4.3),
 ``ilqr-mpc-free`` and ``pfl`` (energy shaping, then LQR). The nominal trajectory is the
 paper's iLQR problem (SPEC.md 4.2) on ``params`` with the trajectory-optimisation torque
 limit (5 N m), cached on disk by a hash of the problem (``PENDULAB_CACHE`` or
@@ -118,7 +119,11 @@ def make_swingup(name: str, params: ModelParams, trajectory=None, **options):
     if name == "ilqr-mpc-free":
         from .ilqr_mpc import free_mpc
 
+        if trajectory is not None:
+            raise OptionError("ilqr-mpc-free has no nominal trajectory; give none")
         return free_mpc(params, **options)
+    if name == "ilqr-mpc" and "cut" in options:
+        raise OptionError("ilqr-mpc does not hand over to LQR, so it takes no 'cut'")
     traj = _trajectory(params, trajectory)
     lqr = _handover_lqr(params)
     cut = options.pop("cut", HANDOVER_CUT)
