@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import numpy as np
@@ -64,6 +65,14 @@ def test_a_wrong_fixed_parameter_gives_a_worse_fit(synthetic_fit, synthetic_data
     assert wrong.fixed["I2"] == pytest.approx(1.3 * m1.I2)
 
 
+def test_a_fixed_m1r1_enters_the_identified_model(synthetic_data, m1):
+    free = [k for k in sysid.DEFAULT_FREE if k != "m1r1"]
+    result = sysid.fit(synthetic_data, m1, free, fixed={"m1r1": 0.2})
+    assert result.params.m1 * result.params.r1 == pytest.approx(0.2, rel=1e-12)
+    kept = sysid.fit(synthetic_data, m1, free)  # fixed at the base's value: base m1 and r1
+    assert (kept.params.m1, kept.params.r1) == (m1.m1, m1.r1)
+
+
 def test_subsets_and_bounds(synthetic_data, m1):
     result = sysid.fit(synthetic_data, m1, "m2r2 I2", bounds={"I2": (0.0, 0.02)})
     assert result.free == ("m2r2", "I2")
@@ -124,6 +133,10 @@ def test_unidentifiable_and_bad_choices_are_refused(synthetic_data, m1):
         sysid.fit(synthetic_data, m1, ["I1"], bounds={"I1": (0.1, 0.1)})
     with pytest.raises(OptionError, match="no free parameters"):
         sysid.fit(synthetic_data, m1, [])
+    bare = dataclasses.replace(synthetic_data, settings={})  # not from preprocess()
+    with pytest.raises(OptionError, match="filter_regressor=False"):
+        sysid.fit(bare, m1)
+    assert sysid.fit(bare, m1, filter_regressor=False).params is not None
 
 
 def test_a_joint_that_never_moves(m1):

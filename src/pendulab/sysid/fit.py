@@ -214,6 +214,10 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
     free, free_idx, p_fixed, lo, hi = _setup(base, free, fixed, bounds)
     if len(data) * 2 <= len(free):
         raise OptionError(f"{len(data)} samples cannot determine {len(free)} parameters")
+    if filter_regressor and not {"cutoff", "order"} <= set(data.settings):
+        raise OptionError("filter_regressor needs the torque filter's 'cutoff' and 'order' in "
+                          "data.settings (preprocess() records them); give them or pass "
+                          "filter_regressor=False")
     comp = _compress(data, base, free_idx, p_fixed, chunk, filter_regressor)
     scale = np.linalg.norm(comp.R, axis=0)
     silent = [free[i] for i in np.flatnonzero(scale == 0)]

@@ -20,11 +20,12 @@ def identified_params(base: ModelParams, values: dict[str, float],
                       free: tuple[str, ...]) -> ModelParams:
     """The full model: ``base`` with the composed ``values`` put back (SPEC.md 2.2).
 
-    ``m1 r1`` cannot be split: when it was fitted, ``r1 = l1`` and ``m1 = m1r1 / l1``;
+    ``m1 r1`` cannot be split: when it was fitted or fixed to another value than the base's,
+    ``r1 = l1`` and ``m1 = m1r1 / l1`` (the dynamics depend on the product only);
     ``r2 = m2r2 / m2``. Raises :class:`ParameterError` if the values are not a valid model.
     """
     changes = {k: values[k] for k in ("I1", "I2", "Ir", "b1", "b2", "cf1", "cf2")}
-    if "m1r1" in free:
+    if "m1r1" in free or values["m1r1"] != base.m1 * base.r1:
         changes |= {"r1": base.l1, "m1": values["m1r1"] / base.l1}
     changes |= {"m2": values["m2"], "r2": values["m2r2"] / values["m2"]}
     try:
