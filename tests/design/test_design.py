@@ -75,9 +75,30 @@ def test_cmaes_stays_in_the_box_and_is_seeded(tmp_path):
     opt = runs[0]
     assert opt.best == runs[1].best
     assert opt.evaluations >= 12
-    assert opt.best.volume == max(p.volume for p in opt.history)
+    assert opt.best.volume == max(p.volume for p in opt.history if p.status != "refuted")
     for p in opt.history:
         assert 0.2 <= p.l1 <= 0.3 and 0.2 <= p.l2 <= 0.3
     data = opt.to_dict()
     assert data["best"]["l1"] == opt.best.l1 and len(data["history"]) == opt.evaluations
     assert opt.to_json(tmp_path / "opt.json").stat().st_size > 100
+
+
+class _RefutedAtLongLinks:
+    """A stand-in study: volume grows with l1 + l2, but estimates with l1 > 0.27 are
+    refuted by their check (as too-large SOS levels would be)."""
+
+    robot = "pendubot"
+
+    @staticmethod
+    def evaluate(l1, l2):
+        from pendulab.design.study import DesignPoint
+
+        status = "refuted" if l1 > 0.27 else "verified"
+        return DesignPoint(l1, l2, 1.0, 10.0 * (l1 + l2), 1.0, status)
+
+
+def test_cmaes_credits_no_volume_to_refuted_estimates():
+    opt = optimize(_RefutedAtLongLinks(), (0.2, 0.3), max_evals=60, seed=1, progress=False)
+    assert any(p.status == "refuted" for p in opt.history)  # the search went there
+    assert opt.best.status == "verified" and opt.best.l1 <= 0.27
+    assert opt.best.l1 > 0.25 and opt.best.l2 > 0.27  # and went towards the verified edge

@@ -46,13 +46,20 @@ class DesignOptimum:
         return write_json(path, self.to_dict())
 
 
+def _credited_volume(point: DesignPoint) -> float:
+    """The volume the search credits: none for an estimate its own check refuted (SOS levels
+    in particular can come out too large; an optimiser would seek those out)."""
+    return 0.0 if point.status == "refuted" else point.volume
+
+
 def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=None,
              sigma0: float | None = None, max_evals: int = 120, seed: int = 0,
              workers: int = 1, progress: bool = True) -> DesignOptimum:
     """Maximise the ROA volume over ``l1, l2 in [low, high]`` (m) with CMA-ES (``cma``).
 
     ``x0`` defaults to the box centre, ``sigma0`` to a quarter of its width; each
-    generation is evaluated over ``workers`` processes; ``seed`` seeds CMA-ES.
+    generation is evaluated over ``workers`` processes; ``seed`` seeds CMA-ES. Estimates
+    refuted by their verification count as volume 0, in the search and for ``best``.
     """
     low, high = (float(b) for b in bounds)
     if not 0 < low < high:
@@ -71,8 +78,8 @@ def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=No
             X = es.ask()
             points = pool.map(study.evaluate, [tuple(x) for x in X])
             history += points
-            es.tell(X, [-p.volume for p in points])
-            best = max(history, key=lambda p: p.volume)
+            es.tell(X, [-_credited_volume(p) for p in points])
+            best = max(history, key=_credited_volume)
             bar.update(len(points))
             bar.set_postfix(volume=f"{best.volume:.4g}", l1=f"{best.l1:.4f}",
                             l2=f"{best.l2:.4f}")
