@@ -43,7 +43,18 @@ def test_limits_beyond_the_motor_range_are_refused(field, value, unit):
     ranges = RigRanges((12.5, 12.5), (76, 76), (12, 12))
     with pytest.raises(OptionError, match=f"{field} limit .* {unit} is beyond the motor's range"):
         SafetyLimits(**{field: value}).check_ranges(ranges)
-    SafetyLimits(position=(12.5, 12.5), velocity=(76, 76), torque=(12, 12)).check_ranges(ranges)
+    SafetyLimits(position=(12.5, 12.5), velocity=(75.9, 75.9), torque=(12, 12),
+                 torque_margin=None).check_ranges(ranges)
+
+
+@pytest.mark.parametrize("changes,match", [
+    ({"velocity": (76, 20)}, "joint 1 velocity limit 76 rad/s reaches"),
+    ({"torque": (6, 11.5)}, "joint 2 torque limit plus torque_margin 12.5 N m reaches"),
+    ({"torque": (12, 6), "torque_margin": 0.0}, "joint 1 torque limit plus torque_margin 12")])
+def test_checks_on_saturating_readings_must_lie_inside_the_range(changes, match):
+    # a reading at the edge of its range is saturated: a check there could never trip
+    with pytest.raises(OptionError, match=match):
+        SafetyLimits(**changes).check_ranges(RigRanges((12.5, 12.5), (76, 76), (12, 12)))
 
 
 def test_infinite_position_limit_needs_an_unbounded_rig():
@@ -60,6 +71,8 @@ def test_infinite_position_limit_needs_an_unbounded_rig():
     (_state(error=(0, 2)), "joint 2 motor reports error 2 \\(over-current\\)"),
     (_state(age=(0.06, 0)), "no reply from the joint 1 motor for 60.0 ms"),
     (_state(tau=(7.5, 0)), "joint 1 measured torque 7.500 N m"),
+    (_state(x=(0, 0, np.nan, 0)), "non-finite reading"),
+    (_state(tau=(0, np.nan)), "non-finite reading"),
 ])
 def test_each_state_check(state, match):
     monitor = SafetyMonitor(SafetyLimits())

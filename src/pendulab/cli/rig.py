@@ -99,7 +99,8 @@ def _add_safety_options(parser) -> None:
     d = SafetyLimits()
     g = parser.add_argument_group("safety")
     g.add_argument("--position-limit", type=float, nargs=2, default=list(d.position),
-                   metavar=("Q1", "Q2"), help="max |q| per joint (rad; inf: none)")
+                   metavar=("Q1", "Q2"),
+                   help="max |q| per joint (rad; within the motors' position range)")
     g.add_argument("--velocity-limit", type=float, nargs=2, default=list(d.velocity),
                    metavar=("V1", "V2"), help="max |dq| per joint (rad/s)")
     g.add_argument("--strict-torque", action="store_true",

@@ -35,7 +35,8 @@ def _pair(value, name: str, allow_inf: bool = False) -> tuple[float, float]:
 class SafetyLimits:
     """Limits per joint (joint frame).
 
-    ``position`` max |q| (rad, ``inf``: none, e.g. a free elbow), ``velocity`` max |dq|
+    ``position`` max |q| (rad; ``inf``: none, e.g. a free elbow, on a rig without a
+    position range such as the simulated one), ``velocity`` max |dq|
     (rad/s), ``torque`` max |tau| commanded (N m): larger commands are clipped, or stop the
     run if ``clip_torque`` is false. ``torque_margin`` (N m) is how far the measured
     torque may exceed ``torque`` (``None``: not checked). ``watchdog`` (s) is the longest
@@ -78,7 +79,13 @@ class SafetyLimits:
         return dataclasses.replace(self, **changes)
 
     def check_ranges(self, ranges: RigRanges) -> None:
-        """Refuse limits the rig cannot measure or apply (:class:`OptionError`)."""
+        """Refuse limits the rig cannot measure or apply (:class:`OptionError`).
+
+        Readings saturate at the edge of their range, so the checks on readings must lie
+        strictly inside it to be able to trip: the velocity limit, and the torque limit plus
+        ``torque_margin`` (the measured-torque check). Positions unwrap, commands may use
+        the whole range.
+        """
         for name, unit in (("position", "rad"), ("velocity", "rad/s"), ("torque", "N m")):
             mine, theirs = getattr(self, name), getattr(ranges, name)
             for j in range(2):
@@ -87,6 +94,18 @@ class SafetyLimits:
                         f"joint {j + 1} {name} limit {mine[j]:g} {unit} is beyond the motor's "
                         f"range +-{theirs[j]:g} {unit} (firmware range minus zero offset); "
                         f"lower the limit or check the firmware")
+        margin = self.torque_margin
+        for j in range(2):
+            checks = [("velocity limit", self.velocity[j], ranges.velocity[j], "rad/s")]
+            if margin is not None:
+                checks.append(("torque limit plus torque_margin", self.torque[j] + margin,
+                               ranges.torque[j], "N m"))
+            for what, mine, theirs, unit in checks:
+                if mine >= theirs:
+                    raise OptionError(
+                        f"joint {j + 1} {what} {mine:g} {unit} reaches the motor's range "
+                        f"+-{theirs:g} {unit}, where readings saturate, so the check could "
+                        f"never trip; lower it below the range")
 
     def to_dict(self) -> dict:
         """The limits as a JSON-ready mapping."""
@@ -122,6 +141,8 @@ class SafetyMonitor:
                                   f"{state.age[j] * 1e3:.1f} ms "
                                   f"(watchdog {lim.watchdog * 1e3:.1f} ms)")
         x = state.x
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(state.tau))):
+            raise SafetyError(f"non-finite reading: x = {x.tolist()}, tau = {state.tau.tolist()}")
         for j in range(2):
             if abs(x[j]) > self._position[j]:
                 raise SafetyError(f"joint {j + 1} position {x[j]:.3f} rad is beyond the limit "
