@@ -59,6 +59,47 @@ def test_kalman_filter_reduces_velocity_noise_near_the_top(rng):
     assert res.ends_at()
 
 
+@pytest.mark.parametrize("turns", [-1, 1])
+def test_kalman_filter_balances_at_every_equivalent_upright(turns):
+    # q1 = pi - 2 pi = -pi is the upright too: the filter runs in the frame of its
+    # linearisation point, so the run is the one at q1 = pi shifted by whole turns
+    from pendulab.control import LQRController
+    from pendulab.sim import simulate
+
+    plant = P.load("M2.1", robot="pendubot")
+    dt, noise = 2e-3, [0.002, 0.002, 0.2, 0.2]
+    ctrl = LQRController(plant)
+    runs = []
+    for q1 in (np.pi - 0.03, np.pi - 0.03 + 2 * np.pi * turns):
+        kf = KalmanFilter(plant, dt, R_meas=np.square(noise))
+        runs.append(simulate(plant, ctrl, [q1, 0.03, 0, 0], 2.0, dt, meas_noise=noise,
+                             filter=kf, seed=3))
+    base, shifted = runs
+    assert shifted.ends_at()
+    offset = np.array([2 * np.pi * turns, 0, 0, 0])
+    np.testing.assert_allclose(shifted.x_est - offset, base.x_est, atol=1e-9)
+    np.testing.assert_allclose(shifted.x - offset, base.x, atol=1e-9)
+
+
+def test_centred_filter_call_matches_the_simulation_loop():
+    # a free swing through the bottom crosses the edge of the Kalman filter's frame
+    # (q1 = 0, pi from its centre): the Python call and the compiled loop agree there
+    from pendulab.control.builtin import ZeroTorque
+    from pendulab.sim import simulate
+
+    plant = P.load("M1.1", robot="acrobot")
+    dt = 2e-3
+    kf = KalmanFilter(plant, dt)
+    res = simulate(plant, ZeroTorque(), [1.0, 0.0, 0.0, 0.0], 2.0, dt,
+                   meas_noise=[0.01, 0.01, 0.1, 0.1], filter=kf, seed=1)
+    assert np.any(res.x[:, 0] > 0) and np.any(res.x[:, 0] < 0)
+    assert any(kf.matrices().shift(x)[0] != 0 for x in res.x_meas)  # the frame moved
+    f = KalmanFilter(plant, dt)
+    f.reset(res.x[0])  # the loop starts the filter at the true initial state
+    est = np.array([f(x) for x in res.x_meas])  # (zero torque: u_prev = 0)
+    np.testing.assert_allclose(est, res.x_est, rtol=0, atol=1e-9)
+
+
 def test_bad_filter_options():
     with pytest.raises(OptionError, match="alpha"):
         LowPass(0.0)

@@ -8,27 +8,43 @@ Every filter here is one affine system on its own state ``z`` driven by
 
 so one implementation serves the Python loop (:meth:`LinearFilter.__call__`), the compiled
 simulation loop and the rig (:meth:`LinearFilter.matrices`).
+
+A filter built on a model linearised at ``x_lin`` (the Kalman filter) is valid near
+``x_lin`` modulo full turns: its ``center`` holds ``x_lin``'s angles, and each step runs in
+the frame where the measured angles lie within pi of them (its state, the estimate, moved
+by the same multiple of 2 pi, the output moved back), so ``q1 = -pi`` is the upright too.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+from numba.extending import register_jitable
 
 from ..dynamics import linearize
 from ..dynamics.angles import UPRIGHT
 from ..errors import OptionError, ShapeError
 
 __all__ = ["FilterMatrices", "LinearFilter", "LowPass", "Butterworth", "KalmanFilter",
-           "NoFilter", "make_filter"]
+           "NoFilter", "make_filter", "turn_shift"]
+
+
+@register_jitable
+def turn_shift(angle, center):
+    """The multiple of 2 pi that brings ``angle`` within pi of ``center`` (rad); 0 for a
+    ``nan`` centre (no frame)."""
+    if np.isnan(center):
+        return 0.0
+    return 2.0 * np.pi * np.round((angle - center) / (2.0 * np.pi))
 
 
 @dataclass(frozen=True)
 class FilterMatrices:
     """Matrices of an affine filter: ``A`` (nz, nz), ``B`` (nz, 6), ``C`` (4, nz), ``D`` (4, 6),
-    offsets ``e_z`` (nz,), ``e_y`` (4,)."""
+    offsets ``e_z`` (nz,), ``e_y`` (4,); ``center`` (4,): the angles ``q1, q2`` of the frame
+    (module docstring), ``nan`` for none; a centred filter's state is its estimate (nz 4)."""
 
     A: np.ndarray
     B: np.ndarray
@@ -36,10 +52,23 @@ class FilterMatrices:
     D: np.ndarray
     e_z: np.ndarray
     e_y: np.ndarray
+    center: np.ndarray = field(default_factory=lambda: np.full(4, np.nan))
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.center, dtype=np.float64).reshape(4)
+        if np.isfinite(c[2:]).any() or (np.isfinite(c[:2]).any() and self.nz != 4):
+            raise ShapeError("a filter centre takes the angles only, and needs the estimate as "
+                             "the filter state (nz = 4)")
+        object.__setattr__(self, "center", c)
 
     @property
     def nz(self) -> int:
         return self.A.shape[0]
+
+    def shift(self, x_meas) -> np.ndarray:
+        """The frame shift (4,) of a measurement (rad; zeros without a centre)."""
+        return np.array([turn_shift(x_meas[0], self.center[0]),
+                         turn_shift(x_meas[1], self.center[1]), 0.0, 0.0])
 
 
 class LinearFilter:
@@ -69,10 +98,17 @@ class LinearFilter:
 
     def __call__(self, x_meas, u_prev=(0.0, 0.0)) -> np.ndarray:
         m = self._m
-        w = np.concatenate([np.asarray(x_meas, dtype=np.float64).reshape(4),
-                            np.asarray(u_prev, dtype=np.float64).reshape(2)])
-        y = m.C @ self._z + m.D @ w + m.e_y
-        self._z = m.A @ self._z + m.B @ w + m.e_z
+        x, z = np.asarray(x_meas, dtype=np.float64).reshape(4), self._z
+        s = m.shift(x)
+        moved = bool(s.any())  # into the frame of the centre (see the module docstring)
+        if moved:
+            x, z = x - s, z - s
+        w = np.concatenate([x, np.asarray(u_prev, dtype=np.float64).reshape(2)])
+        y = m.C @ z + m.D @ w + m.e_y
+        z = m.A @ z + m.B @ w + m.e_z
+        if moved:
+            y, z = y + s, z + s
+        self._z = z
         return y
 
 
@@ -149,8 +185,8 @@ class KalmanFilter(LinearFilter):
 
     Full-state measurements with noise covariance ``R_meas`` (4,) variances, process noise
     ``Q_proc`` (4,) variances per filter step ``dt``. Uses the applied torque of the last
-    step as input. Best near the linearisation point (balancing); during large swings the
-    linear model is wrong.
+    step as input. Best near the linearisation point modulo full turns (balancing; see the
+    module docstring); during large swings the linear model is wrong.
     """
 
     name = "kalman"
@@ -173,7 +209,8 @@ class KalmanFilter(LinearFilter):
         B = np.hstack([L, IL @ Bd])
         e = IL @ c
         self.gain = L
-        super().__init__(FilterMatrices(A, B, A.copy(), B.copy(), e, e.copy()))
+        center = np.array([x_lin[0], x_lin[1], np.nan, np.nan], dtype=np.float64)
+        super().__init__(FilterMatrices(A, B, A.copy(), B.copy(), e, e.copy(), center))
 
     def initial_state(self, x0) -> np.ndarray:
         return np.asarray(x0, dtype=np.float64).copy()

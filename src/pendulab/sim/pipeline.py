@@ -16,6 +16,7 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 
+from ..filters.online import turn_shift
 from .integrators import step_by_id
 
 
@@ -34,28 +35,45 @@ def _sense(k, X, delay_steps, vel_only, meas_noise, Xm):
 
 
 @register_jitable
-def _filter(k, FA, FB, FC, FD, Fez, Fey, z, Xm, u_prev, Xe):
-    """Affine filter: ``Xe[k] = C z + D w + e_y``, ``z <- A z + B w + e_z``, ``w = [xm, u_prev]``.
+def _filter(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe):
+    """Affine filter: ``Xe[k] = C z + D w + e_y``, ``z <- A z + B w + e_z``, ``w = [xm, u_prev]``,
+    in the frame of the centre ``Fc`` (see :mod:`pendulab.filters.online`).
 
     ``z`` has length ``2 nz``: the state, then a work area (no allocation per step).
     """
     nz = z.shape[0] // 2  # z holds the filter state and a work area of the same size
+    w0, w1, w2, w3 = Xm[k, 0], Xm[k, 1], Xm[k, 2], Xm[k, 3]
+    s0, s1 = turn_shift(w0, Fc[0]), turn_shift(w1, Fc[1])
+    moved = s0 != 0.0 or s1 != 0.0  # only a centred filter, whose state is the estimate
+    if moved:
+        w0, w1 = w0 - s0, w1 - s1
+        z[0] -= s0
+        z[1] -= s1
     for i in range(4):
         acc = Fey[i] + FD[i, 4] * u_prev[0] + FD[i, 5] * u_prev[1]
         for j in range(nz):
             acc += FC[i, j] * z[j]
-        for j in range(4):
-            acc += FD[i, j] * Xm[k, j]
+        acc += FD[i, 0] * w0
+        acc += FD[i, 1] * w1
+        acc += FD[i, 2] * w2
+        acc += FD[i, 3] * w3
         Xe[k, i] = acc
     for i in range(nz):
         acc = Fez[i] + FB[i, 4] * u_prev[0] + FB[i, 5] * u_prev[1]
         for j in range(nz):
             acc += FA[i, j] * z[j]
-        for j in range(4):
-            acc += FB[i, j] * Xm[k, j]
+        acc += FB[i, 0] * w0
+        acc += FB[i, 1] * w1
+        acc += FB[i, 2] * w2
+        acc += FB[i, 3] * w3
         z[nz + i] = acc
     for i in range(nz):
         z[i] = z[nz + i]
+    if moved:
+        Xe[k, 0] += s0
+        Xe[k, 1] += s1
+        z[0] += s0
+        z[1] += s1
 
 
 @register_jitable
@@ -94,10 +112,10 @@ def _advance(k, X, U, pert, proc_noise, pv, method, dt):
 
 @numba.njit(cache=True)
 def sense_and_filter(k, X, delay_steps, vel_only, meas_noise, Xm,
-                     FA, FB, FC, FD, Fez, Fey, z, u_prev, Xe):
+                     FA, FB, FC, FD, Fez, Fey, Fc, z, u_prev, Xe):
     """Measurement and filter of control step ``k`` (for the Python loop)."""
     _sense(k, X, delay_steps, vel_only, meas_noise, Xm)
-    _filter(k, FA, FB, FC, FD, Fez, Fey, z, Xm, u_prev, Xe)
+    _filter(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe)
 
 
 @numba.njit(cache=True)
@@ -128,7 +146,7 @@ def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel,
 
 @numba.njit
 def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U, delay_steps, vel_only,
-                 meas_noise, FA, FB, FC, FD, Fez, Fey, z, k_resp, tau_noise, limit, sel,
+                 meas_noise, FA, FB, FC, FD, Fez, Fey, Fc, z, k_resp, tau_noise, limit, sel,
                  pert, proc_noise, pv, method):
     """The whole closed loop in compiled code, for a numba ``policy(t, x, data) -> (u1, u2)``.
 
@@ -141,7 +159,7 @@ def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U, delay_steps,
     k = 0
     while k <= n:
         _sense(k, X, delay_steps, vel_only, meas_noise, Xm)
-        _filter(k, FA, FB, FC, FD, Fez, Fey, z, Xm, u_prev, Xe)
+        _filter(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe)
         xe = (Xe[k, 0], Xe[k, 1], Xe[k, 2], Xe[k, 3])
         u = policy(t0 + k * dt, xe, pdata)
         u_des[0] = u[0]

@@ -128,8 +128,8 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     if policy is not None:
         last = run_compiled(policy.fn, policy.data, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U,
                             delay_steps, vel_only, meas, fm.A, fm.B, fm.C, fm.D, fm.e_z,
-                            fm.e_y, z, effects.torque_response, tau_noise, limit, sel, pert,
-                            proc, pv, method)
+                            fm.e_y, fm.center, z, effects.torque_response, tau_noise, limit,
+                            sel, pert, proc, pv, method)
         if last < 0:
             k = -last - 1
             failure = ("the compiled controller returned a non-finite torque or the state "
@@ -139,7 +139,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         name = type(controller).__name__
         for k in range(0, rows, n_ctrl):
             sense_and_filter(k, X, delay_steps, vel_only, meas, Xm, fm.A, fm.B, fm.C, fm.D,
-                             fm.e_z, fm.e_y, z, u_prev, Xe)
+                             fm.e_z, fm.e_y, fm.center, z, u_prev, Xe)
             try:
                 u_des = as_torque(controller(t[k], Xe[k].copy()), name)
             except Exception as exc:  # the controller is user code: keep the run
