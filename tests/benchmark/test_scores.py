@@ -97,3 +97,25 @@ def test_real_acrobot_experiment_with_real_normalisers(shared_data):
     s = score_v2(c, "real")
     assert 0.5 < s < 0.7
     assert score_v2(c, "real") > score_v2(c, "simulation")  # looser smoothness/torque norms
+
+
+def test_v3_run_resets_apart_seeded_and_scored_by_uptime():
+    from pendulab.benchmark.performance import run_v3
+    from pendulab.control.builtin import ZeroTorque
+
+    runs = [run_v3(ZeroTorque(), "pendubot", seed=s, t_final=6.0, n_resets=10)
+            for s in (1, 1, 2)]
+    a, b, c = runs
+    starts = a["reset_times"]
+    assert len(starts) == 10 and starts[0] >= 0.2 and starts[-1] + 0.4 <= 6.0 + 1e-9
+    assert np.all(np.diff(starts) > 0.4 - 1e-9)  # a controller slot between any two resets
+    np.testing.assert_array_equal(a["result"].x, b["result"].x)  # same seed, same run
+    assert not np.array_equal(a["result"].x, c["result"].x)
+    run = a["result"]
+    assert run.t[-1] == pytest.approx(6.0)
+    resetting = np.zeros(run.t.size, bool)
+    for s in starts:
+        resetting |= (run.t > s - 1e-9) & (run.t < s + 0.2 - 1e-9)
+    assert np.all(run.u[~resetting] == 0.0)  # the zero controller between resets
+    assert np.all(np.abs(run.u[resetting]).max(axis=0) > 0.0)  # the PD drives both joints
+    assert a["score_v3"] == pytest.approx(a["criteria"]["uptime"] / 6.0)

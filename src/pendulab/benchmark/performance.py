@@ -14,6 +14,7 @@ import numpy as np
 from .. import params as P
 from ..control.base import Controller
 from ..dynamics.angles import wrap_to_pi
+from ..errors import OptionError
 from ..sim import SimResult, simulate
 from .scores import performance_criteria, score_v1, score_v2, score_v3
 
@@ -69,9 +70,13 @@ class _ResetPD(Controller):
 
 
 def _reset_times(rng: np.random.Generator, t_final: float, n: int, length: float) -> np.ndarray:
-    """``n`` non-overlapping reset start times on a grid of whole steps (s)."""
-    slots = np.sort(rng.choice(int(t_final / length) - 1, size=n, replace=False))
-    return (slots + 1) * length
+    """``n`` reset start times (s) on a grid of ``length``, none in the first slot, each
+    followed by at least one slot of the controller (no two resets back to back)."""
+    free = int(round(t_final / length)) - 2 - n  # slots 1 .. last, minus one gap per reset
+    if free < 0:
+        raise OptionError(f"{n} resets of {length} s with a gap each do not fit in {t_final} s")
+    picks = np.sort(rng.choice(free + 1, size=n, replace=False))
+    return (picks + np.arange(n) + 1) * length
 
 
 def run_v3(controller, robot: str, seed: int = 0, t_final: float = 60.0, n_resets: int = 15,
