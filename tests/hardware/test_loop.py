@@ -13,7 +13,7 @@ import pytest
 from pendulab import params as P
 from pendulab.control import LQRController
 from pendulab.control.base import Controller
-from pendulab.errors import OptionError
+from pendulab.errors import OptionError, SafetyError
 from pendulab.hardware import LoopOptions, RigRanges, SafetyLimits, load_run, run
 from pendulab.io import read_csv
 from pendulab.sim import simulate
@@ -237,6 +237,21 @@ def test_second_ctrl_c_still_disables_and_writes(plant, limits, fast_options, tm
     assert summary["stop_reason"] == "SIGINT" and summary["disabled"]
     assert len(columns["time"]) == 20  # the cycle whose command was interrupted included
     assert summary["metadata"]["brake_error"] == "KeyboardInterrupt: "
+
+
+def test_run_that_ends_before_its_first_cycle_can_be_read_back(plant, limits, fast_options,
+                                                                tmp_path):
+    class SilentAtEnable(SpyRig):
+        def start(self):
+            self.calls.append("start")
+            raise SafetyError("no reply from the joint 2 motor at enable")
+
+    rig = SilentAtEnable(SimulatedRig(plant, NEAR_TOP))
+    result = run(rig, LQRController(plant), limits, fast_options, params=plant, out=tmp_path)
+    assert result.stop_reason == "safety" and rig.calls == ["start", "stop"]
+    summary, columns = load_run(tmp_path)
+    assert summary["cycles"] == 0 and "at enable" in summary["message"]
+    assert columns["time"].size == 0 and set(columns) >= {"time", "pos1", "tau1"}
 
 
 def test_wrong_robot_is_refused_before_start(plant, sim_rig, limits, fast_options):

@@ -74,6 +74,7 @@ class RunResult:
 
 
 def load_run(out_dir: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
-    """Read back ``result.json`` and ``experiment.csv`` of a run directory."""
+    """Read back ``result.json`` and ``experiment.csv`` of a run directory (a run that
+    ended before its first cycle has empty columns)."""
     out = Path(out_dir)
-    return read_json(out / "result.json"), read_csv(out / "experiment.csv")
+    return read_json(out / "result.json"), read_csv(out / "experiment.csv", allow_empty=True)

@@ -45,11 +45,12 @@ _ORDER = {name: i for i, name in enumerate(COLUMNS)}
 
 
 def read_csv(path: str | os.PathLike, required: tuple[str, ...] = ("time",),
-             allow_unknown: bool = True) -> dict[str, np.ndarray]:
+             allow_unknown: bool = True, allow_empty: bool = False) -> dict[str, np.ndarray]:
     """Read a trajectory/experiment CSV into ``{column: (n,) float array}``.
 
     Raises :class:`DataFormatError` (naming the file, line and column) for a missing file,
-    a missing required column, non-numeric or non-finite values, or ragged rows.
+    a missing required column, non-numeric or non-finite values, ragged rows, or no data
+    rows (unless ``allow_empty``: then every column is an empty array).
     """
     path = Path(path)
     try:
@@ -70,6 +71,8 @@ def read_csv(path: str | os.PathLike, required: tuple[str, ...] = ("time",),
         raise DataFormatError(f"{path}: missing required columns {missing}; found {header}")
     body = "\n".join(lines[1:])
     if not body.strip():
+        if allow_empty:
+            return {name: np.zeros(0) for name in header}
         raise DataFormatError(f"{path}: no data rows")
     try:
         data = np.loadtxt(_io.StringIO(body), delimiter=",", ndmin=2, dtype=np.float64)
