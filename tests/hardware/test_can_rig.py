@@ -253,3 +253,46 @@ def test_a_refused_send_counts_as_a_missing_reply(plant, motors, monkeypatch):
         monkeypatch.setattr(rig.bus, "send", send)
         rig.command([0.0, 0.0])
         assert rig.counts["missed"] == [0, 1] and rig.read().age[1] < 0.5
+
+
+def test_a_late_reply_does_not_confirm_a_disable_nobody_answered():
+    # drives that answer commands 20 ms late and never answer DISABLE: the late reply to
+    # the stop's zero-torque command must not pass for the answer to the disable
+    import threading
+
+    channel = f"deaf-{uuid.uuid4().hex[:8]}"
+    host, drive = (can.Bus(interface="virtual", channel=channel) for _ in range(2))
+    motors = (MotorConfig(1), MotorConfig(2))
+    firmware = motors[0].firmware
+    running = threading.Event()
+    running.set()
+
+    def reply(motor_id, delay):
+        time.sleep(delay)
+        drive.send(can.Message(arbitration_id=0, is_extended_id=False,
+                               data=C.encode_reply(firmware, motor_id, 0, 0, 0)))
+
+    def serve():
+        while running.is_set():
+            msg = drive.recv(0.05)
+            if msg is None:
+                continue
+            kind = C.special_kind(msg.data) or "command"
+            if kind != "disable":
+                delay = 0.02 if kind == "command" else 0.0
+                threading.Thread(target=reply, args=(msg.arbitration_id, delay)).start()
+
+    server = threading.Thread(target=serve, daemon=True)
+    server.start()
+    try:
+        rig = CanRig(host, motors, reply_timeout=0.003, enable_timeout=0.5)
+        rig.start()
+        rig.stop()
+        assert rig.disable_confirmed == [False, False]
+        assert rig.counts["late"] == [1, 1]
+    finally:
+        running.clear()
+        server.join()
+        time.sleep(0.05)
+        host.shutdown()
+        drive.shutdown()

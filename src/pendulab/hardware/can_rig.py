@@ -135,9 +135,15 @@ class CanRig:
         self._exchange(frames, self.reply_timeout)
 
     def stop(self) -> None:
-        """Zero torque, then disable both motors (retried up to 3 times each). Never raises."""
+        """Zero torque, then disable both motors (retried up to 3 times each). Never raises.
+
+        A disable counts as confirmed only by a reply to the DISABLE frame itself: replies
+        still due to earlier frames are awaited (up to ``enable_timeout``) and then written
+        off before each DISABLE is sent, so a late reply cannot pass for its answer.
+        """
         try:
             self.command(np.zeros(2))
+            self._settle(self.enable_timeout)
         except Exception:  # noqa: BLE001 - stopping must go on whatever the bus says
             self.counts["bus_errors"] += 1
         confirmed = [False, False]
@@ -145,6 +151,8 @@ class CanRig:
             todo = [j for j in range(2) if not confirmed[j]]
             if not todo:
                 break
+            for pending in self._unanswered:
+                pending.clear()
             try:
                 got = self._exchange([DISABLE if j in todo else None for j in range(2)],
                                      self.enable_timeout)
@@ -240,6 +248,17 @@ class CanRig:
             if data is not None and not g:
                 self.counts["missed"][j] += 1
         return [g and data is not None for data, g in zip(payloads, got, strict=True)]
+
+    def _settle(self, timeout: float) -> None:
+        """Take in the replies still due to frames sent, for at most ``timeout`` s."""
+        deadline = time.perf_counter() + timeout
+        while any(self._unanswered):
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                return
+            j = self._accept(self.bus.recv(remaining))
+            if j is not None:
+                self.counts["late"][j] += 1
 
     def _drain(self, count: bool = True) -> None:
         """Take in replies that arrived since the last exchange (late ones)."""
