@@ -119,3 +119,12 @@ def test_v3_run_resets_apart_seeded_and_scored_by_uptime():
     assert np.all(run.u[~resetting] == 0.0)  # the zero controller between resets
     assert np.all(np.abs(run.u[resetting]).max(axis=0) > 0.0)  # the PD drives both joints
     assert a["score_v3"] == pytest.approx(a["criteria"]["uptime"] / 6.0)
+
+
+def test_v3_resets_that_cannot_be_spaced_are_refused():
+    from pendulab.benchmark.performance import _reset_times
+
+    rng = np.random.default_rng(0)
+    assert len(_reset_times(rng, 6.0, 14, 0.2)) == 14  # 29 slots after the first: just fits
+    with pytest.raises(OptionError, match="do not fit"):
+        _reset_times(rng, 6.0, 15, 0.2)

@@ -116,6 +116,10 @@ def test_unknown_names_and_bad_files(tmp_path):
     twice.write_text(P.load("M1").to_yaml(tmp_path / "ok.yml").read_text() + "m1: 5.0\n")
     with pytest.raises(DataFormatError, match="found the key 'm1' twice"):
         P.load(twice)
+    listkey = tmp_path / "listkey.yml"
+    listkey.write_text("? [1, 2]\n: 3\n")
+    with pytest.raises(DataFormatError, match="unhashable key"):
+        P.load(listkey)
     binary = tmp_path / "binary.yml"
     binary.write_bytes(b"\xff\xfem1: 1\n")
     with pytest.raises(DataFormatError, match="not UTF-8"):
@@ -131,7 +135,7 @@ def test_variant_argument_overrides_the_names_variant():
     assert P.load("M1.1", variant=2) == P.load("M1.2")
     assert P.load("M1.2", variant=0) == P.load("M1.0")
     assert P.load("design_C.1/model_1.1", variant=0) == P.load("design_C.1/model_1.0")
-    assert P.load("M1", variant=1) == P.load("M1.1").replace(name="M1")
+    assert P.load("M1", variant=1) == P.load("M1.1")  # the name says which variant
 
 
 def test_parameter_vector_layout():
@@ -146,3 +150,10 @@ def test_design_model():
     p = P.design_model(0.25, 0.2, robot="pendubot")
     assert p.r1 == p.l1 == 0.25 and p.I2 == pytest.approx(0.6 * 0.2 ** 2)
     assert p.tl1 == 6.0 and p.tl2 == 0.0
+
+
+def test_strict_yaml_keeps_merge_keys():
+    from pendulab.params.yaml_format import parse_yaml
+
+    data = parse_yaml("b: &b {y: 1}\nc: {<<: *b, x: 2}\nd: {<<: *b, y: 5}\n", "test")
+    assert data == {"b": {"y": 1}, "c": {"y": 1, "x": 2}, "d": {"y": 5}}

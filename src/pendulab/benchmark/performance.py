@@ -72,10 +72,11 @@ class _ResetPD(Controller):
 def _reset_times(rng: np.random.Generator, t_final: float, n: int, length: float) -> np.ndarray:
     """``n`` reset start times (s) on a grid of ``length``, none in the first slot, each
     followed by at least one slot of the controller (no two resets back to back)."""
-    free = int(round(t_final / length)) - 2 - n  # slots 1 .. last, minus one gap per reset
-    if free < 0:
+    slots = int(np.floor(t_final / length + 1e-9))  # whole slots in the run
+    spare = slots - 1 - 2 * n  # slots left after the first and a reset plus a gap each
+    if spare < 0:
         raise OptionError(f"{n} resets of {length} s with a gap each do not fit in {t_final} s")
-    picks = np.sort(rng.choice(free + 1, size=n, replace=False))
+    picks = np.sort(rng.choice(spare + n, size=n, replace=False))
     return (picks + np.arange(n) + 1) * length
 
 

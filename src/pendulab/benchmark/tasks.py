@@ -145,7 +145,7 @@ def run_cost(result, protocol: Protocol, error: np.ndarray | None = None) -> flo
                  + (e[-1] ** 2) @ Qf)
 
 
-_CONTROLLERS: dict[tuple[str, str], object] = {}
+_CONTROLLERS: dict[tuple, object] = {}  # (controller key, nominal name, robot, values)
 
 
 def benchmark_controller(spec: BenchmarkSpec, nominal: P.ModelParams | None = None):

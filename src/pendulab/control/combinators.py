@@ -29,8 +29,8 @@ from ..dynamics import gravity_vector
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import DataFormatError, OptionError, ShapeError
 from ..io.csv import check_time
-from ..io.yaml_format import parse_yaml
 from ..params import ModelParams
+from ..params.yaml_format import parse_yaml
 from .base import CompiledPolicy, Controller, as_state, as_torque
 
 __all__ = [

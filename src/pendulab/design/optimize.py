@@ -48,7 +48,8 @@ class DesignOptimum:
 
 def _credited_volume(point: DesignPoint) -> float:
     """The volume the search credits: none for an estimate its own check refuted (SOS levels
-    in particular can come out too large; an optimiser would seek those out)."""
+    in particular can come out too large; an optimiser would seek those out). Unverified
+    estimates (a study without verification runs) keep theirs."""
     return 0.0 if point.status == "refuted" else point.volume
 
 
@@ -59,7 +60,8 @@ def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=No
 
     ``x0`` defaults to the box centre, ``sigma0`` to a quarter of its width; each
     generation is evaluated over ``workers`` processes; ``seed`` seeds CMA-ES. Estimates
-    refuted by their verification count as volume 0, in the search and for ``best``.
+    refuted by their verification count as volume 0, in the search and for ``best`` (whose
+    ``status`` says whether it was verified; it is refuted only if every estimate was).
     """
     low, high = (float(b) for b in bounds)
     if not 0 < low < high:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba.extending import register_jitable
 
-__all__ = ["wrap_to_pi", "state_error", "UPRIGHT", "HANGING"]
+__all__ = ["wrap_to_pi", "turn_shift", "state_error", "UPRIGHT", "HANGING"]
 
 #: Upright goal ``[pi, 0, 0, 0]`` and hanging rest ``[0, 0, 0, 0]``.
 UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
@@ -16,6 +16,15 @@ HANGING = np.zeros(4)
 def wrap_to_pi(angle):
     """Wrap angles (rad, scalar or array) into (-pi, pi]."""
     return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+
+
+@register_jitable
+def turn_shift(angle, center):
+    """The multiple of 2 pi that brings ``angle`` within pi of ``center`` (rad); 0 for a
+    ``nan`` centre (no frame)."""
+    if np.isnan(center):
+        return 0.0
+    return 2.0 * np.pi * np.round((angle - center) / (2.0 * np.pi))
 
 
 def state_error(x, goal=UPRIGHT) -> np.ndarray:

@@ -21,23 +21,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
-from numba.extending import register_jitable
 
 from ..dynamics import linearize
-from ..dynamics.angles import UPRIGHT
+from ..dynamics.angles import UPRIGHT, turn_shift
 from ..errors import OptionError, ShapeError
 
 __all__ = ["FilterMatrices", "LinearFilter", "LowPass", "Butterworth", "KalmanFilter",
-           "NoFilter", "make_filter", "turn_shift"]
-
-
-@register_jitable
-def turn_shift(angle, center):
-    """The multiple of 2 pi that brings ``angle`` within pi of ``center`` (rad); 0 for a
-    ``nan`` centre (no frame)."""
-    if np.isnan(center):
-        return 0.0
-    return 2.0 * np.pi * np.round((angle - center) / (2.0 * np.pi))
+           "NoFilter", "make_filter"]
 
 
 @dataclass(frozen=True)

@@ -137,9 +137,10 @@ class CanRig:
     def stop(self) -> None:
         """Zero torque, then disable both motors (retried up to 3 times each). Never raises.
 
-        A disable counts as confirmed only by a reply to the DISABLE frame itself: replies
-        still due to earlier frames are awaited (up to ``enable_timeout``) and then written
-        off before each DISABLE is sent, so a late reply cannot pass for its answer.
+        A disable counts as confirmed by a reply that arrives after the DISABLE frame.
+        Replies still due to earlier frames are first awaited (up to ``enable_timeout``) and
+        then written off, so only a reply later than that (indistinguishable on the bus)
+        could still pass for the answer.
         """
         try:
             self.command(np.zeros(2))

@@ -157,8 +157,8 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
                 pending = exc
         finally:
             # Without the loop's signal handlers a second Ctrl-C can land in the brake or the
-            # disable: both go on (the disable is retried) and the interrupt is re-raised
-            # after the writing.
+            # disable: the brake ends there, the disable is retried, and the interrupt is
+            # re-raised after the writing (an exception already pending wins).
             if started_ok:  # a rig that failed to start has nothing to brake
                 cut = _brake(rig, brake, options)
                 if cut is not None:

@@ -9,8 +9,8 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import DataFormatError, ParameterError
-from ..io.yaml_format import parse_yaml, yaml_float
 from .model import FILE_KEYS, PHYSICAL_KEYS, ModelParams
+from .yaml_format import parse_yaml, yaml_float
 
 __all__ = ["load", "from_dict", "to_yaml", "available", "design_model", "ALIASES"]
 
@@ -126,10 +126,9 @@ def _load_shipped(name: str, override: int | None = None) -> ModelParams:
         match = _VARIANT.match(name)
         if match:
             key, variant, stated = f"{match['base']}.0", int(match["v"]), True
-    if override is not None and override != variant:
+    if override is not None and override != variant:  # the name states the variant it holds
         variant = override
-        if stated:
-            name = f"{name[:-1]}{override}"
+        name = f"{name[:-1]}{override}" if stated else f"{name}.{override}"
     params = from_dict(_shipped_values(key, name), name=name)
     return _apply_variant(params, variant)
 

@@ -16,7 +16,7 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 
-from ..filters.online import turn_shift
+from ..dynamics.angles import turn_shift
 from .integrators import step_by_id
 
 

@@ -9,8 +9,8 @@ import numpy as np
 
 from ..dynamics.angles import HANGING, UPRIGHT
 from ..errors import OptionError, ParameterError, ShapeError
-from ..io.yaml_format import parse_yaml
 from ..params import ModelParams, load
+from ..params.yaml_format import parse_yaml
 
 __all__ = ["QuadraticCost", "TrajOptProblem", "paper_problem", "as_weight_matrix",
            "check_actuated"]

@@ -1,4 +1,5 @@
-"""YAML reading and number formatting for pendulab's configuration files.
+"""YAML reading and number formatting for pendulab's configuration files (here, as
+``params`` may import nothing else of the package; presets read through it too).
 
 One strict loader serves every YAML file the package reads (parameter sets, presets):
 
@@ -27,8 +28,16 @@ class _StrictLoader(_BASE):
     def construct_mapping(self, node, deep=False):
         seen = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # <<: merged keys may be overridden
+                continue
             key = self.construct_object(key_node, deep=True)
-            if key in seen:
+            try:
+                twice = key in seen
+            except TypeError:  # e.g. a list as a key
+                raise yaml.constructor.ConstructorError(
+                    "while constructing a mapping", node.start_mark,
+                    f"found an unhashable key {key!r}", key_node.start_mark) from None
+            if twice:
                 raise yaml.constructor.ConstructorError(
                     "while constructing a mapping", node.start_mark,
                     f"found the key {key!r} twice", key_node.start_mark)
