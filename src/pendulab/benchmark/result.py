@@ -123,7 +123,11 @@ class BenchmarkResult:
     def from_json(cls, path: str | os.PathLike) -> BenchmarkResult:
         data = read_json(path)
         if "protocol_spec" in data:
-            protocol = Protocol.from_dict(data["protocol_spec"])
+            try:
+                protocol = Protocol.from_dict(data["protocol_spec"])
+            except (TypeError, KeyError, ValueError) as exc:
+                raise DataFormatError(f"{path}: unreadable protocol specification ({exc})") \
+                    from None
         else:  # written before results kept the specification: the shipped one, if it is
             protocol = get_protocol(data["protocol"])
         if protocol.version != data["protocol_version"]:
