@@ -296,3 +296,19 @@ def test_a_late_reply_does_not_confirm_a_disable_nobody_answered():
         time.sleep(0.05)
         host.shutdown()
         drive.shutdown()
+
+
+def test_lost_replies_do_not_age_the_later_readings(plant):
+    # a few replies of motor 2 are lost; afterwards its readings are paired with the send
+    # times of their own frames again, as motor 1's are (not with older, lost ones)
+    faults = [Fault("drop", motor_id=2, start=0.05, stop=0.08)]
+    with emulated_rig(plant, (MotorConfig(1), MotorConfig(2)), emulator={"faults": faults},
+                      reply_timeout=0.003) as (rig, _):
+        rig.start()
+        _hold(rig, 0.25, tau=[0.0, 0.0])
+        assert rig.counts["missed"][1] > 0
+        for _ in range(5):
+            sent = time.perf_counter()
+            rig.command([0.0, 0.0])
+            lag = sent - rig.read().sampled
+            assert abs(lag[1] - lag[0]) < 2e-3, lag

@@ -139,8 +139,8 @@ class CanRig:
 
         A disable counts as confirmed by a reply that arrives after the DISABLE frame.
         Replies still due to earlier frames are first awaited (up to ``enable_timeout``) and
-        then written off, so only a reply later than that (indistinguishable on the bus)
-        could still pass for the answer.
+        then written off (as every exchange does), so only a reply later than that
+        (indistinguishable on the bus) could still pass for the answer.
         """
         try:
             self.command(np.zeros(2))
@@ -152,8 +152,6 @@ class CanRig:
             todo = [j for j in range(2) if not confirmed[j]]
             if not todo:
                 break
-            for pending in self._unanswered:
-                pending.clear()
             try:
                 got = self._exchange([DISABLE if j in todo else None for j in range(2)],
                                      self.enable_timeout)
@@ -222,6 +220,12 @@ class CanRig:
         """Send one frame per motor (``None``: none), then await the replies until
         ``timeout`` (``None``: do not wait). Returns which motors answered."""
         self._drain()
+        # Frames still unanswered now (their wait and the drain are over) count as lost: a
+        # reply that comes after all is paired with a newer send time (its data then look a
+        # few ms fresher than they are, well inside the jump tolerance), instead of every
+        # later reply being paired with a send time one lost frame older.
+        for pending in self._unanswered:
+            pending.clear()
         can = self._can
         got = [data is None for data in payloads]
         for j, (motor, data) in enumerate(zip(self.motors, payloads, strict=True)):
