@@ -69,6 +69,11 @@ class Failing(Controller):
         self.fail_cycle: int | None = None
         self.calls = 0
 
+    def reset(self):  # the loop's warm-up call comes before the run
+        if hasattr(self.lqr, "reset"):
+            self.lqr.reset()
+        self.fail_cycle, self.calls = None, 0
+
     def __call__(self, t, x):
         self.calls += 1
         if t >= self.t_fail:
@@ -138,7 +143,7 @@ def test_bad_controller_stops_with_brake_and_disable(plant, sim_rig, limits, fas
 
 def test_brake_is_a_damping_command(plant, limits, fast_options):
     rig = SimulatedRig(plant, [np.pi, 0.0, 3.0, -2.0], dt=0.002)
-    result = run(rig, Failing(plant, "raise", t_fail=0.0), limits, fast_options, params=plant)
+    result = run(rig, Failing(plant, "raise", t_fail=0.002), limits, fast_options, params=plant)
     brake = result.brake
     # the measured torque of each brake reading is the law kd (0 - dq) of the previous command
     np.testing.assert_allclose(brake.tau_meas[1:brake.n], -1.0 * brake.x[1:brake.n, 2:],
@@ -252,6 +257,24 @@ def test_run_that_ends_before_its_first_cycle_can_be_read_back(plant, limits, fa
     summary, columns = load_run(tmp_path)
     assert summary["cycles"] == 0 and "at enable" in summary["message"]
     assert columns["time"].size == 0 and set(columns) >= {"time", "pos1", "tau1"}
+
+
+def test_controller_is_warmed_up_before_the_motors_are_enabled(plant, limits, fast_options):
+    # the first call compiles numba code (seconds on a cold cache): it must not fall into
+    # the first control cycle; a controller failing that call is refused before start
+    rig = SpyRig(SimulatedRig(plant, NEAR_TOP, dt=0.002))
+
+    class Logged(LQRController):
+        def __call__(self, t, x):
+            rig.calls.append(("controller", t))
+            return super().__call__(t, x)
+
+    run(rig, Logged(plant), limits, fast_options, params=plant)
+    assert rig.calls[0] == ("controller", 0.0) and rig.calls[1] == "start"
+    broken = SpyRig(SimulatedRig(plant, NEAR_TOP, dt=0.002))
+    with pytest.raises(OptionError, match="trial call at the hanging rest.*ZeroDivisionError"):
+        run(broken, Failing(plant, "raise", t_fail=0.0), limits, fast_options, params=plant)
+    assert broken.calls == []  # nothing was enabled
 
 
 def test_wrong_robot_is_refused_before_start(plant, sim_rig, limits, fast_options):
