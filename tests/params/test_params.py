@@ -94,40 +94,35 @@ def test_negative_friction_and_r2_beyond_l2_allowed():
     assert p.b1 == -0.1 and p.r2 > p.l2
 
 
-def test_unknown_names_and_bad_files(tmp_path):
+def test_unknown_names_are_refused(tmp_path):
     with pytest.raises(ParameterError, match="unknown parameter set 'M3'"):
         P.load("M3")
     with pytest.raises(ParameterError, match="unknown robot"):
         P.load("M1", robot="quadrotor")
     with pytest.raises(ParameterError, match="does not exist"):
         P.load(tmp_path / "missing.yml")
-    bad = tmp_path / "bad.yml"
-    bad.write_text("m1: [1, 2\nm2: 3\n")
-    with pytest.raises(DataFormatError, match="not valid YAML"):
-        P.load(bad)
-    bad.write_text("- 1\n- 2\n")
-    with pytest.raises(DataFormatError, match="expected a mapping"):
-        P.load(bad)
-    missing = tmp_path / "missing_keys.yml"
-    missing.write_text("m1: 0.5\nm2: 0.5\nl1: 0.3\n")
-    with pytest.raises(ParameterError, match="missing keys"):
-        P.load(missing)
-    twice = tmp_path / "twice.yml"
-    twice.write_text(P.load("M1").to_yaml(tmp_path / "ok.yml").read_text() + "m1: 5.0\n")
-    with pytest.raises(DataFormatError, match="found the key 'm1' twice"):
-        P.load(twice)
-    listkey = tmp_path / "listkey.yml"
-    listkey.write_text("? [1, 2]\n: 3\n")
-    with pytest.raises(DataFormatError, match="unhashable key"):
-        P.load(listkey)
-    binary = tmp_path / "binary.yml"
-    binary.write_bytes(b"\xff\xfem1: 1\n")
-    with pytest.raises(DataFormatError, match="not UTF-8"):
-        P.load(binary)
-    typo = tmp_path / "typo.yml"
-    typo.write_text(P.load("M1").to_yaml(tmp_path / "ok.yml").read_text() + "mm1: 3\n")
-    with pytest.raises(ParameterError, match="unknown keys \\['mm1'\\]"):
-        P.load(typo)
+
+
+@pytest.mark.parametrize("content,error,match", [
+    ("m1: [1, 2\nm2: 3\n", DataFormatError, "not valid YAML"),
+    ("- 1\n- 2\n", DataFormatError, "expected a mapping"),
+    ("m1: 0.5\nm2: 0.5\nl1: 0.3\n", ParameterError, "missing keys"),
+    (lambda good: good + "m1: 5.0\n", DataFormatError, "found the key 'm1' twice"),
+    ("? [1, 2]\n: 3\n", DataFormatError, "unhashable key"),
+    (b"\xff\xfem1: 1\n", DataFormatError, "not UTF-8"),
+    (lambda good: good + "mm1: 3\n", ParameterError, "unknown keys \\['mm1'\\]"),
+], ids=["syntax", "list", "missing", "twice", "list key", "binary", "typo"])
+def test_bad_parameter_files_are_refused(tmp_path, content, error, match):
+    # content: the file's text or bytes, or a function of a valid file's text (M1)
+    path = tmp_path / "bad.yml"
+    if callable(content):
+        content = content(P.load("M1").to_yaml(tmp_path / "ok.yml").read_text())
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content)
+    with pytest.raises(error, match=match):
+        P.load(path)
 
 
 def test_variant_argument_overrides_the_names_variant():
