@@ -120,17 +120,16 @@ def check_controller(controller, params: ModelParams | None) -> None:
                           f"{params.robot}; rebuild the controller for {params.robot}")
 
 
-def warm_up(controller) -> None:
-    """Call ``controller`` once at the hanging rest before the motors are enabled, then
-    reset it: compiled code compiles now (seconds, from a cold numba cache), not in the
-    first control cycle. A controller that raises here is refused (:class:`OptionError`)."""
+def _warm_up(controller) -> None:
+    """Call ``controller`` once at the hanging rest before the motors are enabled (:func:`run`
+    resets it after the start): compiled code compiles now (seconds, from a cold numba
+    cache), not in the first control cycle. A controller that raises here is refused
+    (:class:`OptionError`)."""
     try:
         controller(0.0, HANGING.copy())
     except Exception as exc:  # noqa: BLE001 - user code: refuse it before anything moves
         raise OptionError(f"the controller failed on a trial call at the hanging rest, before "
                           f"the motors were enabled: {type(exc).__name__}: {exc}") from exc
-    if hasattr(controller, "reset"):
-        controller.reset()
 
 
 def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
@@ -139,7 +138,7 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     """Run ``controller`` on ``rig`` under ``limits``; always brake and disable at the end.
 
     Bad configuration (controller for another robot than ``params``, limits beyond the
-    rig's ranges, a controller failing its :func:`warm_up` call) raises
+    rig's ranges, a controller failing a trial call at the hanging rest) raises
     :class:`OptionError` before the motors are enabled. Stops by
     safety, controller, signals and pendulab errors are returned in the
     :class:`RunResult`; any other exception is re-raised after the brake, the disable and
@@ -148,7 +147,7 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     """
     check_controller(controller, params)
     limits.check_ranges(rig.ranges())
-    warm_up(controller)
+    _warm_up(controller)
     monitor = SafetyMonitor(limits)
     period = options.period
     recording = Recorder(math.floor(options.t_final * options.rate + 1e-9) + 1)
