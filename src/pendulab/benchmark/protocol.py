@@ -17,7 +17,8 @@ import numpy as np
 
 from ..errors import OptionError
 
-__all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "get_protocol", "PAPER_TIMING"]
+__all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "get_protocol", "PAPER_TIMING",
+           "start_state"]
 
 #: Model-parameter criteria of the paper: (name, parameter, relative?, low, high).
 _MODEL = (("m1r1", "r1", True, 0.75, 1.25), ("m2r2", "r2", True, 0.75, 1.25),
@@ -59,6 +60,12 @@ class RunSettings:
 
     t_final: float
     dt: float
+
+
+def start_state(controller: str) -> tuple[float, float, float, float]:
+    """The start of the runs (SPEC.md 8): hanging at rest, PFL controllers at
+    ``[0.1, 0, 0, 0]`` (energy shaping cannot start from the exact rest)."""
+    return (0.1, 0.0, 0.0, 0.0) if controller.startswith("pfl") else (0.0, 0.0, 0.0, 0.0)
 
 
 #: Paper timing by controller family (SPEC.md 8): TVLQR and iLQR-Riccati for the length of the

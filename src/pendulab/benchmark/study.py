@@ -6,7 +6,7 @@ import concurrent.futures as cf
 from pathlib import Path
 
 from ..control.swingup import SWINGUP_CONTROLLERS, nominal_trajectory
-from .protocol import get_protocol
+from .protocol import get_protocol, start_state
 from .report import write_benchmark_outputs, write_tables
 from .result import BenchmarkResult
 from .runner import run_benchmark
@@ -27,8 +27,8 @@ def study_specs(protocol: str = "paper", controllers=SWINGUP_CONTROLLERS, robots
     for model in (models if proto.model is None else models[:1]):
         for robot in robots:
             for name in controllers:
-                x0 = (0.1, 0.0, 0.0, 0.0) if name == "pfl" else (0.0, 0.0, 0.0, 0.0)
-                specs.append(BenchmarkSpec(proto, robot, model, ControllerSpec(name, x0=x0), seed))
+                specs.append(BenchmarkSpec(proto, robot, model,
+                                           ControllerSpec(name, x0=start_state(name)), seed))
     return specs
 
 

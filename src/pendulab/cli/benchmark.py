@@ -7,6 +7,7 @@ import json
 from .. import params as P
 from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchmark
 from ..benchmark.performance import PerformanceTask, run_performance, run_v3
+from ..benchmark.protocol import start_state
 from ..benchmark.report import write_benchmark_outputs
 from ..control.registry import available_controllers, make_controller
 from ..control.swingup import SWINGUP_CONTROLLERS
@@ -63,17 +64,12 @@ def register(sub) -> None:
     register_study(sub)
 
 
-def _x0(values, controller):
-    if values is not None:
-        return tuple(values)
-    return (0.1, 0.0, 0.0, 0.0) if controller.startswith("pfl") else (0.0, 0.0, 0.0, 0.0)
-
-
 def run_benchmark_command(args) -> int:
     protocol = get_protocol(args.protocol)
     P.load(args.params)  # fail early on a bad name
+    x0 = start_state(args.controller) if args.x0 is None else tuple(args.x0)
     controller = ControllerSpec(args.controller, _controller_options(args.controller_options),
-                                args.family, _x0(args.x0, args.controller))
+                                args.family, x0)
     spec = BenchmarkSpec(protocol, args.robot, args.params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
     out = out_dir(args.out)
