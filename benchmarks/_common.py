@@ -20,4 +20,3 @@ def median_time(fn, repeats: int = 5, warmup: int = 1) -> tuple[float, list[floa
         fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times), times
-

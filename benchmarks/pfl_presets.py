@@ -1,7 +1,7 @@
 """The PFL presets' table in docs/control.md: swing-up time, nearby starts, perturbations.
 
-For the paper's and the tuned presets (``pfl_preset``) on the ideal models (variant 1,
-5 N m), PFL + LQR, dt = 0.002 s, 20 s, success = the state stays within
+For the paper's and the tuned presets (``make_swingup`` ``pfl`` and ``pfl-tuned``: PFL +
+LQR) on the ideal models (variant 1, 5 N m), dt = 0.002 s, 20 s, success = the state stays within
 ``DEFAULT_EPS`` of the goal until the end (``SimResult.stays_from``):
 
 - the time from which it stays, from ``[0.1, 0, 0, 0]``;
@@ -19,7 +19,7 @@ import _common  # noqa: F401  (pins BLAS threads)
 import numpy as np
 
 from pendulab import params as P
-from pendulab.control.pfl import pfl_preset, pfl_with_lqr
+from pendulab.control.swingup import make_swingup
 from pendulab.sim import DEFAULT_EPS, GaussianPulses, simulate
 
 T_FINAL, DT, X0 = 20.0, 0.002, [0.1, 0.0, 0.0, 0.0]
@@ -31,8 +31,7 @@ SEEDS = range(10)
 def evaluate(robot: str, model: str, tuned: bool) -> tuple[float | None, int, int]:
     """``(time from [0.1, 0, 0, 0] or None, starts succeeded, perturbed runs succeeded)``."""
     params = P.load(model, robot=robot, variant=1, torque_limit=5.0)
-    p = pfl_preset(robot, model, tuned=tuned)
-    ctrl = pfl_with_lqr(params, p["kp"], p["kd"], p["ke"], p["cut"], Q=p["Q"], R=p["R"])
+    ctrl = make_swingup("pfl-tuned" if tuned else "pfl", params)
 
     def stays(x0, **effects):
         return simulate(params, ctrl, x0, T_FINAL, DT, **effects).stays_from(DEFAULT_EPS)
