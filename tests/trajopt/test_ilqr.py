@@ -9,7 +9,7 @@ import pytest
 
 from pendulab.dynamics import equations as eq
 from pendulab.dynamics.angles import state_error
-from pendulab.errors import OptionError, ParameterError, ShapeError
+from pendulab.errors import ConvergenceError, OptionError, ParameterError, ShapeError
 from pendulab.trajopt import ILQROptions, QuadraticCost, TrajOptProblem, ilqr, paper_problem
 from pendulab.trajopt import _kernels as kn
 from pendulab.trajopt.ilqr import problem_arrays
@@ -207,6 +207,52 @@ def test_bad_input():
         paper_problem("unicycle")
     with pytest.raises(ParameterError):
         TrajOptProblem(params="M1", cost=problem.cost, N=10, dt=0.01)
+    for bad in ({"max_iter": 2.5}, {"ls_steps": 0}, {"max_iter": np.inf}, {"rtol": np.nan},
+                {"atol": -1.0}):
+        with pytest.raises(OptionError):
+            ILQROptions(**bad)
+    # direct construction is checked as from_weights is (shapes, definiteness)
+    with pytest.raises(ShapeError, match="R must be"):
+        QuadraticCost(Q=np.eye(4), R=np.ones(3), Qf=np.eye(4))
+    with pytest.raises(OptionError, match="energy weight"):
+        QuadraticCost(Q=np.eye(4), R=1.0, Qf=np.eye(4), energy=-1.0)
+
+
+def test_whole_number_options_from_yaml_floats_work():
+    problem = paper_problem("acrobot", "M1", N=40, dt=0.01)
+    options = ILQROptions(max_iter=3.0, ls_steps=4.0)
+    assert type(options.max_iter) is int and options.max_iter == 3
+    traj = ilqr(problem, options=options)
+    assert traj.metadata["iterations"] <= 3 and traj.metadata["gains"]
+    cost = QuadraticCost(Q=[1, 1, 0.1, 0.1], R=0.5, Qf=10.0)
+    np.testing.assert_array_equal(cost.R, 0.5 * np.eye(2))
+    assert cost.Qf.shape == (4, 4) and cost.Qf[3, 3] == 10.0
+
+
+def test_diverging_initial_rollout_is_a_clear_error():
+    # RK4 at 0.5 s steps blows up from a tilted start: no Trajectory of inf/nan, but an
+    # error that says why
+    problem = dataclasses.replace(paper_problem("acrobot", "M1", N=200, dt=0.5),
+                                  x0=np.array([1.0, 1.0, 0.0, 0.0]))
+    with pytest.raises(ConvergenceError, match="rollout of the initial inputs diverges"):
+        ilqr(problem)
+
+
+def test_no_gains_are_handed_out_when_no_backward_pass_succeeds():
+    # a negative input weight (which QuadraticCost refuses) makes every backward pass fail:
+    # the solve ends at the regularisation limit and must not leave the zeros or partial
+    # gains of a failed pass in K, k as if they were gains at the solution
+    problem = _small_problem()
+    a = problem_arrays(problem)
+    a["Wu"] = np.full_like(a["Wu"], -1e6)
+    n = problem.N + 1
+    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
+    it, status, _ = kn.solve(*a.values(), ILQROptions(max_iter=50).as_array(),
+                             np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 4)),
+                             np.zeros((n, 2)), np.zeros((problem.N, 4, 6)), K, k,
+                             np.zeros(51))
+    assert status == kn.ST_REG_LIMIT
+    assert np.all(np.isnan(k))
 
 
 @pytest.mark.parametrize("robot", ["acrobot", "pendubot"])

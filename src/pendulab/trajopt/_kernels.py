@@ -406,8 +406,9 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
     """iLQR from the initial inputs ``U`` (N+1, 2; row N unused), in place.
 
     On return ``X``, ``U`` hold the solution and (with ``final_gains``) ``K``, ``k`` the
-    gains of a last backward pass at it; ``hist[0..n]`` the cost after each iteration. Returns
-    ``(n_iterations, status, mu)`` with the ``ST_*`` status codes.
+    gains of a successful backward pass at it (regularised more if needed; ``k`` is all
+    ``nan`` if none succeeds up to ``mu_max``); ``hist[0..n]`` the cost after each
+    iteration. Returns ``(n_iterations, status, mu)`` with the ``ST_*`` status codes.
     """
     p = eq.param_tuple(pv)  # constants in registers (see param_tuple)
     max_iter = int(opts[O_MAX_ITER])
@@ -429,7 +430,7 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
             linear = True
         ok, dv1, dv2 = backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref,
                                      n_track, scale, mu, lo, hi)
-        fresh = True
+        fresh = ok  # a failed pass leaves K, k partly written
         if not ok:
             hist[it] = J
             mu *= opts[O_MU_UP]
@@ -474,8 +475,13 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
     if final_gains and not fresh:
         if not linear:
             linearize(p, dt, X, U, F)
-        backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
-                      lo, hi)
+        mu_gains = mu
+        while not backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track,
+                                scale, mu_gains, lo, hi)[0]:
+            mu_gains *= opts[O_MU_UP]
+            if mu_gains > opts[O_MU_MAX]:
+                k[:] = np.nan  # no valid gains at the solution
+                break
     return it, status, mu
 
 

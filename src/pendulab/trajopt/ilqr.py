@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..errors import OptionError, ShapeError
+from ..errors import ConvergenceError, OptionError, ShapeError
 from . import _kernels as kn
 from .problem import TrajOptProblem
 from .trajectory import Trajectory
@@ -53,12 +53,15 @@ class ILQROptions:
     ls_accept: float = 1e-4
 
     def __post_init__(self) -> None:
-        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
-            raise OptionError(f"max_iter must be a positive integer, got {self.max_iter!r}")
-        if int(self.ls_steps) != self.ls_steps or self.ls_steps < 1:
-            raise OptionError(f"ls_steps must be a positive integer, got {self.ls_steps!r}")
-        if self.rtol < 0 or self.atol < 0:
-            raise OptionError(f"rtol and atol must be >= 0, got {self.rtol}, {self.atol}")
+        for name in ("max_iter", "ls_steps"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and int(value) == value and value >= 1):
+                raise OptionError(f"{name} must be a positive integer, got {value!r}")
+            object.__setattr__(self, name, int(value))  # 100.0 from YAML: 100
+        if not (self.rtol >= 0 and self.atol >= 0 and np.isfinite(self.rtol)
+                and np.isfinite(self.atol)):
+            raise OptionError(f"rtol and atol must be finite and >= 0, got {self.rtol}, "
+                              f"{self.atol}")
         if not 0 < self.mu_min <= self.mu_init <= self.mu_max:
             raise OptionError("need 0 < mu_min <= mu_init <= mu_max, got "
                               f"{self.mu_min}, {self.mu_init}, {self.mu_max}")
@@ -112,9 +115,11 @@ def _initial_inputs(problem: TrajOptProblem, U0) -> np.ndarray:
 def ilqr(problem: TrajOptProblem, U0=None, options: ILQROptions | None = None) -> Trajectory:
     """Solve ``problem`` with iLQR from the initial inputs ``U0`` (N, 2) (default zero).
 
-    Returns a :class:`Trajectory` with N + 1 knots, the gains ``K``, ``k`` of the last
-    backward pass (``u = U_i + K_i (x - X_i)``), the cost history and ``converged``;
+    Returns a :class:`Trajectory` with N + 1 knots, the gains ``K``, ``k`` of a backward
+    pass at the solution (``u = U_i + K_i (x - X_i)``; ``None`` if no pass succeeds up to
+    ``mu_max``, then ``metadata["gains"]`` is False), the cost history and ``converged``;
     ``metadata`` holds ``iterations``, ``status``, ``wall_time`` (s), ``mu`` and the problem.
+    Raises :class:`~pendulab.errors.ConvergenceError` if the initial rollout diverges.
     """
     options = options or ILQROptions()
     arrays = problem_arrays(problem)
@@ -129,12 +134,20 @@ def ilqr(problem: TrajOptProblem, U0=None, options: ILQROptions | None = None) -
     iters, status, mu = kn.solve(*arrays.values(), options.as_array(), X, U, Xn, Un, F, K, k,
                                  hist)
     wall = time.perf_counter() - start
+    if status == kn.ST_NONFINITE:
+        bad = int(np.argmin(np.all(np.isfinite(X), axis=1)))
+        raise ConvergenceError(f"iLQR: the rollout of the initial inputs diverges (non-finite "
+                               f"state at knot {bad} of {problem.N}, t = {bad * problem.dt:g} "
+                               "s); use a smaller dt or other initial inputs U0")
+    gains = not np.isnan(k).any()
     U[-1], K[-1], k[-1] = U[-2], K[-2], 0.0
     meta = {"solver": "ilqr", "iterations": int(iters), "status": STATUS[status],
+            "gains": gains,
             "wall_time": wall, "mu": float(mu), "model": problem.params.name,
             "robot": problem.params.robot, "N": problem.N, "dt": problem.dt,
             "x0": problem.x0.tolist(), "goal": problem.goal.tolist(),
             "cost": problem.cost.to_dict(), "options": asdict(options)}
-    return Trajectory(t=problem.dt * np.arange(n), X=X, U=U, K=K, k=k,
+    return Trajectory(t=problem.dt * np.arange(n), X=X, U=U, K=K if gains else None,
+                      k=k if gains else None,
                       cost_history=hist[:iters + 1], converged=status == kn.ST_CONVERGED,
                       metadata=meta)

@@ -48,8 +48,9 @@ class QuadraticCost:
     """``l = e^T Q e + u^T R u + w (E - E*)^2``, ``l_f = e^T Qf e + w_f (E - E*)^2``.
 
     ``e`` is the state error to the goal/reference with wrapped angles (rad, rad/s), ``u`` the
-    torque (N m), ``E`` the total energy (J). ``Q``, ``Qf`` (4, 4) and ``R`` (2, 2).
-    Build one with :meth:`from_weights`.
+    torque (N m), ``E`` the total energy (J). ``Q``, ``Qf`` (4, 4) and ``R`` (2, 2): given
+    as scalars, diagonals or matrices (checked: finite, positive semi-definite). Build one
+    with :meth:`from_weights` to weigh the active inputs only.
     """
 
     Q: np.ndarray
@@ -58,16 +59,21 @@ class QuadraticCost:
     energy: float = 0.0
     energy_final: float = 0.0
 
+    def __post_init__(self) -> None:
+        for name, n in (("Q", 4), ("R", 2), ("Qf", 4)):
+            object.__setattr__(self, name, as_weight_matrix(getattr(self, name), n, name))
+        for name in ("energy", "energy_final"):
+            w = getattr(self, name)
+            if not np.isfinite(w) or w < 0:
+                raise OptionError(f"{name} weight must be finite and >= 0, got {w}")
+            object.__setattr__(self, name, float(w))
+
     @classmethod
     def from_weights(cls, Q, R, Qf, *, energy: float = 0.0, energy_final: float = 0.0,
                      selection=None) -> QuadraticCost:
         """Weights as scalars, diagonals or matrices; a scalar ``R`` weighs the active
         inputs (``selection`` is the actuation diagonal, e.g. ``params.selection``)."""
-        for name, w in (("energy", energy), ("energy_final", energy_final)):
-            if not np.isfinite(w) or w < 0:
-                raise OptionError(f"{name} weight must be finite and >= 0, got {w}")
-        return cls(as_weight_matrix(Q, 4, "Q"), as_weight_matrix(R, 2, "R", selection),
-                   as_weight_matrix(Qf, 4, "Qf"), float(energy), float(energy_final))
+        return cls(Q, as_weight_matrix(R, 2, "R", selection), Qf, energy, energy_final)
 
     def to_dict(self) -> dict:
         """Plain-data form (for metadata and result files)."""
