@@ -152,6 +152,14 @@ def test_wrong_shapes_are_rejected(bad):
         dyn.forward_dynamics(P.load("M1"), bad, np.zeros(2))
 
 
+@pytest.mark.parametrize("function", [dyn.gravity_vector, dyn.potential_energy,
+                                      dyn.forward_kinematics, dyn.mass_matrix])
+@pytest.mark.parametrize("bad", [np.zeros(3), 1.0])
+def test_angle_functions_reject_wrong_shapes(function, bad):
+    with pytest.raises(ShapeError, match="must have shape \\(\\.\\.\\., 2\\) or"):
+        function(P.load("M1"), bad)
+
+
 def test_bad_parameter_vector_rejected():
     with pytest.raises(ShapeError, match="parameter vector"):
         dyn.energy(np.zeros(5), np.zeros(4))

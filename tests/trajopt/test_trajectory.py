@@ -74,3 +74,6 @@ def test_bad_arrays():
         Trajectory(t=np.array([0.0, 0.0, 1.0]), X=np.zeros((3, 4)), U=np.zeros((3, 2)))
     with pytest.raises(DataFormatError, match="non-finite"):
         Trajectory(t=np.arange(2.0), X=np.full((2, 4), np.nan), U=np.zeros((2, 2)))
+    for t in ([0.0, np.nan, 0.2], [0.0, np.inf]):
+        with pytest.raises(DataFormatError, match="time sample .* is not finite"):
+            Trajectory(t=np.array(t), X=np.zeros((len(t), 4)), U=np.zeros((len(t), 2)))

@@ -46,11 +46,17 @@ def _stack(parts, shape=None) -> np.ndarray:
     return out if shape is None else out.reshape(out.shape[:-1] + shape)
 
 
-def mass_matrix(params, q) -> np.ndarray:
-    """Mass matrix ``M(q)``, shape (..., 2, 2), kg m^2. ``q`` may also be a full state."""
+def _angles(q, name: str = "q") -> np.ndarray:
+    """``q`` (..., 2) or a full state (..., 4) as an array (its first two entries are used)."""
     q = np.asarray(q, dtype=np.float64)
     if q.ndim == 0 or q.shape[-1] not in (2, 4):
-        raise ShapeError(f"q must have shape (..., 2) or (..., 4), got {q.shape}")
+        raise ShapeError(f"{name} must have shape (..., 2) or (..., 4), got {q.shape}")
+    return q
+
+
+def mass_matrix(params, q) -> np.ndarray:
+    """Mass matrix ``M(q)``, shape (..., 2, 2), kg m^2. ``q`` may also be a full state."""
+    q = _angles(q)
     m11, m12, m22 = eq.mass(param_vector(params), q[..., 1])
     return _stack((m11, m12, m12, m22), (2, 2))
 
@@ -70,8 +76,8 @@ def coriolis_vector(params, x) -> np.ndarray:
 
 
 def gravity_vector(params, q) -> np.ndarray:
-    """``G(q)``, shape (..., 2), N m (enters as ``M ddq = ... + G``)."""
-    q = np.asarray(q, dtype=np.float64)
+    """``G(q)``, shape (..., 2), N m (enters as ``M ddq = ... + G``). ``q`` may be a state."""
+    q = _angles(q)
     return _stack(eq.gravity(param_vector(params), q[..., 0], q[..., 1]))
 
 
@@ -106,7 +112,7 @@ def kinetic_energy(params, x) -> np.ndarray:
 
 def potential_energy(params, x) -> np.ndarray:
     """Potential energy (...,) in J, zero at the shoulder height. ``x`` may be ``q``."""
-    x = np.asarray(x, dtype=np.float64)
+    x = _angles(x, "x")
     return np.asarray(eq.potential(param_vector(params), x[..., 0], x[..., 1]))
 
 
@@ -116,9 +122,10 @@ def energy(params, x) -> np.ndarray:
 
 
 def forward_kinematics(params, q) -> np.ndarray:
-    """Positions of the elbow and the tip, shape (..., 2, 2): ``[[x1, y1], [x2, y2]]`` (m)."""
+    """Positions of the elbow and the tip, shape (..., 2, 2): ``[[x1, y1], [x2, y2]]`` (m).
+    ``q`` may be a state."""
     pv = param_vector(params)
-    q = np.asarray(q, dtype=np.float64)
+    q = _angles(q)
     q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
     x1, y1 = pv[eq.L1] * np.sin(q1), -pv[eq.L1] * np.cos(q1)
     x2, y2 = x1 + pv[eq.L2] * np.sin(q12), y1 - pv[eq.L2] * np.cos(q12)

@@ -57,6 +57,8 @@ def read_csv(path: str | os.PathLike, required: tuple[str, ...] = ("time",),
         text = path.read_text()
     except OSError as exc:
         raise DataFormatError(f"cannot read {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise DataFormatError(f"{path}: not a text (UTF-8) CSV file") from None
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise DataFormatError(f"{path}: empty file, expected a header line")
@@ -91,13 +93,16 @@ def read_csv(path: str | os.PathLike, required: tuple[str, ...] = ("time",),
 
 def check_time(time: np.ndarray, source: str = "data", uniform: bool = False,
                rtol: float = 1e-6) -> float:
-    """Check that ``time`` increases strictly; return the median step (s).
+    """Check that ``time`` is finite and increases strictly; return the median step (s).
 
     ``uniform`` additionally requires equal steps within ``rtol`` of the median.
     """
     time = np.asarray(time, dtype=np.float64)
     if time.ndim != 1 or time.size < 2:
         raise DataFormatError(f"{source}: need at least 2 time samples, got {time.size}")
+    if not np.all(np.isfinite(time)):
+        i = int(np.argmin(np.isfinite(time)))
+        raise DataFormatError(f"{source}: time sample {i} is not finite ({time[i]})")
     steps = np.diff(time)
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
