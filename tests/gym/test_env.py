@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 import pendulab.gym  # noqa: E402,F401  (registers the ids)
 from pendulab.control import LQRController  # noqa: E402
 from pendulab.dynamics.angles import UPRIGHT  # noqa: E402
-from pendulab.errors import OptionError  # noqa: E402
+from pendulab.errors import OptionError, PendulabError  # noqa: E402
 from pendulab.gym import ENV_IDS, DoublePendulumEnv  # noqa: E402
 
 
@@ -75,3 +75,37 @@ def test_make_by_module_path_and_bad_options():
     assert env.action_space.shape == (2,)
     with pytest.raises(OptionError, match="action must have shape"):
         env.step(np.zeros(3))
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"Q": np.eye(4) * -1.0}, "positive semi-definite"),
+    ({"Q": np.ones(3)}, "Q must be a scalar"),
+    ({"R": -0.1}, "R >= 0"),
+    ({"torque_limit": 0.0}, "torque_limit > 0"),
+    ({"t_final": np.inf}, "finite t_final"),
+])
+def test_bad_weights_and_limits_are_refused(kwargs, match):
+    with pytest.raises(PendulabError, match=match):
+        DoublePendulumEnv(**kwargs)
+
+
+def test_weights_as_matrix_or_scalar_give_the_diagonal_reward():
+    rewards = []
+    for Q in ((2.0, 2.0, 2.0, 2.0), 2.0 * np.eye(4), 2.0):
+        env = DoublePendulumEnv(Q=Q)
+        env.reset(options={"state": [0.3, -0.2, 0.1, 0.4]})
+        rewards.append(env.step(np.array([0.5]))[1])
+    assert rewards[0] == rewards[1] == rewards[2] and rewards[0] < 0
+
+
+def test_non_finite_start_state_or_action_is_refused():
+    env = DoublePendulumEnv()
+    with pytest.raises(OptionError, match="4 finite numbers"):
+        env.reset(options={"state": [np.nan, 0, 0, 0]})
+    with pytest.raises(OptionError, match="4 finite numbers"):
+        env.reset(options={"state": [0, 0, 0]})
+    env.reset(seed=0)
+    before = env.state.copy()
+    with pytest.raises(OptionError, match="finite"):
+        env.step(np.array([np.nan]))
+    np.testing.assert_array_equal(env.state, before)  # the refused step changed nothing

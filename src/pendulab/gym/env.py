@@ -31,6 +31,7 @@ from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError, require
 from ..params import ModelParams, load
 from ..sim.integrators import step
+from ..trajopt.problem import as_weight_matrix
 
 gym = require("gymnasium", "gym", "the Gymnasium environment")
 spaces = gym.spaces
@@ -48,7 +49,8 @@ class DoublePendulumEnv(gym.Env):
     ``robot``: ``acrobot``, ``pendubot`` or ``full``; ``params``: parameter set name or
     object (its actuation is replaced by ``robot``); ``torque_limit`` (N m) on the active
     joint(s); ``dt``, ``t_final`` (s); ``observation``: ``sincos`` or ``wrapped``;
-    ``reset_noise``: half-width of the uniform initial offset (rad, rad/s).
+    ``reset_noise``: half-width of the uniform initial offset (rad, rad/s); ``Q``: state
+    weights (scalar, diagonal (4,) or positive semi-definite (4, 4)), ``R`` >= 0.
     """
 
     metadata = {"render_modes": [], "render_fps": 50}
@@ -67,6 +69,9 @@ class DoublePendulumEnv(gym.Env):
         if not (dt > 0 and t_final >= dt and max_velocity > 0 and reset_noise >= 0):
             raise OptionError(f"need dt > 0, t_final >= dt, max_velocity > 0, reset_noise >= 0;"
                               f" got {dt}, {t_final}, {max_velocity}, {reset_noise}")
+        if not (np.isfinite(t_final) and np.isfinite(torque_limit) and torque_limit > 0):
+            raise OptionError(f"need a finite t_final and torque_limit > 0 (N m); got "
+                              f"{t_final}, {torque_limit}")
         base = load(params) if isinstance(params, str) else params
         self.params = base.with_robot(robot, torque_limit=torque_limit)
         self._pv = self.params.as_array()
@@ -75,7 +80,10 @@ class DoublePendulumEnv(gym.Env):
         self.n_steps = int(round(t_final / dt))
         self.observation_kind = observation
         self.reset_noise, self.max_velocity = float(reset_noise), float(max_velocity)
-        self.Q, self.R, self.up_bonus = np.diag(np.asarray(Q, float)), float(R), float(up_bonus)
+        self.Q = as_weight_matrix(Q, 4, "Q")
+        if not (np.isfinite(R) and R >= 0 and np.isfinite(up_bonus)):
+            raise OptionError(f"need a finite R >= 0 and a finite up_bonus; got {R}, {up_bonus}")
+        self.R, self.up_bonus = float(R), float(up_bonus)
         self._up_height = 0.9 * (self.params.l1 + self.params.l2)
         limit = self.params.torque_limit[self._active].astype(np.float32)
         self.action_space = spaces.Box(-limit, limit, dtype=np.float32)
@@ -110,7 +118,10 @@ class DoublePendulumEnv(gym.Env):
         """Start near the hanging rest; ``options={"state": x0}`` sets the start exactly."""
         super().reset(seed=seed)
         if options and "state" in options:
-            self.state = np.array(options["state"], dtype=np.float64).reshape(4)
+            state = np.array(options["state"], dtype=np.float64)
+            if state.shape != (4,) or not np.all(np.isfinite(state)):
+                raise OptionError(f"options['state'] must be 4 finite numbers, got {state}")
+            self.state = state
         else:
             self.state = self.np_random.uniform(-self.reset_noise, self.reset_noise, 4)
         self._k = 0
@@ -120,6 +131,8 @@ class DoublePendulumEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (len(self._active),):
             raise OptionError(f"action must have shape ({len(self._active)},), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise OptionError(f"action must be finite, got {a}")
         a = np.clip(a, self.action_space.low, self.action_space.high)
         u = np.zeros(2)
         u[self._active] = a
