@@ -49,6 +49,9 @@ def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor
     ``distributed.Client``; it needs the optional extra ``distributed``.
     """
     if scheduler is not None:
+        if workers != 1:
+            raise OptionError("--workers does not apply with --scheduler: the cluster's "
+                              "workers run the tasks")
         distributed = require("distributed", "distributed", "running on a Dask cluster")
         client = scheduler if isinstance(scheduler, distributed.Client) else \
             distributed.Client(scheduler)

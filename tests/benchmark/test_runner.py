@@ -204,6 +204,22 @@ def test_controller_that_cannot_be_built_stops_the_benchmark_before_any_task(tmp
         assert not load_checkpoint(tmp_path / name / "tasks.jsonl", bad.key)
 
 
+def test_fresh_start_keeps_the_old_checkpoint_and_needs_a_buildable_controller(tmp_path):
+    from pendulab.errors import OptionError
+
+    run_benchmark(spec(), tmp_path, progress=False, max_tasks=6)
+    old = (tmp_path / "tasks.jsonl").read_text()
+    bad = dataclasses.replace(spec(), controller=ControllerSpec("lqr", {"Qq": 1.0},
+                                                                x0=NEAR_TOP))
+    with pytest.raises(OptionError, match="Qq"):
+        run_benchmark(bad, tmp_path, progress=False, fresh=True)
+    assert (tmp_path / "tasks.jsonl").read_text() == old  # nothing lost
+    assert not (tmp_path / "tasks.jsonl.bak").exists()
+    run_benchmark(spec(), tmp_path, progress=False, fresh=True, max_tasks=3)
+    assert (tmp_path / "tasks.jsonl.bak").read_text() == old
+    assert len(load_checkpoint(tmp_path / "tasks.jsonl", spec().key)) == 3  # started over
+
+
 def test_controller_cache_tells_nominal_models_apart():
     # two specs that differ only in the nominal variant get their own controllers
     from pendulab.benchmark.tasks import benchmark_controller
@@ -266,3 +282,41 @@ def test_wall_time_adds_up_over_resumed_sessions(tmp_path):
     assert sum('"session"' in line for line in lines) == 2
     assert len(load_checkpoint(tmp_path / "tasks.jsonl", s.key)) == len(make_tasks(s.protocol))
     assert _rows(second) == _rows(run_benchmark(s, progress=False))
+
+
+def test_figures_label_the_varied_quantity_and_mark_failures(tmp_path):
+    from pendulab.viz.benchmark import plot_category_scores, plot_relative_costs
+
+    result = run_benchmark(spec(), progress=False)
+    fig = plot_relative_costs(result)
+    axes = {ax.get_title().split(" (")[0]: ax for ax in fig.axes if ax.get_title()}
+    assert axes["m2"].get_xlabel() == "m2 / nominal"
+    assert axes["delay"].get_xlabel() == "delay (s)"
+    assert axes["torque_noise"].get_xlabel() == "torque noise std (N m)"
+    assert all(ax.get_ylabel() == "J / J_nominal" for ax in axes.values())
+    crit = result.criteria()
+    failed = sum(len(c.values) * len(c.variants) - sum(sum(ok) for ok in
+                 c.level_success.values()) for name, c in crit.items() if name in axes)
+    crosses = sum(len(line.get_xdata()) for ax in axes.values() for line in ax.lines
+                  if line.get_marker() == "x")
+    assert failed > 0 and crosses == failed  # every failed value is drawn, cost or not
+    plot_relative_costs(result, tmp_path / "r.png")
+    plot_category_scores([result], tmp_path / "c.png")
+    for name in ("r.png", "c.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_study_writes_every_benchmark_and_a_summary(tmp_path):
+    from pendulab.benchmark.study import benchmark_folder, run_study
+
+    specs = [spec(), dataclasses.replace(spec(), robot="acrobot")]
+    results = run_study(tmp_path, specs=specs, progress=False, figures=False)
+    summary = json.loads((tmp_path / "result.json").read_text())
+    assert summary["command"] == "study" and summary["seed"] == 3
+    assert summary["protocol_version"] == specs[0].protocol.version
+    assert [b["folder"] for b in summary["benchmarks"]] == [benchmark_folder(s) for s in specs]
+    table = (tmp_path / "table.md").read_text().splitlines()[2:]
+    for b, r, row in zip(summary["benchmarks"], results, table, strict=True):
+        assert b["score"] == r.score and b["robot"] in row
+        assert f"{b['successes']}/{b['total']}" in row  # the table's total column
+        assert (tmp_path / b["folder"] / "result.json").is_file()

@@ -28,4 +28,7 @@ def write_benchmark_outputs(result: BenchmarkResult, out: Path, figures: bool = 
         plot_relative_costs(result, out / "relative_costs.png")
         files |= {"category_scores": str(out / "category_scores.png"),
                   "relative_costs": str(out / "relative_costs.png")}
+    else:  # figures of an earlier run would not show this result
+        for name in ("category_scores.png", "relative_costs.png"):
+            (out / name).unlink(missing_ok=True)
     return files

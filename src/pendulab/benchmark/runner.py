@@ -98,7 +98,9 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
     """Run (or resume) a benchmark; returns the aggregated :class:`BenchmarkResult`.
 
     ``out`` holds the checkpoint (none without ``out``); ``executor`` defaults to serial;
-    ``max_tasks`` stops after that many new tasks (for tests and partial runs).
+    ``max_tasks`` stops after that many new tasks (for tests and partial runs); ``fresh``
+    starts over once the controller is built, keeping the old checkpoint as
+    ``tasks.jsonl.bak``.
     """
     executor = executor or SerialExecutor()
     tasks = make_tasks(spec.protocol)
@@ -107,14 +109,15 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
     sessions: list[dict] = []
     if ckpt is not None:
         ckpt.parent.mkdir(parents=True, exist_ok=True)
-        if fresh and ckpt.exists():
-            ckpt.unlink()
-        done, sessions = _read_checkpoint(ckpt, spec.key)
+        if not fresh:
+            done, sessions = _read_checkpoint(ckpt, spec.key)
     pending = [t for t in tasks if t.index not in done]
     if max_tasks is not None:
         pending = pending[:max_tasks]
     if pending:  # a controller that cannot be built fails here, not in every task
         benchmark_controller(spec)
+    if fresh and ckpt is not None and ckpt.exists():  # start over, keeping the old tasks
+        ckpt.replace(ckpt.with_name(CHECKPOINT + ".bak"))
     workers = getattr(executor, "_max_workers", 1)
     chunks = make_chunks(pending, workers, chunk_size)
     start = time.perf_counter()

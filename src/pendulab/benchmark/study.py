@@ -5,14 +5,15 @@ from __future__ import annotations
 import concurrent.futures as cf
 from pathlib import Path
 
-from ..control.swingup import SWINGUP_CONTROLLERS, nominal_trajectory
+from ..control.swingup import NOMINAL_CONTROLLERS, SWINGUP_CONTROLLERS, nominal_trajectory
+from ..io import write_json
 from .protocol import get_protocol, start_state
 from .report import write_benchmark_outputs, write_tables
 from .result import BenchmarkResult
 from .runner import run_benchmark
 from .tasks import BenchmarkSpec, ControllerSpec
 
-__all__ = ["study_specs", "run_study"]
+__all__ = ["study_specs", "run_study", "benchmark_folder"]
 
 ROBOTS = ("acrobot", "pendubot")
 MODELS = ("M1", "M2")
@@ -35,24 +36,46 @@ def study_specs(protocol: str = "paper", controllers=SWINGUP_CONTROLLERS, robots
 def prepare_nominals(specs: list[BenchmarkSpec]) -> None:
     """Compute (and cache) every nominal trajectory once, before workers need them."""
     for spec in specs:
-        if spec.controller.name not in ("pfl", "ilqr-mpc-free"):
+        if spec.controller.name in NOMINAL_CONTROLLERS:
             nominal_trajectory(spec.nominal_params())
+
+
+def benchmark_folder(spec: BenchmarkSpec) -> str:
+    """The folder of a benchmark in a study: ``controller_robot_model`` (the nominal model
+    the protocol uses, ``/`` as ``_``)."""
+    model = (spec.protocol.model or spec.model).replace("/", "_")
+    return f"{spec.controller.name}_{spec.robot}_{model}"
 
 
 def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=None,
               progress: bool = True, figures: bool = True) -> list[BenchmarkResult]:
-    """Run every benchmark (each resumable in its own folder) and write the combined table."""
+    """Run every benchmark (each resumable in its own folder), then write the combined
+    table, ``result.json`` (one summary per benchmark) and the figures."""
+    from .. import __version__
+
     out = Path(out)
     specs = specs if specs is not None else study_specs()
     prepare_nominals(specs)
-    results = []
+    results, summaries = [], []
     for spec in specs:
-        sub = out / f"{spec.controller.name}_{spec.robot}_{spec.model}"
+        sub = out / benchmark_folder(spec)
         sub.mkdir(parents=True, exist_ok=True)
         res = run_benchmark(spec, sub, executor, progress=progress)
         write_benchmark_outputs(res, sub, figures=figures)
         results.append(res)
-    write_tables(results, out)
+        crit = res.criteria().values()
+        summaries.append({"folder": sub.name, "controller": spec.controller.name,
+                          "robot": spec.robot, "model": res.info["model"],
+                          "score": res.score, "category_scores": res.category_scores(),
+                          "successes": sum(c.count for c in crit),
+                          "total": sum(c.total for c in crit),
+                          "wall_time_total": res.info["wall_time_total"]})
+    files = write_tables(results, out)
+    write_json(out / "result.json", {
+        "command": "study", "protocol": specs[0].protocol.name if specs else None,
+        "protocol_version": specs[0].protocol.version if specs else None,
+        "seed": specs[0].seed if specs else None, "software_version": __version__,
+        "benchmarks": summaries, "files": files})
     if figures:
         from ..viz.benchmark import plot_category_scores
 

@@ -34,8 +34,9 @@ def register(sub) -> None:
                        description="Run the paper's (or a leaderboard's) robustness protocol: "
                        "every simulation is an independent seeded task, checkpointed in --out.")
     b.add_argument("--robot", choices=["acrobot", "pendubot"], required=True)
-    b.add_argument("--params", default="M1", help="nominal model (the protocol uses its .1 "
-                   "variant; the leaderboards fix design_C.1/model_1.0)")
+    b.add_argument("--params", default=None, help="nominal model of --protocol paper "
+                   "(default M1; the protocol uses its .1 variant); the leaderboards fix "
+                   "design_C.1/model_1.0")
     b.add_argument("--controller", required=True,
                    help=f"one of: {', '.join(available_controllers())}")
     b.add_argument("--controller-options", default=None, help="JSON options of the controller")
@@ -46,7 +47,8 @@ def register(sub) -> None:
     b.add_argument("--workers", type=int, default=1)
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     b.add_argument("--seed", type=int, default=0)
-    b.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint")
+    b.add_argument("--fresh", action="store_true",
+                   help="start over (the old checkpoint is kept as tasks.jsonl.bak)")
     b.add_argument("--no-figures", action="store_true")
     b.add_argument("--out", required=True)
     b.set_defaults(func=run_benchmark_command)
@@ -66,11 +68,15 @@ def register(sub) -> None:
 
 def run_benchmark_command(args) -> int:
     protocol = get_protocol(args.protocol)
-    P.load(args.params)  # fail early on a bad name
+    if protocol.model and args.params is not None:
+        raise OptionError(f"--params does not apply to --protocol {args.protocol}: its "
+                          f"nominal model is fixed ({protocol.model})")
+    params = args.params or "M1"
+    P.load(params)  # fail early on a bad name
     x0 = start_state(args.controller) if args.x0 is None else tuple(args.x0)
     controller = ControllerSpec(args.controller, _controller_options(args.controller_options),
                                 args.family, x0)
-    spec = BenchmarkSpec(protocol, args.robot, args.params, controller, args.seed)
+    spec = BenchmarkSpec(protocol, args.robot, params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
     out = out_dir(args.out)
     with executor_scope(args.workers, args.scheduler) as ex:

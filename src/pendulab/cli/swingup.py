@@ -7,7 +7,12 @@ import time
 import numpy as np
 
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
-from ..control.swingup import ALL_SWINGUP_CONTROLLERS, make_swingup, nominal_trajectory
+from ..control.swingup import (
+    ALL_SWINGUP_CONTROLLERS,
+    NOMINAL_CONTROLLERS,
+    make_swingup,
+    nominal_trajectory,
+)
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..filters import make_filter
@@ -59,8 +64,7 @@ def run(args) -> int:
     out = out_dir(args.out)
 
     start = time.perf_counter()
-    needs_nominal = args.controller not in ("pfl", "pfl-tuned", "ilqr-mpc-free")
-    nominal = nominal_trajectory(design) if needs_nominal else None
+    nominal = nominal_trajectory(design) if args.controller in NOMINAL_CONTROLLERS else None
     controller = make_swingup(args.controller, design, nominal)
     build_time = time.perf_counter() - start
     effects = effects_from_args(args)

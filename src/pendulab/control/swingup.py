@@ -27,12 +27,14 @@ from .combinators import CostToGoBelow, SwitchingController
 from .lqr import LQRController
 from .registry import register
 
-__all__ = ["ALL_SWINGUP_CONTROLLERS", "HANDOVER_CUT", "SWINGUP_CONTROLLERS", "nominal_trajectory",
-           "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR"]
+__all__ = ["ALL_SWINGUP_CONTROLLERS", "HANDOVER_CUT", "NOMINAL_CONTROLLERS", "SWINGUP_CONTROLLERS",
+           "nominal_trajectory", "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
 ALL_SWINGUP_CONTROLLERS = SWINGUP_CONTROLLERS + ("pfl-tuned",)
+#: Those that stabilise the nominal trajectory (by default :func:`nominal_trajectory`).
+NOMINAL_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc")
 #: LQR used after the nominal trajectory ends (weights of SPEC.md 4.4, the paper's LQR).
 HANDOVER_LQR = {"acrobot": {"Q": (0.97, 0.93, 0.39, 0.26), "R": 0.11},
                 "pendubot": {"Q": (0.00125, 0.65, 0.000688, 0.000936), "R": 25.0}}

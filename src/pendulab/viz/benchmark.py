@@ -32,22 +32,42 @@ def plot_category_scores(results, path: str | os.PathLike | None = None):
     return finish(fig, path)
 
 
+_AXIS_LABELS = {"meas_noise_vel": "velocity noise std (rad/s)",
+                "torque_noise": "torque noise std (N m)", "torque_response": "k_resp",
+                "delay": "delay (s)"}
+
+
+def _axis_label(criterion) -> str:
+    """The varied quantity of a protocol criterion, with its unit."""
+    if criterion.kind == "model":
+        return f"{criterion.quantity} / nominal" if criterion.relative else criterion.quantity
+    return _AXIS_LABELS.get(criterion.kind, criterion.kind)
+
+
 def plot_relative_costs(result, path: str | os.PathLike | None = None):
     """Relative cost ``J / J_nominal`` against the varied quantity, per criterion; failed
-    values are marked with crosses."""
+    values are marked with crosses (at the bottom edge where the run has no cost)."""
+    specs = {c.name: c for c in result.protocol.criteria}
     crit = [c for c in result.criteria().values() if c.values and not np.isnan(c.values[0])]
     cols = 4
     rows = int(np.ceil(len(crit) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
     for ax, c in zip(axes.flat, crit):
         for variant in c.variants:
             rel = np.array([np.nan if v is None else v for v in c.relative_cost[variant]])
             ok = np.array(c.level_success[variant])
             ax.plot(c.values, rel, "-", lw=1, label=variant if len(c.variants) > 1 else None)
             ax.plot(np.array(c.values)[ok], rel[ok], "o", ms=3, color="C2")
-            ax.plot(np.array(c.values)[~ok], np.where(np.isnan(rel[~ok]), 1.0, rel[~ok]), "x",
-                    ms=4, color="C3")
+            values = np.array(c.values)
+            costly = ~ok & ~np.isnan(rel)
+            ax.plot(values[costly], rel[costly], "x", ms=4, color="C3")
+            no_cost = ~ok & np.isnan(rel)
+            if no_cost.any():  # (an empty unclipped line would stretch the layout)
+                ax.plot(values[no_cost], np.full(no_cost.sum(), 0.03), "x", ms=4, color="C3",
+                        transform=ax.get_xaxis_transform(), clip_on=False)
         ax.set_title(f"{c.name} ({c.count}/{c.total})", fontsize=9)
+        ax.set_xlabel(_axis_label(specs[c.name]), fontsize=8)
+        ax.set_ylabel("J / J_nominal", fontsize=8)
         ax.set_yscale("log")
         ax.grid(alpha=0.3)
         if len(c.variants) > 1:
