@@ -32,3 +32,16 @@ def test_design_sos_needs_pydrake_or_runs(tmp_path):
                  "--out", str(out)]) == 0
     best = json.loads((out / "result.json").read_text())["robots"]["pendubot"]["optimum"]
     assert best["status"] == "verified" and best["volume"] > 0
+
+
+def test_a_map_without_verified_cells_still_gives_results(tmp_path, capsys):
+    # runs of 0.02 s cannot converge, so no estimate is verified: the command reports that
+    # and still writes its map, figure and result.json
+    out = tmp_path / "design"
+    assert main(["design", "--robot", "acrobot", "--grid", "2", "--max-evals", "0",
+                 "--n-samples", "200", "--n-verify", "5", "--t-final", "0.02",
+                 "--workers", "1", "--no-progress", "--out", str(out)]) == 0
+    assert "no grid cell has a verified estimate" in capsys.readouterr().out
+    result = json.loads((out / "result.json").read_text())
+    assert result["robots"]["acrobot"]["grid_best"] is None
+    assert (out / "map_acrobot.json").is_file() and (out / "volume_map.png").is_file()

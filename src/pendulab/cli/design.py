@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict
 
 from ..design import DesignStudy, length_grid, optimize, volume_map
+from ..errors import OptionError
 from ..io import write_json
 from .common import out_dir
 from .roa import add_estimator_options, estimator_options
@@ -51,8 +52,12 @@ def run(args) -> int:
             dmap = volume_map(study, grid, grid, args.workers, not args.no_progress)
             dmap.to_json(out / f"map_{robot}.json")
             maps.append(dmap)
-            l1, l2, vol = dmap.best()
-            entry["grid_best"] = {"l1": l1, "l2": l2, "volume": vol}
+            try:
+                l1, l2, vol = dmap.best()
+                entry["grid_best"] = {"l1": l1, "l2": l2, "volume": vol}
+            except OptionError as exc:  # keep going: the map and the optimisation still count
+                entry["grid_best"] = None
+                print(f"{robot}: {exc}")
             entry["map_wall_time"] = dmap.wall_time
         if args.max_evals > 0:
             opt = optimize(study, tuple(args.box), max_evals=args.max_evals, seed=args.seed,

@@ -102,8 +102,9 @@ def plot_volume_map(maps: Sequence, optima: Sequence | None = None, log: bool = 
             ii, jj = np.nonzero(refuted)
             ax.scatter(dmap.l1[ii], dmap.l2[jj], marker=".", s=8, c="w",
                        label="not verified")
-        l1, l2, v = dmap.best()
-        ax.plot(l1, l2, "x", color="tab:red", ms=10, mew=2, label=f"grid best {v:.3g}")
+        if not np.all(refuted):
+            l1, l2, v = dmap.best()
+            ax.plot(l1, l2, "x", color="tab:red", ms=10, mew=2, label=f"grid best {v:.3g}")
         if opt is not None:
             b = opt.best
             ax.plot(b.l1, b.l2, "*", color="tab:orange", ms=14, mec="k",

@@ -46,7 +46,8 @@ def plot_torque_fit(result, path: str | os.PathLike | None = None, *, title: str
     joins = t[np.flatnonzero(np.diff(result.segment)) + 1]
     for j in range(2):
         ax = axes[j]
-        ax.plot(t[sl], result.tau[sl, j], color="C0", lw=1.0, label="measured")
+        ax.plot(t[sl], result.tau[sl, j], color="C0", lw=1.0,
+                label=f"{result.torque} (filtered)")
         ax.plot(t[sl], result.tau_pred[sl, j], color="C1", lw=1.0, ls="--", label="predicted")
         ax.set_ylabel(f"tau{j + 1} (N m)")
         ax.set_title(f"joint {j + 1}: RMSE {result.rmse[j]:.3f} N m, R^2 {result.r2[j]:.3f}",
@@ -69,7 +70,8 @@ def plot_torque_fit(result, path: str | os.PathLike | None = None, *, title: str
 
 def plot_torque_scatter(result, path: str | os.PathLike | None = None, *,
                         max_points: int = 20000):
-    """Predicted against measured torque per joint (the diagonal is a perfect fit)."""
+    """Predicted against recorded (measured or commanded) torque per joint (the diagonal is a
+    perfect fit)."""
     step = max(1, len(result.tau) // max_points)
     fig, axes = plt.subplots(1, 2, figsize=(9, 4.2))
     for j, ax in enumerate(axes):
@@ -77,7 +79,7 @@ def plot_torque_scatter(result, path: str | os.PathLike | None = None, *,
         ax.plot(meas, pred, ".", ms=1.5, alpha=0.4, color=f"C{j}")
         lo, hi = float(min(meas.min(), pred.min())), float(max(meas.max(), pred.max()))
         ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
-        ax.set_xlabel(f"measured tau{j + 1} (N m)")
+        ax.set_xlabel(f"{result.torque} tau{j + 1} (N m)")
         ax.set_ylabel(f"predicted tau{j + 1} (N m)")
         ax.set_title(f"R^2 {result.r2[j]:.3f}", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
