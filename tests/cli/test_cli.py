@@ -16,6 +16,11 @@ def test_simulate_writes_results(tmp_path):
     assert result["success"] is True and len(result["final_error"]) == 4
     for name in ("trajectory.csv", "timeseries.png", "animation.gif"):
         assert (out / name).stat().st_size > 1000
+    # a rerun without the animation leaves no animation of the earlier run behind
+    assert main(["simulate", "--params", "M2.1", "--robot", "pendubot", "--t-final", "1",
+                 "--no-animation", "--out", str(out)]) == 0
+    assert not (out / "animation.gif").exists()
+    assert "animation" not in json.loads((out / "result.json").read_text())["files"]
 
 
 def test_params_show(capsys):
@@ -24,15 +29,38 @@ def test_params_show(capsys):
     assert "tl1 = 0" in text and "design" not in text.split("\n")[0] or "M1" in text
 
 
+def test_params_show_yaml_reads_back_exactly_with_any_yaml_reader(capsys):
+    import yaml
+
+    from pendulab import params as P
+
+    assert main(["params", "show", "M2", "--yaml"]) == 0
+    data = yaml.safe_load(capsys.readouterr().out)  # PyYAML: YAML 1.1 floats
+    model = P.load("M2")
+    assert data.pop("actuation") == model.robot
+    assert data == {k: getattr(model, k) for k in P.FILE_KEYS}
+    assert all(type(v) is float for v in data.values())
+
+
 @pytest.mark.parametrize("argv,message", [
     (["simulate", "--dt", "0", "--out", "OUT"], "dt must be a positive"),
     (["simulate", "--params", "M9", "--out", "OUT"], "unknown parameter set 'M9'"),
     (["simulate", "--control-dt", "0.0015", "--out", "OUT"], "whole multiple of dt"),
     (["simulate", "--controller", "magic", "--out", "OUT"], "unknown controller 'magic'"),
     (["params", "show", "nope.yml"], "does not exist"),
+    (["simulate", "--out", "FILE/sub"], "cannot create the directory"),
+    (["tune", "--out", "FILE"], "exists and is not a directory"),  # before any simulation
+    (["tune", "--t-final", "0", "--out", "OUT"], "--t-final must be positive"),
+    (["benchmark", "--robot", "pendubot", "--controller", "lqr", "--protocol", "v1",
+      "--params", "M2", "--out", "OUT"], "--params does not apply to --protocol v1"),
+    (["benchmark", "--robot", "pendubot", "--controller", "tvlqr", "--workers", "2",
+      "--scheduler", "tcp://127.0.0.1:1", "--out", "OUT"], "--workers does not apply"),
+    (["roa", "--solver", "scs", "--out", "OUT"], "--solver applies to --method sos only"),
 ])
 def test_bad_input_gives_one_line_error_and_nonzero_exit(tmp_path, argv, message):
-    argv = [a.replace("OUT", str(tmp_path / "o")) for a in argv]
+    (tmp_path / "file").write_text("not a directory")
+    argv = [a.replace("OUT", str(tmp_path / "o")).replace("FILE", str(tmp_path / "file"))
+            for a in argv]
     proc = subprocess.run([sys.executable, "-m", "pendulab.cli.main", *argv],
                           capture_output=True, text=True)
     assert proc.returncode == 2

@@ -59,3 +59,22 @@ def test_time_checks():
 def test_missing_file(tmp_path):
     with pytest.raises(DataFormatError, match="cannot read"):
         read_csv(tmp_path / "nope.csv")
+
+
+def test_interrupted_json_write_keeps_the_previous_file(tmp_path, monkeypatch):
+    import pathlib
+
+    from pendulab.io import read_json, write_json
+
+    path = write_json(tmp_path / "result.json", {"score": 0.5})
+    original = pathlib.Path.write_text
+
+    def torn(self, text, *args, **kwargs):  # killed after writing a few bytes
+        original(self, text[:5], *args, **kwargs)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pathlib.Path, "write_text", torn)
+    with pytest.raises(KeyboardInterrupt):
+        write_json(path, {"score": 0.9, "more": list(range(100))})
+    monkeypatch.undo()
+    assert read_json(path) == {"score": 0.5}

@@ -60,6 +60,17 @@ def test_fit_errors_are_one_line(tmp_path, recording_csv, capsys):
     assert main(["sysid", "fit", str(recording_csv), "--fixed", "m9=1",
                  "--out", str(tmp_path / "o")]) == 2
     assert "unknown fixed parameters" in capsys.readouterr().err
+    assert main(["sysid", "fit", str(recording_csv), "--free", "m1r1 m2r2 m2 I2",
+                 "--fixed", "m2", "--out", str(tmp_path / "o")]) == 2
+    assert "both free (--free) and fixed (--fixed)" in capsys.readouterr().err
+    for option in ("--cutoff", "--fs"):
+        assert main(["sysid", "fit", str(recording_csv), option, "0",
+                     "--out", str(tmp_path / "o")]) == 2
+        assert "must be a positive frequency" in capsys.readouterr().err
+    binary = tmp_path / "data.xlsx"
+    binary.write_bytes(b"PK\x03\x04\xff\xfe\x00\x81")
+    assert main(["sysid", "fit", str(binary), "--out", str(tmp_path / "o")]) == 2
+    assert "not a text (UTF-8) CSV file" in capsys.readouterr().err
 
 
 def test_friction_command(tmp_path, m1):

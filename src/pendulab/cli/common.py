@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import OptionError
 
-__all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
+__all__ = ["add_model_options", "add_effect_options", "discard", "effects_from_args", "floats",
            "load_models", "out_dir", "write_run_outputs"]
 
 
@@ -31,13 +32,15 @@ def floats(n: int | None = None):
 
 
 def add_model_options(parser: argparse.ArgumentParser, default_params: str = "M2",
-                      default_robot: str = "acrobot") -> None:
+                      default_robot: str = "acrobot",
+                      torque_limit_default: str = "the set's") -> None:
     parser.add_argument("--params", default=default_params,
                         help="plant parameter set or YAML path (default %(default)s)")
     parser.add_argument("--robot", default=default_robot,
                         choices=["acrobot", "pendubot", "full"], help="actuation")
     parser.add_argument("--torque-limit", type=float, default=None,
-                        help="torque limit of the active joint(s) in N m (default: the set's)")
+                        help="torque limit of the active joint(s) in N m (default: "
+                        f"{torque_limit_default})")
     parser.add_argument("--controller-params", default=None,
                         help="design model of the controller (default: the plant)")
 
@@ -48,11 +51,12 @@ def load_models(args, torque_limit="args"):
     from .. import params as P
 
     limit = args.torque_limit if torque_limit == "args" else torque_limit
-    plant = P.load(args.params, robot=args.robot, torque_limit=limit,
-                   variant=getattr(args, "variant", None))
+    variant = getattr(args, "variant", None)  # applies to both models
+    plant = P.load(args.params, robot=args.robot, torque_limit=limit, variant=variant)
     if getattr(args, "controller_params", None) is None:
         return plant, plant
-    return plant, P.load(args.controller_params, robot=args.robot, torque_limit=limit)
+    return plant, P.load(args.controller_params, robot=args.robot, torque_limit=limit,
+                         variant=variant)
 
 
 def add_effect_options(parser: argparse.ArgumentParser) -> None:
@@ -78,11 +82,24 @@ def effects_from_args(args):
 
 
 def out_dir(path: str) -> Path:
+    """The output directory ``--out``, created if needed (checked before any work)."""
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise OptionError(f"--out {out} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OptionError(f"--out {out}: cannot create the directory ({exc.strerror})") from None
+    if not os.access(out, os.W_OK):
+        raise OptionError(f"--out {out}: the directory is not writable")
     return out
+
+
+def discard(out: Path, *names: str) -> None:
+    """Remove files of an earlier run in ``out`` that this run does not write (they would
+    sit beside results they do not belong to)."""
+    for name in names:
+        (out / name).unlink(missing_ok=True)
 
 
 def write_run_outputs(out: Path, params, result, summary: dict, *, animation: bool,
@@ -99,6 +116,8 @@ def write_run_outputs(out: Path, params, result, summary: dict, *, animation: bo
     if animation:
         files["animation"] = str(animate(params, result.t, result.x, out / "animation.gif",
                                          title=title))
+    else:
+        discard(out, "animation.gif")
     summary = dict(summary, files=files)
     write_json(out / "result.json", summary)
     return summary

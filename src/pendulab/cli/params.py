@@ -22,9 +22,7 @@ def register(sub) -> None:
 def _show(args) -> int:
     params = P.load(args.name, robot=args.robot)
     if args.yaml:
-        for key, value in params.to_dict().items():
-            print(f"{key}: {value!r}")
-        print(f"actuation: {params.robot}")
+        print(P.yaml_text(params), end="")
     else:
         print(params)
         print(f"  E* = {params.goal_energy:.6g} J (energy at the upright)")

@@ -126,7 +126,8 @@ def _open_rig(args, plant, rate: float | None = None):
     """Yield ``(rig, emulator or None)``; the motors are checked before anything opens."""
     motors = _motors(args)
     period = 1.0 / rate if rate else 0.01
-    options = {"reply_timeout": args.reply_timeout or min(0.003, 0.9 * period),
+    options = {"reply_timeout": (min(0.003, 0.9 * period) if args.reply_timeout is None
+                                 else args.reply_timeout),
                "set_zero": args.set_zero, "zero_silence": args.zero_silence}
     if args.interface == "virtual":
         from ..sim.emulator import emulated_rig
@@ -152,8 +153,8 @@ def _run(args) -> int:
     limits = SafetyLimits.for_params(
         plant, position=args.position_limit, velocity=args.velocity_limit,
         clip_torque=not args.strict_torque,
-        watchdog=args.watchdog or (VIRTUAL_WATCHDOG if args.interface == "virtual"
-                                   else SafetyLimits.watchdog),
+        watchdog=((VIRTUAL_WATCHDOG if args.interface == "virtual" else SafetyLimits.watchdog)
+                  if args.watchdog is None else args.watchdog),
         max_overruns=args.max_overruns)
     options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)

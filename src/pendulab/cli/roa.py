@@ -5,19 +5,21 @@ from __future__ import annotations
 from ..errors import OptionError
 from ..io import write_json
 from ..roa import FORMS, METHODS, SOLVERS, RunSettings, estimate, lqr_closed_loop
-from .common import add_model_options, floats, load_models, out_dir
+from .common import add_model_options, discard, floats, load_models, out_dir
+
+#: Options of the sos method only: flag, choices, default, help.
+_SOS_OPTIONS = (("--solver", SOLVERS, "clarabel", "SDP solver"),
+                ("--form", FORMS, "saturation", "SOS program: plain, or split by saturation"),
+                ("--multiplier-degree", (2, 4), 2, "degree of the SOS multipliers"))
 
 
 def add_estimator_options(parser) -> None:
     """Options of the ROA estimators (shared with ``pendulab design``)."""
     parser.add_argument("--method", choices=METHODS, default="najafi",
                         help="ROA estimator (default %(default)s)")
-    parser.add_argument("--solver", choices=SOLVERS, default="clarabel",
-                        help="SDP solver of the sos method (default %(default)s)")
-    parser.add_argument("--form", choices=FORMS, default="saturation",
-                        help="SOS program: plain, or split by saturation (default %(default)s)")
-    parser.add_argument("--multiplier-degree", type=int, choices=[2, 4], default=2,
-                        help="degree of the SOS multipliers (default %(default)s)")
+    for flag, choices, default, text in _SOS_OPTIONS:
+        parser.add_argument(flag, choices=choices, type=type(default), default=None,
+                            help=f"{text} (--method sos; default {default})")
     parser.add_argument("--n-samples", type=int, default=None,
                         help="samples of najafi (default 100000) or simulation (default 2000)")
     parser.add_argument("--n-verify", type=int, default=200,
@@ -39,9 +41,13 @@ def estimator_options(args) -> dict:
         if args.method == "sos":
             raise OptionError("--n-samples does not apply to --method sos")
         opts["n_samples"] = args.n_samples
-    if args.method == "sos":
-        opts.update(solver=args.solver, form=args.form,
-                    multiplier_degree=args.multiplier_degree)
+    for flag, _, default, _ in _SOS_OPTIONS:
+        name = flag[2:].replace("-", "_")
+        value = getattr(args, name)
+        if args.method == "sos":
+            opts[name] = default if value is None else value
+        elif value is not None:
+            raise OptionError(f"{flag} applies to --method sos only")
     return opts
 
 
@@ -62,13 +68,18 @@ def run(args) -> int:
     plant, design = load_models(args)
     loop = lqr_closed_loop(plant, Q=args.Q, R=args.R, design=design)
     out = out_dir(args.out)
-    est = estimate(loop, args.method, seed=args.seed, **estimator_options(args))
+    options = estimator_options(args)
+    est = estimate(loop, args.method, seed=args.seed, **options)
     files = {"result": str(out / "result.json")}
     if not args.no_plot:
         from ..viz.roa import plot_roa_slices
 
-        plot_roa_slices(loop, [est], seed=args.seed, path=out / "slices.png")
+        # the background runs are judged as the estimate's (same length and step)
+        plot_roa_slices(loop, [est], runs=options["runs"], seed=args.seed,
+                        path=out / "slices.png")
         files["slices"] = str(out / "slices.png")
+    else:
+        discard(out, "slices.png")
     summary = {"command": "roa", "params": args.params, "robot": plant.robot,
                "controller_params": args.controller_params, "Q": args.Q, "R": args.R,
                "K": loop.K, "u_max": loop.u_max, "rho": est.rho, "volume": est.volume,

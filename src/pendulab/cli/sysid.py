@@ -8,7 +8,7 @@ from .. import params as P
 from .. import sysid
 from ..errors import OptionError
 from ..io import write_json
-from .common import floats, out_dir
+from .common import discard, floats, out_dir
 
 
 def register(sub) -> None:
@@ -117,13 +117,13 @@ def _load_data(args):
 def _excite(args) -> int:
     from ..viz import plot_timeseries
 
+    out = out_dir(args.out)
     model = P.load(args.params, robot="full")
     free = sysid.DEFAULT_FREE if args.free is None else sysid.parse_keys(args.free)
     design = sysid.design_excitation(
         model, period=args.period, harmonics=args.harmonics, q_max=args.q_max,
         dq_max=args.dq_max, tau_max=args.tau_max, free=free, criterion=args.criterion,
         seed=args.seed)
-    out = out_dir(args.out)
     traj = design.trajectory
     duration = args.repeats * traj.period
     cols = traj.sample(model, args.dt, duration)
@@ -151,17 +151,24 @@ def _excite(args) -> int:
 def _fit(args) -> int:
     from ..viz.sysid import plot_torque_fit, plot_torque_scatter
 
+    out = out_dir(args.out)
     base = P.load(args.base, robot="full")
     fixed = _parse_fixed(args.fixed)
     if args.free is None:
         free = [k for k in sysid.DEFAULT_FREE if k not in fixed]
     else:
         free = sysid.parse_keys(args.free, "free parameters")
+        both = [k for k in free if k in fixed]
+        if both:
+            raise OptionError(f"parameters {both} are both free (--free) and fixed (--fixed)")
     values = {k: v for k, v in fixed.items() if v is not None}
     data = _load_data(args)
     result = sysid.fit(data, base, free, fixed=values, block=args.block)
-    out = out_dir(args.out)
-    files = {} if result.params is None else {"model": str(result.to_yaml(out / "model.yml"))}
+    if result.params is None:  # no valid model: an earlier fit's model.yml must not stay
+        discard(out, "model.yml")
+        files = {}
+    else:
+        files = {"model": str(result.to_yaml(out / "model.yml"))}
     plot_torque_fit(result, out / "torque_fit.png", title=f"sysid on {len(args.data)} file(s)")
     plot_torque_scatter(result, out / "torque_scatter.png")
     files |= {"torque_fit": str(out / "torque_fit.png"),

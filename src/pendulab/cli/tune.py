@@ -25,9 +25,11 @@ def register(sub) -> None:
         description="CMA-ES (log10 parameter space) over PFL gains and LQR cut (pfl) or LQR "
         "weights (lqr); writes result.json and tuned.yml to --out.")
     parser.add_argument("--controller", choices=sorted(SPACES), default="pfl")
-    add_model_options(parser, default_params="M1")  # pfl: --torque-limit defaults to 5 N m
+    add_model_options(parser, default_params="M1",
+                      torque_limit_default=f"{PFL_TORQUE_LIMIT:g} for pfl, else the set's")
     parser.add_argument("--variant", type=int, choices=[0, 1, 2], default=1,
-                        help="parameter variant (1: ideal, Ir = b = cf = 0; default %(default)s)")
+                        help="parameter variant of the plant and --controller-params (1: ideal, "
+                        "Ir = b = cf = 0; default %(default)s)")
     parser.add_argument("--loss", choices=LOSSES, default=None,
                         help="run score (default: swingup for pfl, final for lqr)")
     parser.add_argument("--x0", type=floats(4), default=None, help="initial state 'q1 q2 dq1 dq2'")
@@ -74,6 +76,9 @@ def _preset_entry(args, robot: str, values: dict) -> dict:
 
 
 def run(args) -> int:
+    out = out_dir(args.out)
+    if args.t_final is not None and not args.t_final > 0:
+        raise OptionError(f"--t-final must be positive, got {args.t_final}")
     limit = args.torque_limit
     if limit is None and args.controller == "pfl":
         limit = PFL_TORQUE_LIMIT
@@ -86,13 +91,13 @@ def run(args) -> int:
         fixed = {k: load_preset("pfl", plant.robot)[k] for k in ("Q", "R")}
     loss = SimulationLoss(args.controller, plant, design=design, fixed=fixed,
                           x0=tuple(args.x0 or defaults["x0"]),
-                          t_final=args.t_final or defaults["t_final"], dt=args.dt,
+                          t_final=defaults["t_final"] if args.t_final is None else args.t_final,
+                          dt=args.dt,
                           kind=args.loss or defaults["loss"], perturbations=args.perturbations,
                           seed=args.seed)
     result = tune_controller(loss, _start(args, loss.space.names), sigma0=args.sigma0,
                              budget=args.budget, popsize=args.popsize, workers=args.workers,
                              seed=args.seed, progress=not args.quiet)
-    out = out_dir(args.out)
     summary = {"command": "tune", "controller": args.controller, "params": args.params,
                "variant": args.variant, "robot": plant.robot,
                "torque_limit": plant.torque_limit, "budget": args.budget,

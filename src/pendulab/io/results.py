@@ -34,9 +34,14 @@ def to_jsonable(obj):
 
 
 def write_json(path: str | os.PathLike, data: dict) -> Path:
-    """Write ``data`` as indented JSON; non-finite floats become ``null``."""
+    """Write ``data`` as indented JSON; non-finite floats become ``null``. The file is
+    replaced at once (written beside it, then renamed), so an interrupted write leaves the
+    previous file, never a truncated one."""
     path = Path(path)
-    path.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n")
+    text = json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
     return path
 
 

@@ -12,7 +12,7 @@ from ..errors import DataFormatError, ParameterError
 from .model import FILE_KEYS, PHYSICAL_KEYS, ModelParams
 from .yaml_format import parse_yaml, yaml_float
 
-__all__ = ["load", "from_dict", "to_yaml", "available", "design_model", "ALIASES"]
+__all__ = ["load", "from_dict", "to_yaml", "yaml_text", "available", "design_model", "ALIASES"]
 
 #: Short names of the paper's models.
 ALIASES = {"M1": "design_A.0/model_2.0", "M2": "design_C.0/model_3.0"}
@@ -149,12 +149,18 @@ def _shipped_values(key: str, name: str) -> dict:
     return dict(values)
 
 
-def to_yaml(params: ModelParams, path: str | os.PathLike) -> Path:
-    """Write ``params`` as a flat YAML file (the community's layout plus ``actuation``)."""
-    path = Path(path)
+def yaml_text(params: ModelParams) -> str:
+    """``params`` as flat YAML text (the community's layout plus ``actuation``), floats
+    written so that any YAML reader reads them back exactly."""
     lines = [f"{k}: {yaml_float(getattr(params, k))}" for k in FILE_KEYS]
     lines.append(f"actuation: {params.robot}")
-    path.write_text("\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
+
+
+def to_yaml(params: ModelParams, path: str | os.PathLike) -> Path:
+    """Write ``params`` as a flat YAML file (see :func:`yaml_text`)."""
+    path = Path(path)
+    path.write_text(yaml_text(params))
     return path
 
 

@@ -106,6 +106,9 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
     median_fs = _median_rate(recs)
     fs = median_fs if fs is None else float(fs)
     acc_cutoff = cutoff if acc_cutoff is None else float(acc_cutoff)
+    for name, value in (("fs", fs), ("cutoff", cutoff), ("acc_cutoff", acc_cutoff)):
+        if not (np.isfinite(value) and value > 0):
+            raise OptionError(f"{name} must be a positive frequency (Hz), got {value}")
     max_gap = 5.0 / median_fs if max_gap is None else float(max_gap)
     if trim is None:
         n_edge = edge_samples(min(cutoff, acc_cutoff), fs)
