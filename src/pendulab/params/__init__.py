@@ -4,4 +4,5 @@ from .io import ALIASES, available, design_model, from_dict, load, to_yaml, yaml
 from .model import FILE_KEYS, PARAM_VECTOR_KEYS, PHYSICAL_KEYS, Actuation, ModelParams
 
 __all__ = ["ALIASES", "Actuation", "FILE_KEYS", "ModelParams", "PARAM_VECTOR_KEYS",
-           "PHYSICAL_KEYS", "available", "design_model", "from_dict", "load", "to_yaml", "yaml_text"]
+           "PHYSICAL_KEYS", "available", "design_model", "from_dict", "load", "to_yaml",
+           "yaml_text"]
