@@ -125,6 +125,44 @@ def test_line_search_trial_stops_only_when_it_cannot_be_accepted(rng):
     assert J == np.inf and not np.array_equal(Xn[-1], X_full[-1])  # stopped early
 
 
+def test_fast_angle_wrap_is_wrap_to_pi_bit_for_bit(rng):
+    import numba
+
+    from pendulab.dynamics.angles import wrap_to_pi
+
+    @numba.njit
+    def fast(values, out):
+        for i in range(values.size):
+            out[i] = kn._wrap(values[i])
+
+    pi = np.pi
+    edges = [0.0, -0.0, pi, -pi, np.nextafter(pi, 4), np.nextafter(-pi, -4), 3 * pi, -3 * pi,
+             2 * pi, -2 * pi, 1e-300, -1e-300, 1e6, -1e6, np.inf, -np.inf, np.nan]
+    values = np.concatenate([edges, rng.uniform(-4, 4, 2000), rng.normal(0, 50, 2000)])
+    out = np.empty_like(values)
+    fast(values, out)
+    with np.errstate(invalid="ignore"):  # numpy's mod of inf
+        expected = np.array([wrap_to_pi(v) for v in values])
+    assert np.array_equal(out, expected, equal_nan=True)
+    assert np.array_equal(np.signbit(out), np.signbit(expected))
+
+
+def test_line_search_trial_at_zero_step_repeats_the_rollout(rng):
+    # the trial and the rollout write out the same stage arithmetic: with alpha = 0 and no
+    # feedback the trial must reproduce the rollout's states and cost exactly
+    problem = _small_problem("acrobot", energy=0.3)
+    a, X, U, F = _state(problem, rng)
+    n = problem.N + 1
+    J = kn.rollout(a["pv"], a["x0"], a["dt"], U, X.copy(), a["Xref"], a["Uref"], a["Wx"],
+                   a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
+    Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
+    Jt = kn.forward_pass(a["pv"], a["dt"], X, U, np.zeros((n, 2, 4)), np.zeros((n, 2)), 0.0,
+                         Xn, Un, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"], a["Eref"],
+                         a["n_track"], a["scale"], a["lo"], a["hi"])
+    assert Jt == J
+    np.testing.assert_array_equal(Xn, X)
+
+
 def test_costs_nonnegative_needs_diagonal_nonnegative_weights():
     def weights():
         Wx, Wu, We = np.zeros((2, 2, 4, 4)), np.zeros((2, 2, 2)), np.zeros((2, 2))

@@ -47,9 +47,20 @@ def step_jacobian(pv, x, u, dt, F):
 
 
 @numba.njit(cache=True, inline="always")
+def _wrap(a):
+    """:func:`wrap_to_pi` of a float, the same value: an angle already in (-pi, pi] (the
+    usual error to a nearby reference) skips its floating-point ``mod``, which returns
+    ``pi - a`` unchanged there."""
+    v = np.pi - a
+    if 0.0 <= v < 2.0 * np.pi:
+        return np.pi - v
+    return wrap_to_pi(a)
+
+
+@numba.njit(cache=True, inline="always")
 def _error(X, i, Xr):
     """``X[i] - Xr[i]`` with wrapped angles (4-tuple)."""
-    return (wrap_to_pi(X[i, 0] - Xr[i, 0]), wrap_to_pi(X[i, 1] - Xr[i, 1]),
+    return (_wrap(X[i, 0] - Xr[i, 0]), _wrap(X[i, 1] - Xr[i, 1]),
             X[i, 2] - Xr[i, 2], X[i, 3] - Xr[i, 3])
 
 
@@ -107,15 +118,9 @@ def _clip(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
 
-@numba.njit(cache=True, inline="always")
-def _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track):
-    """Stage cost of knot ``i`` (unscaled); writes ``X[i+1]`` (RK4 step with ``U[i]``)."""
-    ph = 0 if i < n_track else 1
-    c = _state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref) + _input_cost(U, Uref, i, Wu, ph)
-    xn = rk4(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt)
-    for j in range(4):
-        X[i + 1, j] = xn[j]
-    return c
+# The stage cost, the RK4 step and its store are written out in the loops below: the same
+# arithmetic in an inlined helper (as it was) made a line-search trial 15-25% slower per knot
+# (paired runs on free- and stabilising-MPC data).
 
 
 @numba.njit(cache=True, inline="always")
@@ -136,16 +141,14 @@ def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, 
     for i in range(X.shape[0] - 1):
         for j in range(2):
             U[i, j] = _clip(U[i, j], lo[j], hi[j])
-        if F is None:
-            J += _stage(pv, dt, X, U, i, Xref, Uref, Wx, Wu, We, Eref, n_track)
-        else:
-            ph = 0 if i < n_track else 1
-            J += (_state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref)
-                  + _input_cost(U, Uref, i, Wu, ph))
-            xn = rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt,
-                              F, i)
-            for j in range(4):
-                X[i + 1, j] = xn[j]
+        ph = 0 if i < n_track else 1
+        c = _state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref)
+        c += _input_cost(U, Uref, i, Wu, ph)
+        x, u = (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1])
+        xn = rk4(pv, x, u, dt) if F is None else rk4_jacobian(pv, x, u, dt, F, i)
+        for j in range(4):
+            X[i + 1, j] = xn[j]
+        J += c
     return scale * J + _final(pv, X, Xref, Wx, We, Eref, n_track)
 
 
@@ -168,7 +171,13 @@ def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref
             for j in range(4):
                 v += K[i, r, j] * (Xn[i, j] - X[i, j])
             Un[i, r] = _clip(v, lo[r], hi[r])
-        J += _stage(pv, dt, Xn, Un, i, Xref, Uref, Wx, Wu, We, Eref, n_track)
+        ph = 0 if i < n_track else 1
+        c = _state_cost(pv, Xn, i, Xref, Wx, ph, 0, We, Eref)
+        c += _input_cost(Un, Uref, i, Wu, ph)
+        xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1]), dt)
+        for j in range(4):
+            Xn[i + 1, j] = xn[j]
+        J += c
         if scale * J >= J_cap:
             return np.inf
     J = scale * J + _final(pv, Xn, Xref, Wx, We, Eref, n_track)
