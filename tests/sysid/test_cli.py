@@ -62,7 +62,7 @@ def test_fit_errors_are_one_line(tmp_path, recording_csv, capsys):
     assert "unknown fixed parameters" in capsys.readouterr().err
     assert main(["sysid", "fit", str(recording_csv), "--free", "m1r1 m2r2 m2 I2",
                  "--fixed", "m2", "--out", str(tmp_path / "o")]) == 2
-    assert "both free (--free) and fixed (--fixed)" in capsys.readouterr().err
+    assert "parameters ['m2'] are both free and fixed" in capsys.readouterr().err
     for option in ("--cutoff", "--fs"):
         assert main(["sysid", "fit", str(recording_csv), option, "0",
                      "--out", str(tmp_path / "o")]) == 2

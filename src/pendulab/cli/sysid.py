@@ -7,8 +7,8 @@ import argparse
 from .. import params as P
 from .. import sysid
 from ..errors import OptionError
-from ..io import write_json
-from .common import discard, floats, out_dir
+from ..io import discard, write_json
+from .common import floats, out_dir
 
 
 def register(sub) -> None:
@@ -158,12 +158,8 @@ def _fit(args) -> int:
         free = [k for k in sysid.DEFAULT_FREE if k not in fixed]
     else:
         free = sysid.parse_keys(args.free, "free parameters")
-        both = [k for k in free if k in fixed]
-        if both:
-            raise OptionError(f"parameters {both} are both free (--free) and fixed (--fixed)")
-    values = {k: v for k, v in fixed.items() if v is not None}
     data = _load_data(args)
-    result = sysid.fit(data, base, free, fixed=values, block=args.block)
+    result = sysid.fit(data, base, free, fixed=fixed, block=args.block)
     if result.params is None:  # no valid model: an earlier fit's model.yml must not stay
         discard(out, "model.yml")
         files = {}

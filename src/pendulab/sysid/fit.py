@@ -177,7 +177,8 @@ def _setup(base, free, fixed, bounds):
         raise OptionError(f"bounds given for parameters {stray} that are not free")
     p_fixed = composed_parameters(base)
     for key, value in fixed.items():
-        p_fixed[_INDEX[key]] = float(value)
+        if value is not None:  # None: the base's value
+            p_fixed[_INDEX[key]] = float(value)
     free_idx = [_INDEX[k] for k in free]
     p_fixed[free_idx] = 0.0
     lo, hi = (np.array([bounds.get(k, (0.0, np.inf))[i] for k in free], dtype=np.float64)
@@ -189,7 +190,7 @@ def _setup(base, free, fixed, bounds):
 
 
 def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_FREE, *,
-        fixed: Mapping[str, float] | None = None,
+        fixed: Mapping[str, float | None] | None = None,
         bounds: Mapping[str, tuple[float, float]] | None = None, block: float = 1.0,
         filter_regressor: bool = True, chunk: int = 1 << 15) -> SysIdResult:
     """Identify the ``free`` composed parameters from preprocessed data.
@@ -200,7 +201,8 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
     base : model providing ``l1, l2, g, gr`` and the values of the fixed parameters.
     free : names out of :data:`~pendulab.dynamics.REGRESSOR_KEYS` (default
         :data:`DEFAULT_FREE`).
-    fixed : values overriding the base model's for fixed parameters, e.g. ``{"m2": 0.6}``.
+    fixed : values overriding the base model's for fixed parameters, e.g. ``{"m2": 0.6}``
+        (``None`` keeps the base's value but still marks the parameter fixed).
     bounds : ``{name: (lower, upper)}`` for free parameters (default ``(0, inf)``: masses,
         inertias and friction of a physical model are non-negative).
     block : length in s of the blocks of the cluster-robust standard errors (residuals of
