@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..io import discard
 from .result import BenchmarkResult, success_table, table_csv, table_markdown
 
 __all__ = ["write_benchmark_outputs", "write_tables"]
@@ -29,6 +30,5 @@ def write_benchmark_outputs(result: BenchmarkResult, out: Path, figures: bool = 
         files |= {"category_scores": str(out / "category_scores.png"),
                   "relative_costs": str(out / "relative_costs.png")}
     else:  # figures of an earlier run would not show this result
-        for name in ("category_scores.png", "relative_costs.png"):
-            (out / name).unlink(missing_ok=True)
+        discard(out, "category_scores.png", "relative_costs.png")
     return files

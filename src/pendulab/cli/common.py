@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import OptionError
 
-__all__ = ["add_model_options", "add_effect_options", "discard", "effects_from_args", "floats",
+__all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
            "load_models", "out_dir", "write_run_outputs"]
 
 
@@ -95,18 +95,11 @@ def out_dir(path: str) -> Path:
     return out
 
 
-def discard(out: Path, *names: str) -> None:
-    """Remove files of an earlier run in ``out`` that this run does not write (they would
-    sit beside results they do not belong to)."""
-    for name in names:
-        (out / name).unlink(missing_ok=True)
-
-
 def write_run_outputs(out: Path, params, result, summary: dict, *, animation: bool,
                       title: str, x_des=None, t_des=None, u_des=None) -> dict:
     """Write ``trajectory.csv``, ``timeseries.png``, ``animation.gif`` (optional) and
     ``result.json``."""
-    from ..io import write_json
+    from ..io import discard, write_json
     from ..viz import animate, plot_result
 
     files = {"trajectory": str(result.to_csv(out / "trajectory.csv"))}

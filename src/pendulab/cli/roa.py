@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from ..errors import OptionError
-from ..io import write_json
+from ..io import discard, write_json
 from ..roa import FORMS, METHODS, SOLVERS, RunSettings, estimate, lqr_closed_loop
-from .common import add_model_options, discard, floats, load_models, out_dir
+from .common import add_model_options, floats, load_models, out_dir
 
 #: Options of the sos method only: flag, choices, default, help.
 _SOS_OPTIONS = (("--solver", SOLVERS, "clarabel", "SDP solver"),

@@ -1,4 +1,4 @@
-"""JSON result files (``result.json``) with numpy-aware encoding."""
+"""Result files: ``result.json`` with numpy-aware encoding, and stale outputs."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import DataFormatError
 
-__all__ = ["write_json", "read_json", "to_jsonable"]
+__all__ = ["write_json", "read_json", "to_jsonable", "discard"]
 
 
 def to_jsonable(obj):
@@ -54,3 +54,10 @@ def read_json(path: str | os.PathLike) -> dict:
         raise DataFormatError(f"cannot read {path}: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise DataFormatError(f"{path} is not valid JSON: {exc}") from None
+
+
+def discard(out: str | os.PathLike, *names: str) -> None:
+    """Remove files of an earlier run in ``out`` that this run does not write (they would
+    sit beside results they do not belong to)."""
+    for name in names:
+        (Path(out) / name).unlink(missing_ok=True)
