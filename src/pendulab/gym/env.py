@@ -66,12 +66,12 @@ class DoublePendulumEnv(gym.Env):
         if render_mode is not None:
             raise OptionError("DoublePendulumEnv has no rendering; record info['state'] and "
                               "use pendulab.viz to animate")
-        if not (dt > 0 and t_final >= dt and max_velocity > 0 and reset_noise >= 0):
-            raise OptionError(f"need dt > 0, t_final >= dt, max_velocity > 0, reset_noise >= 0;"
-                              f" got {dt}, {t_final}, {max_velocity}, {reset_noise}")
-        if not (np.isfinite(t_final) and np.isfinite(torque_limit) and torque_limit > 0):
-            raise OptionError(f"need a finite t_final and torque_limit > 0 (N m); got "
-                              f"{t_final}, {torque_limit}")
+        if not (dt > 0 and dt <= t_final < np.inf and max_velocity > 0 and reset_noise >= 0):
+            raise OptionError(f"need dt > 0, a finite t_final >= dt, max_velocity > 0, "
+                              f"reset_noise >= 0; got {dt}, {t_final}, {max_velocity}, "
+                              f"{reset_noise}")
+        if not 0 < torque_limit < np.inf:
+            raise OptionError(f"need a finite torque_limit > 0 (N m), got {torque_limit}")
         base = load(params) if isinstance(params, str) else params
         self.params = base.with_robot(robot, torque_limit=torque_limit)
         self._pv = self.params.as_array()
