@@ -23,11 +23,11 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 
+from ..dynamics import equations as eq
 from ..dynamics.angles import HANGING, UPRIGHT, wrap_to_pi
 from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt import _kernels as kn
-from ..trajopt.derivatives import energy
 from ..trajopt.ilqr import STATUS, ILQROptions, ilqr
 from ..trajopt.problem import QuadraticCost, TrajOptProblem, check_actuated
 from .base import CompiledPolicy, Controller, as_state
@@ -239,7 +239,7 @@ class ILQRMPCController(Controller):
         pv = params.as_array()
         sizes = (self.N, nominal.X.shape[0], guess.X.shape[0], self.options.max_iter + 1)
         self._data = np.zeros(_HEAD + _buffer_size(*sizes))
-        self._data[:_HEAD] = (float(self.tracking), self.dt, energy(pv, *self.goal),
+        self._data[:_HEAD] = (float(self.tracking), self.dt, eq.energy(pv, *self.goal),
                               1.0 / (self.N - 1), *sizes)
         views = _views(self._data)
         pv_, goal_, lo, hi, opts, Wx, Wu, We = views[:8]

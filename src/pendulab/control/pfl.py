@@ -69,7 +69,7 @@ def _pfl_policy(t, x, data):
         return (lim, 0.0) if a == 0 else (0.0, lim)
     m11, m12, m22 = eq.mass(data, x[1])
     h1, h2 = eq.bias(data, x[0], x[1], x[2], x[3], 0.0, 0.0)
-    energy = eq.kinetic(data, x[1], x[2], x[3]) + eq.potential(data, x[0], x[1])
+    energy = eq.energy(data, x[0], x[1], x[2], x[3])
     qc = x[c] - data[_GOAL + c]
     dqc = x[2 + c] - data[_GOAL + 2 + c]
     v = (-data[_KP] * wrap_to_pi(qc) - data[_KD] * dqc
@@ -115,7 +115,7 @@ class PFLController(Controller):
             raise OptionError("non-collocated PFL needs inertial coupling (m2 l1 r2 > 0)")
         self.goal = as_state(goal, "goal")
         pv = params.as_array()
-        e_goal = eq.kinetic(pv, *self.goal[1:]) + eq.potential(pv, *self.goal[:2])
+        e_goal = eq.energy(pv, *self.goal)
         self.goal_energy = float(e_goal)
         settings = [active, controlled, *self.gains, e_goal, *self.goal, limit, rest_tol]
         self._data = np.concatenate([pv, np.asarray(settings, dtype=np.float64)])
@@ -129,8 +129,7 @@ class PFLController(Controller):
     def energy(self, x) -> float:
         """Total energy of the design model at ``x`` (J)."""
         x = as_state(x)
-        return float(eq.kinetic(self._data, x[1], x[2], x[3]) + eq.potential(self._data, x[0],
-                                                                            x[1]))
+        return float(eq.energy(self._data, x[0], x[1], x[2], x[3]))
 
     def __call__(self, t: float, x) -> np.ndarray:
         return call_policy(_pfl_policy, t, x, self._data)

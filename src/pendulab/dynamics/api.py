@@ -118,7 +118,7 @@ def potential_energy(params, x) -> np.ndarray:
 
 def energy(params, x) -> np.ndarray:
     """Total energy ``T + V`` (...,) in J."""
-    return kinetic_energy(params, x) + potential_energy(params, x)
+    return np.asarray(eq.energy(param_vector(params), *_split(x, 4, "x")))
 
 
 def forward_kinematics(params, q) -> np.ndarray:

@@ -139,6 +139,12 @@ def potential(pv, q1, q2):
 
 
 @register_jitable
+def energy(pv, q1, q2, dq1, dq2):
+    """Total energy ``T + V`` (J)."""
+    return kinetic(pv, q2, dq1, dq2) + potential(pv, q1, q2)
+
+
+@register_jitable
 def jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     """Analytic partial derivatives of ``ddq`` with respect to ``(q1, q2, dq1, dq2, u1, u2)``.
 

@@ -50,4 +50,4 @@ def jacobian_array(pv, x, u):
 @numba.njit(cache=True)
 def energy_nb(pv, x):
     """Total energy of one state tuple (J)."""
-    return eq.kinetic(pv, x[1], x[2], x[3]) + eq.potential(pv, x[0], x[1])
+    return eq.energy(pv, x[0], x[1], x[2], x[3])

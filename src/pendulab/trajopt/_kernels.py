@@ -25,7 +25,7 @@ import numpy as np
 from ..dynamics import equations as eq
 from ..dynamics.angles import wrap_to_pi
 from ..sim.integrators import rk4
-from .derivatives import energy, energy_gradient, rk4_jacobian
+from .derivatives import energy_gradient, rk4_jacobian
 
 # indices into ``opts``
 O_MAX_ITER, O_RTOL, O_ATOL, O_MU0, O_MU_MIN, O_MU_MAX, O_MU_UP, O_MU_DOWN, O_LS_STEPS, \
@@ -80,7 +80,7 @@ def _state_cost(pv, X, i, Xref, Wx, ph, f, We, e_ref):
     c = _quad4(Wx, ph, f, _error(X, i, Xref))
     w_e = We[ph, f]
     if w_e != 0.0:
-        de = energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
+        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
         c += w_e * de * de
     return c
 
@@ -105,7 +105,7 @@ def _state_derivs(pv, X, i, Xref, Wx, ph, f, We, e_ref, c, gx, Hxx):
         gx[a] += 2.0 * c * s
     w_e = We[ph, f]
     if w_e != 0.0:
-        de = energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
+        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
         ex = energy_gradient(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3])
         for a in range(4):
             gx[a] += 2.0 * c * w_e * de * ex[a]

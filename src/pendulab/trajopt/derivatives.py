@@ -19,7 +19,7 @@ from numba.extending import register_jitable
 
 from ..dynamics import equations as eq
 
-__all__ = ["rk4_rows", "rk4_jacobian", "energy", "energy_gradient"]
+__all__ = ["rk4_rows", "rk4_jacobian", "energy_gradient"]
 
 #: Complex-step size for the exact first derivative of the kinetic energy in q2.
 _CSTEP = 1e-30
@@ -108,12 +108,6 @@ def rk4_jacobian(pv, x, u, dt, F, i):
         for c in range(6):
             F[i, r, c] = rows[r][c]
     return xn
-
-
-@register_jitable
-def energy(pv, x0, x1, x2, x3):
-    """Total energy ``T + V`` of one state (J)."""
-    return eq.kinetic(pv, x1, x2, x3) + eq.potential(pv, x0, x1)
 
 
 @register_jitable
