@@ -12,6 +12,7 @@ from pendulab.control.combinators import (
     AfterTime,
     CostToGoBelow,
     FeedForward,
+    Filtered,
     FrictionCompensated,
     GravityCompensation,
     Nominal,
@@ -26,6 +27,7 @@ from pendulab.control.combinators import (
 from pendulab.dynamics import friction_torque
 from pendulab.dynamics.angles import UPRIGHT
 from pendulab.errors import OptionError, ShapeError
+from pendulab.filters import KalmanFilter, LowPass
 from pendulab.params import load
 from pendulab.sim import simulate
 
@@ -155,6 +157,41 @@ def test_gravity_compensation_holds_and_pid_reaches():
     pid = GravityCompensation(params, PointPID(goal, kp=20.0, kd=2.0, ki=1.0))
     run = simulate(params, pid, [np.pi - 0.5, 0.4, 0, 0], 5.0, 0.002)
     assert np.all(np.abs(run.error()[-1]) < 1e-2)
+
+
+def test_filtered_controller_is_the_simulation_filter_stage():
+    # the Python filter step in the controller (as on the rig) and the simulation's compiled
+    # filter stage: the same run; the Kalman filter uses the previous torque
+    plant = load("M2.1", robot="pendubot")
+    dt, x0 = 2e-3, [np.pi - 0.05, 0.05, 0.0, 0.0]
+    staged = simulate(plant, LQRController(plant), x0, 2.0, dt, filter=KalmanFilter(plant, dt))
+    wrapped = simulate(plant, Filtered(LQRController(plant), KalmanFilter(plant, dt)), x0, 2.0,
+                       dt)
+    assert staged.meta["compiled"] and not wrapped.meta["compiled"]
+    limit = plant.torque_limit  # (2,), 0 on the passive joint
+    np.testing.assert_array_equal(np.clip(staged.u_con, -limit, limit), staged.u_con)  # u_prev
+    assert np.max(np.abs(staged.x_est - staged.x)) > 1e-4  # the filter matters here
+    np.testing.assert_allclose(wrapped.x, staged.x, rtol=0, atol=1e-9)
+    assert staged.ends_at()
+
+
+def test_filtered_controller_starts_at_the_first_reading():
+    inner = Constant([0.5, 0.0])
+    ctrl = Filtered(inner, LowPass([1.0, 1.0, 0.5, 0.5]))
+    assert inner.resets == 1 and ctrl.estimate is None
+    x = np.array([0.1, 0.2, 1.0, -1.0])
+    np.testing.assert_array_equal(ctrl(0.0, x), [0.5, 0.0])
+    np.testing.assert_allclose(ctrl.estimate, x)  # steady state at the first reading
+    ctrl(0.01, np.zeros(4))
+    np.testing.assert_allclose(ctrl.estimate, [0.0, 0.0, 0.5, -0.5])
+    ctrl.reset()
+    assert inner.resets == 2 and ctrl.estimate is None
+    ctrl(0.0, 2 * x)
+    np.testing.assert_allclose(ctrl.estimate, 2 * x)  # no memory of the previous run
+    with pytest.raises(OptionError, match="online filter"):
+        Filtered(inner, np.eye(4))
+    with pytest.raises(OptionError, match="controller"):
+        Filtered(None, LowPass(0.5))
 
 
 def test_pid_terms():

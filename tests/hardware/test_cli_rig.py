@@ -45,6 +45,16 @@ def test_rig_run_writes_the_experiment(tmp_path, capsys):
     assert len(read_csv(tmp_path / "experiment.csv")["time"]) == summary["cycles"]
 
 
+def test_rig_run_filters_the_readings(tmp_path, capsys):
+    assert main(RUN + ["--t-final", "0.3", "--rate", "250", "--filter", "kalman", "--no-plot",
+                       "--out", str(tmp_path)]) == 0
+    assert "completed: t_final reached" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "result.json").read_text())
+    assert summary["ok"] and summary["metadata"]["filter"] == "kalman"
+    assert summary["metadata"]["controller"]["type"] == "Filtered"
+    assert summary["metadata"]["controller"]["details"]["filter"] == "kalman"
+
+
 @pytest.mark.parametrize("extra,match", [
     (["--motor-ids", "1", "1"], "different CAN ids, got 1 twice"),
     (["--firmware", "AK80-9"], "unknown motor firmware 'AK80-9'"),

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OptionError
+from ..filters import FILTERS
 
 __all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
            "load_models", "out_dir", "write_run_outputs"]
@@ -67,7 +68,7 @@ def add_effect_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--delay", type=float, default=0.0, help="measurement delay (s)")
     g.add_argument("--delay-mode", choices=["posvel", "vel"], default="posvel")
     g.add_argument("--torque-response", type=float, default=1.0, help="k_resp (1 = ideal)")
-    g.add_argument("--filter", choices=["none", "lowpass", "butterworth", "kalman"],
+    g.add_argument("--filter", choices=FILTERS,
                    default="none", help="online filter before the controller")
     g.add_argument("--seed", type=int, default=0, help="seed of all randomness")
 

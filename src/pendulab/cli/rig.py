@@ -13,8 +13,10 @@ import sys
 import numpy as np
 
 from .. import params as P
+from ..control import Filtered
 from ..control.registry import available_controllers, make_controller
 from ..dynamics.angles import HANGING
+from ..filters import FILTERS, make_filter
 from ..hardware import (
     DEFAULT_FIRMWARE,
     FIRMWARES,
@@ -50,6 +52,9 @@ def register(sub) -> None:
     run_p.add_argument("--rate", type=float, default=500.0, help="control rate in Hz "
                        "(100..1000, default %(default)s)")
     run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
+    run_p.add_argument("--filter", choices=FILTERS, default="none",
+                       help="online filter of the readings before the controller, at the "
+                       "control rate (the recording keeps the raw readings)")
     _add_connection_options(run_p)
     _add_safety_options(run_p)
     g = run_p.add_argument_group("real time")
@@ -150,6 +155,9 @@ def _open_rig(args, plant, rate: float | None = None):
 def _run(args) -> int:
     plant, design = load_models(args)
     controller = make_controller(args.controller, design)
+    if args.filter != "none":
+        controller = Filtered(controller, make_filter(args.filter, dt=1.0 / args.rate,
+                                                      params=design))
     limits = SafetyLimits.for_params(
         plant, position=args.position_limit, velocity=args.velocity_limit,
         clip_torque=not args.strict_torque,
@@ -160,6 +168,7 @@ def _run(args) -> int:
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
     out = out_dir(args.out)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
+            "filter": args.filter,
             "x0_emulator": args.x0 if args.interface == "virtual" else None}
 
     def announce() -> None:

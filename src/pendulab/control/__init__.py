@@ -8,6 +8,7 @@ from .combinators import (
     AfterTime,
     CostToGoBelow,
     FeedForward,
+    Filtered,
     FrictionCompensated,
     GravityCompensation,
     PointPID,
@@ -26,7 +27,7 @@ from .tvlqr import TVLQRController, tvlqr_preset, tvlqr_with_lqr
 
 __all__ = [
     "AfterTime", "as_state", "as_torque", "available_controllers", "CompiledPolicy", "Controller",
-    "CostToGoBelow", "dlqr", "FeedForward", "free_mpc", "FrictionCompensated",
+    "CostToGoBelow", "dlqr", "FeedForward", "Filtered", "free_mpc", "FrictionCompensated",
     "GravityCompensation", "ILQRMPCController", "lqr", "LQRController", "make_controller",
     "mpc_preset", "pfl_preset", "pfl_with_lqr", "PFLController", "PointPID", "RandomExploration",
     "riccati_residual", "RiccatiController", "Saturated", "stabilizing_mpc", "StateInBox",

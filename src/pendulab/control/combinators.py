@@ -1,5 +1,5 @@
-"""Combinators and small controllers (SPEC.md 4.5): switching, saturation, compensation, PID,
-feed-forward playback and random exploration.
+"""Combinators and small controllers (SPEC.md 4.5): switching, saturation, compensation,
+filtering, PID, feed-forward playback and random exploration.
 
 Wrappers take a controller and return one (``reset()``, ``__call__(t, x) -> (2,)``). Where
 all parts have a compiled form (:meth:`Controller.compiled`), the wrapper has one too, so
@@ -36,7 +36,7 @@ from .base import CompiledPolicy, Controller, as_state, as_torque
 __all__ = [
     "Nominal", "load_preset", "call_policy",
     "SwitchingController", "CostToGoBelow", "StateInBox", "AfterTime",
-    "Saturated", "FrictionCompensated", "GravityCompensation",
+    "Saturated", "FrictionCompensated", "GravityCompensation", "Filtered",
     "PointPID", "TrajectoryPID", "FeedForward", "RandomExploration",
 ]
 
@@ -440,6 +440,50 @@ class GravityCompensation(Controller):
         u = np.zeros(2) if self.controller is None else \
             as_torque(self.controller(t, x), type(self.controller).__name__)
         return u - gravity_vector(self.params, x[:2]) * self.params.selection
+
+
+# --- state estimation ---------------------------------------------------------------------
+class Filtered(Controller):
+    """``controller(t, x_est)`` with ``x_est = filter(x_meas, u_prev)`` of an online filter
+    (:mod:`pendulab.filters`): the filter stage of the simulation (SPEC.md 3) for loops
+    without one, such as the rig's (``pendulab rig run --filter``).
+
+    The filter starts in its steady state at the first measurement of a run (as the
+    simulation's starts at ``x0``); ``u_prev`` (2,) is the controller's previous torque (N m;
+    zero at the first call), the torque the plant receives unless the rig clips it at its
+    safety limit. :attr:`estimate` holds the last estimate (4,).
+    """
+
+    def __init__(self, controller, filter) -> None:
+        self.controller = _check_part(controller, "controller")
+        if not (callable(filter) and hasattr(filter, "reset")):
+            raise OptionError(f"filter must be an online filter with reset() and "
+                              f"f(x_meas, u_prev), got {type(filter).__name__}")
+        self.filter = filter
+        self.robot = getattr(controller, "robot", None)
+        self.reset()
+
+    def reset(self) -> None:
+        if hasattr(self.controller, "reset"):
+            self.controller.reset()
+        self._u_prev = np.zeros(2)
+        self.estimate: np.ndarray | None = None
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        x = as_state(x)
+        if self.estimate is None:
+            self.filter.reset(x)
+        self.estimate = self.filter(x, self._u_prev)
+        u = as_torque(self.controller(t, self.estimate.copy()), type(self.controller).__name__)
+        self._u_prev = u
+        return u
+
+    def describe(self) -> dict:
+        """The filter and the wrapped controller (for run metadata)."""
+        inner = getattr(self.controller, "describe", None)
+        return {"filter": getattr(self.filter, "name", type(self.filter).__name__),
+                "controller": type(self.controller).__qualname__,
+                **({"details": inner()} if callable(inner) else {})}
 
 
 # --- PID ----------------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 
 from .offline import butter_sos, derivative, edge_samples, zero_phase
 from .online import (
+    FILTERS,
     Butterworth,
     FilterMatrices,
     KalmanFilter,
@@ -11,5 +12,5 @@ from .online import (
     make_filter,
 )
 
-__all__ = ["Butterworth", "FilterMatrices", "KalmanFilter", "LinearFilter", "LowPass",
+__all__ = ["FILTERS", "Butterworth", "FilterMatrices", "KalmanFilter", "LinearFilter", "LowPass",
            "NoFilter", "butter_sos", "derivative", "edge_samples", "make_filter", "zero_phase"]

@@ -6,8 +6,9 @@ Every filter here is one affine system on its own state ``z`` driven by
     y      = C z + D w + e_y        (the state estimate, 4)
     z_next = A z + B w + e_z
 
-so one implementation serves the Python loop (:meth:`LinearFilter.__call__`), the compiled
-simulation loop and the rig (:meth:`LinearFilter.matrices`).
+so one set of matrices serves the simulation's compiled filter stage
+(:meth:`LinearFilter.matrices`) and the Python step :meth:`LinearFilter.__call__`, which
+filters the rig's readings (:class:`pendulab.control.Filtered`).
 
 A filter built on a model linearised at ``x_lin`` (the Kalman filter) is valid near
 ``x_lin`` modulo full turns: its ``center`` holds ``x_lin``'s angles, and each step runs in
@@ -27,7 +28,10 @@ from ..dynamics.angles import UPRIGHT, turn_shift
 from ..errors import OptionError, ShapeError
 
 __all__ = ["FilterMatrices", "LinearFilter", "LowPass", "Butterworth", "KalmanFilter",
-           "NoFilter", "make_filter"]
+           "NoFilter", "make_filter", "FILTERS"]
+
+#: The filter names of :func:`make_filter`.
+FILTERS = ("none", "lowpass", "butterworth", "kalman")
 
 
 @dataclass(frozen=True)
@@ -220,4 +224,4 @@ def make_filter(kind: str | None, *, dt: float, params=None, alpha=None, cutoff=
         if params is None:
             raise OptionError("the Kalman filter needs the model parameters")
         return KalmanFilter(params, dt)
-    raise OptionError(f"unknown filter {kind!r}; expected none, lowpass, butterworth or kalman")
+    raise OptionError(f"unknown filter {kind!r}; expected one of {', '.join(FILTERS)}")
