@@ -154,10 +154,11 @@ def jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     return acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2)[2]
 
 
-@register_jitable
+@register_jitable(inline="always")
 def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     """``(ddq1, ddq2, jacobian)``: the accelerations and :func:`jacobian` from one evaluation
-    (derivative code needs both at the same point)."""
+    (derivative code needs both at the same point; inlined into compiled callers, see
+    :mod:`pendulab.trajopt.derivatives`)."""
     s1 = np.sin(q1)
     c1 = np.cos(q1)
     s2 = np.sin(q2)

@@ -50,9 +50,12 @@ def make_euler(f):
 
 
 def make_rk4(f):
-    """Classic RK4 step ``(pv, x, u, dt) -> x_next`` (input held over the step) for ``f``."""
+    """Classic RK4 step ``(pv, x, u, dt) -> x_next`` (input held over the step) for ``f``.
 
-    @register_jitable
+    The step is inlined into compiled callers: called as a function, it made the iLQR
+    line-search trial 1.4x slower (``benchmarks/ilqr_kernels.py``)."""
+
+    @register_jitable(inline="always")
     def rk4_step(pv, x, u, dt):
         k1 = f(pv, x, u)
         k2 = f(pv, _axpy(x, 0.5 * dt, k1), u)

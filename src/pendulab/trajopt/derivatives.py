@@ -9,7 +9,12 @@ the four stages, with the analytic ``d ddq / d (q, dq, u)`` of
 ``F = [I | 0] + dt/6 (dk_1 + 2 dk_2 + 2 dk_3 + dk_4)``.
 
 All functions are ``register_jitable`` and work on scalars, tuples and preallocated arrays,
-so the optimiser's loops stay free of heap allocations.
+so the optimiser's loops stay free of heap allocations. The helpers of one step are inlined
+into :func:`rk4_rows` (numba ``inline="always"``), and :func:`rk4_jacobian` into its
+callers: as separate compiled functions, their calls passed the nested tuples through memory
+and the linearisation took 1.4x as long (``benchmarks/ilqr_kernels.py``, alternating runs).
+``rk4_rows`` itself stays one compiled function: inlining it too gained another 10% but made
+a cold first run (``pendulab swingup``) compile 1.5 minutes longer.
 """
 
 from __future__ import annotations
@@ -30,14 +35,14 @@ _E = ((1.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
       (0.0, 0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0, 0.0, 0.0))
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _axpy6(r, a, s):
     """``r + a s`` for 6-tuples."""
     return (r[0] + a * s[0], r[1] + a * s[1], r[2] + a * s[2], r[3] + a * s[3],
             r[4] + a * s[4], r[5] + a * s[5])
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _jrow(j, o, d0, d1, d2, d3):
     """Row ``j[o:o+4] @ dy + [0 | j[o+4:o+6]]`` of ``dk/dz``."""
     a, b, c, e = j[o], j[o + 1], j[o + 2], j[o + 3]
@@ -49,7 +54,7 @@ def _jrow(j, o, d0, d1, d2, d3):
             a * d0[5] + b * d1[5] + c * d2[5] + e * d3[5] + j[o + 5])
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _stage(pv, x, k, a, dk, u):
     """Stage at ``y = x + a k`` with ``dy/dz = [I | 0] + a dk``: returns ``(k', dk')``."""
     y0, y1, y2, y3 = x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3]
@@ -61,7 +66,7 @@ def _stage(pv, x, k, a, dk, u):
     return (y2, y3, a1, a2), (d2, d3, _jrow(j, 0, d0, d1, d2, d3), _jrow(j, 6, d0, d1, d2, d3))
 
 
-@register_jitable
+@register_jitable(inline="always")
 def _frow(w, r, a, b, c, d):
     """Row ``r`` of ``F = [I | 0] + w (dk1 + 2 dk2 + 2 dk3 + dk4)`` (6-tuple)."""
     e = _E[r]
@@ -99,7 +104,7 @@ def rk4_rows(pv, x, u, dt):
     return xn, rows
 
 
-@register_jitable
+@register_jitable(inline="always")
 def rk4_jacobian(pv, x, u, dt, F, i):
     """RK4 step (see :func:`rk4_rows`) writing its Jacobian into ``F[i]`` of a stack ``F``
     (N, 4, 6), without a row view; returns the next state (4-tuple)."""
