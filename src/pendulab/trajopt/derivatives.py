@@ -14,7 +14,7 @@ into :func:`rk4_rows` (numba ``inline="always"``), and :func:`rk4_jacobian` into
 callers: as separate compiled functions, their calls passed the nested tuples through memory
 and the linearisation took 1.4x as long (``benchmarks/ilqr_kernels.py``, alternating runs).
 ``rk4_rows`` itself stays one compiled function: inlining it too gained another 10% but made
-a cold first run (``pendulab swingup``) compile 1.5 minutes longer.
+a cold first ``pendulab swingup`` (empty cache) take 138 s instead of 56 s.
 """
 
 from __future__ import annotations
