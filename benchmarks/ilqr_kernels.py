@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from pendulab import params as P
-from pendulab.sim.integrators import rk4
+from pendulab.dynamics.integrators import rk4
 from pendulab.trajopt import _kernels as kn
 
 N, DT, CALLS = 100, 0.005, 2000

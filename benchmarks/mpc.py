@@ -16,7 +16,7 @@ import numpy as np
 
 from pendulab.control.ilqr_mpc import free_mpc, stabilizing_mpc
 from pendulab.dynamics.angles import state_error
-from pendulab.sim.integrators import step
+from pendulab.dynamics.integrators import step
 from pendulab.trajopt import ilqr, paper_problem
 
 

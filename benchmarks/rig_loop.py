@@ -23,7 +23,7 @@ from pendulab import params as P
 from pendulab.control import LQRController
 from pendulab.hardware import FIRMWARES, LoopOptions, MotorConfig, SafetyLimits, run
 from pendulab.hardware import codec as C
-from pendulab.sim.emulator import emulated_rig
+from pendulab.hardware.emulator import emulated_rig
 
 
 def loop_figures(rate: float, seconds: float, priority: int | None, cpu: int | None) -> dict:

@@ -16,7 +16,7 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(pendulab.__path__, "pendu
 
 
 def test_every_module_is_listed():
-    assert {"pendulab.trajopt", "pendulab.sim.integrators", "pendulab.control.ilqr_mpc"} \
+    assert {"pendulab.trajopt", "pendulab.dynamics.integrators", "pendulab.control.ilqr_mpc"} \
         <= set(MODULES)
 
 
@@ -28,11 +28,20 @@ def test_imports_first(package):
     assert done.returncode == 0, done.stderr
 
 
-def test_lazy_sim_names_resolve_to_objects():
+def test_moved_names_stay_importable_from_their_old_packages():
+    """Users' scripts import these from the packages they lived in before the layering."""
+    import pendulab.contracts as contracts
+    import pendulab.control as control
+    import pendulab.dynamics.integrators as integrators
+    import pendulab.hardware as hardware
     import pendulab.sim as sim
-    import pendulab.sim.simulation  # noqa: F401  (the submodule first, then the name)
 
-    assert callable(sim.simulate) and sim.simulate.__module__ == "pendulab.sim.simulation"
+    assert control.Controller is contracts.Controller
+    assert control.CompiledPolicy is contracts.CompiledPolicy
+    assert hardware.Rig is contracts.Rig and hardware.RigState is contracts.RigState
+    assert sim.step is integrators.step and sim.INTEGRATORS == ("euler", "rk4", "midpoint")
+    assert sim.simulate.__module__ == "pendulab.sim.simulation"
+    assert hardware.SimulatedRig.__module__ == "pendulab.hardware.simulated"
     with pytest.raises(AttributeError):
         sim.no_such_name  # noqa: B018
 

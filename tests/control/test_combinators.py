@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pendulab.contracts import Controller
 from pendulab.control import LQRController
-from pendulab.control.base import Controller
 from pendulab.control.combinators import (
     AfterTime,
     CostToGoBelow,

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pendulab.control.base import as_torque
+from pendulab.contracts import as_torque
 from pendulab.control.combinators import AfterTime, SwitchingController, call_policy
 from pendulab.control.lqr import LQRController
 from pendulab.control.riccati import RiccatiController

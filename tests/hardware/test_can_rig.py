@@ -14,7 +14,7 @@ from pendulab.hardware import CanRig, MotorConfig
 from pendulab.hardware import codec as C
 
 can = pytest.importorskip("can")
-from pendulab.sim.emulator import Fault, MotorEmulator, emulated_rig  # noqa: E402
+from pendulab.hardware.emulator import Fault, MotorEmulator, emulated_rig  # noqa: E402
 
 #: Quantisation of V2 positions (rad); V1.1's is smaller.
 Q_POS = C.quantum(-12.5, 12.5, 16)

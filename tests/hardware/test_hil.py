@@ -28,7 +28,7 @@ from .conftest import NEAR_TOP, RELAXED
 from .test_loop import Failing
 
 pytest.importorskip("can")
-from pendulab.sim.emulator import Fault, emulated_rig  # noqa: E402
+from pendulab.hardware.emulator import Fault, emulated_rig  # noqa: E402
 
 BRAKE = 0.15
 OPTIONS = LoopOptions(rate=500, t_final=0.6, brake_time=BRAKE)

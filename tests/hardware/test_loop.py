@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from pendulab import params as P
+from pendulab.contracts import Controller
 from pendulab.control import LQRController
-from pendulab.control.base import Controller
 from pendulab.errors import OptionError, SafetyError
 from pendulab.hardware import LoopOptions, RigRanges, SafetyLimits, load_run, run
+from pendulab.hardware.simulated import SimulatedRig
 from pendulab.io import read_csv
 from pendulab.sim import simulate
-from pendulab.sim.rig import SimulatedRig
 
 from .conftest import NEAR_TOP
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from pendulab import params as P
+from pendulab.contracts import CompiledPolicy
 from pendulab.control import LQRController
-from pendulab.control.base import CompiledPolicy
 from pendulab.control.builtin import ZeroTorque
 from pendulab.errors import OptionError, ShapeError
 from pendulab.filters import LowPass

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pendulab.dynamics import energy
+from pendulab.dynamics.integrators import step
 from pendulab.params import load
-from pendulab.sim.integrators import step
 from pendulab.trajopt.derivatives import energy_gradient, rk4_jacobian_np
 
 

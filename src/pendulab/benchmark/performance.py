@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import params as P
-from ..control.base import Controller
+from ..contracts import Controller
 from ..dynamics.angles import wrap_to_pi
 from ..errors import OptionError
 from ..sim import SimResult, simulate

@@ -23,6 +23,7 @@ def write_benchmark_outputs(result: BenchmarkResult, out: Path, figures: bool = 
     files = {"result": str(result.to_json(out / "result.json"))}
     files |= write_tables([result], out)
     if figures:
+        # lazy: matplotlib loads only when figures are drawn (not in the task workers)
         from ..viz.benchmark import plot_category_scores, plot_relative_costs
 
         plot_category_scores([result], out / "category_scores.png")

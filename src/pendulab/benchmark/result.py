@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
 from ..errors import DataFormatError
 from ..io import read_json, write_json
 from .protocol import Criterion, Protocol, get_protocol
@@ -99,8 +100,6 @@ class BenchmarkResult:
         return float(np.mean(list(cats.values()))) if cats else 0.0
 
     def to_dict(self) -> dict:
-        from .. import __version__
-
         crit = self.criteria()
         return {
             "protocol": self.protocol.name, "protocol_version": self.protocol.version,

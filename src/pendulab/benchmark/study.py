@@ -5,6 +5,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 from pathlib import Path
 
+from .. import __version__
 from ..control.swingup import NOMINAL_CONTROLLERS, SWINGUP_CONTROLLERS, nominal_trajectory
 from ..io import write_json
 from .protocol import get_protocol, start_state
@@ -51,8 +52,6 @@ def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=Non
               progress: bool = True, figures: bool = True) -> list[BenchmarkResult]:
     """Run every benchmark (each resumable in its own folder), then write the combined
     table, ``result.json`` (one summary per benchmark) and the figures."""
-    from .. import __version__
-
     out = Path(out)
     specs = specs if specs is not None else study_specs()
     prepare_nominals(specs)
@@ -77,7 +76,7 @@ def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=Non
         "seed": specs[0].seed if specs else None, "software_version": __version__,
         "benchmarks": summaries, "files": files})
     if figures:
-        from ..viz.benchmark import plot_category_scores
+        from ..viz.benchmark import plot_category_scores  # lazy: matplotlib only for figures
 
         for model in sorted({r.info["model"] for r in results}):
             mine = [r for r in results if r.info["model"] == model]

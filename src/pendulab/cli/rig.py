@@ -25,6 +25,7 @@ from ..hardware import (
     MotorConfig,
     SafetyLimits,
     check_motor_pair,
+    emulated_rig,
     run,
 )
 from ..hardware.codec import error_name
@@ -135,8 +136,6 @@ def _open_rig(args, plant, rate: float | None = None):
                                  else args.reply_timeout),
                "set_zero": args.set_zero, "zero_silence": args.zero_silence}
     if args.interface == "virtual":
-        from ..sim.emulator import emulated_rig
-
         emulator = {"latency": args.emulator_latency, "seed": args.seed,
                     "zero_silence": min(args.zero_silence, 1.0)}
         with emulated_rig(plant, motors, x0=args.x0, channel=args.channel, emulator=emulator,

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
-from ..control.tune import LOSSES, SPACES, SimulationLoss, tune_controller
 from ..errors import OptionError
 from ..io import write_json
+from ..tune import LOSSES, SPACES, SimulationLoss, tune_controller
 from .common import add_model_options, floats, load_models, out_dir
 
 #: The paper's PFL torque limit (N m), the default of ``--controller pfl``.

@@ -3,7 +3,7 @@
 Controllers by name (for the CLI, the benchmark and the rig): :func:`make_controller`.
 """
 
-from .base import CompiledPolicy, Controller, as_state, as_torque
+from ..contracts import CompiledPolicy, Controller, as_state, as_torque
 from .combinators import (
     AfterTime,
     CostToGoBelow,

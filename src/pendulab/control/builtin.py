@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Controller
+from ..contracts import Controller
 from .lqr import LQRController
 from .registry import register
 

@@ -24,6 +24,7 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 
+from ..contracts import CompiledPolicy, Controller, as_state, as_torque
 from ..dynamics import equations as eq
 from ..dynamics import gravity_vector
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
@@ -31,7 +32,6 @@ from ..errors import DataFormatError, OptionError, ShapeError
 from ..io.csv import check_time
 from ..params import ModelParams
 from ..params.yaml_format import parse_yaml
-from .base import CompiledPolicy, Controller, as_state, as_torque
 
 __all__ = [
     "Nominal", "load_preset", "call_policy",

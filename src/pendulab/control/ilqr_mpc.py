@@ -23,6 +23,7 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 
+from ..contracts import CompiledPolicy, Controller, as_state
 from ..dynamics import equations as eq
 from ..dynamics.angles import HANGING, UPRIGHT, wrap_to_pi
 from ..errors import OptionError
@@ -30,7 +31,6 @@ from ..params import ModelParams
 from ..trajopt import _kernels as kn
 from ..trajopt.ilqr import STATUS, ILQROptions, ilqr
 from ..trajopt.problem import QuadraticCost, TrajOptProblem, check_actuated
-from .base import CompiledPolicy, Controller, as_state
 from .combinators import Nominal, knot, load_preset
 
 __all__ = ["ILQRMPCController", "stabilizing_mpc", "free_mpc", "mpc_preset",

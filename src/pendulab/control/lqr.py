@@ -6,11 +6,11 @@ import numba
 import numpy as np
 import scipy.linalg
 
+from ..contracts import CompiledPolicy, Controller, as_state
 from ..dynamics import linearize
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import OptionError, ShapeError
 from ..params import ModelParams
-from .base import CompiledPolicy, Controller, as_state
 
 __all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_matrix",
            "check_weights", "lqr_policy"]

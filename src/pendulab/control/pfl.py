@@ -26,11 +26,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..contracts import CompiledPolicy, Controller, as_state
 from ..dynamics import equations as eq
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
 from ..errors import OptionError
 from ..params import PARAM_VECTOR_KEYS, ModelParams
-from .base import CompiledPolicy, Controller, as_state
 from .combinators import CostToGoBelow, SwitchingController, call_policy, load_preset
 from .lqr import LQRController
 

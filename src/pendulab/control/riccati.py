@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..contracts import CompiledPolicy, Controller
 from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory
 from ..trajopt.problem import check_actuated
-from .base import CompiledPolicy, Controller
 from .combinators import Nominal, call_policy
 from .tvlqr import tracking_policy
 

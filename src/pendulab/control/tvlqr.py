@@ -24,11 +24,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..contracts import CompiledPolicy, Controller
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt._kernels import linearize
-from .base import CompiledPolicy, Controller
 from .combinators import (
     AfterTime,
     CostToGoBelow,

@@ -28,9 +28,9 @@ import numpy as np
 
 from ..dynamics import forward_kinematics
 from ..dynamics.angles import UPRIGHT, state_error
+from ..dynamics.integrators import step
 from ..errors import OptionError, require
 from ..params import ModelParams, load
-from ..sim.integrators import step
 from ..trajopt.problem import as_weight_matrix
 
 gym = require("gymnasium", "gym", "the Gymnasium environment")

@@ -1,4 +1,4 @@
-"""Two AK80-6 drives on a python-can bus behind the :class:`~pendulab.hardware.rig.Rig` protocol.
+"""Two AK80-6 drives on a python-can bus behind the :class:`~pendulab.contracts.Rig` protocol.
 
 Any python-can interface works (socketcan, pcan, virtual, ...). Every cycle sends both
 command frames first and then awaits both replies (SPEC.md 10: USB adapters add latency),
@@ -17,10 +17,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..contracts import RigRanges, RigState, command_array
 from ..errors import DataFormatError, OptionError, SafetyError, require
 from .codec import DISABLE, ENABLE, SET_ZERO, decode_reply, encode_command
 from .motor import MASTER_ID, MotorConfig, TurnCounter, check_motor_pair
-from .rig import RigRanges, RigState, command_array
 
 __all__ = ["CanRig", "open_bus"]
 

@@ -1,4 +1,4 @@
-"""The real-time loop: any controller against any :class:`~pendulab.hardware.rig.Rig`.
+"""The real-time loop: any controller against any :class:`~pendulab.contracts.Rig`.
 
 One cycle, on deadlines ``t0 + k / rate`` of the monotonic clock: wait, read both motors,
 check the reading (:class:`~pendulab.hardware.safety.SafetyMonitor`), call the controller,
@@ -22,14 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.base import as_torque
+from ..contracts import Rig, as_torque
 from ..dynamics.angles import HANGING
 from ..errors import ControllerError, OptionError, PendulabError, SafetyError
 from ..params import Actuation, ModelParams
 from .realtime import realtime_context, wait_until
 from .recorder import Recorder, timing_stats
 from .result import RunResult
-from .rig import Rig
 from .safety import SafetyLimits, SafetyMonitor
 
 __all__ = ["LoopOptions", "run", "check_controller", "MIN_RATE", "MAX_RATE"]

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..contracts import RigState
 from ..errors import OptionError
-from .rig import RigState
 
 __all__ = ["Recorder", "timing_stats", "TIMING_COLUMNS"]
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..contracts import RigRanges, RigState
 from ..errors import OptionError, SafetyError
 from .codec import error_name
-from .rig import RigRanges, RigState
 
 __all__ = ["SafetyLimits", "SafetyMonitor"]
 

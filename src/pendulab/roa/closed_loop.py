@@ -17,10 +17,10 @@ import numpy as np
 
 from ..control.lqr import LQRController, lqr_policy
 from ..dynamics import equations as eq
+from ..dynamics import integrators
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
 from ..errors import OptionError, ShapeError
 from ..params import ModelParams
-from ..sim import integrators
 from .ellipsoid import check_lyapunov_matrix, quadratic_form
 
 __all__ = ["Plant", "LinearPlant", "PendulumPlant", "ClosedLoop", "lqr_closed_loop",
@@ -127,7 +127,7 @@ class PendulumPlant(Plant):
     """The double pendulum about ``goal`` (default upright), driven on its active joints.
 
     Inputs are the active joints' torques (m = 1 for the acrobot and pendubot). The
-    numeric path steps with :func:`pendulab.sim.integrators.rk4`, exactly as
+    numeric path steps with :func:`pendulab.dynamics.integrators.rk4`, exactly as
     :func:`pendulab.sim.simulate` does with ``control_dt = dt``.
     """
 

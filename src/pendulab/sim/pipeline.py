@@ -17,7 +17,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from ..dynamics.angles import turn_shift
-from .integrators import step_by_id
+from ..dynamics.integrators import step_by_id
 
 
 @register_jitable

@@ -6,12 +6,12 @@ import time as _time
 
 import numpy as np
 
-from ..control.base import as_state, as_torque
+from ..contracts import as_state, as_torque
+from ..dynamics.integrators import method_id
 from ..errors import OptionError, PendulabError
 from ..filters import LinearFilter, NoFilter
 from ..params import ModelParams
 from .effects import SimEffects
-from .integrators import method_id
 from .pipeline import actuate_and_advance, run_compiled, sense_and_filter
 from .result import SimResult
 

@@ -16,9 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..control.combinators import TrajectoryPID
 from ..errors import OptionError
 from ..io import write_csv
 from ..params import ModelParams
+from ..sim import SimEffects, make_rng, simulate, whole_steps
 from .recording import Recording
 from .reference import Reference
 from .synthetic import AK80_6_V2, Quantisation
@@ -74,9 +76,6 @@ def tracking_run(params: ModelParams, reference: Reference, *, duration: float |
     quantisation : resolution of the recorded signals (``None``: exact).
     seed : int, SeedSequence or Generator; the same seed gives the same run.
     """
-    from ..control.combinators import TrajectoryPID
-    from ..sim import SimEffects, make_rng, simulate, whole_steps
-
     if params.robot != "full":
         raise OptionError(f"the excitation run needs both joints actuated; params is a "
                           f"{params.robot} (load it with robot='full')")

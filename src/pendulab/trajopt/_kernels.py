@@ -24,7 +24,7 @@ import numpy as np
 
 from ..dynamics import equations as eq
 from ..dynamics.angles import wrap_to_pi
-from ..sim.integrators import rk4
+from ..dynamics.integrators import rk4
 from .derivatives import energy_gradient, rk4_jacobian
 
 # indices into ``opts``

@@ -1,6 +1,6 @@
 """Exact derivatives of the RK4 step and of the total energy (compiled building blocks).
 
-The discrete dynamics is the classic RK4 step of :mod:`pendulab.sim.integrators`. Its
+The discrete dynamics is the classic RK4 step of :mod:`pendulab.dynamics.integrators`. Its
 Jacobian ``F = d x_next / d (x, u)`` (4 x 6, ``[A | B]``) follows by the chain rule through
 the four stages, with the analytic ``d ddq / d (q, dq, u)`` of
 :func:`pendulab.dynamics.equations.jacobian` at each stage point:
@@ -83,7 +83,7 @@ def rk4_rows(pv, x, u, dt):
     """RK4 step from ``x`` (4-tuple) with ``u`` (2-tuple) held, and its Jacobian.
 
     Returns ``(x_next, rows)``: the next state (4-tuple, equal to
-    :func:`pendulab.sim.integrators.rk4`) and the four rows (6-tuples) of ``F`` (4, 6).
+    :func:`pendulab.dynamics.integrators.rk4`) and the four rows (6-tuples) of ``F`` (4, 6).
     """
     a1, a2, j = eq.acceleration_and_jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
     k1 = (x[2], x[3], a1, a2)

@@ -7,6 +7,7 @@ from importlib import resources
 
 import numpy as np
 
+from ..dynamics import energy as total_energy
 from ..dynamics.angles import HANGING, UPRIGHT
 from ..errors import OptionError, ParameterError, ShapeError
 from ..params import ModelParams, load
@@ -143,9 +144,7 @@ class TrajOptProblem:
     @property
     def goal_energy(self) -> float:
         """Total energy at the goal (J)."""
-        from ..dynamics import energy
-
-        return float(energy(self.params, self.goal))
+        return float(total_energy(self.params, self.goal))
 
 
 def _presets() -> dict:

@@ -1,4 +1,4 @@
-"""The simulated rig: the :class:`~pendulab.hardware.rig.Rig` protocol on the pendulum model.
+"""The simulated rig: the :class:`~pendulab.contracts.Rig` protocol on the pendulum model.
 
 Each :meth:`SimulatedRig.command` holds the command for one control period ``dt`` of
 simulated time, during which both drives apply their impedance law
@@ -13,12 +13,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..contracts import RigRanges, RigState, command_array
 from ..dynamics.angles import HANGING
+from ..dynamics.integrators import method_id, step_by_id
 from ..errors import OptionError
-from ..hardware.drive import impedance_torque
-from ..hardware.rig import RigRanges, RigState, command_array
 from ..params import ModelParams
-from .integrators import method_id, step_by_id
+from .drive import impedance_torque
 
 __all__ = ["SimulatedRig", "advance_drives", "DRIVE_ROWS"]
 

@@ -2,9 +2,9 @@
 
 The :class:`MotorEmulator` listens on a bus (e.g. python-can's ``virtual`` interface) in a
 thread, integrates the pendulum model on the wall clock under the drives' impedance law
-(:func:`~pendulab.sim.rig.advance_drives`), and answers every frame after ``latency`` s with
-a quantised reply of the firmware's layout, as the real drives do: so the CAN rig, the
-loop and the CLI run end to end without hardware. Faults (:class:`Fault`) drop or delay
+(:func:`~pendulab.hardware.simulated.advance_drives`), and answers every frame after
+``latency`` s with a quantised reply of the firmware's layout, as the real drives do: so the
+CAN rig, the loop and the CLI run end to end without hardware. Faults (:class:`Fault`) drop or delay
 replies, report error codes or make the position jump, at seeded random.
 """
 
@@ -21,14 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.angles import HANGING
+from ..dynamics.integrators import method_id
 from ..errors import OptionError, require
-from ..hardware.can_rig import CanRig
-from ..hardware.codec import decode_command, encode_reply, special_kind
-from ..hardware.drive import impedance_torque
-from ..hardware.motor import MASTER_ID, MotorConfig, check_motor_pair
 from ..params import ModelParams
-from .integrators import method_id
-from .rig import advance_drives
+from .can_rig import CanRig
+from .codec import decode_command, encode_reply, special_kind
+from .drive import impedance_torque
+from .motor import MASTER_ID, MotorConfig, check_motor_pair
+from .simulated import advance_drives
 
 __all__ = ["DriveEvent", "Fault", "FAULT_KINDS", "MotorEmulator", "emulated_rig"]
 

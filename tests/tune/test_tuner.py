@@ -11,10 +11,10 @@ import yaml
 from pendulab.cli.main import main
 from pendulab.control.combinators import load_preset
 from pendulab.control.pfl import pfl_preset
-from pendulab.control.tune import SPACES, SimulationLoss, cmaes, swingup_loss, tune_controller
 from pendulab.errors import OptionError
 from pendulab.params import load
 from pendulab.sim import simulate
+from pendulab.tune import SPACES, SimulationLoss, cmaes, swingup_loss, tune_controller
 
 
 def rosenbrock(z) -> float:

@@ -28,12 +28,14 @@ from pathlib import Path
 import cma
 import numpy as np
 
+from ..control.lqr import LQRController
+from ..control.pfl import pfl_with_lqr
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError, PendulabError
+from ..io import write_json
 from ..parallel import executor_scope
 from ..params import ModelParams
-from .lqr import LQRController
-from .pfl import pfl_with_lqr
+from ..sim import GaussianPulses, SimEffects, SimulationError, simulate
 
 __all__ = ["cmaes", "TuneResult", "SimulationLoss", "ParameterSpace", "SPACES", "LOSSES",
            "tune_controller", "swingup_loss"]
@@ -64,8 +66,6 @@ class TuneResult:
 
     def to_json(self, path: str | os.PathLike) -> Path:
         """Write the result as JSON."""
-        from ..io import write_json
-
         return write_json(path, asdict(self))
 
 
@@ -224,8 +224,6 @@ class SimulationLoss:
         return SPACES[self.family]
 
     def _effects(self) -> list:
-        from ..sim import GaussianPulses, SimEffects
-
         effects = [SimEffects()]
         seeds = np.random.SeedSequence(self.seed).spawn(self.perturbations)
         for s in seeds:
@@ -235,8 +233,6 @@ class SimulationLoss:
         return effects
 
     def __call__(self, z) -> float:
-        from ..sim import SimulationError, simulate
-
         try:
             controller = _build(self.family, self.design or self.plant, self.space.decode(z),
                                 self.fixed)

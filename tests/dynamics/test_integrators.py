@@ -4,8 +4,8 @@ import pytest
 
 from pendulab import params as P
 from pendulab.dynamics import energy
+from pendulab.dynamics import integrators as I
 from pendulab.dynamics.kernels import energy_nb
-from pendulab.sim import integrators as I
 
 
 @numba.njit

@@ -22,8 +22,8 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 
-from ..dynamics import equations as eq
 from ..errors import OptionError
+from . import equations as eq
 
 __all__ = ["make_euler", "make_rk4", "pendulum_xdot", "euler", "rk4", "midpoint", "INTEGRATORS",
            "ORDER", "step", "method_id",

@@ -1,8 +1,17 @@
-"""The ``Rig`` protocol that the real-time loop drives (DESIGN.md principle 9).
+"""The contracts every layer builds on: the controller and the rig (DESIGN.md principles 4, 9).
 
-A rig is the two motors behind one interface, in the joint frame: the CAN motor rig
-(:class:`~pendulab.hardware.can_rig.CanRig`) and the simulated rig
-(:class:`pendulab.sim.rig.SimulatedRig`) implement it, so the same loop runs on both.
+A controller is ``reset()`` and ``__call__(t, x) -> u``. A controller that can also run
+inside compiled loops returns a :class:`CompiledPolicy` from :meth:`Controller.compiled`: a
+numba function ``fn(t, x, data) -> (u1, u2)`` (``x`` a 4-tuple) and the float64 array
+``data`` it reads and may update (its internal state).
+
+A rig (:class:`Rig`) is the two motors behind one interface, in the joint frame, that the
+real-time loop drives: the CAN motor rig (:class:`~pendulab.hardware.can_rig.CanRig`) and
+the simulated rig (:class:`~pendulab.hardware.simulated.SimulatedRig`) implement it, so the
+same loop runs on both.
+
+This module imports only numpy and :mod:`pendulab.errors`, so that the controllers, the
+simulator and the hardware stack can all depend on it.
 """
 
 from __future__ import annotations
@@ -12,9 +21,62 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import OptionError
+from .errors import ControllerError, OptionError, ShapeError
 
-__all__ = ["Rig", "RigState", "RigRanges", "command_array"]
+__all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state", "Rig", "RigState",
+           "RigRanges", "command_array"]
+
+
+# -- the controller contract -------------------------------------------------------------
+
+
+@dataclass
+class CompiledPolicy:
+    """A numba-compiled form of a controller: ``fn(t, x_tuple, data) -> (u1, u2)``."""
+
+    fn: object
+    data: np.ndarray
+
+
+class Controller:
+    """Base class of controllers (subclassing is optional: any callable with ``reset`` works)."""
+
+    #: Actuation this controller was designed for (``None``: any).
+    robot: str | None = None
+
+    def reset(self) -> None:
+        """Forget internal state before a new run."""
+
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def compiled(self) -> CompiledPolicy | None:
+        """The compiled form, or ``None`` when the controller is Python only."""
+        return None
+
+
+def as_state(x, name: str = "x") -> np.ndarray:
+    """Return ``x`` as a float array of shape (4,), or raise :class:`ShapeError`."""
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.shape != (4,):
+        raise ShapeError(f"{name} must have shape (4,) [q1, q2, dq1, dq2], got {arr.shape}")
+    return arr
+
+
+def as_torque(u, source: str = "controller") -> np.ndarray:
+    """Check a controller output: finite, shape (2,). Raises :class:`ControllerError`."""
+    try:
+        arr = np.asarray(u, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ControllerError(f"{source} returned {u!r}, not a torque vector") from exc
+    if arr.shape != (2,):
+        raise ControllerError(f"{source} returned a torque of shape {arr.shape}, expected (2,)")
+    if not np.all(np.isfinite(arr)):
+        raise ControllerError(f"{source} returned a non-finite torque {arr}")
+    return arr
+
+
+# -- the rig contract ---------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
