@@ -14,7 +14,7 @@ from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
 from ..io import write_json
 from ..parallel import executor_scope
-from .common import floats, out_dir
+from .common import floats, out_dir, seed
 
 
 def _controller_options(text: str | None) -> dict:
@@ -46,7 +46,7 @@ def register(sub) -> None:
     b.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
     b.add_argument("--workers", type=int, default=1)
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=seed, default=0)
     b.add_argument("--fresh", action="store_true",
                    help="start over (the old checkpoint is kept as tasks.jsonl.bak)")
     b.add_argument("--no-figures", action="store_true")
@@ -60,7 +60,7 @@ def register(sub) -> None:
     s.add_argument("--controller", required=True)
     s.add_argument("--controller-options", default=None)
     s.add_argument("--protocol", choices=["v1", "v2", "v3"], default="v2")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=seed, default=0)
     s.add_argument("--out", required=True)
     s.set_defaults(func=run_score_command)
     register_study(sub)
@@ -123,7 +123,7 @@ def register_study(sub) -> None:
     s.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
     s.add_argument("--workers", type=int, default=1)
     s.add_argument("--scheduler", default=None)
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=seed, default=0)
     s.add_argument("--out", required=True)
     s.set_defaults(func=run_study_command)
 

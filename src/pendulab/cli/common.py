@@ -12,7 +12,18 @@ from ..errors import OptionError
 from ..filters import FILTERS
 
 __all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
-           "load_models", "out_dir", "write_run_outputs"]
+           "load_models", "out_dir", "seed", "write_run_outputs"]
+
+
+def seed(text: str) -> int:
+    """argparse type of every ``--seed``: a non-negative integer (numpy's seeds)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return value
 
 
 def floats(n: int | None = None):
@@ -70,7 +81,7 @@ def add_effect_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--torque-response", type=float, default=1.0, help="k_resp (1 = ideal)")
     g.add_argument("--filter", choices=FILTERS,
                    default="none", help="online filter before the controller")
-    g.add_argument("--seed", type=int, default=0, help="seed of all randomness")
+    g.add_argument("--seed", type=seed, default=0, help="seed of all randomness")
 
 
 def effects_from_args(args):

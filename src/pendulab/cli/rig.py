@@ -28,7 +28,7 @@ from ..hardware import (
     run,
 )
 from ..hardware.codec import error_name
-from .common import add_model_options, floats, load_models, out_dir
+from .common import add_model_options, floats, load_models, out_dir, seed
 
 #: Exit codes by stop reason (``completed`` is 0).
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
@@ -97,7 +97,7 @@ def _add_connection_options(parser) -> None:
                    help="emulator only: initial state 'q1 q2 dq1 dq2' (default hanging)")
     g.add_argument("--emulator-latency", type=float, default=1e-4,
                    help="emulator only: reply latency (s)")
-    g.add_argument("--seed", type=int, default=0, help="emulator only: seed of its noise")
+    g.add_argument("--seed", type=seed, default=0, help="emulator only: seed of its noise")
 
 
 def _add_safety_options(parser) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..errors import OptionError
 from ..io import discard, write_json
 from ..roa import FORMS, METHODS, SOLVERS, RunSettings, estimate, lqr_closed_loop
-from .common import add_model_options, floats, load_models, out_dir
+from .common import add_model_options, floats, load_models, out_dir, seed
 
 #: Options of the sos method only: flag, choices, default, help.
 _SOS_OPTIONS = (("--solver", SOLVERS, "clarabel", "SDP solver"),
@@ -31,7 +31,7 @@ def add_estimator_options(parser) -> None:
     parser.add_argument("--Q", type=floats(4), default=[1.0, 1.0, 1.0, 1.0],
                         help="LQR state weights 'q1 q2 dq1 dq2' (default 1 1 1 1)")
     parser.add_argument("--R", type=float, default=1.0, help="LQR input weight (default 1)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the sampling (default 0)")
 
 
 def estimator_options(args) -> dict:

@@ -8,7 +8,7 @@ from .. import params as P
 from .. import sysid
 from ..errors import OptionError
 from ..io import discard, write_json
-from .common import floats, out_dir
+from .common import floats, out_dir, seed
 
 
 def register(sub) -> None:
@@ -40,7 +40,7 @@ def _register_excite(cmd) -> None:
     p.add_argument("--criterion", choices=sysid.CRITERIA, default="relative")
     p.add_argument("--repeats", type=int, default=1, help="periods written to the CSV")
     p.add_argument("--dt", type=float, default=0.002, help="CSV time step (s)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the initial coefficients")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the initial coefficients")
     p.add_argument("--track", action="store_true", help="simulate the tracking run")
     p.add_argument("--plant", default=None, help="simulated plant for --track (default --params)")
     p.add_argument("--noise-vel", type=float, default=0.05, help="velocity noise of --track")

@@ -8,7 +8,7 @@ import yaml
 from ..control.tune import LOSSES, SPACES, SimulationLoss, tune_controller
 from ..errors import OptionError
 from ..io import write_json
-from .common import add_model_options, floats, load_models, out_dir
+from .common import add_model_options, floats, load_models, out_dir, seed
 
 #: The paper's PFL torque limit (N m), the default of ``--controller pfl``.
 PFL_TORQUE_LIMIT = 5.0
@@ -44,7 +44,7 @@ def register(sub) -> None:
     parser.add_argument("--budget", type=int, default=200, help="number of simulations")
     parser.add_argument("--popsize", type=int, default=None, help="CMA-ES population size")
     parser.add_argument("--workers", type=int, default=1, help="parallel processes")
-    parser.add_argument("--seed", type=int, default=0, help="seed of CMA-ES and perturbations")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of CMA-ES and perturbations")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument("--out", required=True, help="output directory")
     parser.set_defaults(func=run)
