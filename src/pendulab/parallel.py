@@ -2,18 +2,28 @@
 
 Every parallel part of pendulab (benchmarks, design grids, tuning) takes a
 ``concurrent.futures.Executor`` from :func:`make_executor`. Workers pin BLAS to one thread:
-with many small linear-algebra calls per simulation, BLAS threading is pure overhead.
+with many small linear-algebra calls per simulation, BLAS threading is pure overhead. Local
+workers die with their parent (:func:`die_with_parent`), and :func:`executor_scope` stops
+them at once when the run is interrupted (Ctrl-C, SIGTERM) instead of waiting for them.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import os
+import signal
+import sys
+import threading
+import time
 from contextlib import contextmanager
 
 from .errors import OptionError, require
 
-__all__ = ["pin_blas_threads", "make_executor", "SerialExecutor", "executor_scope"]
+__all__ = ["pin_blas_threads", "die_with_parent", "make_executor", "SerialExecutor",
+           "executor_scope"]
+
+_PR_SET_PDEATHSIG = 1
 
 _BLAS_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -27,6 +37,37 @@ def pin_blas_threads() -> None:
     except ImportError:  # pragma: no cover - threadpoolctl is a dependency
         return
     threadpool_limits(1)
+
+
+def die_with_parent(poll: float = 0.5) -> None:
+    """Make this process end when its parent does (a pool worker whose parent was killed).
+
+    On Linux, ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill it at once (it fires
+    when the *thread* that started the process ends: pools start their workers from the
+    thread that first submits). Everywhere, a daemon thread also checks every ``poll``
+    seconds whether the process was handed to a new parent, and exits if so.
+    """
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
+        except (OSError, AttributeError):  # pragma: no cover - no prctl in this libc
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def _init_worker() -> None:
+    """Initializer of local pool workers: one BLAS thread, the default SIGTERM action (a
+    forked worker inherits the parent's handler) and no life after the parent."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    pin_blas_threads()
+    die_with_parent()
 
 
 class SerialExecutor(cf.Executor):
@@ -61,14 +102,26 @@ def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor
         raise OptionError(f"--workers must be at least 1, got {workers}")
     if workers == 1:
         return SerialExecutor()
-    return cf.ProcessPoolExecutor(max_workers=workers, initializer=pin_blas_threads)
+    return cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker)
+
+
+def _stop_workers(ex: cf.Executor) -> None:
+    """Terminate a process pool's workers (running tasks are lost; they are not waited for)."""
+    processes = getattr(ex, "_processes", None) or {}  # no public API before Python 3.14
+    for process in list(processes.values()):
+        if process.is_alive():
+            process.terminate()
 
 
 @contextmanager
 def executor_scope(workers: int = 1, scheduler=None):
-    """Context manager around :func:`make_executor` that shuts local pools down."""
+    """Context manager around :func:`make_executor` that shuts local pools down (at once,
+    terminating the workers, when the block is interrupted)."""
     ex = make_executor(workers, scheduler)
     try:
         yield ex
+    except KeyboardInterrupt:
+        _stop_workers(ex)
+        raise
     finally:
         ex.shutdown(wait=True, cancel_futures=True) if not scheduler else None

@@ -2,7 +2,8 @@
 
 Each command lives in a module of this package with ``register(subparsers)``, which adds
 its parser and sets ``func(args) -> int``. Library errors are printed as one line
-(``pendulab: error: ...``) with exit code 2, never as a traceback.
+(``pendulab: error: ...``) with exit code 2, never as a traceback. Ctrl-C exits with 130,
+SIGTERM (handled like Ctrl-C, so runs record their sessions) with 143.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import importlib
 import sys
 
 from ..errors import PendulabError
+from ..interrupts import EXIT_TERMINATED, Terminated, sigterm_as_interrupt
 
 #: Command modules, in the order shown by ``pendulab --help``.
 COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig", "roa", "design")
@@ -37,10 +39,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with sigterm_as_interrupt():
+            return int(args.func(args) or 0)
     except PendulabError as exc:
         print(f"pendulab: error: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print("pendulab: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("pendulab: interrupted", file=sys.stderr)
         return 130
