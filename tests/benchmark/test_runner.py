@@ -118,17 +118,17 @@ KILL_SCRIPT = textwrap.dedent("""
     sys.path.insert(0, {tests!r})
     from benchmark.test_runner import spec
     from pendulab.benchmark import run_benchmark
-    import pendulab.benchmark.runner as runner
+    from pendulab.benchmark.checkpoint import Checkpoint
     seen = []
-    original = runner._append
-    def append_then_die(f, results):
-        original(f, results)
-        seen.extend(results)
+    original = Checkpoint.append
+    def append_then_die(self, records):
+        original(self, records)
+        seen.extend(records)
         if len(seen) >= 20:
-            f.write('{{"index": 99999, "crit')  # a torn line, then killed
-            f.flush()
+            self._file.write('{{"index": 99999, "crit')  # a torn line, then killed
+            self._file.flush()
             os._exit(9)
-    runner._append = append_then_die
+    Checkpoint.append = append_then_die
     run_benchmark(spec(), {out!r}, chunk_size=5, progress=False)
 """)
 
@@ -142,7 +142,7 @@ def test_resume_after_kill_loses_nothing_and_repeats_nothing(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 9, proc.stderr
     s = spec()
-    done_before = load_checkpoint(out / "tasks.jsonl", s.key)
+    done_before = load_checkpoint(out / "tasks.jsonl", s)
     assert 20 <= len(done_before) < len(make_tasks(s.protocol))
     import pendulab.benchmark.tasks as tasks_mod
 
@@ -189,7 +189,7 @@ def test_serial_run_checkpoints_each_chunk_and_stops_on_ctrl_c(tmp_path, monkeyp
     with pytest.raises(KeyboardInterrupt):
         run_benchmark(spec(), tmp_path, chunk_size=5, progress=False)
     assert len(ran) == 12
-    assert sorted(load_checkpoint(tmp_path / "tasks.jsonl", spec().key)) == ran[:10]
+    assert sorted(load_checkpoint(tmp_path / "tasks.jsonl", spec())) == ran[:10]
 
 
 def test_controller_that_cannot_be_built_stops_the_benchmark_before_any_task(tmp_path):
@@ -201,7 +201,7 @@ def test_controller_that_cannot_be_built_stops_the_benchmark_before_any_task(tmp
                                                                     x0=NEAR_TOP))
         with pytest.raises(OptionError, match=match):
             run_benchmark(bad, tmp_path / name, progress=False)
-        assert not load_checkpoint(tmp_path / name / "tasks.jsonl", bad.key)
+        assert not load_checkpoint(tmp_path / name / "tasks.jsonl", bad)
 
 
 def test_fresh_start_keeps_the_old_checkpoint_and_needs_a_buildable_controller(tmp_path):
@@ -217,7 +217,7 @@ def test_fresh_start_keeps_the_old_checkpoint_and_needs_a_buildable_controller(t
     assert not (tmp_path / "tasks.jsonl.bak").exists()
     run_benchmark(spec(), tmp_path, progress=False, fresh=True, max_tasks=3)
     assert (tmp_path / "tasks.jsonl.bak").read_text() == old
-    assert len(load_checkpoint(tmp_path / "tasks.jsonl", spec().key)) == 3  # started over
+    assert len(load_checkpoint(tmp_path / "tasks.jsonl", spec())) == 3  # started over
 
 
 def test_controller_cache_tells_nominal_models_apart():
@@ -280,7 +280,7 @@ def test_wall_time_adds_up_over_resumed_sessions(tmp_path):
     assert again.info["sessions"] == 2
     lines = (tmp_path / "tasks.jsonl").read_text().splitlines()
     assert sum('"session"' in line for line in lines) == 2
-    assert len(load_checkpoint(tmp_path / "tasks.jsonl", s.key)) == len(make_tasks(s.protocol))
+    assert len(load_checkpoint(tmp_path / "tasks.jsonl", s)) == len(make_tasks(s.protocol))
     assert _rows(second) == _rows(run_benchmark(s, progress=False))
 
 

@@ -1,25 +1,29 @@
 """Running a benchmark's tasks through an executor, with per-task checkpoints.
 
-Finished tasks are appended to ``OUT/tasks.jsonl`` (one JSON line each, flushed to disk), so
-an interrupted benchmark resumes without redoing finished simulations; a torn last line
-(the process was killed while writing) is ignored. Each run that finishes (or is
-interrupted by an exception) appends a ``{"session": {...}}`` line with its wall time, so the
-total wall time of a benchmark run in several sessions is known.
+Finished tasks are appended to ``OUT/tasks.jsonl`` (see :mod:`.checkpoint`: keyed by the
+values that determine the results, flushed to disk), so an interrupted benchmark resumes
+without redoing finished simulations. Each run that finishes (or is interrupted: Ctrl-C,
+SIGTERM, an exception) appends a ``{"session": {...}}`` line with its wall time, so the
+total wall time of a benchmark run in several sessions is known. ``OUT`` is locked for
+the run (:mod:`.lock`): a second run on it is refused.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import itertools
-import json
+import math
 import os
 import time
+from dataclasses import fields
 from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from ..errors import DataFormatError, OptionError
+from ..interrupts import sigterm_as_interrupt
 from ..parallel import SerialExecutor
+from .checkpoint import Checkpoint
+from .lock import folder_lock
 from .result import BenchmarkResult
 from .tasks import BenchmarkSpec, Task, TaskResult, benchmark_controller, make_tasks, run_task
 
@@ -27,52 +31,50 @@ __all__ = ["run_benchmark", "load_checkpoint"]
 
 CHECKPOINT = "tasks.jsonl"
 
+_FIELDS = tuple(f.name for f in fields(TaskResult))
+
 
 def _run_chunk(spec: BenchmarkSpec, tasks: list[Task]) -> list[TaskResult]:
     return [run_task(spec, t) for t in tasks]
 
 
-def load_checkpoint(path: Path, key: str) -> dict[int, TaskResult]:
-    """Finished tasks of the benchmark ``key`` in a checkpoint file (empty if none)."""
-    return _read_checkpoint(path, key)[0]
+def _task_result(row: dict, tasks: list[Task]) -> TaskResult:
+    """The task record ``row`` of a checkpoint as a result of one of ``tasks``."""
+    missing = [k for k in _FIELDS if k not in row]
+    unknown = [k for k in row if k not in _FIELDS]
+    if missing or unknown:
+        names = missing or unknown
+        raise ValueError(f"{'missing' if missing else 'unknown'} field"
+                         f"{'s' if len(names) > 1 else ''} {', '.join(names[:4])}"
+                         f"{', ...' if len(names) > 4 else ''}")
+    index = row["index"]
+    task = tasks[index] if isinstance(index, int) and 0 <= index < len(tasks) else None
+    if task is None or (row["criterion"], row["value_index"], row["variant"],
+                        row["repetition"]) != (task.criterion, task.value_index, task.variant,
+                                               task.repetition):
+        raise ValueError(f"task {index!r} is not a task of this protocol")
+    return TaskResult(**dict(row, value=math.nan if row["value"] is None else row["value"]))
 
 
-def _read_checkpoint(path: Path, key: str) -> tuple[dict[int, TaskResult], list[dict]]:
-    """``(finished tasks by index, session records)`` of a checkpoint file."""
-    done: dict[int, TaskResult] = {}
-    sessions: list[dict] = []
-    if not path.is_file():
-        return done, sessions
-    with path.open() as f:
-        lines = f.read().splitlines()
-    if not lines:
-        return done, sessions
-    try:
-        head = json.loads(lines[0])
-    except json.JSONDecodeError:
-        raise DataFormatError(f"{path}: unreadable checkpoint header") from None
-    if head.get("benchmark") != key:
-        raise OptionError(f"{path} belongs to another benchmark (protocol, model, controller or "
-                          "seed differ); use another --out directory or --fresh")
-    for line in lines[1:]:
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # torn last line of a killed run
-        if "session" in row:
-            sessions.append(row["session"])
-            continue
-        done[row["index"]] = TaskResult(**{k: (float("nan") if k == "value" and v is None else v)
-                                           for k, v in row.items()})
-    return done, sessions
+def _row(result: TaskResult) -> dict:
+    return {k: (None if isinstance(v, float) and v != v else v)
+            for k, v in result.to_dict().items()}
 
 
-def _append(f, results: list[TaskResult]) -> None:
-    for r in results:
-        row = {k: (None if isinstance(v, float) and v != v else v) for k, v in r.to_dict().items()}
-        f.write(json.dumps(row) + "\n")
-    f.flush()
-    os.fsync(f.fileno())
+def _checkpoint(out: str | os.PathLike, spec: BenchmarkSpec) -> Checkpoint:
+    return Checkpoint(Path(out) / CHECKPOINT, spec.identity())
+
+
+def _read(ckpt: Checkpoint, tasks: list[Task]) -> tuple[dict[int, TaskResult], list[dict]]:
+    rows, sessions = ckpt.read(lambda row: _task_result(row, tasks))
+    return {r.index: r for r in rows}, sessions
+
+
+def load_checkpoint(path: str | os.PathLike, spec: BenchmarkSpec) -> dict[int, TaskResult]:
+    """Finished tasks of the benchmark ``spec`` in the checkpoint file ``path`` (empty if
+    none); refuses another benchmark's checkpoint or a damaged one."""
+    ckpt = Checkpoint(path, spec.identity())
+    return _read(ckpt, make_tasks(spec.protocol))[0]
 
 
 def make_chunks(tasks: list, workers: int, chunk_size: int | None = None,
@@ -97,40 +99,40 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
                   max_tasks: int | None = None) -> BenchmarkResult:
     """Run (or resume) a benchmark; returns the aggregated :class:`BenchmarkResult`.
 
-    ``out`` holds the checkpoint (none without ``out``); ``executor`` defaults to serial;
-    ``max_tasks`` stops after that many new tasks (for tests and partial runs); ``fresh``
-    starts over once the controller is built, keeping the old checkpoint as
-    ``tasks.jsonl.bak``.
+    ``out`` holds the checkpoint (none without ``out``) and is locked while the benchmark
+    runs; ``executor`` defaults to serial; ``max_tasks`` stops after that many new tasks
+    (for tests and partial runs); ``fresh`` starts over once the controller is built,
+    keeping the old checkpoint as ``tasks.jsonl.bak``. A SIGTERM is handled like Ctrl-C
+    (the session is recorded, then :class:`~pendulab.interrupts.Terminated` is raised).
     """
+    spec = spec.pinned()  # every task uses the model values the checkpoint is keyed by
+    with sigterm_as_interrupt():
+        if out is None:
+            return _run(spec, None, executor, chunk_size, progress, fresh, max_tasks)
+        with folder_lock(out):
+            return _run(spec, _checkpoint(out, spec), executor, chunk_size, progress, fresh,
+                        max_tasks)
+
+
+def _run(spec: BenchmarkSpec, ckpt: Checkpoint | None, executor: cf.Executor | None,
+         chunk_size: int | None, progress: bool, fresh: bool,
+         max_tasks: int | None) -> BenchmarkResult:
     executor = executor or SerialExecutor()
     tasks = make_tasks(spec.protocol)
-    ckpt = None if out is None else Path(out) / CHECKPOINT
     done: dict[int, TaskResult] = {}
     sessions: list[dict] = []
-    if ckpt is not None:
-        ckpt.parent.mkdir(parents=True, exist_ok=True)
-        if not fresh:
-            done, sessions = _read_checkpoint(ckpt, spec.key)
+    if ckpt is not None and not fresh:
+        done, sessions = _read(ckpt, tasks)
     pending = [t for t in tasks if t.index not in done]
     if max_tasks is not None:
         pending = pending[:max_tasks]
     if pending:  # a controller that cannot be built fails here, not in every task
         benchmark_controller(spec)
-    if fresh and ckpt is not None and ckpt.exists():  # start over, keeping the old tasks
-        ckpt.replace(ckpt.with_name(CHECKPOINT + ".bak"))
+    if fresh and ckpt is not None:  # start over, keeping the old tasks
+        ckpt.backup()
     workers = getattr(executor, "_max_workers", 1)
     chunks = make_chunks(pending, workers, chunk_size)
     start = time.perf_counter()
-    f = None
-    if ckpt is not None:
-        new_file = not ckpt.exists() or ckpt.stat().st_size == 0
-        torn = not new_file and not ckpt.read_bytes().endswith(b"\n")
-        f = ckpt.open("a")
-        if torn:  # end the torn line of a killed run so the next record starts afresh
-            f.write("\n")
-        if new_file:
-            f.write(json.dumps({"benchmark": spec.key, "protocol": spec.protocol.version}) + "\n")
-            f.flush()
     bar = tqdm(total=len(tasks), initial=len(done), disable=not progress, unit="sim",
                desc=f"{spec.controller.name} {spec.robot} {spec.protocol.model or spec.model}")
     # A serial executor runs a chunk as it is submitted: submit one at a time, so each is
@@ -149,8 +151,8 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
                 for r in results:
                     done[r.index] = r
                 n_new += len(results)
-                if f is not None:
-                    _append(f, results)
+                if ckpt is not None:
+                    ckpt.append([_row(r) for r in results])
                 bar.update(len(results))
                 chunk = next(todo, None)
                 if chunk is not None:
@@ -160,10 +162,10 @@ def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
             fut.cancel()
         bar.close()
         session = {"wall_time": time.perf_counter() - start, "tasks": n_new, "workers": workers}
-        if f is not None:
+        if ckpt is not None:
             if n_new:
-                f.write(json.dumps({"session": session}) + "\n")
-            f.close()
+                ckpt.append([{"session": session}])
+            ckpt.close()
     totals = sessions + [session] if n_new else sessions
     info = {"robot": spec.robot, "model": spec.protocol.model or spec.model,
             "controller": spec.controller.name, "controller_options": spec.controller.options,

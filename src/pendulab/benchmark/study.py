@@ -6,7 +6,9 @@ import concurrent.futures as cf
 from pathlib import Path
 
 from ..control.swingup import NOMINAL_CONTROLLERS, SWINGUP_CONTROLLERS, nominal_trajectory
+from ..interrupts import sigterm_as_interrupt
 from ..io import write_json
+from .lock import folder_lock
 from .protocol import get_protocol, start_state
 from .report import write_benchmark_outputs, write_tables
 from .result import BenchmarkResult
@@ -50,11 +52,18 @@ def benchmark_folder(spec: BenchmarkSpec) -> str:
 def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=None,
               progress: bool = True, figures: bool = True) -> list[BenchmarkResult]:
     """Run every benchmark (each resumable in its own folder), then write the combined
-    table, ``result.json`` (one summary per benchmark) and the figures."""
-    from .. import __version__
-
+    table, ``result.json`` (one summary per benchmark) and the figures. ``out`` is locked
+    for the whole study; a SIGTERM is handled like Ctrl-C."""
     out = Path(out)
     specs = specs if specs is not None else study_specs()
+    with sigterm_as_interrupt(), folder_lock(out):
+        return _run_study(out, executor, specs, progress, figures)
+
+
+def _run_study(out: Path, executor: cf.Executor | None, specs: list[BenchmarkSpec],
+               progress: bool, figures: bool) -> list[BenchmarkResult]:
+    from .. import __version__
+
     prepare_nominals(specs)
     results, summaries = [], []
     for spec in specs:

@@ -12,7 +12,8 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from ..control.registry import make_controller
 from ..errors import OptionError, PendulabError
 from ..filters import LowPass
 from ..sim import GaussianPulses, SimEffects, simulate
+from .checkpoint import identity_key
 from .protocol import Criterion, Protocol
 
 __all__ = ["ControllerSpec", "BenchmarkSpec", "Task", "TaskResult", "make_tasks", "run_task",
@@ -46,27 +48,57 @@ class ControllerSpec:
 
 @dataclass(frozen=True)
 class BenchmarkSpec:
-    """One benchmark: a protocol, a robot, a nominal model name, a controller, a root seed."""
+    """One benchmark: a protocol, a robot, a nominal model name, a controller, a root seed
+    (a non-negative integer). ``nominal``, when set, is the nominal model as loaded (the
+    runner pins it, so a parameter file edited during a run changes nothing)."""
 
     protocol: Protocol
     robot: str
     model: str
     controller: ControllerSpec
     seed: int = 0
+    nominal: P.ModelParams | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise OptionError(f"the seed must be a non-negative integer, got {seed!r}")
 
     def nominal_params(self) -> P.ModelParams:
+        if self.nominal is not None:
+            return self.nominal
         name = self.protocol.model or self.model
         return P.load(name, robot=self.robot, variant=self.protocol.nominal_variant,
                       torque_limit=self.protocol.torque_limit)
 
+    def pinned(self) -> BenchmarkSpec:
+        """This benchmark with its nominal model loaded once (see ``nominal``)."""
+        return self if self.nominal is not None else replace(self, nominal=self.nominal_params())
+
+    def identity(self) -> dict:
+        """The values that determine the benchmark's results, by label (a checkpoint's
+        header): the nominal model's parameters as loaded, not its name or path."""
+        from .. import __version__
+
+        c = self.controller
+        return {"protocol": self.protocol.version, "robot": self.robot,
+                "model": self.nominal_params().to_dict(), "controller": c.name,
+                "controller options": c.options, "timing family": c.timing_family,
+                "start state": list(c.x0), "controller source": _source_digest(c.name),
+                "seed": int(self.seed), "software version": __version__}
+
     @property
     def key(self) -> str:
-        """Hash identifying the benchmark (for checkpoints)."""
-        text = json.dumps({"protocol": self.protocol.version, "robot": self.robot,
-                           "model": self.protocol.model or self.model,
-                           "controller": self.controller.key(), "seed": self.seed},
-                          sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """Hash of :meth:`identity` (for checkpoints)."""
+        return identity_key(self.identity())
+
+
+def _source_digest(controller: str) -> str | None:
+    """A hash of a plug-in controller's file (``path/to/file.py:factory``), else None."""
+    path, sep, _ = controller.rpartition(":")
+    if not (sep and path.endswith(".py") and Path(path).is_file()):
+        return None
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
