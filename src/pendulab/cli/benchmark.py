@@ -6,6 +6,7 @@ import json
 
 from .. import params as P
 from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchmark
+from ..benchmark.lock import folder_lock
 from ..benchmark.performance import PerformanceTask, run_performance, run_v3
 from ..benchmark.protocol import start_state
 from ..benchmark.report import write_benchmark_outputs
@@ -79,9 +80,10 @@ def run_benchmark_command(args) -> int:
     spec = BenchmarkSpec(protocol, args.robot, params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
     out = out_dir(args.out)
-    with executor_scope(args.workers, args.scheduler) as ex:
-        result = run_benchmark(spec, out, ex, fresh=args.fresh)
-    files = write_benchmark_outputs(result, out, figures=not args.no_figures)
+    with folder_lock(out):  # for the outputs too (run_benchmark takes it again)
+        with executor_scope(args.workers, args.scheduler) as ex:
+            result = run_benchmark(spec, out, ex, fresh=args.fresh)
+        files = write_benchmark_outputs(result, out, figures=not args.no_figures)
     info = result.info
     sessions = (f" ({info['wall_time_total']:.1f} s over {info['sessions']} sessions)"
                 if info["sessions"] > 1 else "")
