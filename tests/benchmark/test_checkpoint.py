@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 
@@ -10,7 +11,7 @@ import pytest
 from pendulab import params as P
 from pendulab.benchmark import BenchmarkSpec, ControllerSpec, load_checkpoint, run_benchmark
 from pendulab.benchmark.checkpoint import Checkpoint
-from pendulab.benchmark.lock import folder_lock
+from pendulab.benchmark.lock import LOCK_FILE, folder_lock
 from pendulab.errors import DataFormatError, OptionError
 
 from .test_runner import NEAR_TOP, _rows, spec
@@ -191,7 +192,7 @@ def test_checkpoint_header_waits_for_the_first_records(tmp_path):
 
 HOLDER = """
 import sys, time
-from pendulab.benchmark.lock import folder_lock
+from pendulab.benchmark.lock import LOCK_FILE, folder_lock
 with folder_lock(sys.argv[1]):
     print("locked", flush=True)
     time.sleep(120)
@@ -210,8 +211,10 @@ def test_a_locked_folder_is_refused_naming_the_other_process(tmp_path):
     finally:
         holder.kill()
         holder.wait()
-    run_benchmark(spec(), tmp_path, progress=False, max_tasks=2)  # a killed holder's lock is gone
+    assert (tmp_path / LOCK_FILE).exists()  # left by the killed holder, but no lock
+    run_benchmark(spec(), tmp_path, progress=False, max_tasks=2)
     assert len(load_checkpoint(tmp_path / "tasks.jsonl", spec())) == 2
+    assert not (tmp_path / LOCK_FILE).exists()
 
 
 def test_the_lock_is_reentrant_in_its_thread_only(tmp_path):
@@ -223,8 +226,9 @@ def test_the_lock_is_reentrant_in_its_thread_only(tmp_path):
         t.start()
         t.join()
         assert "in use by another run of this process" in errors[0]
-    with folder_lock(tmp_path):  # released
-        pass
+    assert not (tmp_path / LOCK_FILE).exists()  # released, and no file left behind
+    with folder_lock(tmp_path):
+        assert (tmp_path / LOCK_FILE).read_text().startswith(f"pid {os.getpid()}: ")
 
 
 def _try_lock(folder):

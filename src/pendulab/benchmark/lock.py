@@ -2,8 +2,9 @@
 
 :func:`folder_lock` takes a non-blocking ``flock`` on ``FOLDER/.pendulab.lock`` and writes
 the holder's pid and command into it; a second process is refused at once with a message
-naming the first. The kernel releases the lock when its process ends, however it ends
-(a SIGKILL leaves no stale lock). The same thread may take a lock it holds again.
+naming the first. The file is removed when the lock is released, and the kernel releases
+the lock when its process ends, however it ends (the file a SIGKILL leaves is no lock). The
+same thread may take a lock it holds again.
 """
 
 from __future__ import annotations
@@ -69,11 +70,36 @@ def folder_lock(folder: str | os.PathLike) -> Iterator[None]:
     finally:
         with _guard:
             del _held[key]
-        f.close()  # releases the flock
+        _release(f)
 
 
 def _open_locked(folder: Path):
-    path = folder / LOCK_FILE
+    """The lock file, opened and locked; a file the holder removed while we took it (its
+    release) is not the lock any more: take the new one."""
+    path = (folder / LOCK_FILE).absolute()
+    for _ in range(100):
+        f = _try_lock(folder, path)
+        mine, now = os.fstat(f.fileno()), _stat(path)
+        if now is not None and (now.st_dev, now.st_ino) == (mine.st_dev, mine.st_ino):
+            break
+        f.close()
+    else:  # pragma: no cover - a hundred lost races
+        raise OptionError(f"{folder}: could not take its lock {LOCK_FILE}; try again")
+    f.seek(0)
+    f.truncate()
+    f.write(f"pid {os.getpid()}: {_command()}\n")
+    f.flush()
+    return f
+
+
+def _stat(path: Path):
+    try:
+        return os.stat(path)
+    except FileNotFoundError:
+        return None
+
+
+def _try_lock(folder: Path, path: Path):
     try:
         folder.mkdir(parents=True, exist_ok=True)
         f = path.open("a+")
@@ -90,8 +116,13 @@ def _open_locked(folder: Path):
         f.close()
         raise OptionError(f"{folder} is in use by another pendulab run ({holder}); wait for "
                           "it to end or use another --out") from None
-    f.seek(0)
-    f.truncate()
-    f.write(f"pid {os.getpid()}: {_command()}\n")
-    f.flush()
     return f
+
+
+def _release(f) -> None:
+    """Remove the lock file (while still holding it, see :func:`_open_locked`), unlock."""
+    try:
+        os.unlink(f.name)
+    except OSError:
+        pass
+    f.close()
