@@ -6,6 +6,7 @@ import json
 
 from .. import params as P
 from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchmark
+from ..benchmark.lock import folder_lock
 from ..benchmark.performance import PerformanceTask, run_performance, run_v3
 from ..benchmark.protocol import start_state
 from ..benchmark.report import write_benchmark_outputs
@@ -14,7 +15,7 @@ from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
 from ..io import write_json
 from ..parallel import executor_scope
-from .common import floats, out_dir
+from .common import floats, out_dir, seed
 
 
 def _controller_options(text: str | None) -> dict:
@@ -46,7 +47,7 @@ def register(sub) -> None:
     b.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
     b.add_argument("--workers", type=int, default=1)
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--seed", type=seed, default=0)
     b.add_argument("--fresh", action="store_true",
                    help="start over (the old checkpoint is kept as tasks.jsonl.bak)")
     b.add_argument("--no-figures", action="store_true")
@@ -60,7 +61,7 @@ def register(sub) -> None:
     s.add_argument("--controller", required=True)
     s.add_argument("--controller-options", default=None)
     s.add_argument("--protocol", choices=["v1", "v2", "v3"], default="v2")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=seed, default=0)
     s.add_argument("--out", required=True)
     s.set_defaults(func=run_score_command)
     register_study(sub)
@@ -79,9 +80,10 @@ def run_benchmark_command(args) -> int:
     spec = BenchmarkSpec(protocol, args.robot, params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
     out = out_dir(args.out)
-    with executor_scope(args.workers, args.scheduler) as ex:
-        result = run_benchmark(spec, out, ex, fresh=args.fresh)
-    files = write_benchmark_outputs(result, out, figures=not args.no_figures)
+    with folder_lock(out):  # for the outputs too (run_benchmark takes it again)
+        with executor_scope(args.workers, args.scheduler) as ex:
+            result = run_benchmark(spec, out, ex, fresh=args.fresh)
+        files = write_benchmark_outputs(result, out, figures=not args.no_figures)
     info = result.info
     sessions = (f" ({info['wall_time_total']:.1f} s over {info['sessions']} sessions)"
                 if info["sessions"] > 1 else "")
@@ -123,7 +125,7 @@ def register_study(sub) -> None:
     s.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
     s.add_argument("--workers", type=int, default=1)
     s.add_argument("--scheduler", default=None)
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=seed, default=0)
     s.add_argument("--out", required=True)
     s.set_defaults(func=run_study_command)
 
