@@ -22,7 +22,7 @@ import pendulab
 #: The layers, lowest first: a unit may import only units of a lower number.
 LAYERS: dict[str, int] = {
     "errors": 0,
-    "params": 1, "io": 1, "parallel": 1, "contracts": 1,
+    "params": 1, "io": 1, "parallel": 1, "contracts": 1, "interrupts": 1,
     "pendulab": 2, "dynamics": 2,  # "pendulab": the root package (curated API, __version__)
     "filters": 3, "trajopt": 3,
     "control": 4, "sim": 4, "hardware": 4,

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
 from .. import params as P
 from ..control.registry import make_controller
 from ..errors import OptionError, PendulabError
@@ -78,8 +79,6 @@ class BenchmarkSpec:
     def identity(self) -> dict:
         """The values that determine the benchmark's results, by label (a checkpoint's
         header): the nominal model's parameters as loaded, not its name or path."""
-        from .. import __version__
-
         c = self.controller
         return {"protocol": self.protocol.version, "robot": self.robot,
                 "model": self.nominal_params().to_dict(), "controller": c.name,
