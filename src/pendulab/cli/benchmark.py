@@ -1,4 +1,5 @@
-"""``pendulab benchmark`` (one robustness benchmark) and ``pendulab score`` (leaderboard entry)."""
+"""``pendulab benchmark`` (one robustness benchmark) and ``pendulab score`` (leaderboard entry,
+or recorded runs: :mod:`.score_recordings`)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from ..errors import OptionError
 from ..io import write_json
 from ..parallel import executor_scope
 from .common import floats, out_dir
+from .score_recordings import RECORDING_OPTIONS, add_recording_options, run_recordings
 
 
 def _controller_options(text: str | None) -> dict:
@@ -53,15 +55,21 @@ def register(sub) -> None:
     b.add_argument("--out", required=True)
     b.set_defaults(func=run_benchmark_command)
 
-    s = sub.add_parser("score", help="leaderboard performance score of a controller",
-                       description="Run the leaderboard's performance task (v1/v2: 10 s swing-up; "
-                       "v3: 60 s with random resets) and print the score.")
-    s.add_argument("--robot", choices=["acrobot", "pendubot"], required=True)
-    s.add_argument("--controller", required=True)
+    s = sub.add_parser("score", help="leaderboard score of a controller or of recorded runs",
+                       description="With --controller: run the leaderboard's performance task "
+                       "(v1/v2: 10 s swing-up; v3: 60 s with random resets) and print the "
+                       "score. With --recording: score recorded runs by the community's rules "
+                       "(see 'Scoring a recording' in docs/benchmark.md).")
+    s.add_argument("--robot", choices=["acrobot", "pendubot"], default=None,
+                   help="required with --controller; with --recording inferred per file")
+    s.add_argument("--controller", default=None, help="the controller of the simulated task")
     s.add_argument("--controller-options", default=None)
-    s.add_argument("--protocol", choices=["v1", "v2", "v3"], default="v2")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--out", required=True)
+    s.add_argument("--protocol", choices=["v1", "v2", "v3"], default="v2",
+                   help="the score (default %(default)s; v3 only with --controller)")
+    s.add_argument("--seed", type=int, default=None, help="seed of the simulated task (0)")
+    add_recording_options(s)
+    s.add_argument("--out", default=None,
+                   help="output directory (required with --controller)")
     s.set_defaults(func=run_score_command)
     register_study(sub)
 
@@ -92,6 +100,16 @@ def run_benchmark_command(args) -> int:
 
 
 def run_score_command(args) -> int:
+    if args.recording is not None:
+        return run_recordings(args)
+    for name in RECORDING_OPTIONS:
+        if getattr(args, name) is not None:
+            raise OptionError(f"--{name.replace('_', '-')} applies only with --recording")
+    missing = [f"--{n}" for n in ("controller", "robot", "out") if getattr(args, n) is None]
+    if missing:
+        raise OptionError(f"score needs --recording FILE..., or {', '.join(missing)} "
+                          "for the simulated task")
+    args.seed = 0 if args.seed is None else args.seed
     task = PerformanceTask()
     design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
     options = _controller_options(args.controller_options)

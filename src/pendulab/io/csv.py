@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import DataFormatError
 
-__all__ = ["COLUMNS", "GROUPS", "read_csv", "write_csv", "group", "check_time"]
+__all__ = ["COLUMNS", "GROUPS", "read_csv", "write_csv", "group", "pick_group", "check_time"]
 
 #: Every known column in file order (SPEC.md 11).
 COLUMNS = (
@@ -59,6 +59,8 @@ def read_csv(path: str | os.PathLike, required: tuple[str, ...] = ("time",),
         raise DataFormatError(f"cannot read {path}: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise DataFormatError(f"{path}: not a text (UTF-8) CSV file") from None
+    if "\x00" in text:
+        raise DataFormatError(f"{path}: not a text CSV file (binary data: NUL bytes)")
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise DataFormatError(f"{path}: empty file, expected a header line")
@@ -126,6 +128,20 @@ def group(columns: dict[str, np.ndarray], name: str, required: bool = True) -> n
         missing = [c for c, p in zip(names, present) if not p]
         raise DataFormatError(f"missing columns {missing} (group {name!r})")
     return None
+
+
+def pick_group(columns: dict[str, np.ndarray], prefixes: tuple[str, ...], source: str,
+               what: str) -> tuple[np.ndarray, str]:
+    """The first present pair ``{prefix}1, {prefix}2`` as an (n, 2) array, and its prefix.
+
+    Raises :class:`DataFormatError` naming ``source`` and ``what`` when none is present.
+    """
+    for prefix in prefixes:
+        names = (f"{prefix}1", f"{prefix}2")
+        if all(c in columns for c in names):
+            return np.stack([columns[c] for c in names], axis=-1), prefix
+    wanted = " or ".join(f"{p}1, {p}2" for p in prefixes)
+    raise DataFormatError(f"{source}: no {what} columns ({wanted}); found {sorted(columns)}")
 
 
 def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> Path:

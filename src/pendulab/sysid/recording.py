@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataFormatError, OptionError
-from ..io import check_time, read_csv, write_csv
+from ..io import check_time, pick_group, read_csv, write_csv
 
 __all__ = ["Recording", "TORQUE_SOURCES", "load_recording", "load_recordings"]
 
@@ -77,15 +77,6 @@ class Recording:
                                 tau_group: self.tau})
 
 
-def _pick(columns: dict, names: tuple[str, ...], path, what: str) -> tuple[np.ndarray, str]:
-    for name in names:
-        cols = (f"{name}1", f"{name}2")
-        if all(c in columns for c in cols):
-            return np.stack([columns[c] for c in cols], axis=-1), name
-    wanted = " or ".join(f"{n}1, {n}2" for n in names)
-    raise DataFormatError(f"{path}: no {what} columns ({wanted}); found {sorted(columns)}")
-
-
 def load_recording(path: str | os.PathLike, torque: str = "measured") -> Recording:
     """Read one recording CSV; ``torque`` is ``"measured"`` or ``"commanded"``.
 
@@ -95,10 +86,10 @@ def load_recording(path: str | os.PathLike, torque: str = "measured") -> Recordi
     if torque not in TORQUE_SOURCES:
         raise OptionError(f"torque must be one of {sorted(TORQUE_SOURCES)}, got {torque!r}")
     columns = read_csv(path)
-    q, _ = _pick(columns, _STATE_SOURCES["pos"], path, "position")
-    dq, _ = _pick(columns, _STATE_SOURCES["vel"], path, "velocity")
+    q, _ = pick_group(columns, _STATE_SOURCES["pos"], path, "position")
+    dq, _ = pick_group(columns, _STATE_SOURCES["vel"], path, "velocity")
     try:
-        tau, _ = _pick(columns, TORQUE_SOURCES[torque], path, f"{torque} torque")
+        tau, _ = pick_group(columns, TORQUE_SOURCES[torque], path, f"{torque} torque")
     except DataFormatError as exc:
         other = "commanded" if torque == "measured" else "measured"
         raise DataFormatError(f"{exc} (try torque={other!r})") from None
