@@ -13,6 +13,7 @@ import sys
 import numpy as np
 
 from .. import params as P
+from ..benchmark.judge import rig_judge
 from ..control import Filtered
 from ..control.registry import available_controllers, make_controller
 from ..dynamics.angles import HANGING
@@ -177,11 +178,13 @@ def _run(args) -> int:
 
     with _open_rig(args, plant, args.rate) as (rig, emulator):
         result = run(rig, controller, limits, options, params=plant, metadata=meta, out=out,
-                     on_start=announce)
+                     on_start=announce, judge=rig_judge(plant, args.t_final))
     if not args.no_plot and result.recording.n > 1:
         _plot(result, out, f"{args.controller} on the {plant.robot} ({args.interface})")
     stats = result.stats
     print(f"{result.stop_reason}: {result.message}")
+    print(f"  judged: {result.verdict.describe()}" if result.verdict is not None else
+          f"  not judged: {result.metadata.get('judge_error')}")
     print(f"  {stats['cycles']} cycles at {_fmt(stats['achieved_rate'], '.1f')} Hz "
           f"(nominal {args.rate:g}), period jitter p99 {_ms(stats['jitter']['p99'])}, "
           f"max {_ms(stats['jitter']['max'])}, overruns {stats['overruns']}")

@@ -134,7 +134,7 @@ def _warm_up(controller) -> None:
 
 def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
         params: ModelParams | None = None, metadata: dict | None = None,
-        out=None, on_start=None) -> RunResult:
+        out=None, on_start=None, judge=None) -> RunResult:
     """Run ``controller`` on ``rig`` under ``limits``; always brake and disable at the end.
 
     Bad configuration (controller for another robot than ``params``, limits beyond the
@@ -144,6 +144,9 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     :class:`RunResult`; any other exception is re-raised after the brake, the disable and
     the writing of ``out`` (a directory), if given. ``on_start()`` is called once the
     motors are enabled and the signal handlers installed, before the first cycle.
+    ``judge(result)``, if given, returns the run's verdict (kept in ``result.verdict`` and
+    written into ``result.json``); if it raises, the reason goes into the metadata
+    (``judge_error``) and the files are written all the same.
     """
     check_controller(controller, params)
     limits.check_ranges(rig.ranges())
@@ -191,6 +194,11 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
             **(metadata or {})}
     result = RunResult(reason, message, recording, brake, timing_stats(recording, period),
                        meta, fault, disabled)
+    if judge is not None:
+        try:
+            result.verdict = judge(result)
+        except Exception as exc:  # noqa: BLE001 - the run's data must be written anyway
+            meta["judge_error"] = f"{type(exc).__name__}: {exc}"
     if out is not None:
         result.write(out)
     if pending is not None:

@@ -2,8 +2,9 @@
 
 :meth:`RunResult.write` puts in a directory: ``experiment.csv`` (the control cycles, SPEC.md
 11 columns), ``brake.csv`` (the cycles of the damping brake, same columns), ``timing.csv``
-(per-cycle timing) and ``result.json`` (why the run stopped, the fault, timing statistics
-and the metadata: controller, parameters, firmware, limits, options).
+(per-cycle timing) and ``result.json`` (why the run stopped, the fault, timing statistics,
+the metadata: controller, parameters, firmware, limits, options, and the verdict's fields
+when the run was judged).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +35,10 @@ class RunResult:
     ``recording`` holds the control cycles (the last one is the cycle where a fault was
     found), ``brake`` the damping-brake cycles after it. ``fault`` says where the run
     stopped (cycle, time, message) unless it completed; ``disabled`` whether the motors'
-    stop (zero torque, disable) went through.
+    stop (zero torque, disable) went through. ``verdict`` is the task's judgement of the
+    run, if one was asked for (an object with ``to_dict()``, e.g. a
+    :class:`~pendulab.benchmark.judge.Judgement`); ``ok`` says only that the run completed
+    safely, not that the task succeeded.
     """
 
     stop_reason: str
@@ -44,6 +49,7 @@ class RunResult:
     metadata: dict = field(default_factory=dict)
     fault: dict | None = None
     disabled: bool = False
+    verdict: Any = None
 
     @property
     def ok(self) -> bool:
@@ -51,8 +57,9 @@ class RunResult:
         return self.stop_reason == "completed" and self.disabled
 
     def summary(self) -> dict:
-        """The JSON-ready content of ``result.json``."""
-        return {"ok": self.ok, "stop_reason": self.stop_reason, "message": self.message,
+        """The JSON-ready content of ``result.json`` (the verdict's fields at the top level)."""
+        judged = {} if self.verdict is None else self.verdict.to_dict()
+        return {**judged, "ok": self.ok, "stop_reason": self.stop_reason, "message": self.message,
                 "fault": self.fault, "disabled": self.disabled,
                 "cycles": self.recording.n, "brake_cycles": self.brake.n,
                 "clock": {"control_t0": self.recording.t0, "brake_t0": self.brake.t0},
