@@ -7,7 +7,7 @@ from pendulab.io import check_time, group, read_csv, write_csv
 
 def test_every_community_csv_loads_unchanged(shared_data):
     files = sorted(shared_data.rglob("*.csv"))
-    assert len(files) == 9
+    assert len(files) == 11
     for f in files:
         cols = read_csv(f)
         n = len(cols["time"])
