@@ -6,6 +6,8 @@ caller (and the CLI) can catch one type and print one clear message.
 
 from __future__ import annotations
 
+from types import ModuleType
+
 __all__ = [
     "PendulabError",
     "ParameterError",
@@ -61,7 +63,7 @@ class MissingExtraError(PendulabError, ImportError):
         )
 
 
-def require(module: str, extra: str, purpose: str):
+def require(module: str, extra: str, purpose: str) -> ModuleType:
     """Import and return an optional module, or raise :class:`MissingExtraError`."""
     import importlib
 
