@@ -6,7 +6,9 @@ import functools
 import os
 import re
 from importlib import resources
+from importlib.abc import Traversable
 from pathlib import Path
+from typing import Any
 
 from ..errors import DataFormatError, ParameterError
 from .model import FILE_KEYS, PHYSICAL_KEYS, ModelParams
@@ -42,7 +44,7 @@ def from_dict(data: dict, *, name: str = "", robot: str | None = None,
     missing = [k for k in required if k not in data]
     if missing:
         raise ParameterError(f"parameters {name!r}: missing keys {missing}")
-    values = {k: data.get(k, _DEFAULTS.get(k)) for k in FILE_KEYS}
+    values: dict[str, Any] = {k: data.get(k, _DEFAULTS.get(k)) for k in FILE_KEYS}
     params = ModelParams(**values, actuation=actuation, name=name)
     return params.with_robot(robot) if robot is not None else params
 
@@ -55,7 +57,7 @@ def _read_yaml(path: Path) -> dict:
     return parse_yaml(data, f"parameter file {path}")
 
 
-def _shipped_dir():
+def _shipped_dir() -> Traversable:
     return resources.files("pendulab.params") / "sets"
 
 
@@ -78,12 +80,20 @@ def load(name_or_path: str | os.PathLike, robot: str | None = None, *,
 
     Parameters
     ----------
-    name_or_path : ``"M1"``, ``"M2"``, ``"M1.1"``, ``"design_C.1/model_1.0"``,
+    name_or_path : str or path
+        ``"M1"``, ``"M2"``, ``"M1.1"``, ``"design_C.1/model_1.0"``,
         ``"design_A.0/model_2.1"``, ... or the path of a YAML file.
-    robot : ``"acrobot"``, ``"pendubot"`` or ``"full"``: sets the actuation and the
-        passive joint's torque limit to 0.
-    variant : 1 for ``Ir = b = cf = 0``, 2 for ``Ir = cf = 0`` (overrides the name's).
-    torque_limit : limit of the active joint(s) in N m (default: the file's).
+    robot : {"acrobot", "pendubot", "full"}, optional
+        Sets the actuation and the passive joint's torque limit to 0.
+    variant : {0, 1, 2}, optional
+        1 for ``Ir = b = cf = 0``, 2 for ``Ir = cf = 0`` (overrides the name's).
+    torque_limit : float, optional
+        Limit of the active joint(s) in N m (default: the file's).
+
+    Returns
+    -------
+    ModelParams
+        Validated parameters; :class:`ParameterError` for an unknown set or a bad file.
     """
     text = os.fspath(name_or_path)
     path = Path(text)
@@ -150,8 +160,10 @@ def _shipped_values(key: str, name: str) -> dict:
 
 
 def yaml_text(params: ModelParams) -> str:
-    """``params`` as flat YAML text (the community's layout plus ``actuation``), floats
-    written so that any YAML reader reads them back exactly."""
+    """``params`` as flat YAML text (the community's layout plus ``actuation``).
+
+    Floats are written so that any YAML reader reads them back exactly.
+    """
     lines = [f"{k}: {yaml_float(getattr(params, k))}" for k in FILE_KEYS]
     lines.append(f"actuation: {params.robot}")
     return "\n".join(lines) + "\n"
@@ -166,7 +178,19 @@ def to_yaml(params: ModelParams, path: str | os.PathLike) -> Path:
 
 def design_model(l1: float, l2: float, robot: str = "acrobot", mass: float = 0.6,
                  torque_limit: float = 6.0) -> ModelParams:
-    """The design-study model of SPEC.md 7: point masses ``r = l``, ``I = m l^2``, ideal motors."""
+    """The design-study model of SPEC.md 7: point masses ``r = l``, ``I = m l^2``, ideal motors.
+
+    Parameters
+    ----------
+    l1, l2 : float
+        Link lengths (m).
+    robot : {"acrobot", "pendubot", "full"}
+        The actuation.
+    mass : float
+        Mass of each link (kg).
+    torque_limit : float
+        Limit of the active joint(s) (N m).
+    """
     params = ModelParams(m1=mass, m2=mass, l1=l1, l2=l2, r1=l1, r2=l2, I1=mass * l1 ** 2,
                          I2=mass * l2 ** 2, Ir=0.0, tl1=torque_limit, tl2=torque_limit,
                          name=f"design(l1={l1:.3g}, l2={l2:.3g})")

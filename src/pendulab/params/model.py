@@ -5,7 +5,10 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -158,23 +161,25 @@ class ModelParams:
         return np.array(values, dtype=np.float64)
 
     def plant_array(self) -> np.ndarray:
-        """:meth:`as_array` with both joints driven (``D = I``): the vector a simulated plant
-        integrates with. Simulators zero the passive joint's motor torque themselves, so
-        external torques (perturbations, a drive's law) still act on that joint."""
+        """:meth:`as_array` with both joints driven (``D = I``): the simulated plant's vector.
+
+        Simulators zero the passive joint's motor torque themselves, so external torques
+        (perturbations, a drive's law) still act on that joint.
+        """
         return dataclasses.replace(self, actuation=Actuation.FULL).as_array()
 
     def to_dict(self) -> dict[str, float]:
         """The flat file layout: the 17 keys of :data:`FILE_KEYS`."""
         return {k: float(getattr(self, k)) for k in FILE_KEYS}
 
-    def to_yaml(self, path):
+    def to_yaml(self, path: str | os.PathLike) -> Path:
         """Write the flat parameter YAML (see :func:`pendulab.params.to_yaml`)."""
         from .io import to_yaml
 
         return to_yaml(self, path)
 
     # --- variations ---------------------------------------------------------------------
-    def replace(self, **changes) -> ModelParams:
+    def replace(self, **changes: Any) -> ModelParams:
         """A copy with some fields changed (validated)."""
         return dataclasses.replace(self, **changes)
 

@@ -1,5 +1,7 @@
-"""YAML reading and number formatting for pendulab's configuration files (here, as
-``params`` may import nothing else of the package; presets read through it too).
+"""YAML reading and number formatting for pendulab's configuration files.
+
+It lives here as ``params`` may import nothing else of the package; presets read through
+it too.
 
 One strict loader serves every YAML file the package reads (parameter sets, presets):
 
@@ -12,6 +14,7 @@ One strict loader serves every YAML file the package reads (parameter sets, pres
 from __future__ import annotations
 
 import re
+from typing import Any
 
 import yaml
 
@@ -22,10 +25,10 @@ __all__ = ["parse_yaml", "yaml_float"]
 _BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
-class _StrictLoader(_BASE):
+class _StrictLoader(_BASE):  # type: ignore[misc,valid-type]  # base chosen at import
     """Safe loader with YAML 1.2 floats that refuses duplicate keys."""
 
-    def construct_mapping(self, node, deep=False):
+    def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
         seen = set()
         for key_node, _ in node.value:
             if key_node.tag == "tag:yaml.org,2002:merge":  # <<: merged keys may be overridden
@@ -53,7 +56,7 @@ _StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float",
                                     list("-+0123456789"))
 
 
-def parse_yaml(data: bytes | str, source: str) -> object:
+def parse_yaml(data: bytes | str, source: str) -> Any:
     """Parse YAML ``data`` (bytes are decoded as UTF-8); ``source`` names it in errors."""
     try:
         text = data.decode("utf-8") if isinstance(data, bytes) else data
