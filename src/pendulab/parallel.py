@@ -9,12 +9,18 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from .errors import OptionError, require
 
+if TYPE_CHECKING:
+    from distributed import Client
+
 __all__ = ["pin_blas_threads", "make_executor", "SerialExecutor", "executor_scope"]
 
+T = TypeVar("T")
 _BLAS_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -30,11 +36,14 @@ def pin_blas_threads() -> None:
 
 
 class SerialExecutor(cf.Executor):
-    """Runs each task at submission, in this process (same API as the pools). Errors are
-    delivered through the future; an interrupt (Ctrl-C) propagates at once."""
+    """Runs each task at submission, in this process (same API as the pools).
 
-    def submit(self, fn, /, *args, **kwargs):
-        future: cf.Future = cf.Future()
+    Errors are delivered through the future; an interrupt (Ctrl-C) propagates at once.
+    """
+
+    def submit(self, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> cf.Future[T]:
+        """Run ``fn(*args, **kwargs)`` now; return a finished future with its outcome."""
+        future: cf.Future[T] = cf.Future()
         try:
             future.set_result(fn(*args, **kwargs))
         except Exception as exc:  # noqa: BLE001 - delivered through the future
@@ -42,7 +51,7 @@ class SerialExecutor(cf.Executor):
         return future
 
 
-def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor:
+def make_executor(workers: int = 1, scheduler: str | Client | None = None) -> cf.Executor:
     """``SerialExecutor`` for 1 worker, a process pool for more, or a Dask cluster's executor.
 
     ``scheduler`` is a Dask scheduler address (``tcp://HOST:PORT``) or a
@@ -65,7 +74,8 @@ def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor
 
 
 @contextmanager
-def executor_scope(workers: int = 1, scheduler=None):
+def executor_scope(workers: int = 1, scheduler: str | Client | None = None
+                   ) -> Iterator[cf.Executor]:
     """Context manager around :func:`make_executor` that shuts local pools down."""
     ex = make_executor(workers, scheduler)
     try:

@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import io as _io
 import os
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Literal, overload
 
 import numpy as np
 
+from .._typing import ArrayLike
 from ..errors import DataFormatError
 
 __all__ = ["COLUMNS", "GROUPS", "read_csv", "write_csv", "group", "check_time"]
@@ -116,8 +119,20 @@ def check_time(time: np.ndarray, source: str = "data", uniform: bool = False,
     return dt
 
 
-def group(columns: dict[str, np.ndarray], name: str, required: bool = True) -> np.ndarray | None:
-    """Stack a column group (see :data:`GROUPS`) into an (n, k) array."""
+@overload
+def group(columns: Mapping[str, np.ndarray], name: str,
+          required: Literal[True] = True) -> np.ndarray: ...
+
+
+@overload
+def group(columns: Mapping[str, np.ndarray], name: str, required: bool) -> np.ndarray | None: ...
+
+
+def group(columns: Mapping[str, np.ndarray], name: str, required: bool = True) -> np.ndarray | None:
+    """Stack a column group (see :data:`GROUPS`) into an (n, k) array.
+
+    A missing column raises :class:`DataFormatError`, or returns None if not ``required``.
+    """
     names = GROUPS[name]
     present = [c in columns for c in names]
     if all(present):
@@ -128,8 +143,11 @@ def group(columns: dict[str, np.ndarray], name: str, required: bool = True) -> n
     return None
 
 
-def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> Path:
-    """Write columns (each (n,), or a group name with an (n, k) array) in SPEC order."""
+def write_csv(path: str | os.PathLike, columns: Mapping[str, ArrayLike | None]) -> Path:
+    """Write columns (each (n,), or a group name with an (n, k) array) in SPEC order.
+
+    Columns given as None are left out.
+    """
     flat: dict[str, np.ndarray] = {}
     for name, values in columns.items():
         if values is None:
@@ -150,8 +168,8 @@ def write_csv(path: str | os.PathLike, columns: dict[str, np.ndarray]) -> Path:
     lengths = {len(v) for v in flat.values()}
     if len(lengths) != 1:
         raise DataFormatError(f"columns have different lengths {sorted(lengths)}")
-    names = sorted(flat, key=_ORDER.__getitem__)
-    table = np.column_stack([flat[n] for n in names])
+    order = sorted(flat, key=_ORDER.__getitem__)
+    table = np.column_stack([flat[n] for n in order])
     path = Path(path)
-    np.savetxt(path, table, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    np.savetxt(path, table, delimiter=",", header=",".join(order), comments="", fmt="%.17g")
     return path

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from ..errors import DataFormatError
 __all__ = ["write_json", "read_json", "to_jsonable", "discard"]
 
 
-def to_jsonable(obj):
+def to_jsonable(obj: Any) -> Any:
     """Convert numpy scalars/arrays and paths (recursively) to JSON types."""
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
@@ -34,9 +35,11 @@ def to_jsonable(obj):
 
 
 def write_json(path: str | os.PathLike, data: dict) -> Path:
-    """Write ``data`` as indented JSON; non-finite floats become ``null``. The file is
-    replaced at once (written beside it, then renamed), so an interrupted write leaves the
-    previous file, never a truncated one."""
+    """Write ``data`` as indented JSON; non-finite floats become ``null``.
+
+    The file is replaced at once (written beside it, then renamed), so an interrupted write
+    leaves the previous file, never a truncated one.
+    """
     path = Path(path)
     text = json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n"
     tmp = path.with_name(path.name + ".tmp")
@@ -57,7 +60,9 @@ def read_json(path: str | os.PathLike) -> dict:
 
 
 def discard(out: str | os.PathLike, *names: str) -> None:
-    """Remove files of an earlier run in ``out`` that this run does not write (they would
-    sit beside results they do not belong to)."""
+    """Remove files ``names`` of an earlier run in ``out`` that this run does not write.
+
+    They would otherwise sit beside results they do not belong to.
+    """
     for name in names:
         (Path(out) / name).unlink(missing_ok=True)
