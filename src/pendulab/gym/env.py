@@ -24,8 +24,11 @@ leaderboards) with 6 N m on the active joint; pass ``params`` (a name or a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
+from .._typing import ArrayLike
 from ..dynamics import forward_kinematics
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError, require
@@ -33,8 +36,12 @@ from ..params import ModelParams, load
 from ..sim.integrators import step
 from ..trajopt.problem import as_weight_matrix
 
-gym = require("gymnasium", "gym", "the Gymnasium environment")
-spaces = gym.spaces
+if TYPE_CHECKING:
+    import gymnasium as gym
+    from gymnasium import spaces
+else:
+    gym = require("gymnasium", "gym", "the Gymnasium environment")
+    spaces = gym.spaces
 
 __all__ = ["DoublePendulumEnv", "register_envs", "ENV_IDS"]
 
@@ -54,11 +61,13 @@ class DoublePendulumEnv(gym.Env):
     """
 
     metadata = {"render_modes": [], "render_fps": 50}
+    observation_space: spaces.Box
+    action_space: spaces.Box
 
     def __init__(self, robot: str = "acrobot", params: str | ModelParams = "design_C.1/model_1.1",
                  torque_limit: float = 6.0, dt: float = 0.002, t_final: float = 10.0,
                  observation: str = "sincos", reset_noise: float = 0.01,
-                 Q=(1.0, 1.0, 0.01, 0.01), R: float = 0.01, up_bonus: float = 10.0,
+                 Q: ArrayLike = (1.0, 1.0, 0.01, 0.01), R: float = 0.01, up_bonus: float = 10.0,
                  max_velocity: float = 40.0, render_mode: str | None = None) -> None:
         if observation not in OBSERVATIONS:
             raise OptionError(f"unknown observation {observation!r}; expected one of "
@@ -110,11 +119,12 @@ class DoublePendulumEnv(gym.Env):
     def _up(self) -> bool:
         return bool(forward_kinematics(self.params, self.state[:2])[1, 1] > self._up_height)
 
-    def _info(self) -> dict:
+    def _info(self) -> dict[str, Any]:
         return {"state": self.state.copy(), "time": self._k * self.dt, "up": self._up()}
 
     # --- the Gymnasium API ------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start near the hanging rest; ``options={"state": x0}`` sets the start exactly."""
         super().reset(seed=seed)
         if options and "state" in options:
@@ -127,7 +137,11 @@ class DoublePendulumEnv(gym.Env):
         self._k = 0
         return self._observation(), self._info()
 
-    def step(self, action):
+    def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply the torque ``action`` (N m, clipped) for one step ``dt``.
+
+        Returns the Gymnasium tuple ``(observation, reward, terminated, truncated, info)``.
+        """
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (len(self._active),):
             raise OptionError(f"action must have shape ({len(self._active)},), got {a.shape}")
