@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import numpy as np
 from numba.extending import register_jitable
+
+from .._typing import ArrayLike, FloatArray
 
 __all__ = ["wrap_to_pi", "turn_shift", "state_error", "UPRIGHT", "HANGING"]
 
@@ -11,23 +15,27 @@ __all__ = ["wrap_to_pi", "turn_shift", "state_error", "UPRIGHT", "HANGING"]
 UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
 HANGING = np.zeros(4)
 
+_Angle = TypeVar("_Angle", float, np.ndarray)  # a float gives a float, an array an array
+
 
 @register_jitable
-def wrap_to_pi(angle):
+def wrap_to_pi(angle: _Angle) -> _Angle:
     """Wrap angles (rad, scalar or array) into (-pi, pi]."""
     return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
 
 
 @register_jitable
-def turn_shift(angle, center):
-    """The multiple of 2 pi that brings ``angle`` within pi of ``center`` (rad); 0 for a
-    ``nan`` centre (no frame)."""
+def turn_shift(angle: float, center: float) -> float:
+    """The multiple of 2 pi that brings ``angle`` within pi of ``center`` (rad).
+
+    It is 0 for a ``nan`` centre (no frame).
+    """
     if np.isnan(center):
         return 0.0
     return 2.0 * np.pi * np.round((angle - center) / (2.0 * np.pi))
 
 
-def state_error(x, goal=UPRIGHT) -> np.ndarray:
+def state_error(x: ArrayLike, goal: ArrayLike = UPRIGHT) -> FloatArray:
     """``x - goal`` (..., 4) with the two angle differences wrapped into (-pi, pi]."""
     e = np.asarray(x, dtype=np.float64) - np.asarray(goal, dtype=np.float64)
     e[..., :2] = wrap_to_pi(e[..., :2])

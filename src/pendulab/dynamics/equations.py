@@ -20,11 +20,13 @@ K_COULOMB = 100.0
 
 @register_jitable
 def param_tuple(pv):
-    """The parameter vector (19,) as a tuple, for compiled hot loops: every function here
-    accepts it in place of ``pv``. Unlike array entries, tuple entries cannot change when a
-    loop writes to other arrays, so the compiler keeps them (and products of them) in
-    registers: an RK4 step takes a third less time. The values, and so the results, are
-    the same."""
+    """The parameter vector (19,) as a tuple, for compiled hot loops.
+
+    Every function here accepts it in place of ``pv``. Unlike array entries, tuple entries
+    cannot change when a loop writes to other arrays, so the compiler keeps them (and
+    products of them) in registers: an RK4 step takes a third less time. The values, and so
+    the results, are the same.
+    """
     return (pv[0], pv[1], pv[2], pv[3], pv[4], pv[5], pv[6], pv[7], pv[8], pv[9], pv[10],
             pv[11], pv[12], pv[13], pv[14], pv[15], pv[16], pv[17], pv[18])
 
@@ -156,9 +158,11 @@ def jacobian(pv, q1, q2, dq1, dq2, u1, u2):
 
 @register_jitable(inline="always")
 def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
-    """``(ddq1, ddq2, jacobian)``: the accelerations and :func:`jacobian` from one evaluation
-    (derivative code needs both at the same point; inlined into compiled callers, see
-    :mod:`pendulab.trajopt.derivatives`)."""
+    """``(ddq1, ddq2, jacobian)``: the accelerations and :func:`jacobian` from one evaluation.
+
+    Derivative code needs both at the same point; this is inlined into compiled callers
+    (see :mod:`pendulab.trajopt.derivatives`).
+    """
     s1 = np.sin(q1)
     c1 = np.cos(q1)
     s2 = np.sin(q2)
