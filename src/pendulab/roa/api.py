@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+from .._typing import ArrayLike
 from ..errors import OptionError
 from ..params import ModelParams
 from .closed_loop import ClosedLoop, lqr_closed_loop
@@ -12,7 +15,8 @@ __all__ = ["estimate"]
 
 
 def estimate(system: ModelParams | ClosedLoop, method: str = "najafi", *,
-             Q=(1.0, 1.0, 1.0, 1.0), R=1.0, **options) -> ROAEstimate:
+             Q: ArrayLike = (1.0, 1.0, 1.0, 1.0), R: ArrayLike = 1.0, **options: Any
+             ) -> ROAEstimate:
     """Estimate the ROA of a saturated LQR closed loop with ``method`` (:data:`METHODS`).
 
     ``system`` is a closed loop, or a parameter set whose upright LQR (weights ``Q``, ``R``

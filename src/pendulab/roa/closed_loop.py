@@ -11,10 +11,12 @@ equations of motion.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numba
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..control.lqr import LQRController, lqr_policy
 from ..dynamics import equations as eq
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
@@ -48,8 +50,9 @@ class Plant:
     #: What the symbolic model leaves out (recorded with SOS estimates).
     symbolic_notes = ""
 
-    def __init__(self, fn: Callable, dim: int, n_inputs: int, angles: Sequence[int] = (),
-                 box=None, name: str = "") -> None:
+    def __init__(self, fn: Callable[[tuple[Any, ...], tuple[Any, ...]], Sequence[Any]],
+                 dim: int, n_inputs: int, angles: Sequence[int] = (),
+                 box: ArrayLike | None = None, name: str = "") -> None:
         self.fn, self.dim, self.n_inputs = fn, int(dim), int(n_inputs)
         self.angles = tuple(int(i) for i in angles)
         self.box = None if box is None else np.broadcast_to(
@@ -69,28 +72,28 @@ class Plant:
         k4 = self.rhs(E + dt * k3, U)
         return E + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
-    def symbolic(self, e: Sequence, u: Sequence) -> tuple:
+    def symbolic(self, e: Sequence[Any], u: Sequence[Any]) -> tuple[Any, ...]:
         """The vector field on symbolic ``e``, ``u`` (for the SOS polynomial model)."""
         return tuple(self.fn(tuple(e), tuple(u)))
 
-    def wrap(self, E) -> np.ndarray:
+    def wrap(self, E: ArrayLike) -> FloatArray:
         """Errors with the angle coordinates wrapped into (-pi, pi], (n, d)."""
         E = np.array(E, dtype=np.float64)
         if self.angles:
             E[..., list(self.angles)] = wrap_to_pi(E[..., list(self.angles)])
         return E
 
-    def feedback(self, E, K: np.ndarray, u_max: np.ndarray) -> np.ndarray:
+    def feedback(self, E: ArrayLike, K: np.ndarray, u_max: np.ndarray) -> FloatArray:
         """Saturated linear feedback ``clip(-K wrap(e), -u_max, u_max)``, (n, m)."""
         return np.clip(-self.wrap(E) @ K.T, -u_max, u_max)
 
-    def run_feedback(self, E0, K: np.ndarray, u_max: np.ndarray, n_steps: int,
-                     dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Integrate ``n_steps`` RK4 steps under :meth:`feedback` (held over each step) from
-        every row of ``E0`` (n, d) at once.
+    def run_feedback(self, E0: ArrayLike, K: np.ndarray, u_max: np.ndarray, n_steps: int,
+                     dt: float) -> tuple[FloatArray, np.ndarray]:
+        """Integrate ``n_steps`` RK4 steps of ``dt`` s under :meth:`feedback` from ``E0`` (n, d).
 
-        Returns the final states (n, d) and a mask (n,) of runs that stayed finite and
-        bounded; diverged runs are frozen at zero.
+        All rows run at once, the input held over each step. Returns the final states (n, d)
+        and a mask (n,) of runs that stayed finite and bounded; diverged runs are frozen at
+        zero.
         """
         E = np.array(E0, dtype=np.float64, ndmin=2)
         alive = np.ones(E.shape[0], dtype=bool)
@@ -105,10 +108,14 @@ class Plant:
 
 
 class LinearPlant(Plant):
-    """``de/dt = A e + B u`` with ``A`` (d, d), ``B`` (d, m): its ROA under unsaturated
-    stabilising feedback is the whole space (a reference case for the estimators)."""
+    """``de/dt = A e + B u`` with ``A`` (d, d), ``B`` (d, m).
 
-    def __init__(self, A, B, box=None, name: str = "linear") -> None:
+    Its ROA under unsaturated stabilising feedback is the whole space (a reference case for
+    the estimators).
+    """
+
+    def __init__(self, A: ArrayLike, B: ArrayLike, box: ArrayLike | None = None,
+                 name: str = "linear") -> None:
         A = np.atleast_2d(np.asarray(A, dtype=np.float64))
         B = np.asarray(B, dtype=np.float64).reshape(A.shape[0], -1)
         if A.shape[0] != A.shape[1]:
@@ -116,7 +123,7 @@ class LinearPlant(Plant):
         self.A, self.B = A, B
         a, b = A.tolist(), B.tolist()
 
-        def fn(e, u):
+        def fn(e: tuple[Any, ...], u: tuple[Any, ...]) -> tuple[Any, ...]:
             return tuple(sum(a[i][j] * e[j] for j in range(len(e)))
                          + sum(b[i][k] * u[k] for k in range(len(u))) for i in range(len(e)))
 
@@ -134,7 +141,7 @@ class PendulumPlant(Plant):
     symbolic_notes = ("Coulomb friction cf atan(100 dq) left out of the polynomial model "
                       "(its Taylor series converges only for |dq| < 0.01 rad/s)")
 
-    def __init__(self, params: ModelParams, goal=UPRIGHT) -> None:
+    def __init__(self, params: ModelParams, goal: ArrayLike = UPRIGHT) -> None:
         self.params = params
         self.goal = np.asarray(goal, dtype=np.float64)
         self.active = params.active_joints
@@ -142,11 +149,12 @@ class PendulumPlant(Plant):
         super().__init__(self._field_fn(self.pv), 4, len(self.active), angles=(0, 1),
                          box=PENDULUM_BOX, name=params.name or "pendulum")
 
-    def _field_fn(self, pv) -> Callable:
+    def _field_fn(self, pv: Sequence[float] | np.ndarray
+                  ) -> Callable[[tuple[Any, ...], tuple[Any, ...]], tuple[Any, ...]]:
         goal = [float(g) for g in self.goal]
         active = self.active
 
-        def fn(e, u):
+        def fn(e: tuple[Any, ...], u: tuple[Any, ...]) -> tuple[Any, ...]:
             torque = [0.0 * e[0], 0.0 * e[0]]
             for k, j in enumerate(active):
                 torque[j] = u[k]
@@ -161,18 +169,23 @@ class PendulumPlant(Plant):
         return full[:, 0], full[:, 1]
 
     def step(self, E: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+        """One RK4 step of the package's integrator, (n, 4) -> (n, 4)."""
         x = tuple(self.goal[i] + E[:, i] for i in range(4))
         xn = integrators.rk4(self.pv, x, self._torques(U), dt)
         return np.stack([xn[i] - self.goal[i] for i in range(4)], axis=-1)
 
-    def symbolic(self, e: Sequence, u: Sequence) -> tuple:
+    def symbolic(self, e: Sequence[Any], u: Sequence[Any]) -> tuple[Any, ...]:
+        """The vector field on symbolic ``e``, ``u``, without Coulomb friction."""
         ideal = self.params.replace(cf1=0.0, cf2=0.0)
         return tuple(self._field_fn(ideal.as_array().tolist())(tuple(e), tuple(u)))
 
-    def run_feedback(self, E0, K: np.ndarray, u_max: np.ndarray, n_steps: int,
-                     dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Compiled version of :meth:`Plant.run_feedback` (one numba loop over the runs,
-        with the LQR policy of :class:`~pendulab.control.lqr.LQRController`)."""
+    def run_feedback(self, E0: ArrayLike, K: np.ndarray, u_max: np.ndarray, n_steps: int,
+                     dt: float) -> tuple[FloatArray, np.ndarray]:
+        """Compiled version of :meth:`Plant.run_feedback`.
+
+        One numba loop over the runs, with the LQR policy of
+        :class:`~pendulab.control.lqr.LQRController`.
+        """
         K_full = np.zeros((2, 4))
         limits = np.zeros(2)
         K_full[list(self.active)] = K
@@ -185,9 +198,13 @@ class PendulumPlant(Plant):
 
 
 @numba.njit(cache=True)
-def _run_lqr(pv, data, X, n_steps, dt, alive):
-    """RK4 runs under ``lqr_policy`` from every row of ``X`` (n, 4), overwritten with the
-    final states (zero where a run diverged, which clears ``alive``)."""
+def _run_lqr(pv: np.ndarray, data: np.ndarray, X: np.ndarray, n_steps: int, dt: float,
+             alive: np.ndarray) -> None:
+    """RK4 runs under ``lqr_policy`` from every row of ``X`` (n, 4).
+
+    ``X`` is overwritten with the final states (zero where a run diverged, which clears
+    ``alive``).
+    """
     for i in range(X.shape[0]):
         x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
         for _ in range(n_steps):
@@ -220,14 +237,14 @@ def stable_step(rate: float, dt: float | None = None) -> float:
 
 
 class ClosedLoop:
-    """Saturated linear feedback ``u = clip(-K wrap(e), -u_max, u_max)`` on a plant, with the
-    Lyapunov candidate ``V(e) = e^T S e``.
+    """Saturated linear feedback ``u = clip(-K wrap(e), -u_max, u_max)`` on a plant.
 
-    ``K`` (m, d), ``S`` (d, d) symmetric positive definite, ``u_max`` (m,) (``inf``: no
-    saturation).
+    The Lyapunov candidate is ``V(e) = e^T S e``. ``K`` (m, d), ``S`` (d, d) symmetric
+    positive definite, ``u_max`` (m,) (``inf``: no saturation).
     """
 
-    def __init__(self, plant: Plant, K, S, u_max=np.inf, name: str = "") -> None:
+    def __init__(self, plant: Plant, K: ArrayLike, S: ArrayLike, u_max: ArrayLike = np.inf,
+                 name: str = "") -> None:
         self.plant = plant
         self.K = np.asarray(K, dtype=np.float64).reshape(plant.n_inputs, plant.dim)
         self.S = check_lyapunov_matrix(S)
@@ -242,6 +259,7 @@ class ClosedLoop:
 
     @property
     def dim(self) -> int:
+        """State dimension d of the plant."""
         return self.plant.dim
 
     def wrap(self, E: np.ndarray) -> np.ndarray:
@@ -257,11 +275,11 @@ class ClosedLoop:
         E = np.asarray(E, dtype=np.float64)
         return self.plant.rhs(E, self.control(E))
 
-    def V(self, E) -> np.ndarray:
+    def V(self, E: ArrayLike) -> FloatArray:
         """``e^T S e`` (n,) (no wrapping: the estimates live in ``|angle error| <= pi``)."""
         return quadratic_form(self.S, E)
 
-    def Vdot(self, E) -> np.ndarray:
+    def Vdot(self, E: ArrayLike) -> FloatArray:
         """``dV/dt = 2 e^T S f(e)`` along the closed loop, (n,)."""
         E = np.asarray(E, dtype=np.float64)
         return 2.0 * np.einsum("ni,ij,nj->n", E, self.S, self.field(E))
@@ -284,20 +302,26 @@ class ClosedLoop:
         with np.errstate(divide="ignore"):
             return float(np.min(self.u_max ** 2 / gains))
 
-    def simulate(self, E0, t_final: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Runs of ``ceil(t_final / dt)`` RK4 steps from every row of ``E0`` (n, d); see
-        :meth:`Plant.run_feedback` (final states (n, d), mask of bounded runs (n,))."""
+    def simulate(self, E0: ArrayLike, t_final: float, dt: float
+                 ) -> tuple[FloatArray, np.ndarray]:
+        """Runs of ``ceil(t_final / dt)`` RK4 steps from every row of ``E0`` (n, d).
+
+        Returns the final states (n, d) and the mask (n,) of bounded runs, see
+        :meth:`Plant.run_feedback`.
+        """
         n_steps = int(np.ceil(t_final / dt - 1e-9))
         return self.plant.run_feedback(E0, self.K, self.u_max, n_steps, dt)
 
-    def converges(self, E0, t_final: float, dt: float, atol=0.01) -> np.ndarray:
+    def converges(self, E0: ArrayLike, t_final: float, dt: float, atol: ArrayLike = 0.01
+                  ) -> np.ndarray:
         """Boolean (n,): the run from each state ends within ``atol`` of the goal (wrapped)."""
         E, alive = self.simulate(E0, t_final, dt)
         return alive & np.all(np.abs(self.wrap(E)) <= atol, axis=1)
 
 
-def lqr_closed_loop(params: ModelParams, Q=(1.0, 1.0, 1.0, 1.0), R=1.0, S=None,
-                    goal=UPRIGHT, design: ModelParams | None = None) -> ClosedLoop:
+def lqr_closed_loop(params: ModelParams, Q: ArrayLike = (1.0, 1.0, 1.0, 1.0),
+                    R: ArrayLike = 1.0, S: ArrayLike | None = None, goal: ArrayLike = UPRIGHT,
+                    design: ModelParams | None = None) -> ClosedLoop:
     """The pendulum ``params`` at ``goal`` under the saturated LQR of :class:`LQRController`.
 
     The LQR is designed on ``design`` (default: the plant itself) with ``Q`` (4,) or (4, 4)

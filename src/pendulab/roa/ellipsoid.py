@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..errors import OptionError, ShapeError
 
 __all__ = ["unit_ball_volume", "ellipsoid_volume", "quadratic_form", "check_lyapunov_matrix",
@@ -21,7 +22,7 @@ def unit_ball_volume(d: int) -> float:
     return math.pi ** (d / 2) / math.gamma(d / 2 + 1)
 
 
-def check_lyapunov_matrix(S) -> np.ndarray:
+def check_lyapunov_matrix(S: ArrayLike) -> FloatArray:
     """``S`` as a float (d, d) array; raises unless it is symmetric positive definite."""
     S = np.asarray(S, dtype=np.float64)
     if S.ndim != 2 or S.shape[0] != S.shape[1]:
@@ -33,7 +34,7 @@ def check_lyapunov_matrix(S) -> np.ndarray:
     return 0.5 * (S + S.T)
 
 
-def ellipsoid_volume(S, rho: float) -> float:
+def ellipsoid_volume(S: ArrayLike, rho: float) -> float:
     """Volume of ``{e^T S e <= rho}``: ``V_d / sqrt(det(S / rho))`` (``V_4 = pi^2 / 2``)."""
     S = check_lyapunov_matrix(S)
     if not rho >= 0:
@@ -45,14 +46,14 @@ def ellipsoid_volume(S, rho: float) -> float:
     return float(unit_ball_volume(d) * np.exp(-0.5 * logdet))
 
 
-def quadratic_form(S: np.ndarray, E) -> np.ndarray:
+def quadratic_form(S: np.ndarray, E: ArrayLike) -> FloatArray:
     """``e^T S e`` for ``E`` of shape (..., d) -> (...)."""
     E = np.asarray(E, dtype=np.float64)
     return np.einsum("...i,ij,...j->...", E, S, E)
 
 
-def sample_ellipsoid(S, rho: float, n: int, rng: np.random.Generator,
-                     shell: tuple[float, float] = (0.0, 1.0)) -> np.ndarray:
+def sample_ellipsoid(S: ArrayLike, rho: float, n: int, rng: np.random.Generator,
+                     shell: tuple[float, float] = (0.0, 1.0)) -> FloatArray:
     """``n`` states (n, d), uniform in volume on ``{a rho <= e^T S e <= b rho}``.
 
     ``shell = (a, b)`` with ``0 <= a <= b <= 1``; ``(0, 1)`` fills the ellipsoid, ``(1, 1)``
@@ -73,13 +74,13 @@ def sample_ellipsoid(S, rho: float, n: int, rng: np.random.Generator,
     return np.sqrt(rho) * np.linalg.solve(L.T, (z * r[:, None]).T).T
 
 
-def semi_axes(S, rho: float) -> np.ndarray:
+def semi_axes(S: ArrayLike, rho: float) -> FloatArray:
     """Largest extent ``sqrt(rho (S^-1)_ii)`` of the ellipsoid along each coordinate, (d,)."""
     S = check_lyapunov_matrix(S)
     return np.sqrt(rho * np.diag(np.linalg.inv(S)))
 
 
-def level_in_box(S, box) -> float:
+def level_in_box(S: ArrayLike, box: ArrayLike) -> float:
     """The largest rho whose ellipsoid fits in ``|e_i| <= box_i``: ``min_i box_i^2 / (S^-1)_ii``."""
     S = check_lyapunov_matrix(S)
     box = np.broadcast_to(np.asarray(box, dtype=np.float64), (S.shape[0],))
@@ -88,9 +89,12 @@ def level_in_box(S, box) -> float:
     return float(np.min(box ** 2 / np.diag(np.linalg.inv(S))))
 
 
-def slice_ellipse(S, rho: float, plane: tuple[int, int], n: int = 200) -> np.ndarray:
-    """Boundary of the slice of the ellipsoid through 0 in the coordinates ``plane = (i, j)``
-    (the other coordinates zero): (n, 2) points."""
+def slice_ellipse(S: ArrayLike, rho: float, plane: tuple[int, int], n: int = 200
+                  ) -> FloatArray:
+    """Boundary of the ellipsoid's slice through 0 in the coordinates ``plane = (i, j)``.
+
+    The other coordinates are zero; returns ``n`` points (n, 2).
+    """
     S = check_lyapunov_matrix(S)
     i, j = plane
     sub = S[np.ix_([i, j], [i, j])]

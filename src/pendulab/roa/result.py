@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -52,14 +53,16 @@ class Verification:
         """Every sampled run converged (evidence, not a proof)."""
         return self.n_samples > 0 and self.n_converged == self.n_samples
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a JSON-ready mapping (inverse of :meth:`from_dict`)."""
         return {"n_samples": self.n_samples, "n_converged": self.n_converged,
                 "fraction": self.fraction, "passed": self.passed, "shell": list(self.shell),
                 "t_final": self.t_final, "dt": self.dt, "atol": self.atol,
                 "failures": self.failures, "n_decreasing": self.n_decreasing}
 
     @classmethod
-    def from_dict(cls, data: dict) -> Verification:
+    def from_dict(cls, data: dict[str, Any]) -> Verification:
+        """Rebuild a verification from :meth:`to_dict`'s mapping."""
         fails = np.asarray(data.get("failures") or [], dtype=np.float64)
         return cls(int(data["n_samples"]), int(data["n_converged"]), tuple(data["shell"]),
                    float(data["t_final"]), float(data["dt"]), float(data["atol"]),
@@ -92,8 +95,11 @@ class ROAEstimate:
 
     @property
     def status(self) -> str:
-        """``verified`` (every boundary run converged), ``refuted`` (some did not) or
-        ``unverified`` (no check was run). Sampling evidence, never a proof."""
+        """``verified``, ``refuted`` or ``unverified``: the outcome of the boundary check.
+
+        ``verified``: every boundary run converged; ``refuted``: some did not;
+        ``unverified``: no check was run. Sampling evidence, never a proof.
+        """
         if self.verification is None or self.verification.n_samples == 0:
             return "unverified"
         return "verified" if self.verification.passed else "refuted"
@@ -112,7 +118,8 @@ class ROAEstimate:
             text += " -> REFUTED: the estimate is too large"
         return text
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The estimate as a JSON-ready mapping, with ``volume`` and ``status``."""
         return {"rho": self.rho, "volume": self.volume, "status": self.status,
                 "method": self.method, "solver": self.solver, "seed": self.seed,
                 "S": self.S, "verification": (self.verification.to_dict()
@@ -120,7 +127,8 @@ class ROAEstimate:
                 "timings": self.timings, "info": self.info}
 
     @classmethod
-    def from_dict(cls, data: dict) -> ROAEstimate:
+    def from_dict(cls, data: dict[str, Any]) -> ROAEstimate:
+        """Rebuild an estimate from :meth:`to_dict`'s mapping (else :class:`DataFormatError`)."""
         try:
             ver = data.get("verification")
             return cls(rho=float(data["rho"]), S=np.asarray(data["S"], dtype=np.float64),

@@ -16,10 +16,13 @@ the cost, not the estimator.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray, SeedLike
 from ..errors import OptionError
 from .closed_loop import ClosedLoop, stable_step
 from .ellipsoid import level_in_box, sample_ellipsoid
@@ -31,9 +34,12 @@ __all__ = ["RunSettings", "najafi", "simulation", "verify", "seed_streams", "ini
 
 @dataclass(frozen=True)
 class RunSettings:
-    """How a closed-loop run is judged: it lasts ``t_final`` s (RK4, step ``dt`` s; ``None``
-    picks a stable step for the loop) and converges if its final wrapped error is within
-    ``atol`` (rad, rad/s) in every coordinate."""
+    """How a closed-loop run is judged.
+
+    It lasts ``t_final`` s (RK4, step ``dt`` s; ``None`` picks a stable step for the loop)
+    and converges if its final wrapped error is within ``atol`` (rad, rad/s) in every
+    coordinate.
+    """
 
     t_final: float = 5.0
     dt: float | None = None
@@ -52,15 +58,19 @@ DEFAULT_RUNS = RunSettings()
 BOUNDARY_SHELL = 0.9
 
 
-def seed_streams(seed, n: int = 2) -> tuple[int, list[np.random.Generator]]:
+def seed_streams(seed: SeedLike, n: int = 2) -> tuple[int, list[np.random.Generator]]:
     """The entropy of ``SeedSequence(seed)`` and ``n`` independent child generators."""
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    return int(ss.entropy), [np.random.default_rng(c) for c in ss.spawn(n)]
+    entropy = int(ss.entropy)  # type: ignore[arg-type]  # an int or None seed: an int
+    return entropy, [np.random.default_rng(c) for c in ss.spawn(n)]
 
 
-def initial_level(loop: ClosedLoop, rho0: float | None = None, box=None) -> float:
-    """The starting level: ``rho0``, or the largest ellipsoid inside the search ``box``
-    (default: the plant's box)."""
+def initial_level(loop: ClosedLoop, rho0: float | None = None,
+                  box: ArrayLike | None = None) -> float:
+    """The starting level: ``rho0``, or the largest ellipsoid inside the search ``box``.
+
+    ``box`` (d,) defaults to the plant's box.
+    """
     if rho0 is not None:
         if not rho0 > 0:
             raise OptionError(f"rho0 must be positive, got {rho0}")
@@ -76,17 +86,20 @@ def _check_counts(n_samples: int, batch: int) -> None:
         raise OptionError(f"n_samples and batch must be positive, got {n_samples}, {batch}")
 
 
-def boundary_samples(S, rho: float, n: int, rng: np.random.Generator,
-                     shell: float = BOUNDARY_SHELL) -> np.ndarray:
-    """``n`` states (n, d): half on the boundary ``V = rho``, half uniform in
-    ``shell rho <= V <= rho``."""
+def boundary_samples(S: ArrayLike, rho: float, n: int, rng: np.random.Generator,
+                     shell: float = BOUNDARY_SHELL) -> FloatArray:
+    """``n`` states (n, d): half on the boundary ``V = rho``, half inside the shell.
+
+    The shell is ``shell rho <= V <= rho``, sampled uniformly in volume.
+    """
     half = n // 2
     return np.vstack([sample_ellipsoid(S, rho, half, rng, (1.0, 1.0)),
                       sample_ellipsoid(S, rho, n - half, rng, (shell, 1.0))])
 
 
 def _shrink(loop: ClosedLoop, rho: float, n_samples: int, batch: int,
-            rng: np.random.Generator, fails, boundary_rounds: int) -> float:
+            rng: np.random.Generator, fails: Callable[[FloatArray], np.ndarray],
+            boundary_rounds: int) -> float:
     """Sample batches inside ``{V <= rho}``; shrink rho to the least V where ``fails``.
 
     ``fails(E) -> bool (n,)``. After the ``n_samples`` volume samples, ``boundary_rounds``
@@ -108,10 +121,12 @@ def _shrink(loop: ClosedLoop, rho: float, n_samples: int, batch: int,
 
 def verify(loop: ClosedLoop, rho: float, n_samples: int = 200,
            shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS,
-           seed=None) -> Verification:
-    """Simulate the closed loop from ``n_samples`` states: half on the boundary
-    ``V = rho``, half uniform in ``shell rho <= V <= rho``; count the runs that converge
-    (and the states where ``dV/dt < 0``)."""
+           seed: SeedLike | np.random.Generator = None) -> Verification:
+    """Simulate the closed loop from ``n_samples`` states of :func:`boundary_samples`.
+
+    Half lie on the boundary ``V = rho``, half uniform in ``shell rho <= V <= rho``; the
+    result counts the runs that converge (and the states where ``dV/dt < 0``).
+    """
     if not 0.0 <= shell <= 1.0:
         raise OptionError(f"shell must be in [0, 1], got {shell}")
     dt = runs.step(loop)
@@ -126,9 +141,10 @@ def verify(loop: ClosedLoop, rho: float, n_samples: int = 200,
                         runs.atol, E[~ok][:20], decreasing)
 
 
-def verified_estimate(loop: ClosedLoop, rho: float, method: str, entropy: int, rng_verify,
-                      n_verify: int, shell: float, runs: RunSettings, t_estimate: float,
-                      info: dict, solver: str | None = None) -> ROAEstimate:
+def verified_estimate(loop: ClosedLoop, rho: float, method: str, entropy: int,
+                      rng_verify: np.random.Generator, n_verify: int, shell: float,
+                      runs: RunSettings, t_estimate: float, info: dict[str, Any],
+                      solver: str | None = None) -> ROAEstimate:
     """The :class:`ROAEstimate` of ``rho``, checked by :func:`verify` (timed separately)."""
     start = time.perf_counter()
     check = verify(loop, rho, n_verify, shell, runs, rng_verify)
@@ -138,8 +154,9 @@ def verified_estimate(loop: ClosedLoop, rho: float, method: str, entropy: int, r
                        info={"loop": loop.name, **info})
 
 
-def najafi(loop: ClosedLoop, n_samples: int = 100_000, rho0: float | None = None, box=None,
-           batch: int = 10_000, boundary_rounds: int = 4, seed=None, n_verify: int = 200,
+def najafi(loop: ClosedLoop, n_samples: int = 100_000, rho0: float | None = None,
+           box: ArrayLike | None = None, batch: int = 10_000, boundary_rounds: int = 4,
+           seed: SeedLike = None, n_verify: int = 200,
            shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
     """Najafi sampling: shrink rho wherever ``dV/dt >= 0`` inside the ellipsoid.
 
@@ -158,8 +175,9 @@ def najafi(loop: ClosedLoop, n_samples: int = 100_000, rho0: float | None = None
                    time.perf_counter() - start, info)
 
 
-def simulation(loop: ClosedLoop, n_samples: int = 2_000, rho0: float | None = None, box=None,
-               batch: int = 250, boundary_rounds: int = 4, seed=None, n_verify: int = 200,
+def simulation(loop: ClosedLoop, n_samples: int = 2_000, rho0: float | None = None,
+               box: ArrayLike | None = None, batch: int = 250, boundary_rounds: int = 4,
+               seed: SeedLike = None, n_verify: int = 200,
                shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS) -> ROAEstimate:
     """Simulation-based estimate: shrink rho to V of every sample whose run fails.
 

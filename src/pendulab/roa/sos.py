@@ -25,10 +25,13 @@ import contextlib
 import itertools
 import logging
 import time
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike, SeedLike
 from ..errors import OptionError, require
 from .closed_loop import ClosedLoop
 from .result import FORMS, SOLVERS, ROAEstimate
@@ -49,7 +52,7 @@ DEFAULT_SOLVER_OPTIONS = {"scs": {"max_iters": 5000}}
 _PURPOSE = "SOS region-of-attraction estimation"
 
 
-def _drake():
+def _drake() -> tuple[Any, Any]:
     """The pydrake modules used here (raises :class:`MissingExtraError` without pydrake)."""
     require("pydrake", "sos", _PURPOSE)
     import pydrake.solvers as solvers
@@ -59,7 +62,7 @@ def _drake():
 
 
 @contextlib.contextmanager
-def _quiet_drake():
+def _quiet_drake() -> Iterator[None]:
     """Hide drake's INFO messages (SCS reports every infeasible bisection step)."""
     logger = logging.getLogger("drake")
     level = logger.level
@@ -70,10 +73,12 @@ def _quiet_drake():
         logger.setLevel(level)
 
 
-def make_solver(name: str, options: dict | None = None):
-    """A pydrake solver by name (``clarabel``, ``scs``, ``csdp``) and its ``SolverOptions``
-    (from ``options``, a mapping of solver option names to values; default
-    :data:`DEFAULT_SOLVER_OPTIONS`)."""
+def make_solver(name: str, options: Mapping[str, Any] | None = None) -> tuple[Any, Any]:
+    """A pydrake solver by name (``clarabel``, ``scs``, ``csdp``) and its ``SolverOptions``.
+
+    ``options`` maps solver option names to values (default:
+    :data:`DEFAULT_SOLVER_OPTIONS`).
+    """
     _, solvers = _drake()
     classes = {"clarabel": solvers.ClarabelSolver, "scs": solvers.ScsSolver,
                "csdp": solvers.CsdpSolver}
@@ -89,11 +94,11 @@ def make_solver(name: str, options: dict | None = None):
     return solver, settings
 
 
-def _homogeneous_parts(sym, poly, degree: int, rtol: float = 1e-10) -> list:
+def _homogeneous_parts(sym: Any, poly: Any, degree: int, rtol: float = 1e-10) -> list[Any]:
     """Split a polynomial into homogeneous parts of degree 0..degree (small terms dropped)."""
     coeffs = {m: float(c.Evaluate()) for m, c in poly.monomial_to_coefficient_map().items()}
     scale = max((abs(c) for c in coeffs.values()), default=0.0)
-    parts = [dict() for _ in range(degree + 1)]
+    parts: list[dict[Any, Any]] = [dict() for _ in range(degree + 1)]
     for mono, c in coeffs.items():
         if abs(c) > rtol * scale and mono.total_degree() <= degree:
             parts[mono.total_degree()][mono] = sym.Expression(c)
@@ -102,19 +107,25 @@ def _homogeneous_parts(sym, poly, degree: int, rtol: float = 1e-10) -> list:
 
 @dataclass
 class _Region:
-    """One region of the state space: ``dV/dt`` per homogeneous degree and constraints
-    ``g = g0 + g1(z)`` (>= 0 in the region), in the normalised coordinates ``z = L^T e``."""
+    """One region of the state space, in the normalised coordinates ``z = L^T e``.
 
-    vdot_parts: list
-    constraints: list[tuple[float, object]]
+    ``dV/dt`` per homogeneous degree and constraints ``g = g0 + g1(z)`` (>= 0 in the
+    region).
+    """
+
+    vdot_parts: list[Any]
+    constraints: list[tuple[float, Any]]
     contains_goal: bool
 
 
 class PolynomialModel:
-    """Taylor polynomials of the closed loop in normalised coordinates ``z = L^T e``
-    (``V = |z|^2``), per region of the chosen ``form``."""
+    """Taylor polynomials of the closed loop in normalised coordinates ``z = L^T e``.
 
-    def __init__(self, loop: ClosedLoop, form: str = "saturation", taylor_degree: int = 3):
+    In them ``V = |z|^2``; one model per region of the chosen ``form``.
+    """
+
+    def __init__(self, loop: ClosedLoop, form: str = "saturation",
+                 taylor_degree: int = 3) -> None:
         if form not in FORMS:
             raise OptionError(f"unknown SOS form {form!r}; expected one of {', '.join(FORMS)}")
         if taylor_degree < 1:
@@ -136,12 +147,13 @@ class PolynomialModel:
             raise OptionError("V = e^T S e does not decrease along the linearised closed loop; "
                               "it cannot certify a region of attraction")
 
-    def _partition(self, u_lin: list):
+    def _partition(self, u_lin: list[Any]
+                   ) -> list[tuple[list[Any], list[tuple[float, Any]], bool]]:
         """(inputs, constraints, contains_goal) per region; constraints are (g0, g1 expr)."""
         sym = self.sym
         if self.form == "plain":
             return [(u_lin, [], True)]
-        per_input = []
+        per_input: list[list[tuple[Any, list[tuple[float, Any]], bool]]] = []
         for k, u in enumerate(u_lin):
             umax = float(self.loop.u_max[k])
             if not np.isfinite(umax):
@@ -154,7 +166,8 @@ class PolynomialModel:
         return [([c[0] for c in combo], [g for c in combo for g in c[1]],
                  all(c[2] for c in combo)) for combo in itertools.product(*per_input)]
 
-    def _region(self, e, L, inputs, cons, contains_goal) -> _Region:
+    def _region(self, e: list[Any], L: np.ndarray, inputs: list[Any],
+                cons: list[tuple[float, Any]], contains_goal: bool) -> _Region:
         sym, z, deg = self.sym, self.z, self.degree
         with np.errstate(invalid="ignore"):  # numpy's object loops over symbolic terms
             f_e = self.loop.plant.symbolic(e, inputs)
@@ -171,14 +184,14 @@ class PolynomialModel:
         return _Region(vdot, constraints, contains_goal)
 
 
-def _multiplier(prog, sym, variables, degree: int, with_constant: bool):
+def _multiplier(prog: Any, sym: Any, variables: Any, degree: int, with_constant: bool) -> Any:
     basis = [m for m in sym.MonomialBasis(variables, degree // 2)
              if with_constant or m.total_degree() > 0]
     return prog.NewSosPolynomial(np.array(basis))[0]
 
 
-def sos_feasible(model: PolynomialModel, rho: float, solver, multiplier_degree: int = 2,
-                 eps: float = 1e-4, solver_options=None) -> bool:
+def sos_feasible(model: PolynomialModel, rho: float, solver: Any, multiplier_degree: int = 2,
+                 eps: float = 1e-4, solver_options: Any = None) -> bool:
     """Whether the SDP solver finds the S-procedure certificate for level ``rho``.
 
     In ``w = z / sqrt(rho)``, per region: ``-dV/dt / rho - lambda (1 - |w|^2) -
@@ -209,9 +222,10 @@ def sos_feasible(model: PolynomialModel, rho: float, solver, multiplier_degree: 
 
 def sos(loop: ClosedLoop, solver: str = "clarabel", form: str = "saturation",
         taylor_degree: int = 3, multiplier_degree: int = 2, rho_max: float | None = None,
-        box=None, rtol: float = 0.01, rho_min_ratio: float = 1e-6, seed=None,
-        n_verify: int = 200, shell: float = BOUNDARY_SHELL, runs: RunSettings = DEFAULT_RUNS,
-        solver_options=None) -> ROAEstimate:
+        box: ArrayLike | None = None, rtol: float = 0.01, rho_min_ratio: float = 1e-6,
+        seed: SeedLike = None, n_verify: int = 200, shell: float = BOUNDARY_SHELL,
+        runs: RunSettings = DEFAULT_RUNS,
+        solver_options: Mapping[str, Any] | None = None) -> ROAEstimate:
     """The largest SOS-certified level (of the Taylor model) by geometric bisection.
 
     The search runs over ``[rho_min_ratio rho_max, rho_max]`` (``rho_max`` defaults to the
@@ -229,7 +243,7 @@ def sos(loop: ClosedLoop, solver: str = "clarabel", form: str = "saturation",
     sdp, settings = make_solver(solver, solver_options)
     model = PolynomialModel(loop, form, taylor_degree)
     t_model = time.perf_counter() - start
-    history = []
+    history: list[dict[str, Any]] = []
 
     def feasible(rho: float) -> bool:
         t0 = time.perf_counter()
