@@ -6,9 +6,11 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike
 from ..errors import DataFormatError, OptionError
 from ..io.results import read_json, write_json
 from .parallel import WorkerPool
@@ -26,9 +28,11 @@ def length_grid(n: int = 50, low: float = 0.1, high: float = 0.4) -> np.ndarray:
 
 @dataclass
 class DesignMap:
-    """ROA estimates on the grid ``l1`` (n1,) x ``l2`` (n2,) in m: arrays (n1, n2) of
-    ``rho``, ``volume``, verification ``fraction`` and ``status``, per-cell ``seconds``;
-    ``wall_time`` (s) of the whole map with ``workers`` processes."""
+    """ROA estimates on the grid ``l1`` (n1,) x ``l2`` (n2,) of link lengths in m.
+
+    Arrays (n1, n2) of ``rho``, ``volume``, verification ``fraction`` and ``status``,
+    per-cell ``seconds``; ``wall_time`` (s) of the whole map with ``workers`` processes.
+    """
 
     study: DesignStudy
     l1: np.ndarray
@@ -40,11 +44,14 @@ class DesignMap:
     seconds: np.ndarray
     wall_time: float = 0.0
     workers: int = 1
-    meta: dict = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
 
     def best(self, verified_only: bool = True) -> tuple[float, float, float]:
-        """``(l1, l2, volume)`` of the grid cell with the largest volume (among cells whose
-        estimate passed its verification, unless ``verified_only=False``)."""
+        """``(l1, l2, volume)`` of the grid cell with the largest volume.
+
+        Only cells whose estimate passed its verification count, unless
+        ``verified_only=False``.
+        """
         vol = np.where(self.status == "verified", self.volume, -np.inf) if verified_only \
             else self.volume
         if not np.any(np.isfinite(vol)):
@@ -52,14 +59,16 @@ class DesignMap:
         i, j = np.unravel_index(np.argmax(vol), vol.shape)
         return float(self.l1[i]), float(self.l2[j]), float(self.volume[i, j])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The map as a JSON-ready mapping (inverse of :meth:`from_dict`)."""
         return {"study": self.study.to_dict(), "l1": self.l1, "l2": self.l2, "rho": self.rho,
                 "volume": self.volume, "fraction": self.fraction,
                 "status": self.status.tolist(), "seconds": self.seconds,
                 "wall_time": self.wall_time, "workers": self.workers, "meta": self.meta}
 
     @classmethod
-    def from_dict(cls, data: dict) -> DesignMap:
+    def from_dict(cls, data: dict[str, Any]) -> DesignMap:
+        """Rebuild a map from :meth:`to_dict`'s mapping (else :class:`DataFormatError`)."""
         try:
             arr = {k: np.asarray(data[k], dtype=np.float64)
                    for k in ("l1", "l2", "rho", "volume", "fraction", "seconds")}
@@ -72,17 +81,22 @@ class DesignMap:
             raise DataFormatError(f"not a design map: {exc!r}") from None
 
     def to_json(self, path: str | os.PathLike) -> Path:
+        """Write the map as JSON to ``path``."""
         return write_json(path, self.to_dict())
 
     @classmethod
     def from_json(cls, path: str | os.PathLike) -> DesignMap:
+        """Read a map written by :meth:`to_json`."""
         return cls.from_dict(read_json(path))
 
 
-def volume_map(study: DesignStudy, l1=None, l2=None, workers: int = 1,
-               progress: bool = True) -> DesignMap:
-    """Estimate the ROA of every design on the grid ``l1`` x ``l2`` (default 50 x 50 over
-    0.1 to 0.4 m), in parallel over ``workers`` processes, with a progress bar."""
+def volume_map(study: DesignStudy, l1: ArrayLike | None = None, l2: ArrayLike | None = None,
+               workers: int = 1, progress: bool = True) -> DesignMap:
+    """Estimate the ROA of every design on the grid ``l1`` x ``l2`` (m).
+
+    The grid defaults to 50 x 50 over 0.1 to 0.4 m; the cells are evaluated in parallel
+    over ``workers`` processes, with a progress bar.
+    """
     l1 = length_grid() if l1 is None else np.asarray(l1, dtype=np.float64)
     l2 = length_grid() if l2 is None else np.asarray(l2, dtype=np.float64)
     cells = [(a, b) for a in l1 for b in l2]
@@ -91,4 +105,4 @@ def volume_map(study: DesignStudy, l1=None, l2=None, workers: int = 1,
         points = pool.map(study.evaluate, cells, desc=f"ROA map ({study.robot})")
     wall = time.perf_counter() - start
     return DesignMap(study, l1, l2, wall_time=wall, workers=workers,
-                     **points_to_arrays(points, (len(l1), len(l2))))
+                     **points_to_arrays(points, (len(l1), len(l2))))  # type: ignore[arg-type]

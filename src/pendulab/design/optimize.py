@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import cma
 import numpy as np
@@ -21,39 +23,48 @@ __all__ = ["DesignOptimum", "optimize"]
 
 @dataclass
 class DesignOptimum:
-    """The best design found: ``best`` (a :class:`DesignPoint`), every evaluation in
-    ``history``, the CMA-ES ``stop`` reasons and the wall time (s)."""
+    """The best design found by :func:`optimize`.
+
+    ``best`` is a :class:`DesignPoint`, ``history`` every evaluation, ``stop`` the CMA-ES
+    stop reasons, ``wall_time`` in s.
+    """
 
     study: DesignStudy
     best: DesignPoint
     history: list[DesignPoint]
     bounds: tuple[float, float]
     seed: int
-    stop: dict = field(default_factory=dict)
+    stop: dict[str, Any] = field(default_factory=dict)
     wall_time: float = 0.0
 
     @property
     def evaluations(self) -> int:
+        """Number of designs evaluated."""
         return len(self.history)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The result as a JSON-ready mapping, with every evaluation."""
         return {"study": self.study.to_dict(), "best": asdict(self.best),
                 "bounds": list(self.bounds), "seed": self.seed, "stop": self.stop,
                 "evaluations": self.evaluations, "wall_time": self.wall_time,
                 "history": [asdict(p) for p in self.history]}
 
     def to_json(self, path: str | os.PathLike) -> Path:
+        """Write :meth:`to_dict` as JSON to ``path``."""
         return write_json(path, self.to_dict())
 
 
 def _credited_volume(point: DesignPoint) -> float:
-    """The volume the search credits: none for an estimate its own check refuted (SOS levels
-    in particular can come out too large; an optimiser would seek those out). Unverified
-    estimates (a study without verification runs) keep theirs."""
+    """The volume the search credits: none for an estimate its own check refuted.
+
+    SOS levels in particular can come out too large, and an optimiser would seek those
+    out. Unverified estimates (a study without verification runs) keep theirs.
+    """
     return 0.0 if point.status == "refuted" else point.volume
 
 
-def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=None,
+def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3),
+             x0: Sequence[float] | None = None,
              sigma0: float | None = None, max_evals: int = 120, seed: int = 0,
              workers: int = 1, progress: bool = True) -> DesignOptimum:
     """Maximise the ROA volume over ``l1, l2 in [low, high]`` (m) with CMA-ES (``cma``).

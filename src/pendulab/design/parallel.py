@@ -5,12 +5,15 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any, TypeVar
 
 from tqdm.auto import tqdm
 
 from ..errors import OptionError
+
+T = TypeVar("T")
 
 __all__ = ["WorkerPool", "BLAS_THREAD_VARIABLES"]
 
@@ -20,8 +23,11 @@ BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THR
 
 
 def _init_worker() -> None:
-    """Worker initializer: one BLAS thread (threadpoolctl if installed, else the variables,
-    which the spawned interpreter already inherited before it imported numpy)."""
+    """Worker initializer: one BLAS thread.
+
+    Through threadpoolctl if installed, else the variables, which the spawned interpreter
+    already inherited before it imported numpy.
+    """
     for name in BLAS_THREAD_VARIABLES:
         os.environ[name] = "1"
     with contextlib.suppress(ImportError):
@@ -31,9 +37,11 @@ def _init_worker() -> None:
 
 
 @contextlib.contextmanager
-def _single_threaded_environment():
-    """Set the BLAS variables to 1 while workers are spawned (they inherit the environment
-    before importing numpy); restore the parent's values afterwards."""
+def _single_threaded_environment() -> Iterator[None]:
+    """Set the BLAS variables to 1 while workers are spawned; restore them afterwards.
+
+    Spawned workers inherit the environment before they import numpy.
+    """
     saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
     os.environ.update({name: "1" for name in BLAS_THREAD_VARIABLES})
     try:
@@ -66,13 +74,14 @@ class WorkerPool:
                                              initializer=_init_worker)
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
             self._pool = None
         self._env.close()
 
-    def map(self, fn: Callable, items: Iterable[Sequence], desc: str | None = None) -> list:
+    def map(self, fn: Callable[..., T], items: Iterable[Sequence[Any]],
+            desc: str | None = None) -> list[T]:
         """``[fn(*item) for item in items]``, in parallel when the pool has workers."""
         items = list(items)
         bar = tqdm(total=len(items), desc=desc, disable=not self.progress, leave=False)
@@ -84,8 +93,8 @@ class WorkerPool:
                     bar.update()
                 return results
             futures = {self._pool.submit(fn, *item): k for k, item in enumerate(items)}
-            results = [None] * len(items)
+            done: list[T | None] = [None] * len(items)
             for future in as_completed(futures):
-                results[futures[future]] = future.result()
+                done[futures[future]] = future.result()
                 bar.update()
-            return results
+            return done  # type: ignore[return-value]  # every slot is filled

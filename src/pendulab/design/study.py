@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..errors import OptionError
-from ..params import Actuation, design_model
+from ..params import Actuation, ModelParams, design_model
 from ..roa import METHODS, ROAEstimate, RunSettings, estimate, lqr_closed_loop
 
 __all__ = ["DesignStudy", "DesignPoint"]
@@ -23,8 +24,11 @@ __all__ = ["DesignStudy", "DesignPoint"]
 
 @dataclass(frozen=True)
 class DesignPoint:
-    """One scored design: lengths (m), ROA level and volume, verification fraction and
-    status of the estimate, wall time (s, not compared)."""
+    """One scored design.
+
+    Link lengths ``l1``, ``l2`` (m), ROA level ``rho`` and ``volume``, verification
+    ``fraction`` and ``status`` of the estimate, wall time ``seconds`` (not compared).
+    """
 
     l1: float
     l2: float
@@ -47,12 +51,12 @@ class DesignStudy:
 
     robot: str = "acrobot"
     method: str = "najafi"
-    Q: tuple = (1.0, 1.0, 1.0, 1.0)
+    Q: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
     R: float = 1.0
     mass: float = 0.6
     torque_limit: float = 6.0
     seed: int = 0
-    options: dict = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         runs = self.options.get("runs")
@@ -64,7 +68,7 @@ class DesignStudy:
             raise OptionError(f"unknown ROA method {self.method!r}; expected one of "
                               f"{', '.join(METHODS)}")
 
-    def model(self, l1: float, l2: float):
+    def model(self, l1: float, l2: float) -> ModelParams:
         """The design model (SPEC.md 7) with link lengths ``l1``, ``l2`` (m)."""
         return design_model(float(l1), float(l2), self.robot, self.mass, self.torque_limit)
 
@@ -82,7 +86,8 @@ class DesignStudy:
                            v.fraction if v is not None else float("nan"), est.status,
                            time.perf_counter() - start)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The study's fields as a mapping (``DesignStudy(**d)`` rebuilds it)."""
         return asdict(self)
 
 
