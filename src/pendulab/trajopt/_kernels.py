@@ -48,9 +48,11 @@ def step_jacobian(pv, x, u, dt, F):
 
 @numba.njit(cache=True, inline="always")
 def _wrap(a):
-    """:func:`wrap_to_pi` of a float, the same value: an angle already in (-pi, pi] (the
-    usual error to a nearby reference) skips its floating-point ``mod``, which returns
-    ``pi - a`` unchanged there."""
+    """:func:`wrap_to_pi` of a float, the same value, faster.
+
+    An angle already in (-pi, pi] (the usual error to a nearby reference) skips its
+    floating-point ``mod``, which returns ``pi - a`` unchanged there.
+    """
     v = np.pi - a
     if 0.0 <= v < 2.0 * np.pi:
         return np.pi - v
@@ -94,8 +96,10 @@ def _input_cost(U, Uref, i, Wu, ph):
 
 @numba.njit(cache=True, inline="always")
 def _state_derivs(pv, X, i, Xref, Wx, ph, f, We, e_ref, c, gx, Hxx):
-    """Add ``c d/dx`` and ``c d2/dx2`` (Gauss-Newton) of knot ``i``'s state cost to
-    ``gx[:4]``, ``Hxx[:4, :4]``."""
+    """Add the derivatives of knot ``i``'s state cost to ``gx[:4]``, ``Hxx[:4, :4]``.
+
+    They are ``c d/dx`` and ``c d2/dx2`` (Gauss-Newton).
+    """
     e = _error(X, i, Xref)
     for a in range(4):
         s = 0.0
@@ -134,7 +138,8 @@ def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, 
     """Clip ``U`` (N, 2+) into the bounds, roll out into ``X`` (N+1, 4); return the cost.
 
     With ``F`` (N, 4, 6), also write the step Jacobians (as :func:`linearize` would after
-    the rollout, from the same RK4 stages)."""
+    the rollout, from the same RK4 stages).
+    """
     for j in range(4):
         X[0, j] = x0[j]
     J = 0.0
@@ -186,8 +191,11 @@ def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref
 
 @numba.njit(cache=True)
 def costs_nonnegative(Wx, Wu, We):
-    """Is every stage and final cost term ``>= 0`` in floating point? True for diagonal
-    nonnegative ``Wx``, ``Wu`` and nonnegative ``We`` (sums of nonnegative products)."""
+    """Whether every stage and final cost term is ``>= 0`` in floating point.
+
+    True for diagonal nonnegative ``Wx``, ``Wu`` and nonnegative ``We`` (sums of
+    nonnegative products).
+    """
     for ph in range(Wx.shape[0]):
         for f in range(2):
             if We[ph, f] < 0.0:
@@ -207,8 +215,10 @@ def costs_nonnegative(Wx, Wu, We):
 
 @numba.njit(cache=True)
 def linearize(pv, dt, X, U, F):
-    """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step at the first
-    N knots of (X, U)."""
+    """Jacobians ``F[i] = d x_{i+1} / d (x_i, u_i)`` (N, 4, 6) of the RK4 step.
+
+    They are taken at the first N knots of (X, U).
+    """
     for i in range(F.shape[0]):
         rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, i)
 
@@ -294,9 +304,12 @@ def _col(ins, c):
 @numba.njit(cache=True)
 def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu, lo, hi,
               ins, act0, act1):
-    """:func:`backward_pass` over the inputs ``ins`` (a 1- or 2-tuple of input indices; its
-    length is a compile-time constant, so each case compiles to its own unrolled loops).
-    ``Qz``, ``Qzz``, ``H``, ... use reduced indices: states 0-3, then ``ins``."""
+    """:func:`backward_pass` over the inputs ``ins`` (a 1- or 2-tuple of input indices).
+
+    The tuple's length is a compile-time constant, so each case compiles to its own
+    unrolled loops. ``Qz``, ``Qzz``, ``H``, ... use reduced indices: states 0-3, then
+    ``ins``.
+    """
     m = len(ins)
     nz = 4 + m
     N = X.shape[0] - 1
@@ -412,7 +425,7 @@ def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, m
 @numba.njit(cache=True)
 def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts,
           X, U, Xn, Un, F, K, k, hist, final_gains=True):
-    """iLQR from the initial inputs ``U`` (N+1, 2; row N unused), in place.
+    """Solve by iLQR from the initial inputs ``U`` (N+1, 2; row N unused), in place.
 
     On return ``X``, ``U`` hold the solution and (with ``final_gains``) ``K``, ``k`` the
     gains of a successful backward pass at it (regularised more if needed; ``k`` is all

@@ -106,8 +106,10 @@ def rk4_rows(pv, x, u, dt):
 
 @register_jitable(inline="always")
 def rk4_jacobian(pv, x, u, dt, F, i):
-    """RK4 step (see :func:`rk4_rows`) writing its Jacobian into ``F[i]`` of a stack ``F``
-    (N, 4, 6), without a row view; returns the next state (4-tuple)."""
+    """RK4 step (see :func:`rk4_rows`) writing its Jacobian into ``F[i]`` of ``F`` (N, 4, 6).
+
+    It writes without a row view and returns the next state (4-tuple).
+    """
     xn, rows = rk4_rows(pv, x, u, dt)
     for r in range(4):
         for c in range(6):
@@ -117,8 +119,11 @@ def rk4_jacobian(pv, x, u, dt, F, i):
 
 @register_jitable
 def energy_gradient(pv, x0, x1, x2, x3):
-    """``dE/dx`` (4-tuple, exact): ``dV/dq = -G(q)``, ``dT/d dq = M dq``, ``dT/dq2`` by a
-    complex step of the kinetic energy (the only place ``q2`` enters ``T``)."""
+    """``dE/dx`` (4-tuple, exact) of the total energy.
+
+    ``dV/dq = -G(q)``, ``dT/d dq = M dq``, ``dT/dq2`` by a complex step of the kinetic
+    energy (the only place ``q2`` enters ``T``).
+    """
     g1, g2 = eq.gravity(pv, x0, x1)
     m11, m12, m22 = eq.mass(pv, x1)
     t_q2 = eq.kinetic(pv, x1 + 1j * _CSTEP, x2 + 0j, x3 + 0j).imag / _CSTEP

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..errors import ConvergenceError, OptionError, ShapeError
 from . import _kernels as kn
 from .problem import TrajOptProblem
@@ -82,7 +84,7 @@ class ILQROptions:
         return o
 
 
-def problem_arrays(problem: TrajOptProblem) -> dict:
+def problem_arrays(problem: TrajOptProblem) -> dict[str, Any]:
     """The compiled core's problem arrays for a fixed-goal problem (both phases equal)."""
     c = problem.cost
     Wx = np.empty((2, 2, 4, 4))
@@ -96,7 +98,7 @@ def problem_arrays(problem: TrajOptProblem) -> dict:
                 We=We, Eref=problem.goal_energy, n_track=n, scale=problem.scale, lo=lo, hi=hi)
 
 
-def _initial_inputs(problem: TrajOptProblem, U0) -> np.ndarray:
+def _initial_inputs(problem: TrajOptProblem, U0: ArrayLike | None) -> FloatArray:
     n = problem.N + 1
     U = np.zeros((n, 2))
     if U0 is None:
@@ -112,7 +114,8 @@ def _initial_inputs(problem: TrajOptProblem, U0) -> np.ndarray:
     return U
 
 
-def ilqr(problem: TrajOptProblem, U0=None, options: ILQROptions | None = None) -> Trajectory:
+def ilqr(problem: TrajOptProblem, U0: ArrayLike | None = None,
+         options: ILQROptions | None = None) -> Trajectory:
     """Solve ``problem`` with iLQR from the initial inputs ``U0`` (N, 2) (default zero).
 
     Returns a :class:`Trajectory` with N + 1 knots, the gains ``K``, ``k`` of a backward
@@ -132,7 +135,7 @@ def ilqr(problem: TrajOptProblem, U0=None, options: ILQROptions | None = None) -
     hist = np.zeros(options.max_iter + 1)
     start = time.perf_counter()
     iters, status, mu = kn.solve(*arrays.values(), options.as_array(), X, U, Xn, Un, F, K, k,
-                                 hist)
+                                 hist)  # type: ignore[call-arg]  # the arrays lead, in order
     wall = time.perf_counter() - start
     if status == kn.ST_NONFINITE:
         bad = int(np.argmin(np.all(np.isfinite(X), axis=1)))

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..dynamics.angles import HANGING, UPRIGHT
 from ..errors import OptionError, ParameterError, ShapeError
 from ..params import ModelParams, load
@@ -16,7 +18,8 @@ __all__ = ["QuadraticCost", "TrajOptProblem", "paper_problem", "as_weight_matrix
            "check_actuated"]
 
 
-def as_weight_matrix(value, n: int, name: str, selection=None) -> np.ndarray:
+def as_weight_matrix(value: ArrayLike, n: int, name: str,
+                     selection: ArrayLike | None = None) -> FloatArray:
     """A symmetric (n, n) weight matrix from a scalar, a diagonal (n,) or an (n, n) array.
 
     A scalar with ``selection`` (the actuation diagonal) weighs the active inputs only.
@@ -69,13 +72,18 @@ class QuadraticCost:
             object.__setattr__(self, name, float(w))
 
     @classmethod
-    def from_weights(cls, Q, R, Qf, *, energy: float = 0.0, energy_final: float = 0.0,
-                     selection=None) -> QuadraticCost:
-        """Weights as scalars, diagonals or matrices; a scalar ``R`` weighs the active
-        inputs (``selection`` is the actuation diagonal, e.g. ``params.selection``)."""
-        return cls(Q, as_weight_matrix(R, 2, "R", selection), Qf, energy, energy_final)
+    def from_weights(cls, Q: ArrayLike, R: ArrayLike, Qf: ArrayLike, *, energy: float = 0.0,
+                     energy_final: float = 0.0,
+                     selection: ArrayLike | None = None) -> QuadraticCost:
+        """The cost from weights given as scalars, diagonals or matrices.
 
-    def to_dict(self) -> dict:
+        A scalar ``R`` weighs the active inputs only (``selection`` is the actuation
+        diagonal, e.g. ``params.selection``).
+        """
+        return cls(np.asarray(Q), as_weight_matrix(R, 2, "R", selection), np.asarray(Qf),
+                   energy, energy_final)
+
+    def to_dict(self) -> dict[str, Any]:
         """Plain-data form (for metadata and result files)."""
         return {"Q": self.Q.tolist(), "R": self.R.tolist(), "Qf": self.Qf.tolist(),
                 "energy": self.energy, "energy_final": self.energy_final}
@@ -92,7 +100,7 @@ def check_actuated(params: ModelParams) -> None:
             f"{active} is 0 N m; set a positive torque limit (e.g. torque_limit=5.0)")
 
 
-def _state(value, name: str) -> np.ndarray:
+def _state(value: ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != (4,):
         raise ShapeError(f"{name} must have shape (4,) [q1, q2, dq1, dq2], got {arr.shape}")
@@ -148,12 +156,13 @@ class TrajOptProblem:
         return float(energy(self.params, self.goal))
 
 
-def _presets() -> dict:
+def _presets() -> dict[str, Any]:
     data = (resources.files("pendulab.trajopt") / "presets" / "paper.yml").read_bytes()
-    return parse_yaml(data, "trajopt preset file paper.yml")
+    presets: dict[str, Any] = parse_yaml(data, "trajopt preset file paper.yml")
+    return presets
 
 
-def paper_problem(robot: str = "acrobot", model: str = "M1", **changes) -> TrajOptProblem:
+def paper_problem(robot: str = "acrobot", model: str = "M1", **changes: Any) -> TrajOptProblem:
     """The paper's swing-up problem (SPEC.md 4.2) for ``robot`` on ``model``.
 
     The model is the ideal ``.1`` variant (``Ir = b = cf = 0``) with a 5 N m limit;

@@ -15,9 +15,11 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike
 from ..errors import DataFormatError, ShapeError
 from ..io.csv import GROUPS, check_time, group, read_csv, write_csv
 
@@ -29,7 +31,7 @@ TRAJECTORY_COLUMNS = ("time", "pos1", "pos2", "vel1", "vel2", "tau1", "tau2")
 _UNIFORM_RTOL = 1e-3
 
 
-def _array(value, shape: tuple, name: str) -> np.ndarray:
+def _array(value: ArrayLike, shape: tuple[int, ...], name: str) -> np.ndarray:
     arr = np.array(value, dtype=np.float64)
     if arr.shape != shape:
         raise ShapeError(f"Trajectory.{name} must have shape {shape}, got {arr.shape}")
@@ -44,14 +46,21 @@ class Trajectory:
 
     Attributes
     ----------
-    t : (n,) strictly increasing, uniform times.
-    X : (n, 4) states ``[q1, q2, dq1, dq2]``.
-    U : (n, 2) torques; ``U[i]`` is held on ``[t_i, t_{i+1})``.
-    K, k : (n, 2, 4) feedback gains and (n, 2) feed-forward of the last iLQR backward pass
-        (``None`` when unknown). ``u = U_i + K_i (x - X_i)``.
-    cost_history : cost after each iteration (empty for loaded files).
-    converged : whether the optimiser met its stopping criterion.
-    metadata : free-form information (solver, model name, weights, timing).
+    t : ndarray, shape (n,)
+        Strictly increasing, uniform times (s).
+    X : ndarray, shape (n, 4)
+        States ``[q1, q2, dq1, dq2]`` (rad, rad/s).
+    U : ndarray, shape (n, 2)
+        Torques (N m); ``U[i]`` is held on ``[t_i, t_{i+1})``.
+    K, k : ndarray, shape (n, 2, 4) and (n, 2), or None
+        Feedback gains and feed-forward of the last iLQR backward pass (``None`` when
+        unknown): ``u = U_i + K_i (x - X_i)``.
+    cost_history : ndarray, shape (iterations + 1,)
+        Cost after each iteration (empty for loaded files).
+    converged : bool
+        Whether the optimiser met its stopping criterion.
+    metadata : dict
+        Free-form information (solver, model name, weights, timing).
     """
 
     t: np.ndarray
@@ -61,7 +70,7 @@ class Trajectory:
     k: np.ndarray | None = None
     cost_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
     converged: bool = False
-    metadata: dict = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         t = np.array(self.t, dtype=np.float64)
@@ -120,8 +129,10 @@ class Trajectory:
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike) -> Trajectory:
-        """Read a trajectory CSV (ours or the community's: gains optional, extra columns
-        ignored). Raises :class:`DataFormatError` for missing columns or non-uniform time."""
+        """Read a trajectory CSV (ours or the community's: gains optional, extra columns ignored).
+
+        Raises :class:`DataFormatError` for missing columns or non-uniform time.
+        """
         cols = read_csv(path, required=TRAJECTORY_COLUMNS)
         check_time(cols["time"], str(path), uniform=True, rtol=_UNIFORM_RTOL)
         gains = [c for c in GROUPS["K"] + GROUPS["k"] if c in cols]
