@@ -12,9 +12,12 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation as mpl_animation  # noqa: E402
+from matplotlib.artist import Artist  # noqa: E402
 
+from .._typing import ArrayLike  # noqa: E402
 from ..dynamics import forward_kinematics  # noqa: E402
 from ..errors import OptionError  # noqa: E402
+from ..params import ModelParams  # noqa: E402
 
 __all__ = ["animate", "ffmpeg_available"]
 
@@ -24,8 +27,9 @@ def ffmpeg_available() -> bool:
     return shutil.which("ffmpeg") is not None
 
 
-def animate(params, t, x, path: str | os.PathLike, *, fps: int = 25, max_seconds=None,
-            title: str = "", tail: float = 0.5) -> Path:
+def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.PathLike, *,
+            fps: int = 25, max_seconds: float | None = None, title: str = "",
+            tail: float = 0.5) -> Path:
     """Write an animation of the pendulum for states ``x`` (n, 4) at times ``t`` (n,).
 
     The format follows the suffix of ``path`` (``.gif`` or ``.mp4``); frames are sampled at
@@ -53,7 +57,7 @@ def animate(params, t, x, path: str | os.PathLike, *, fps: int = 25, max_seconds
     label = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=8)
     n_tail = max(1, int(tail * fps))
 
-    def draw(frame: int):
+    def draw(frame: int) -> tuple[Artist, ...]:
         i = idx[frame]
         (x1, y1), (x2, y2) = pts[i]
         links.set_data([0.0, x1, x2], [0.0, y1, y2])

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -12,10 +14,17 @@ import numpy as np  # noqa: E402
 
 from .figure import finish  # noqa: E402
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..benchmark.protocol import Criterion
+    from ..benchmark.result import BenchmarkResult
+
 __all__ = ["plot_category_scores", "plot_relative_costs"]
 
 
-def plot_category_scores(results, path: str | os.PathLike | None = None):
+def plot_category_scores(results: Sequence[BenchmarkResult],
+                         path: str | os.PathLike | None = None) -> Figure:
     """Grouped bars: one group per category, one bar per benchmark (controller, robot, model)."""
     cats = list(results[0].protocol.categories)
     fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(cats)), 3.6))
@@ -37,16 +46,19 @@ _AXIS_LABELS = {"meas_noise_vel": "velocity noise std (rad/s)",
                 "delay": "delay (s)"}
 
 
-def _axis_label(criterion) -> str:
+def _axis_label(criterion: Criterion) -> str:
     """The varied quantity of a protocol criterion, with its unit."""
     if criterion.kind == "model":
         return f"{criterion.quantity} / nominal" if criterion.relative else criterion.quantity
     return _AXIS_LABELS.get(criterion.kind, criterion.kind)
 
 
-def plot_relative_costs(result, path: str | os.PathLike | None = None):
-    """Relative cost ``J / J_nominal`` against the varied quantity, per criterion; failed
-    values are marked with crosses (at the bottom edge where the run has no cost)."""
+def plot_relative_costs(result: BenchmarkResult, path: str | os.PathLike | None = None
+                        ) -> Figure:
+    """Relative cost ``J / J_nominal`` against the varied quantity, one panel per criterion.
+
+    Failed values are marked with crosses (at the bottom edge where the run has no cost).
+    """
     specs = {c.name: c for c in result.protocol.criteria}
     crit = [c for c in result.criteria().values() if c.values and not np.isnan(c.values[0])]
     cols = 4

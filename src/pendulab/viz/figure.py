@@ -9,11 +9,12 @@ import matplotlib
 
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 __all__ = ["finish"]
 
 
-def finish(fig, path: str | os.PathLike | None = None, dpi: int = 110):
+def finish(fig: Figure, path: str | os.PathLike | None = None, dpi: int = 110) -> Figure:
     """Lay out ``fig``; with ``path``, save it and close it. Returns the figure."""
     fig.tight_layout()
     if path is not None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -17,11 +18,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
+from .._typing import SeedLike  # noqa: E402
 from ..errors import OptionError  # noqa: E402
 from ..roa import DEFAULT_RUNS, ClosedLoop, ROAEstimate, RunSettings  # noqa: E402
 from ..roa.ellipsoid import slice_ellipse  # noqa: E402
 from ..roa.slices import slice_extent, slice_outcomes  # noqa: E402
 from .figure import finish  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..design import DesignMap, DesignOptimum
 
 __all__ = ["plot_roa_slices", "plot_volume_map", "PENDULUM_LABELS", "DEFAULT_PLANES"]
 
@@ -39,13 +46,13 @@ def _labels(dim: int) -> Sequence[str]:
 
 def plot_roa_slices(loop: ClosedLoop, estimates: Sequence[ROAEstimate],
                     planes: Sequence[tuple[int, int]] = DEFAULT_PLANES, n_background: int = 400,
-                    runs: RunSettings = DEFAULT_RUNS, seed=0, scale: float = 1.6,
-                    title: str | None = None, path: str | os.PathLike | None = None):
-    """Figure with one panel per plane: the slice of every estimate's ellipsoid over
-    ``n_background`` simulated runs (green: converged, red: failed; other coordinates 0).
+                    runs: RunSettings = DEFAULT_RUNS, seed: SeedLike = 0, scale: float = 1.6,
+                    title: str | None = None, path: str | os.PathLike | None = None) -> Figure:
+    """Figure with one panel per plane: the slice of every estimate's ellipsoid.
 
-    Verified estimates are solid, others dashed. The window is ``scale`` times the largest
-    slice. Saved to ``path`` (and closed) if given; returns the matplotlib figure.
+    Behind them, ``n_background`` simulated runs (green: converged, red: failed; other
+    coordinates 0). Verified estimates are solid, others dashed. The window is ``scale``
+    times the largest slice. Saved to ``path`` (and closed) if given; returns the matplotlib figure.
     """
     if not estimates:
         raise OptionError("plot_roa_slices needs at least one estimate")
@@ -79,10 +86,12 @@ def plot_roa_slices(loop: ClosedLoop, estimates: Sequence[ROAEstimate],
     return finish(fig, path)
 
 
-def plot_volume_map(maps: Sequence, optima: Sequence | None = None, log: bool = True,
-                    path: str | os.PathLike | None = None):
-    """Heat maps of ROA volume over (l1, l2), one panel per :class:`DesignMap`, with the
-    best verified grid cell (x) and the CMA-ES optimum (*) of the matching
+def plot_volume_map(maps: Sequence[DesignMap],
+                    optima: Sequence[DesignOptimum | None] | None = None, log: bool = True,
+                    path: str | os.PathLike | None = None) -> Figure:
+    """Heat maps of ROA volume over (l1, l2), one panel per :class:`DesignMap`.
+
+    Each marks the best verified grid cell (x) and the CMA-ES optimum (*) of the matching
     :class:`DesignOptimum` (its search box dotted); cells whose estimate is not verified
     are dotted white. Saved to ``path`` (and closed) if given; returns the figure.
     """

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -13,12 +14,18 @@ import numpy as np  # noqa: E402
 from ..dynamics.equations import K_COULOMB  # noqa: E402
 from .figure import finish  # noqa: E402
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..sysid.friction import FrictionFit
+    from ..sysid.report import SysIdResult
+
 __all__ = ["plot_torque_fit", "plot_torque_scatter", "plot_friction"]
 
 
 
 
-def _timeline(result) -> np.ndarray:
+def _timeline(result: SysIdResult) -> np.ndarray:
     """A continuous time axis over the concatenated recordings (s)."""
     t = np.asarray(result.time, dtype=np.float64)
     seg = np.asarray(result.segment)
@@ -31,8 +38,8 @@ def _timeline(result) -> np.ndarray:
     return out
 
 
-def plot_torque_fit(result, path: str | os.PathLike | None = None, *, title: str = "",
-                    max_points: int = 20000):
+def plot_torque_fit(result: SysIdResult, path: str | os.PathLike | None = None, *,
+                    title: str = "", max_points: int = 20000) -> Figure:
     """Measured (filtered) and predicted torque of both joints against time, with residuals.
 
     ``result`` is a :class:`~pendulab.sysid.SysIdResult`; recordings are laid end to end
@@ -68,10 +75,12 @@ def plot_torque_fit(result, path: str | os.PathLike | None = None, *, title: str
     return finish(fig, path)
 
 
-def plot_torque_scatter(result, path: str | os.PathLike | None = None, *,
-                        max_points: int = 20000):
-    """Predicted against recorded (measured or commanded) torque per joint (the diagonal is a
-    perfect fit)."""
+def plot_torque_scatter(result: SysIdResult, path: str | os.PathLike | None = None, *,
+                        max_points: int = 20000) -> Figure:
+    """Predicted against recorded (measured or commanded) torque per joint.
+
+    Points on the diagonal are a perfect fit; at most ``max_points`` are drawn.
+    """
     step = max(1, len(result.tau) // max_points)
     fig, axes = plt.subplots(1, 2, figsize=(9, 4.2))
     for j, ax in enumerate(axes):
@@ -87,7 +96,7 @@ def plot_torque_scatter(result, path: str | os.PathLike | None = None, *,
     return finish(fig, path)
 
 
-def plot_friction(friction, path: str | os.PathLike | None = None):
+def plot_friction(friction: FrictionFit, path: str | os.PathLike | None = None) -> Figure:
     """Segment means of friction torque against velocity with the fitted curves.
 
     ``friction`` is a :class:`~pendulab.sysid.FrictionFit`; joints without data are left empty.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -10,13 +11,22 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .._typing import ArrayLike  # noqa: E402
 from .figure import finish  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..sim.result import SimResult
 
 __all__ = ["plot_timeseries", "plot_result"]
 
 
-def plot_timeseries(t, x, u=None, *, x_des=None, x_meas=None, x_est=None, u_des=None,
-                    t_des=None, title: str = "", path: str | os.PathLike | None = None):
+def plot_timeseries(t: ArrayLike, x: ArrayLike, u: ArrayLike | None = None, *,
+                    x_des: ArrayLike | None = None, x_meas: ArrayLike | None = None,
+                    x_est: ArrayLike | None = None, u_des: ArrayLike | None = None,
+                    t_des: ArrayLike | None = None, title: str = "",
+                    path: str | os.PathLike | None = None) -> Figure:
     """Plot positions, velocities and torques against time.
 
     ``t`` (n,), ``x`` (n, 4), ``u`` (n, 2); optional overlays with the same rows (``x_des``,
@@ -61,9 +71,13 @@ def plot_timeseries(t, x, u=None, *, x_des=None, x_meas=None, x_est=None, u_des=
     return finish(fig, path)
 
 
-def plot_result(result, path=None, title: str = "", x_des=None, t_des=None, u_des=None):
+def plot_result(result: SimResult, path: str | os.PathLike | None = None, title: str = "",
+                x_des: ArrayLike | None = None, t_des: ArrayLike | None = None,
+                u_des: ArrayLike | None = None) -> Figure:
     """Plot a :class:`~pendulab.sim.SimResult` (measured/filtered overlays when they differ)."""
-    differs = lambda a: a is not None and not np.allclose(a, result.x)  # noqa: E731
+    def differs(a: np.ndarray | None) -> bool:
+        return a is not None and not np.allclose(a, result.x)
+
     return plot_timeseries(
         result.t, result.x, result.u, x_meas=result.x_meas if differs(result.x_meas) else None,
         x_est=result.x_est if differs(result.x_est) else None, x_des=x_des, t_des=t_des,
