@@ -23,8 +23,10 @@ class Terminated(KeyboardInterrupt):
 
 
 class _Handler:
-    """Raises :class:`Terminated` at the first SIGTERM and ignores repeats (so the clean-up
-    of the first is not cut short)."""
+    """Raise :class:`Terminated` at the first SIGTERM and ignore repeats.
+
+    Ignoring the repeats keeps the clean-up of the first from being cut short.
+    """
 
     def __init__(self) -> None:
         self.fired = False
@@ -37,8 +39,11 @@ class _Handler:
 
 @contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
-    """Within the block, SIGTERM raises :class:`Terminated` in the main thread; the previous
-    handler is restored after. Nested blocks and other threads leave the handler alone."""
+    """Within the block, SIGTERM raises :class:`Terminated` in the main thread.
+
+    The previous handler is restored after. Nested blocks and other threads leave the handler
+    alone.
+    """
     if threading.current_thread() is not threading.main_thread() or \
             isinstance(signal.getsignal(signal.SIGTERM), _Handler):
         yield

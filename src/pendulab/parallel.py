@@ -16,15 +16,21 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from .errors import OptionError, require
+
+if TYPE_CHECKING:
+    from distributed import Client
 
 __all__ = ["pin_blas_threads", "die_with_parent", "make_executor", "SerialExecutor",
            "executor_scope"]
 
 _PR_SET_PDEATHSIG = 1
 
+T = TypeVar("T")
 _BLAS_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -63,19 +69,25 @@ def die_with_parent(poll: float = 0.5) -> None:
 
 
 def _init_worker() -> None:
-    """Initializer of local pool workers: one BLAS thread, the default SIGTERM action (a
-    forked worker inherits the parent's handler) and no life after the parent."""
+    """Initialise a local pool worker.
+
+    One BLAS thread, the default SIGTERM action (a forked worker inherits the parent's
+    handler) and no life after the parent.
+    """
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     pin_blas_threads()
     die_with_parent()
 
 
 class SerialExecutor(cf.Executor):
-    """Runs each task at submission, in this process (same API as the pools). Errors are
-    delivered through the future; an interrupt (Ctrl-C) propagates at once."""
+    """Runs each task at submission, in this process (same API as the pools).
 
-    def submit(self, fn, /, *args, **kwargs):
-        future: cf.Future = cf.Future()
+    Errors are delivered through the future; an interrupt (Ctrl-C) propagates at once.
+    """
+
+    def submit(self, fn: Callable[..., T], /, *args: Any, **kwargs: Any) -> cf.Future[T]:
+        """Run ``fn(*args, **kwargs)`` now; return a finished future with its outcome."""
+        future: cf.Future[T] = cf.Future()
         try:
             future.set_result(fn(*args, **kwargs))
         except Exception as exc:  # noqa: BLE001 - delivered through the future
@@ -83,7 +95,7 @@ class SerialExecutor(cf.Executor):
         return future
 
 
-def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor:
+def make_executor(workers: int = 1, scheduler: str | Client | None = None) -> cf.Executor:
     """``SerialExecutor`` for 1 worker, a process pool for more, or a Dask cluster's executor.
 
     ``scheduler`` is a Dask scheduler address (``tcp://HOST:PORT``) or a
@@ -114,9 +126,12 @@ def _stop_workers(ex: cf.Executor) -> None:
 
 
 @contextmanager
-def executor_scope(workers: int = 1, scheduler=None):
-    """Context manager around :func:`make_executor` that shuts local pools down (at once,
-    terminating the workers, when the block is interrupted)."""
+def executor_scope(workers: int = 1, scheduler: str | Client | None = None
+                   ) -> Iterator[cf.Executor]:
+    """Context manager around :func:`make_executor` that shuts local pools down.
+
+    When the block is interrupted, the pool is shut down at once, terminating its workers.
+    """
     ex = make_executor(workers, scheduler)
     try:
         yield ex

@@ -17,7 +17,7 @@ import json
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import TypeVar
+from typing import IO, TypeVar
 
 from ..errors import DataFormatError, OptionError
 
@@ -82,7 +82,7 @@ class Checkpoint:
         self.identity = _canonical(identity)
         self.key = identity_key(identity)
         self.what = what
-        self._file = None
+        self._file: IO[str] | None = None
 
     def _where(self, line: int | None = None) -> str:
         where = f"{self.path.name} in {self.path.parent}"
@@ -171,12 +171,13 @@ class Checkpoint:
         none and cuts off a torn last line."""
         if self._file is None:
             self._file = self._open()
+        file = self._file
         for record in records:
-            self._file.write(json.dumps(record) + "\n")
-        self._file.flush()
-        os.fsync(self._file.fileno())
+            file.write(json.dumps(record) + "\n")
+        file.flush()
+        os.fsync(file.fileno())
 
-    def _open(self):
+    def _open(self) -> IO[str]:
         try:
             data = self.path.read_bytes() if self.path.exists() else b""
             keep = data.rfind(b"\n") + 1

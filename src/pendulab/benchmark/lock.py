@@ -22,7 +22,7 @@ from ..errors import OptionError
 try:
     import fcntl
 except ImportError:  # pragma: no cover - not on Windows: no locking there
-    fcntl = None
+    fcntl = None  # type: ignore[assignment]
 
 __all__ = ["LOCK_FILE", "folder_lock"]
 
