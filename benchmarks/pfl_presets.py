@@ -19,10 +19,12 @@ import _common  # noqa: F401  (pins BLAS threads)
 import numpy as np
 
 from pendulab import params as P
+from pendulab.control.registry import controller_record
 from pendulab.control.swingup import make_swingup
 from pendulab.sim import DEFAULT_EPS, GaussianPulses, simulate
 
-T_FINAL, DT, X0 = 20.0, 0.002, [0.1, 0.0, 0.0, 0.0]
+_PFL = controller_record("pfl")  # the paper's PFL runs: 20 s at 2 ms from [0.1, 0, 0, 0]
+T_FINAL, DT, X0 = _PFL.timing.t_final, _PFL.timing.dt, list(_PFL.x0)
 STARTS = ([0.1, 0, 0, 0], [0.08, 0, 0, 0], [0.12, 0, 0, 0], [0.1, 0.02, 0, 0],
           [0.1, -0.02, 0, 0], [0, 0, 0, 0])
 SEEDS = range(10)

@@ -53,7 +53,7 @@ def test_swingup_options_a_controller_would_ignore_are_refused():
     from pendulab.errors import OptionError
 
     design = P.load("M1", robot="pendubot", variant=1)
-    with pytest.raises(OptionError, match="takes no 'cut'"):
+    with pytest.raises(OptionError, match="takes no option 'cut'"):
         make_swingup("ilqr-mpc", design, cut=5.0)
-    with pytest.raises(OptionError, match="has no nominal trajectory"):
+    with pytest.raises(OptionError, match="tracks no nominal trajectory"):
         make_swingup("ilqr-mpc-free", design, trajectory="nominal.csv")

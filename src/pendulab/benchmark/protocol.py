@@ -15,10 +15,11 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
+from ..control.registry import RunSettings, controller_record
 from ..errors import OptionError
+from ..sim.result import SUCCESS_RULES
 
-__all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "get_protocol", "PAPER_TIMING",
-           "start_state"]
+__all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "get_protocol"]
 
 #: Model-parameter criteria of the paper: (name, parameter, relative?, low, high).
 _MODEL = (("m1r1", "r1", True, 0.75, 1.25), ("m2r2", "r2", True, 0.75, 1.25),
@@ -55,38 +56,17 @@ class Criterion:
 
 
 @dataclass(frozen=True)
-class RunSettings:
-    """Length and step of the runs of one controller (s)."""
-
-    t_final: float
-    dt: float
-
-
-def start_state(controller: str) -> tuple[float, float, float, float]:
-    """The start of the runs (SPEC.md 8): hanging at rest, PFL controllers at
-    ``[0.1, 0, 0, 0]`` (energy shaping cannot start from the exact rest)."""
-    return (0.1, 0.0, 0.0, 0.0) if controller.startswith("pfl") else (0.0, 0.0, 0.0, 0.0)
-
-
-#: Paper timing by controller family (SPEC.md 8): TVLQR and iLQR-Riccati for the length of the
-#: nominal trajectory at 1 ms, MPCs 10 s at 5 ms, PFL 20 s at 2 ms.
-PAPER_TIMING = {"tvlqr": RunSettings(6.0, 0.001), "ilqr-riccati": RunSettings(6.0, 0.001),
-                "ilqr-mpc": RunSettings(10.0, 0.005), "ilqr-mpc-free": RunSettings(10.0, 0.005),
-                "pfl": RunSettings(20.0, 0.002), "pfl-tuned": RunSettings(20.0, 0.002)}
-
-
-@dataclass(frozen=True)
 class Protocol:
     """A robustness protocol: nominal model, criteria, success rule, run settings."""
 
     name: str
     criteria: tuple[Criterion, ...]
-    success_rule: str  # "reached" (any time) or "final" (the final state)
+    success_rule: str  # one of SUCCESS_RULES: "reached" (any time) or "final" (the last state)
     eps: tuple[float, float, float, float]
     nominal_variant: int = 1  # the .1 model: Ir = b = cf = 0
     torque_limit: float = 6.0
     integrator: str = "rk4"
-    run: RunSettings | None = None  # None: by controller family (PAPER_TIMING)
+    run: RunSettings | None = None  # None: by controller (its record's timing)
     noise_majority: float = 0.5  # a noise level counts when > this fraction of runs succeed
     lowpass_alpha: tuple[float, float, float, float] = (1.0, 1.0, 0.3, 0.3)
     cost_Q: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
@@ -96,8 +76,9 @@ class Protocol:
     perturbation: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.success_rule not in ("reached", "final"):
-            raise OptionError(f"unknown success rule {self.success_rule!r}")
+        if self.success_rule not in SUCCESS_RULES:
+            raise OptionError(f"unknown success rule {self.success_rule!r}; expected one of "
+                              f"{', '.join(SUCCESS_RULES)}")
         names = [c.name for c in self.criteria]
         if len(set(names)) != len(names):
             raise OptionError(f"protocol {self.name}: duplicate criterion names")
@@ -115,14 +96,11 @@ class Protocol:
         return sum(c.n_runs for c in self.criteria)
 
     def settings_for(self, controller: str) -> RunSettings:
-        """Run length and step for a controller family."""
+        """Run length and step of the controller ``controller`` (a name or plug-in spec):
+        the protocol's own, or (``run=None``) the timing of the controller's record."""
         if self.run is not None:
             return self.run
-        family = controller if controller in PAPER_TIMING else None
-        if family is None:
-            raise OptionError(f"protocol {self.name} has no timing for controller {controller!r};"
-                              f" known: {', '.join(PAPER_TIMING)}")
-        return PAPER_TIMING[family]
+        return controller_record(controller).timing
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..errors import OptionError, ShapeError
+from ..sim.result import run_success
 
 __all__ = ["Criteria", "performance_criteria", "score_v1", "score_v2", "score_v3", "is_up",
            "V1_WEIGHTS", "V2_NORMALISERS"]
@@ -81,7 +82,10 @@ def performance_criteria(t, x, u, l1: float, l2: float, t_planned: float | None 
         down = np.flatnonzero(~up)
         start = 0 if down.size == 0 else down[-1] + 1
         swingup = float(t[start] - t[0])
-    success = swingup is not None and swingup < duration and duration >= 0.99 * planned - 1e-9
+    # up at the end (the final rule on the height test), for more than the last sample, and
+    # the run was not cut short
+    success = (run_success(up, "final") and swingup < duration
+               and duration >= 0.99 * planned - 1e-9)
     dq_step = np.diff(x[:, :2], axis=0)
     uk = u[:-1]
     return Criteria(

@@ -5,9 +5,10 @@ from __future__ import annotations
 import concurrent.futures as cf
 from pathlib import Path
 
-from ..control.swingup import NOMINAL_CONTROLLERS, SWINGUP_CONTROLLERS, nominal_trajectory
+from ..control.registry import controller_record
+from ..control.swingup import SWINGUP_CONTROLLERS, nominal_trajectory
 from ..io import write_json
-from .protocol import get_protocol, start_state
+from .protocol import get_protocol
 from .report import write_benchmark_outputs, write_tables
 from .result import BenchmarkResult
 from .runner import run_benchmark
@@ -28,15 +29,15 @@ def study_specs(protocol: str = "paper", controllers=SWINGUP_CONTROLLERS, robots
     for model in (models if proto.model is None else models[:1]):
         for robot in robots:
             for name in controllers:
-                specs.append(BenchmarkSpec(proto, robot, model,
-                                           ControllerSpec(name, x0=start_state(name)), seed))
+                x0 = controller_record(name).x0
+                specs.append(BenchmarkSpec(proto, robot, model, ControllerSpec(name, x0=x0), seed))
     return specs
 
 
 def prepare_nominals(specs: list[BenchmarkSpec]) -> None:
     """Compute (and cache) every nominal trajectory once, before workers need them."""
     for spec in specs:
-        if spec.controller.name in NOMINAL_CONTROLLERS:
+        if controller_record(spec.controller.name).nominal:
             nominal_trajectory(spec.nominal_params())
 
 

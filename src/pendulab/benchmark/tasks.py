@@ -20,7 +20,7 @@ from .. import params as P
 from ..control.registry import make_controller
 from ..errors import OptionError, PendulabError
 from ..filters import LowPass
-from ..sim import GaussianPulses, SimEffects, simulate
+from ..sim import GaussianPulses, SimEffects, run_success, simulate
 from .protocol import Criterion, Protocol
 
 __all__ = ["ControllerSpec", "BenchmarkSpec", "Task", "TaskResult", "make_tasks", "run_task",
@@ -170,7 +170,7 @@ def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
         next(c for c in protocol.criteria if c.name == task.criterion)
     seed = np.random.SeedSequence(spec.seed, spawn_key=(task.index,))
     rng_pert, rng_sim = (np.random.default_rng(s) for s in seed.spawn(2))
-    error, reached, final, cost = None, False, False, None
+    error, reached, final, success, cost = None, False, False, False, None
     ctrl = benchmark_controller(spec, nominal)
     try:
         plant, effects, filt = _plant_and_effects(spec, crit, task, nominal, rng_pert,
@@ -180,11 +180,11 @@ def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
                        seed=rng_sim)
         deviation = res.error()
         inside = np.all(np.abs(deviation) < np.asarray(protocol.eps), axis=-1)
-        reached, final = bool(inside.any()), bool(inside[-1])
+        reached, final = run_success(inside, "reached"), run_success(inside, "final")
+        success = run_success(inside, protocol.success_rule)
         cost = run_cost(res, protocol, deviation)
     except PendulabError as exc:
         error = f"{type(exc).__name__}: {exc}"
-    success = reached if protocol.success_rule == "reached" else final
     return TaskResult(**asdict(task), success=bool(success), reached=bool(reached),
                       final=bool(final), cost=cost, error=error,
                       wall_time=time.perf_counter() - start)

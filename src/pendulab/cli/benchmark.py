@@ -2,31 +2,16 @@
 
 from __future__ import annotations
 
-import json
-
 from .. import params as P
 from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchmark
 from ..benchmark.performance import PerformanceTask, run_performance, run_v3
-from ..benchmark.protocol import start_state
 from ..benchmark.report import write_benchmark_outputs
-from ..control.registry import available_controllers, make_controller
+from ..control.registry import controller_record
 from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
 from ..io import write_json
 from ..parallel import executor_scope
-from .common import floats, out_dir
-
-
-def _controller_options(text: str | None) -> dict:
-    if not text:
-        return {}
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise OptionError(f"--controller-options must be a JSON object: {exc}") from None
-    if not isinstance(value, dict):
-        raise OptionError("--controller-options must be a JSON object")
-    return value
+from .common import add_controller_options, controller_options, floats, out_dir
 
 
 def register(sub) -> None:
@@ -37,12 +22,11 @@ def register(sub) -> None:
     b.add_argument("--params", default=None, help="nominal model of --protocol paper "
                    "(default M1; the protocol uses its .1 variant); the leaderboards fix "
                    "design_C.1/model_1.0")
-    b.add_argument("--controller", required=True,
-                   help=f"one of: {', '.join(available_controllers())}")
-    b.add_argument("--controller-options", default=None, help="JSON options of the controller")
-    b.add_argument("--family", default=None, help="timing family (default: the controller name)")
+    add_controller_options(b, default=None)
+    b.add_argument("--family", default=None, help="run with the paper-protocol timing of this "
+                   "controller (default: the controller's own)")
     b.add_argument("--x0", type=floats(4), default=None,
-                   help="initial state (default 0 0 0 0; PFL 0.1 0 0 0)")
+                   help="initial state (default the controller's start: hanging; PFL 0.1 0 0 0)")
     b.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
     b.add_argument("--workers", type=int, default=1)
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
@@ -57,8 +41,7 @@ def register(sub) -> None:
                        description="Run the leaderboard's performance task (v1/v2: 10 s swing-up; "
                        "v3: 60 s with random resets) and print the score.")
     s.add_argument("--robot", choices=["acrobot", "pendubot"], required=True)
-    s.add_argument("--controller", required=True)
-    s.add_argument("--controller-options", default=None)
+    add_controller_options(s, default=None)
     s.add_argument("--protocol", choices=["v1", "v2", "v3"], default="v2")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True)
@@ -73,9 +56,11 @@ def run_benchmark_command(args) -> int:
                           f"nominal model is fixed ({protocol.model})")
     params = args.params or "M1"
     P.load(params)  # fail early on a bad name
-    x0 = start_state(args.controller) if args.x0 is None else tuple(args.x0)
-    controller = ControllerSpec(args.controller, _controller_options(args.controller_options),
-                                args.family, x0)
+    record = controller_record(args.controller)
+    options = controller_options(args.controller_options)
+    record.check_options(options)
+    x0 = record.x0 if args.x0 is None else tuple(args.x0)
+    controller = ControllerSpec(args.controller, options, args.family, x0)
     spec = BenchmarkSpec(protocol, args.robot, params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
     out = out_dir(args.out)
@@ -94,8 +79,8 @@ def run_benchmark_command(args) -> int:
 def run_score_command(args) -> int:
     task = PerformanceTask()
     design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
-    options = _controller_options(args.controller_options)
-    ctrl = make_controller(args.controller, design, **options)
+    options = controller_options(args.controller_options)
+    ctrl = controller_record(args.controller).build(design, **options)
     out = out_dir(args.out)
     if args.protocol == "v3":
         entry = run_v3(ctrl, args.robot, seed=args.seed)
@@ -117,7 +102,9 @@ def register_study(sub) -> None:
     s = sub.add_parser("study", help="the paper's full robustness study (20 benchmarks)",
                        description="5 controllers x 2 robots x 2 models under the paper's "
                        "protocol; each benchmark resumes from its checkpoint in --out.")
-    s.add_argument("--controllers", default=",".join(SWINGUP_CONTROLLERS))
+    s.add_argument("--controllers", default=",".join(SWINGUP_CONTROLLERS),
+                   help="comma-separated controllers: names or plug-ins (default the paper's "
+                   "five)")
     s.add_argument("--robots", default="acrobot,pendubot")
     s.add_argument("--models", default="M1,M2")
     s.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
@@ -133,9 +120,10 @@ def run_study_command(args) -> int:
     from ..benchmark.study import run_study, study_specs
 
     names = [n for n in args.controllers.split(",") if n]
-    unknown = sorted(set(names) - set(SWINGUP_CONTROLLERS))
-    if unknown:
-        raise OptionError(f"unknown controllers {unknown}; expected {SWINGUP_CONTROLLERS}")
+    if not names:
+        raise OptionError("--controllers names no controller")
+    for name in names:  # unknown names and broken plug-ins fail here, before any work
+        controller_record(name)
     specs = study_specs(args.protocol, names, args.robots.split(","), args.models.split(","),
                         args.seed)
     out = out_dir(args.out)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 from pathlib import Path
 
@@ -11,8 +12,9 @@ import numpy as np
 from ..errors import OptionError
 from ..filters import FILTERS
 
-__all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
-           "load_models", "out_dir", "write_run_outputs"]
+__all__ = ["add_controller_options", "add_model_options", "add_effect_options",
+           "controller_options", "effects_from_args", "floats", "load_models", "out_dir",
+           "write_run_outputs"]
 
 
 def floats(n: int | None = None):
@@ -30,6 +32,33 @@ def floats(n: int | None = None):
         return values
 
     return parse
+
+
+def add_controller_options(parser: argparse.ArgumentParser, default: str | None = "lqr") -> None:
+    """``--controller`` (a registered name or a plug-in spec; required without a default)
+    and ``--controller-options`` (JSON)."""
+    from ..control.registry import available_controllers
+
+    parser.add_argument("--controller", default=default, required=default is None,
+                        help=f"one of: {', '.join(available_controllers())}; or a plug-in "
+                        "'package.module:factory' or 'path/to/file.py:factory'"
+                        + ("" if default is None else " (default %(default)s)"))
+    parser.add_argument("--controller-options", default=None, metavar="JSON",
+                        help="the controller's options as a JSON object, e.g. "
+                        "'{\"cut\": 2.0}' (unknown keys are refused)")
+
+
+def controller_options(text: str | None) -> dict:
+    """The JSON object of ``--controller-options`` (``{}`` if not given)."""
+    if not text:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise OptionError(f"--controller-options must be a JSON object: {exc}") from None
+    if not isinstance(value, dict):
+        raise OptionError("--controller-options must be a JSON object")
+    return value
 
 
 def add_model_options(parser: argparse.ArgumentParser, default_params: str = "M2",

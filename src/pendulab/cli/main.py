@@ -14,7 +14,8 @@ import sys
 from ..errors import PendulabError
 
 #: Command modules, in the order shown by ``pendulab --help``.
-COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig", "roa", "design")
+COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig", "roa", "design",
+            "check")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import params as P
 from ..control import Filtered
-from ..control.registry import available_controllers, make_controller
+from ..control.registry import controller_record
 from ..dynamics.angles import HANGING
 from ..filters import FILTERS, make_filter
 from ..hardware import (
@@ -28,7 +28,14 @@ from ..hardware import (
     run,
 )
 from ..hardware.codec import error_name
-from .common import add_model_options, floats, load_models, out_dir
+from .common import (
+    add_controller_options,
+    add_model_options,
+    controller_options,
+    floats,
+    load_models,
+    out_dir,
+)
 
 #: Exit codes by stop reason (``completed`` is 0).
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
@@ -47,8 +54,7 @@ def register(sub) -> None:
                            "always brake and disable at the end. Writes experiment.csv, "
                            "brake.csv, timing.csv, result.json and timeseries.png to --out.")
     add_model_options(run_p, default_params="design_C.1/model_1.0", default_robot="acrobot")
-    run_p.add_argument("--controller", default="lqr",
-                       help=f"one of: {', '.join(available_controllers())}")
+    add_controller_options(run_p)
     run_p.add_argument("--rate", type=float, default=500.0, help="control rate in Hz "
                        "(100..1000, default %(default)s)")
     run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
@@ -154,7 +160,8 @@ def _open_rig(args, plant, rate: float | None = None):
 
 def _run(args) -> int:
     plant, design = load_models(args)
-    controller = make_controller(args.controller, design)
+    options = controller_options(args.controller_options)
+    controller = controller_record(args.controller).build(design, **options)
     if args.filter != "none":
         controller = Filtered(controller, make_filter(args.filter, dt=1.0 / args.rate,
                                                       params=design))
@@ -168,6 +175,7 @@ def _run(args) -> int:
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
     out = out_dir(args.out)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
+            "controller_options": options,
             "filter": args.filter,
             "x0_emulator": args.x0 if args.interface == "virtual" else None}
 

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..control.registry import available_controllers, make_controller
+from ..control.registry import controller_record
 from ..dynamics.angles import UPRIGHT, state_error
 from ..filters import make_filter
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
+    add_controller_options,
     add_effect_options,
     add_model_options,
+    controller_options,
     effects_from_args,
     floats,
     load_models,
@@ -24,10 +26,10 @@ def register(sub) -> None:
                             description="Simulate one closed-loop run and write trajectory.csv, "
                             "timeseries.png, animation.gif and result.json to --out.")
     add_model_options(parser)
-    parser.add_argument("--controller", default="lqr",
-                        help=f"one of: {', '.join(available_controllers())}")
-    parser.add_argument("--x0", type=floats(4), default=[np.pi - 0.05, 0.05, 0.0, 0.0],
-                        help="initial state 'q1 q2 dq1 dq2' (default near the top)")
+    add_controller_options(parser)
+    parser.add_argument("--x0", type=floats(4), default=None,
+                        help="initial state 'q1 q2 dq1 dq2' (default the controller's start: "
+                        "near the top for lqr, pd, damping, zero)")
     parser.add_argument("--t-final", type=float, default=5.0, help="run length (s)")
     parser.add_argument("--dt", type=float, default=0.001, help="integration step (s)")
     parser.add_argument("--control-dt", type=float, default=None, help="control period (s)")
@@ -40,20 +42,24 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plant, design = load_models(args)
-    controller = make_controller(args.controller, design)
+    record = controller_record(args.controller)
+    options = controller_options(args.controller_options)
+    controller = record.build(design, **options)
+    x0 = list(record.x0) if args.x0 is None else args.x0
     effects = effects_from_args(args)
     filt = make_filter(args.filter, dt=args.control_dt or args.dt, params=design)
     out = out_dir(args.out)
-    result = simulate(plant, controller, args.x0, args.t_final, args.dt,
+    result = simulate(plant, controller, x0, args.t_final, args.dt,
                       integrator=args.integrator, control_dt=args.control_dt, effects=effects,
                       filter=filt, seed=args.seed)
     err = state_error(result.final_state, UPRIGHT)
     summary = {
         "command": "simulate", "params": args.params, "robot": plant.robot,
-        "controller": args.controller, "x0": args.x0, "t_final": args.t_final, "dt": args.dt,
+        "controller": args.controller, "controller_options": options, "x0": x0,
+        "t_final": args.t_final, "dt": args.dt,
         "integrator": args.integrator, "seed": args.seed, "effects": effects.to_dict(),
         "filter": args.filter, "final_state": result.final_state, "final_error": err,
-        "eps": DEFAULT_EPS, "success": bool(np.all(np.abs(err) < DEFAULT_EPS)),
+        "eps": DEFAULT_EPS, "success": result.success(DEFAULT_EPS, "final"),
         "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),
         "wall_time": result.meta["wall_time"], "compiled": result.meta["compiled"],
     }

@@ -7,28 +7,22 @@ import time
 import numpy as np
 
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
-from ..control.swingup import (
-    ALL_SWINGUP_CONTROLLERS,
-    NOMINAL_CONTROLLERS,
-    make_swingup,
-    nominal_trajectory,
-)
+from ..control.registry import controller_record
+from ..control.swingup import nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..filters import make_filter
 from ..sim import DEFAULT_EPS, simulate
+from ..trajopt import Trajectory
 from .common import (
+    add_controller_options,
     add_effect_options,
+    controller_options,
     effects_from_args,
     load_models,
     out_dir,
     write_run_outputs,
 )
-
-#: Default run settings per controller: (dt, x0); runs last --t-final (10 s by default).
-DEFAULTS = {"tvlqr": (0.002, (0.0, 0.0, 0.0, 0.0)), "ilqr-riccati": (0.002, (0.0,) * 4),
-            "ilqr-mpc": (0.005, (0.0,) * 4), "ilqr-mpc-free": (0.005, (0.0,) * 4),
-            "pfl": (0.002, (0.1, 0.0, 0.0, 0.0)), "pfl-tuned": (0.002, (0.1, 0.0, 0.0, 0.0))}
 
 
 def register(sub) -> None:
@@ -42,12 +36,12 @@ def register(sub) -> None:
                         help="plant parameter set or YAML (default %(default)s: M2, ideal motors)")
     parser.add_argument("--controller-params", default=None,
                         help="the controllers' model (default: the plant)")
-    parser.add_argument("--controller", choices=ALL_SWINGUP_CONTROLLERS, default="tvlqr")
+    add_controller_options(parser, default="tvlqr")
     parser.add_argument("--torque-limit", type=float, default=6.0,
                         help="active joint limit in the simulation (N m)")
     parser.add_argument("--t-final", type=float, default=10.0)
     parser.add_argument("--dt", type=float, default=None,
-                        help="step (s); default 0.002, MPCs 0.005")
+                        help="step (s); default the controller's (0.002, MPCs 0.005)")
     add_effect_options(parser)
     parser.add_argument("--no-animation", action="store_true")
     parser.add_argument("--out", default="out/swingup")
@@ -56,16 +50,24 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plant, design = load_models(args)
-    dt_default, x0 = DEFAULTS[args.controller]
-    dt = dt_default if args.dt is None else args.dt
+    record = controller_record(args.controller)
+    options = controller_options(args.controller_options)
+    record.check_options(options)  # before the nominal's iLQR, not after
+    given_options = options
+    x0 = record.x0
+    dt = record.dt if args.dt is None else args.dt
     for name, value in (("--dt", dt), ("--t-final", args.t_final)):
         if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
     out = out_dir(args.out)
 
     start = time.perf_counter()
-    nominal = nominal_trajectory(design) if args.controller in NOMINAL_CONTROLLERS else None
-    controller = make_swingup(args.controller, design, nominal)
+    nominal = None
+    if record.nominal:  # computed here (timed, and plotted) unless given as a CSV path
+        given = options.get("trajectory")
+        nominal = nominal_trajectory(design) if given is None else Trajectory.from_csv(given)
+        options = options | {"trajectory": nominal}
+    controller = record.build(design, **options)
     build_time = time.perf_counter() - start
     effects = effects_from_args(args)
     filt = make_filter(args.filter, dt=dt, params=design)
@@ -77,9 +79,10 @@ def run(args) -> int:
     balanced_from = result.stays_from(DEFAULT_EPS)
     summary = {
         "command": "swingup", "robot": plant.robot, "params": args.params,
-        "controller": args.controller, "x0": x0, "t_final": args.t_final, "dt": dt,
+        "controller": args.controller, "controller_options": given_options, "x0": x0,
+        "t_final": args.t_final, "dt": dt,
         "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
-        "success": bool(np.all(np.abs(err) < DEFAULT_EPS)) and balanced_from is not None,
+        "success": result.success(DEFAULT_EPS, "final"),
         "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
         "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
         "criteria": crit.to_dict(), "score_v1": score_v1(crit), "score_v2": score_v2(crit),

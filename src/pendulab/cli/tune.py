@@ -5,17 +5,18 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
+from ..control.registry import controller_record
+from ..control.swingup import TRAJOPT_TORQUE_LIMIT as PFL_TORQUE_LIMIT
 from ..control.tune import LOSSES, SPACES, SimulationLoss, tune_controller
 from ..errors import OptionError
 from ..io import write_json
 from .common import add_model_options, floats, load_models, out_dir
 
-#: The paper's PFL torque limit (N m), the default of ``--controller pfl``.
-PFL_TORQUE_LIMIT = 5.0
-#: Per family: default start state, run length (s) and loss.
+#: Per family: the loss, and where the tuning task differs from the controller's record
+#: (start state, run length in s; the step is the record's).
 _DEFAULTS = {
-    "pfl": {"x0": [0.1, 0.0, 0.0, 0.0], "t_final": 20.0, "loss": "swingup"},
-    "lqr": {"x0": [np.pi - 0.2, 0.2, 0.0, 0.0], "t_final": 5.0, "loss": "final"},
+    "pfl": {"loss": "swingup"},
+    "lqr": {"x0": (np.pi - 0.2, 0.2, 0.0, 0.0), "t_final": 5.0, "loss": "final"},
 }
 
 
@@ -34,7 +35,8 @@ def register(sub) -> None:
                         help="run score (default: swingup for pfl, final for lqr)")
     parser.add_argument("--x0", type=floats(4), default=None, help="initial state 'q1 q2 dq1 dq2'")
     parser.add_argument("--t-final", type=float, default=None, help="run length (s)")
-    parser.add_argument("--dt", type=float, default=0.002, help="integration step (s)")
+    parser.add_argument("--dt", type=float, default=None,
+                        help="integration step (s; default the controller's, 0.002)")
     parser.add_argument("--perturbations", type=int, default=0,
                         help="extra runs with random torque pulses per evaluation")
     parser.add_argument("--start", type=floats(), default=None,
@@ -83,7 +85,8 @@ def run(args) -> int:
     if limit is None and args.controller == "pfl":
         limit = PFL_TORQUE_LIMIT
     plant, design = load_models(args, torque_limit=limit)
-    defaults = _DEFAULTS[args.controller]
+    record = controller_record(args.controller)
+    defaults = {"x0": record.x0, "t_final": record.timing.t_final} | _DEFAULTS[args.controller]
     fixed = {}
     if args.controller == "pfl":
         from ..control.combinators import load_preset
@@ -92,7 +95,7 @@ def run(args) -> int:
     loss = SimulationLoss(args.controller, plant, design=design, fixed=fixed,
                           x0=tuple(args.x0 or defaults["x0"]),
                           t_final=defaults["t_final"] if args.t_final is None else args.t_final,
-                          dt=args.dt,
+                          dt=record.timing.dt if args.dt is None else args.dt,
                           kind=args.loss or defaults["loss"], perturbations=args.perturbations,
                           seed=args.seed)
     result = tune_controller(loss, _start(args, loss.space.names), sigma0=args.sigma0,

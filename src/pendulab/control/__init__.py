@@ -1,9 +1,12 @@
 """Controllers: ``reset()`` and ``__call__(t, x) -> u`` (DESIGN.md principle 4).
 
-Controllers by name (for the CLI, the benchmark and the rig): :func:`make_controller`.
+Controllers by name (for the CLI, the benchmark and the rig): one
+:class:`ControllerRecord` each (:func:`controller_record`, :func:`make_controller`), plug-ins
+included; :func:`check_controller` checks one against the contract.
 """
 
 from .base import CompiledPolicy, Controller, as_state, as_torque
+from .check import ControllerReport, check_controller
 from .combinators import (
     AfterTime,
     CostToGoBelow,
@@ -21,15 +24,25 @@ from .combinators import (
 from .ilqr_mpc import ILQRMPCController, free_mpc, mpc_preset, stabilizing_mpc
 from .lqr import LQRController, dlqr, lqr, riccati_residual
 from .pfl import PFLController, pfl_preset, pfl_with_lqr
-from .registry import available_controllers, make_controller
+from .registry import (
+    ControllerRecord,
+    RunSettings,
+    available_controllers,
+    controller_record,
+    make_controller,
+    register,
+    register_record,
+)
 from .riccati import RiccatiController
 from .tvlqr import TVLQRController, tvlqr_preset, tvlqr_with_lqr
 
 __all__ = [
-    "AfterTime", "as_state", "as_torque", "available_controllers", "CompiledPolicy", "Controller",
+    "AfterTime", "as_state", "as_torque", "available_controllers", "check_controller",
+    "CompiledPolicy", "Controller", "controller_record", "ControllerRecord", "ControllerReport",
     "CostToGoBelow", "dlqr", "FeedForward", "Filtered", "free_mpc", "FrictionCompensated",
     "GravityCompensation", "ILQRMPCController", "lqr", "LQRController", "make_controller",
     "mpc_preset", "pfl_preset", "pfl_with_lqr", "PFLController", "PointPID", "RandomExploration",
-    "riccati_residual", "RiccatiController", "Saturated", "stabilizing_mpc", "StateInBox",
+    "register", "register_record", "riccati_residual", "RiccatiController", "RunSettings",
+    "Saturated", "stabilizing_mpc", "StateInBox",
     "SwitchingController", "TrajectoryPID", "tvlqr_preset", "tvlqr_with_lqr", "TVLQRController",
 ]

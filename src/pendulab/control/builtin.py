@@ -1,4 +1,8 @@
-"""Registration of the package's controllers under their CLI names."""
+"""Registration of the package's stabilising and commissioning controllers.
+
+They start near the upright (:data:`NEAR_UPRIGHT`), where an LQR has something to
+stabilise; the swing-up controllers are registered in :mod:`.swingup`.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,9 @@ from .base import Controller
 from .lqr import LQRController
 from .registry import register
 
+#: Start state of the stabilising controllers: just off the upright (rad, rad/s).
+NEAR_UPRIGHT = (np.pi - 0.05, 0.05, 0.0, 0.0)
+
 
 class ZeroTorque(Controller):
     """Applies no torque (a passive double pendulum)."""
@@ -16,32 +23,28 @@ class ZeroTorque(Controller):
         return np.zeros(2)
 
 
-@register("zero", "no torque (passive double pendulum)")
-def _zero(params, **options):
+@register("zero", "no torque (passive double pendulum)", x0=NEAR_UPRIGHT)
+def _zero(params):
     return ZeroTorque()
 
 
-@register("lqr", "LQR at the upright (options Q, R, torque_limit)")
-def _lqr(params, Q=(10.0, 10.0, 1.0, 1.0), R=1.0, torque_limit=None, **options):
-    if options:
-        raise TypeError(f"unknown options {sorted(options)}")
+@register("lqr", "LQR at the upright (options Q, R, torque_limit)", x0=NEAR_UPRIGHT)
+def _lqr(params, Q=(10.0, 10.0, 1.0, 1.0), R=1.0, torque_limit=None):
     return LQRController(params, Q=Q, R=R, torque_limit=torque_limit)
 
 
-@register("damping", "pure damping u = -kd dq on the active joints (commissioning)")
-def _damping(params, kd=0.5, **options):
+@register("damping", "pure damping u = -kd dq on the active joints (commissioning)",
+          x0=NEAR_UPRIGHT)
+def _damping(params, kd=0.5):
     from .combinators import PointPID
 
-    if options:
-        raise TypeError(f"unknown options {sorted(options)}")
     return PointPID(np.zeros(4), kp=0.0, kd=kd, torque_limit=params.torque_limit)
 
 
-@register("pd", "PD to a point (options goal [q1 q2 dq1 dq2], kp, kd; commissioning)")
-def _pd(params, goal=(0.0, 0.0, 0.0, 0.0), kp=5.0, kd=0.5, **options):
+@register("pd", "PD to a point (options goal [q1 q2 dq1 dq2], kp, kd; commissioning)",
+          x0=NEAR_UPRIGHT)
+def _pd(params, goal=(0.0, 0.0, 0.0, 0.0), kp=5.0, kd=0.5):
     from .combinators import PointPID
 
-    if options:
-        raise TypeError(f"unknown options {sorted(options)}")
     return PointPID(np.asarray(goal, dtype=float), kp=kp, kd=kd,
                     torque_limit=params.torque_limit)

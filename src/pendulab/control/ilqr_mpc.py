@@ -33,7 +33,7 @@ from ..trajopt.problem import QuadraticCost, TrajOptProblem, check_actuated
 from .base import CompiledPolicy, Controller, as_state
 from .combinators import Nominal, knot, load_preset
 
-__all__ = ["ILQRMPCController", "stabilizing_mpc", "free_mpc", "mpc_preset",
+__all__ = ["ILQRMPCController", "MPC_OPTIONS", "stabilizing_mpc", "free_mpc", "mpc_preset",
            "online_initial_guess", "mpc_policy"]
 
 # slots of the controller's state vector
@@ -315,6 +315,12 @@ def online_initial_guess(params: ModelParams, cost: QuadraticCost, N: int, dt: f
     Returns the :class:`~pendulab.trajopt.Trajectory` (converged or not)."""
     problem = TrajOptProblem(params, cost, int(N), float(dt), x0=x0, goal=goal)
     return ilqr(problem, options=options)
+
+
+#: The entries :func:`stabilizing_mpc` and :func:`free_mpc` read (preset keys and overrides).
+MPC_OPTIONS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "ls_steps", "Q",
+               "R", "Qf", "energy", "energy_final", "final_phase", "goal", "torque_limit",
+               "initial_guess", "x0")
 
 
 def _from_preset(params: ModelParams, trajectory, free: bool, overrides: dict):

@@ -34,10 +34,12 @@ from .base import CompiledPolicy, Controller, as_state
 from .combinators import CostToGoBelow, SwitchingController, call_policy, load_preset
 from .lqr import LQRController
 
-__all__ = ["PFLController", "pfl_preset", "pfl_with_lqr", "PFL_METHODS"]
+__all__ = ["PFLController", "pfl_preset", "pfl_with_lqr", "PFL_METHODS", "PFL_START"]
 
 #: PFL variants.
 PFL_METHODS = ("collocated", "noncollocated")
+#: Start of PFL runs (SPEC.md 8): energy shaping cannot start from the exact rest.
+PFL_START = (0.1, 0.0, 0.0, 0.0)
 # data layout: the parameter vector, then active joint, controlled joint, kp, kd, ke, E*,
 # goal (4), torque limit, rest tolerance
 _OFF = len(PARAM_VECTOR_KEYS)

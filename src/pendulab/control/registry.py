@@ -1,48 +1,279 @@
-"""Controllers by name, for the CLI, the benchmark and the rig: ``make_controller(name, params)``.
+"""Controllers by name: one :class:`ControllerRecord` per controller.
 
-A factory takes the design model and keyword options and returns a controller. Modules
-register their controllers with :func:`register`; built-ins are registered on import.
+A record holds what every command needs to know about a controller: its factory
+``factory(params, **options) -> controller``, a one-line help, whether it tracks a nominal
+trajectory, its start state, its run settings, its accepted options and its presets. The
+package registers its controllers on import (:func:`register`); plug-ins come from the
+entry-point group ``pendulab.controllers`` or from a spec ``package.module:attr`` /
+``path/to/file.py:attr`` given wherever a controller name is accepted
+(:func:`controller_record` resolves both; see ``docs/control.md``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import hashlib
+import importlib
+import importlib.metadata
+import importlib.util
+import inspect
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
 
-from ..errors import OptionError
+from ..errors import ControllerError, OptionError, PendulabError
 from ..params import ModelParams
 
-__all__ = ["register", "make_controller", "available_controllers"]
+__all__ = ["ControllerRecord", "RunSettings", "register", "register_record", "make_controller",
+           "available_controllers", "controller_record", "registered_names", "ENTRY_POINT_GROUP",
+           "HANGING_START", "DEFAULT_TIMING", "DEFAULT_DT"]
 
-_FACTORIES: dict[str, tuple[Callable, str]] = {}
+#: Entry-point group of plug-in controllers.
+ENTRY_POINT_GROUP = "pendulab.controllers"
+#: Start state of a record that names none: hanging at rest.
+HANGING_START = (0.0, 0.0, 0.0, 0.0)
 
 
-def register(name: str, help: str = ""):
-    """Decorator registering ``factory(params, **options) -> controller`` under ``name``."""
+@dataclass(frozen=True)
+class RunSettings:
+    """Length and step of the runs of one controller (s)."""
+
+    t_final: float
+    dt: float
+
+
+#: Run settings of a record that names none, under protocols that time by controller.
+DEFAULT_TIMING = RunSettings(10.0, 0.002)
+#: Step of ``pendulab swingup`` for a record that names none (s).
+DEFAULT_DT = 0.002
+
+
+@dataclass(frozen=True)
+class ControllerRecord:
+    """Everything the commands need to know about one controller.
+
+    Parameters
+    ----------
+    name : the name commands know it by (a plug-in's: its spec or entry-point name).
+    factory : ``factory(params, **options) -> controller`` for the design model ``params``.
+    help : one line for ``--help`` and the docs (default: the factory's first doc line).
+    nominal : it tracks a nominal trajectory: the factory takes ``trajectory=`` (default
+        the paper's iLQR swing-up), which ``pendulab swingup`` plots and the study computes
+        once before its workers start.
+    x0 : start state (4,) of its runs (benchmarks, ``swingup``, ``simulate``).
+    timing : run length and step under protocols that time by controller (the paper's).
+    dt : step of ``pendulab swingup`` (s).
+    options : accepted option names; ``None`` derives them from the factory's keyword
+        parameters (a factory taking ``**options`` must declare them).
+    presets : shipped preset files its defaults come from (``control/presets/<name>.yml``).
+    """
+
+    name: str
+    factory: Callable
+    help: str = ""
+    nominal: bool = False
+    x0: tuple[float, float, float, float] = HANGING_START
+    timing: RunSettings = DEFAULT_TIMING
+    dt: float = DEFAULT_DT
+    options: tuple[str, ...] | None = None
+    presets: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not callable(self.factory):
+            raise OptionError(f"controller {self.name!r}: the factory "
+                              f"{type(self.factory).__name__} is not callable")
+        x0 = tuple(float(v) for v in self.x0)
+        if len(x0) != 4:
+            raise OptionError(f"controller {self.name!r}: x0 must have 4 entries, got {len(x0)}")
+        object.__setattr__(self, "x0", x0)
+        if not isinstance(self.timing, RunSettings):
+            object.__setattr__(self, "timing", RunSettings(*self.timing))
+        if self.options is None:
+            object.__setattr__(self, "options", _signature_options(self.name, self.factory))
+        else:
+            object.__setattr__(self, "options", tuple(self.options))
+        if not self.help:
+            doc = inspect.getdoc(self.factory) or ""
+            object.__setattr__(self, "help", doc.strip().splitlines()[0] if doc.strip()
+                               else "plug-in controller")
+
+    def check_options(self, options: Mapping) -> None:
+        """Raise :class:`OptionError` naming the known options if ``options`` has others."""
+        unknown = [k for k in options if k not in self.options]
+        if unknown:
+            hint = (" (it tracks no nominal trajectory)" if "trajectory" in unknown
+                    and not self.nominal else "")
+            raise OptionError(f"controller {self.name!r} takes no option "
+                              f"{', '.join(repr(k) for k in unknown)}{hint}; its options: "
+                              f"{', '.join(self.options) or 'none'}")
+
+    def build(self, params: ModelParams, **options):
+        """The controller for the design model ``params`` (options checked first)."""
+        self.check_options(options)
+        try:
+            controller = self.factory(params, **options)
+        except PendulabError:
+            raise
+        except (TypeError, ValueError) as exc:  # bad option values
+            raise OptionError(f"controller {self.name!r}: {type(exc).__name__}: {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - a plug-in's code: one line, not a traceback
+            raise ControllerError(f"controller {self.name!r}: the factory raised "
+                                  f"{type(exc).__name__}: {exc}") from exc
+        if not callable(controller) or isinstance(controller, (type, ControllerRecord)):
+            raise ControllerError(f"controller {self.name!r}: the factory returned a "
+                                  f"{type(controller).__name__}, not a controller (an object "
+                                  "with reset() and __call__(t, x) -> u)")
+        return controller
+
+
+def _signature_options(name: str, factory: Callable) -> tuple[str, ...]:
+    """The keyword parameters of ``factory`` after its first (the design model)."""
+    try:
+        params = list(inspect.signature(factory).parameters.values())
+    except (TypeError, ValueError):
+        raise OptionError(f"controller {name!r}: cannot read the factory's signature; declare "
+                          "its options in the record (options=...)") from None
+    if any(p.kind is p.VAR_KEYWORD for p in params):
+        raise OptionError(f"controller {name!r}: the factory takes **options; declare the "
+                          "accepted names in its record (options=...)")
+    keyword = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return tuple(p.name for p in params[1:] if p.kind in keyword)
+
+
+_RECORDS: dict[str, ControllerRecord] = {}
+_PLUGINS: dict[str, ControllerRecord] = {}  # spec strings and entry points already loaded
+_ENTRY_POINTS: dict[str, importlib.metadata.EntryPoint] | None = None
+
+
+def register_record(record: ControllerRecord) -> ControllerRecord:
+    """Register ``record`` under its name (replacing a record of the same name)."""
+    _RECORDS[record.name] = record
+    return record
+
+
+def register(name: str, help: str = "", **fields):
+    """Decorator registering ``factory(params, **options)`` under ``name``; ``fields`` are
+    the other :class:`ControllerRecord` fields (``nominal``, ``x0``, ``timing``, ...)."""
 
     def deco(factory):
-        _FACTORIES[name] = (factory, help)
+        register_record(ControllerRecord(name, factory, help, **fields))
         return factory
 
     return deco
 
 
-def available_controllers() -> dict[str, str]:
-    """Registered names and their one-line descriptions."""
+def _entry_points() -> dict[str, importlib.metadata.EntryPoint]:
+    global _ENTRY_POINTS
+    if _ENTRY_POINTS is None:
+        _ENTRY_POINTS = {ep.name: ep for ep in
+                         importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
+    return _ENTRY_POINTS
+
+
+def registered_names() -> tuple[str, ...]:
+    """Names of the package's controllers and of the installed plug-ins (entry points)."""
     _load_builtins()
-    return {name: help for name, (_, help) in sorted(_FACTORIES.items())}
+    return tuple(sorted(set(_RECORDS) | set(_entry_points())))
+
+
+def available_controllers() -> dict[str, str]:
+    """Registered names and their one-line descriptions (plug-ins: where they come from)."""
+    _load_builtins()
+    out = {name: record.help for name, record in _RECORDS.items()}
+    for name, ep in _entry_points().items():
+        out.setdefault(name, _PLUGINS[name].help if name in _PLUGINS else f"plug-in {ep.value}")
+    return dict(sorted(out.items()))
+
+
+def controller_record(name: str) -> ControllerRecord:
+    """The record of a registered name, an entry point, or a plug-in spec
+    ``package.module:attr`` / ``path/to/file.py:attr`` (``attr``: a
+    :class:`ControllerRecord` or a factory, which gets a record with the defaults)."""
+    _load_builtins()
+    if not isinstance(name, str) or not name:
+        raise OptionError(f"a controller name must be a non-empty string, got {name!r}")
+    if name in _RECORDS:
+        return _RECORDS[name]
+    if name in _PLUGINS:
+        return _PLUGINS[name]
+    ep = _entry_points().get(name)
+    if ep is not None:
+        where = f"entry point {ENTRY_POINT_GROUP} {name} = {ep.value}"
+        try:
+            target = ep.load()
+        except Exception as exc:  # noqa: BLE001 - a plug-in's import: one line
+            raise OptionError(f"controller {name!r} ({where}) cannot be loaded: "
+                              f"{type(exc).__name__}: {exc}") from None
+        record = _as_record(name, target, where)
+    elif ":" in name:
+        record = _as_record(name, _load_spec(name), name)
+    else:
+        raise OptionError(f"unknown controller {name!r}; available: "
+                          f"{', '.join(registered_names())}, or a plug-in "
+                          "'package.module:factory' or 'path/to/file.py:factory'")
+    _PLUGINS[name] = record
+    return record
 
 
 def make_controller(name: str, params: ModelParams, **options):
-    """Build the controller ``name`` for the design model ``params``."""
-    _load_builtins()
-    if name not in _FACTORIES:
-        raise OptionError(f"unknown controller {name!r}; available: "
-                          f"{', '.join(sorted(_FACTORIES))}")
-    factory, _ = _FACTORIES[name]
+    """Build the controller ``name`` (a registered name or a plug-in spec) for the design
+    model ``params``; unknown ``options`` are refused."""
+    return controller_record(name).build(params, **options)
+
+
+def _as_record(name: str, target, where: str) -> ControllerRecord:
+    if isinstance(target, ControllerRecord):
+        return replace(target, name=name)
+    if not callable(target) or isinstance(target, type):
+        raise OptionError(f"controller plug-in {where}: {type(target).__name__} "
+                          f"{target!r} is neither a ControllerRecord nor a factory function")
+    return ControllerRecord(name, target)
+
+
+def _load_spec(spec: str):
+    """The object ``attr`` of a spec ``module:attr`` or ``file.py:attr``."""
+    source, _, attr = spec.rpartition(":")
+    if not source or not attr:
+        raise OptionError(f"controller plug-in {spec!r}: expected 'package.module:factory' "
+                          "or 'path/to/file.py:factory'")
+    is_file = source.endswith(".py") or "/" in source or "\\" in source
     try:
-        return factory(params, **options)
-    except TypeError as exc:
-        raise OptionError(f"controller {name!r}: {exc}") from None
+        module = _import_file(source) if is_file else importlib.import_module(source)
+    except PendulabError:
+        raise
+    except ModuleNotFoundError as exc:
+        if exc.name and source.startswith(exc.name):
+            raise OptionError(f"controller plug-in {spec!r}: no module {source!r}") from None
+        raise OptionError(f"controller plug-in {spec!r}: importing {source} failed: "
+                          f"{type(exc).__name__}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - a plug-in's import: one line
+        raise OptionError(f"controller plug-in {spec!r}: importing {source} failed: "
+                          f"{type(exc).__name__}: {exc}") from None
+    target = module
+    for part in attr.split("."):
+        if not hasattr(target, part):
+            raise OptionError(f"controller plug-in {spec!r}: {source} has no attribute {attr!r}")
+        target = getattr(target, part)
+    return target
+
+
+def _import_file(source: str):
+    path = Path(source).expanduser().resolve()
+    if not path.is_file():
+        raise OptionError(f"controller plug-in file {source} does not exist")
+    digest = hashlib.sha256(str(path).encode()).hexdigest()[:8]
+    module_name = f"pendulab_plugin_{path.stem}_{digest}"
+    if module_name in sys.modules:
+        return sys.modules[module_name]
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = module  # so classes defined there pickle and numba caches
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[module_name]
+        raise
+    return module
 
 
 def _load_builtins() -> None:

@@ -1,7 +1,8 @@
-"""Swing-up controllers by name, with their nominal trajectories computed and cached.
+"""The swing-up controllers' records, with their nominal trajectories computed and cached.
 
-``make_swingup(name, params)`` builds one of the paper's five controllers for the design
-model ``params`` (its robot decides the presets): ``tvlqr`` and ``ilqr-riccati`` (each
+One :class:`~pendulab.control.registry.ControllerRecord` per controller (registered on
+import; build with ``make_controller(name, params)``), for the design model ``params``
+(its robot decides the presets): ``tvlqr`` and ``ilqr-riccati`` (each
 stabilising the nominal iLQR swing-up, then handing over to LQR at the upright),
 ``ilqr-mpc`` (stabilising the nominal, then tracking the goal past its end, SPEC.md 4.3),
 ``ilqr-mpc-free`` and ``pfl`` (energy shaping, then LQR). The nominal trajectory is the
@@ -13,6 +14,7 @@ limit (5 N m), cached on disk by a hash of the problem (``PENDULAB_CACHE`` or
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import os
 from pathlib import Path
@@ -24,20 +26,20 @@ from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr, paper_problem
 from .combinators import CostToGoBelow, SwitchingController
+from .ilqr_mpc import MPC_OPTIONS
 from .lqr import LQRController
-from .registry import register
+from .pfl import PFL_START, pfl_preset, pfl_with_lqr
+from .registry import ControllerRecord, RunSettings, make_controller, register_record
 
-__all__ = ["ALL_SWINGUP_CONTROLLERS", "HANDOVER_CUT", "NOMINAL_CONTROLLERS", "SWINGUP_CONTROLLERS",
-           "nominal_trajectory", "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR"]
+__all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
+           "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR", "PFL_OPTIONS"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
-ALL_SWINGUP_CONTROLLERS = SWINGUP_CONTROLLERS + ("pfl-tuned",)
-#: Those that stabilise the nominal trajectory (by default :func:`nominal_trajectory`).
-NOMINAL_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc")
 #: LQR used after the nominal trajectory ends (weights of SPEC.md 4.4, the paper's LQR).
 HANDOVER_LQR = {"acrobot": {"Q": (0.97, 0.93, 0.39, 0.26), "R": 0.11},
                 "pendubot": {"Q": (0.00125, 0.65, 0.000688, 0.000936), "R": 25.0}}
+#: The paper's torque limit of trajectory optimisation and PFL (N m, SPEC.md 2.3).
 TRAJOPT_TORQUE_LIMIT = 5.0
 #: Handover to the LQR when its cost-to-go drops below this (the trajectory-stabilising
 #: controllers keep tracking the nominal's last state until then).
@@ -104,59 +106,91 @@ def _trajectory(params: ModelParams, trajectory) -> Trajectory:
     return trajectory
 
 
-def make_swingup(name: str, params: ModelParams, trajectory=None, **options):
-    """Build the swing-up controller ``name`` for the design model ``params``."""
+def _check_robot(params: ModelParams) -> None:
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"swing-up controllers are for the acrobot or the pendubot, "
                           f"not {params.robot!r}")
-    if name in ("pfl", "pfl-tuned"):
-        from .pfl import pfl_preset, pfl_with_lqr
 
-        preset = pfl_preset(params.robot, options.pop("model", model_family(params)),
-                            tuned=name == "pfl-tuned")
+
+def _tvlqr(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, Q=None, R=None, Qf=None,
+           torque_limit=None):
+    from .tvlqr import tvlqr_with_lqr
+
+    _check_robot(params)
+    traj = _trajectory(params, trajectory)
+    weights = {k: v for k, v in (("Q", Q), ("R", R), ("Qf", Qf)) if v is not None}
+    return tvlqr_with_lqr(params, traj, lqr=_handover_lqr(params), cut=cut,
+                          torque_limit=torque_limit, **weights)
+
+
+def _riccati(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, torque_limit=None):
+    from .riccati import RiccatiController
+
+    _check_robot(params)
+    traj = _trajectory(params, trajectory)
+    lqr = _handover_lqr(params)
+    ctrl = RiccatiController(params, traj, torque_limit=torque_limit)
+    return SwitchingController(ctrl, lqr, CostToGoBelow(lqr, cut))
+
+
+def _mpc(params: ModelParams, trajectory=None, **overrides):
+    from .ilqr_mpc import stabilizing_mpc
+
+    _check_robot(params)
+    return stabilizing_mpc(params, _trajectory(params, trajectory), **overrides)
+
+
+def _free_mpc(params: ModelParams, **overrides):
+    from .ilqr_mpc import free_mpc
+
+    _check_robot(params)
+    return free_mpc(params, **overrides)
+
+
+def _pfl(tuned: bool):
+    def factory(params: ModelParams, model: str | None = None, **options):
+        _check_robot(params)
+        preset = pfl_preset(params.robot, model_family(params) if model is None else model,
+                            tuned=tuned)
         preset = {k: v for k, v in preset.items() if k != "source"}
         # PFL saturates at the paper's 5 N m (SPEC.md 2.3), whatever the plant allows
         preset = preset | {"torque_limit": TRAJOPT_TORQUE_LIMIT} | options
         return pfl_with_lqr(params, **preset)
-    if name == "ilqr-mpc-free":
-        from .ilqr_mpc import free_mpc
-
-        if trajectory is not None:
-            raise OptionError("ilqr-mpc-free has no nominal trajectory; give none")
-        return free_mpc(params, **options)
-    if name == "ilqr-mpc" and "cut" in options:
-        raise OptionError("ilqr-mpc does not hand over to LQR, so it takes no 'cut'")
-    traj = _trajectory(params, trajectory)
-    lqr = _handover_lqr(params)
-    cut = options.pop("cut", HANDOVER_CUT)
-    if name == "tvlqr":
-        from .tvlqr import tvlqr_with_lqr
-
-        return tvlqr_with_lqr(params, traj, lqr=lqr, cut=cut, **options)
-    if name == "ilqr-riccati":
-        from .riccati import RiccatiController
-
-        ctrl = RiccatiController(params, traj, **options)
-        return SwitchingController(ctrl, lqr, CostToGoBelow(lqr, cut))
-    if name == "ilqr-mpc":
-        from .ilqr_mpc import stabilizing_mpc
-
-        return stabilizing_mpc(params, traj, **options)
-    raise OptionError(f"unknown swing-up controller {name!r}; expected one of "
-                      f"{', '.join(SWINGUP_CONTROLLERS)}")
-
-
-def _factory(name: str):
-    def factory(params, trajectory=None, **options):
-        return make_swingup(name, params, trajectory, **options)
 
     return factory
 
 
-for _name, _help in (("tvlqr", "TVLQR along the iLQR swing-up, then LQR"),
-                     ("ilqr-riccati", "iLQR swing-up replayed with its Riccati gains, then LQR"),
-                     ("ilqr-mpc", "iLQR-MPC stabilising the iLQR swing-up"),
-                     ("ilqr-mpc-free", "free iLQR-MPC to the upright (no nominal)"),
-                     ("pfl", "partial feedback linearisation with energy shaping, then LQR"),
-                     ("pfl-tuned", "PFL with CMA-ES-tuned gains (faster swing-up), then LQR")):
-    register(_name, _help)(_factory(_name))
+#: Options of the PFL records: the preset's ``model`` and :func:`pfl_with_lqr`'s keywords.
+PFL_OPTIONS = ("model",) + tuple(inspect.signature(pfl_with_lqr).parameters)[1:]
+#: The paper's timing (SPEC.md 8): TVLQR and iLQR-Riccati for the length of the nominal at
+#: 1 ms, MPCs 10 s at 5 ms, PFL 20 s at 2 ms.
+_NOMINAL_TIMING, _MPC_TIMING, _PFL_TIMING = (RunSettings(6.0, 0.001), RunSettings(10.0, 0.005),
+                                             RunSettings(20.0, 0.002))
+for _record in (
+        ControllerRecord("tvlqr", _tvlqr, "TVLQR along the iLQR swing-up, then LQR",
+                         nominal=True, timing=_NOMINAL_TIMING, presets=("tvlqr",)),
+        ControllerRecord("ilqr-riccati", _riccati,
+                         "iLQR swing-up replayed with its Riccati gains, then LQR", nominal=True,
+                         timing=_NOMINAL_TIMING),
+        ControllerRecord("ilqr-mpc", _mpc, "iLQR-MPC stabilising the iLQR swing-up",
+                         nominal=True, timing=_MPC_TIMING, dt=0.005,
+                         options=("trajectory",) + MPC_OPTIONS, presets=("ilqr_mpc",)),
+        ControllerRecord("ilqr-mpc-free", _free_mpc, "free iLQR-MPC to the upright (no nominal)",
+                         timing=_MPC_TIMING, dt=0.005, options=MPC_OPTIONS,
+                         presets=("ilqr_mpc_free",)),
+        ControllerRecord("pfl", _pfl(False),
+                         "partial feedback linearisation with energy shaping, then LQR",
+                         x0=PFL_START, timing=_PFL_TIMING, options=PFL_OPTIONS,
+                         presets=("pfl",)),
+        ControllerRecord("pfl-tuned", _pfl(True),
+                         "PFL with CMA-ES-tuned gains (faster swing-up), then LQR", x0=PFL_START,
+                         timing=_PFL_TIMING, options=PFL_OPTIONS, presets=("pfl",))):
+    register_record(_record)
+
+
+def make_swingup(name: str, params: ModelParams, trajectory=None, **options):
+    """Build the controller ``name`` for the design model ``params`` (for scripts:
+    :func:`~pendulab.control.registry.make_controller` with ``trajectory=`` if given)."""
+    if trajectory is not None:
+        options["trajectory"] = trajectory
+    return make_controller(name, params, **options)

@@ -33,7 +33,7 @@ from ..errors import OptionError, PendulabError
 from ..parallel import executor_scope
 from ..params import ModelParams
 from .lqr import LQRController
-from .pfl import pfl_with_lqr
+from .pfl import PFL_START, pfl_with_lqr
 
 __all__ = ["cmaes", "TuneResult", "SimulationLoss", "ParameterSpace", "SPACES", "LOSSES",
            "tune_controller", "swingup_loss"]
@@ -204,7 +204,7 @@ class SimulationLoss:
     plant: ModelParams
     design: ModelParams | None = None
     fixed: dict = field(default_factory=dict)
-    x0: tuple = (0.1, 0.0, 0.0, 0.0)
+    x0: tuple = PFL_START
     t_final: float = 20.0
     dt: float = 0.002
     kind: str = "swingup"

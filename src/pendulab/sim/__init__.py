@@ -14,7 +14,7 @@ _EXPORTS = {
     "emulator": ("DriveEvent", "Fault", "MotorEmulator", "emulated_rig"),
     "integrators": ("INTEGRATORS", "ORDER", "step"),
     "perturbation": ("GaussianPulses",),
-    "result": ("DEFAULT_EPS", "SimResult"),
+    "result": ("DEFAULT_EPS", "SUCCESS_RULES", "SimResult", "run_success"),
     "rig": ("SimulatedRig",),
     "simulation": ("SimulationError", "make_rng", "simulate", "whole_steps"),
 }

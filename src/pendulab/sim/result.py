@@ -9,12 +9,34 @@ from pathlib import Path
 import numpy as np
 
 from ..dynamics.angles import UPRIGHT, state_error
+from ..errors import OptionError
 from ..io import group, read_csv, write_csv
 
-__all__ = ["SimResult", "DEFAULT_EPS"]
+__all__ = ["SimResult", "DEFAULT_EPS", "SUCCESS_RULES", "run_success"]
 
 #: Success tolerance ``|wrapped x - x*| < eps`` of the paper's benchmark.
 DEFAULT_EPS = np.array([0.1, 0.1, 0.5, 0.5])
+#: How a run succeeds from its goal mask: ``reached`` (at the goal at some sample: the
+#: paper's benchmark, leaderboard v1) or ``final`` (at the goal at the last sample:
+#: leaderboard v2 and its performance score, ``pendulab simulate`` and ``swingup``).
+SUCCESS_RULES = ("reached", "final")
+
+
+def run_success(inside, rule: str = "final") -> bool:
+    """The one success definition of a run.
+
+    Parameters
+    ----------
+    inside : (N+1,) bool, the samples at the goal (e.g. :meth:`SimResult.inside`, or the
+        leaderboards' end-effector height test).
+    rule : one of :data:`SUCCESS_RULES`.
+    """
+    inside = np.asarray(inside, dtype=bool)
+    if rule == "reached":
+        return bool(inside.any())
+    if rule == "final":
+        return bool(inside.size and inside[-1])
+    raise OptionError(f"unknown success rule {rule!r}; expected one of {', '.join(SUCCESS_RULES)}")
 
 
 @dataclass
@@ -46,13 +68,17 @@ class SimResult:
         """Boolean (N+1,): state within ``eps`` of the goal (wrapped angles)."""
         return np.all(np.abs(self.error(goal)) < np.asarray(eps), axis=-1)
 
+    def success(self, eps=DEFAULT_EPS, rule: str = "final", goal=UPRIGHT) -> bool:
+        """:func:`run_success` of the run within ``eps`` of the goal under ``rule``."""
+        return run_success(self.inside(eps, goal), rule)
+
     def reached(self, eps=DEFAULT_EPS, goal=UPRIGHT) -> bool:
         """The state came within ``eps`` of the goal at some time (paper success rule)."""
-        return bool(np.any(self.inside(eps, goal)))
+        return self.success(eps, "reached", goal)
 
     def ends_at(self, eps=DEFAULT_EPS, goal=UPRIGHT) -> bool:
         """The final state is within ``eps`` of the goal (leaderboard v2 success rule)."""
-        return bool(self.inside(eps, goal)[-1])
+        return self.success(eps, "final", goal)
 
     def stays_from(self, eps=DEFAULT_EPS, goal=UPRIGHT) -> float | None:
         """Time from which the state stays within ``eps`` to the end, or None."""
