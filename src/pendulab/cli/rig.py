@@ -160,8 +160,8 @@ def _open_rig(args, plant, rate: float | None = None):
 
 def _run(args) -> int:
     plant, design = load_models(args)
-    options = controller_options(args.controller_options)
-    controller = controller_record(args.controller).build(design, **options)
+    ctrl_options = controller_options(args.controller_options)
+    controller = controller_record(args.controller).build(design, **ctrl_options)
     if args.filter != "none":
         controller = Filtered(controller, make_filter(args.filter, dt=1.0 / args.rate,
                                                       params=design))
@@ -175,7 +175,7 @@ def _run(args) -> int:
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
     out = out_dir(args.out)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
-            "controller_options": options,
+            "controller_options": ctrl_options,
             "filter": args.filter,
             "x0_emulator": args.x0 if args.interface == "virtual" else None}
 

@@ -20,6 +20,9 @@ from .registry import controller_record
 
 __all__ = ["Check", "ControllerReport", "check_controller"]
 
+#: Start of the closed-loop run of a controller without a record: off the rest, so it moves.
+OFF_REST = (0.1, 0.1, 0.0, 0.0)
+
 
 @dataclass(frozen=True)
 class Check:
@@ -91,7 +94,8 @@ def check_controller(controller, params: ModelParams, *, options: dict | None = 
     Parameters
     ----------
     controller : a controller object, or a name / plug-in spec built with ``options`` for
-        the design model ``params``.
+        the design model ``params`` (its record's start state starts the closed-loop run;
+        an object's starts at :data:`OFF_REST`).
     params : the design model (its actuation and torque limits are checked).
     seed : seed of the ``n_random`` random states (q in [-pi, pi], dq in [-6, 6] rad/s).
     steps, dt : the closed-loop run comparing the compiled and the Python form (s).
@@ -101,7 +105,7 @@ def check_controller(controller, params: ModelParams, *, options: dict | None = 
     -------
     ControllerReport : the passed and failed checks with their messages.
     """
-    start = HANGING
+    start = OFF_REST
     if isinstance(controller, str):
         record = controller_record(controller)
         report, start = ControllerReport(controller), record.x0
