@@ -142,3 +142,15 @@ def test_missing_plugin_file_is_one_line(tmp_path, capsys):
         assert main(argv + flag + [f"{tmp_path}/none.py:make", "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err
         assert "none.py does not exist" in err and err.count("\n") == 1
+
+
+def test_plugin_in_study(plugin, tmp_path, monkeypatch):
+    from pendulab.benchmark import study
+
+    monkeypatch.setattr(study, "get_protocol", lambda name: tiny_protocol())
+    out = tmp_path / "study"
+    assert main(["study", "--controllers", f"{plugin}:RECORD", "--robots", "acrobot",
+                 "--models", "M1", "--out", str(out)]) == 0
+    assert (out / "user_controller.py_RECORD_acrobot_M1" / "tasks.jsonl").is_file()
+    summary = json.loads((out / "result.json").read_text())["benchmarks"]
+    assert [b["controller"] for b in summary] == [f"{plugin}:RECORD"]

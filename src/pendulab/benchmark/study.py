@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
+import re
 from pathlib import Path
 
 from ..control.registry import controller_record
@@ -43,9 +44,10 @@ def prepare_nominals(specs: list[BenchmarkSpec]) -> None:
 
 def benchmark_folder(spec: BenchmarkSpec) -> str:
     """The folder of a benchmark in a study: ``controller_robot_model`` (the nominal model
-    the protocol uses, ``/`` as ``_``)."""
+    the protocol uses, ``/`` as ``_``; a plug-in ``dir/file.py:make`` as ``file.py_make``)."""
     model = (spec.protocol.model or spec.model).replace("/", "_")
-    return f"{spec.controller.name}_{spec.robot}_{model}"
+    name = spec.controller.name.replace("\\", "/").rsplit("/", 1)[-1]  # a plug-in file's name
+    return f"{re.sub(r'[^A-Za-z0-9._-]', '_', name)}_{spec.robot}_{model}"
 
 
 def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=None,

@@ -29,7 +29,8 @@ __all__ = ["ControllerSpec", "BenchmarkSpec", "Task", "TaskResult", "make_tasks"
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A controller by registry name with JSON-able options; ``family`` picks the timing."""
+    """A controller by name or plug-in spec (each worker resolves it) with JSON-able
+    options; ``family`` names the record whose timing it runs with (default its own)."""
 
     name: str
     options: dict = field(default_factory=dict)
