@@ -70,6 +70,15 @@ def unit_of(module: str) -> str | None:
     return parts[1] if len(parts) > 1 and parts[1] in UNITS else "pendulab"
 
 
+def _type_checking_only(node: ast.AST) -> bool:
+    """Whether ``node`` is an ``if TYPE_CHECKING:`` block (its ``else`` runs as usual)."""
+    if not isinstance(node, ast.If):
+        return False
+    test = node.test
+    name = test.id if isinstance(test, ast.Name) else getattr(test, "attr", None)
+    return name == "TYPE_CHECKING"
+
+
 def imports_of(module: str, source: str, is_package: bool = False) -> list[Import]:
     """Every import in ``source`` of ``module``, relative ones resolved to absolute names."""
     package = module if is_package else module.rpartition(".")[0]
@@ -82,6 +91,9 @@ def imports_of(module: str, source: str, is_package: bool = False) -> list[Impor
 
     def visit(node: ast.AST, in_function: bool) -> None:
         for child in ast.iter_child_nodes(node):
+            if _type_checking_only(child):  # annotations only: never imported at run time
+                visit(ast.Module(body=child.orelse, type_ignores=[]), in_function)
+                continue
             inner = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef))
             if isinstance(child, ast.Import):
                 for alias in child.names:
@@ -223,6 +235,8 @@ def test_relative_and_absolute_imports_resolve():
      "fake.py:1: matplotlib may be imported only in ['cli', 'viz'], not in sim"),
     ("pendulab.hardware.fake", "import can\n",
      "fake.py:1: the optional extra can is imported at module level"),
+    ("pendulab.viz.fake", "if TYPE_CHECKING:\n    pass\nelse:\n    from ..cli import main\n",
+     "fake.py:4: viz (layer 6) imports pendulab.cli (cli, layer 9)"),
 ])
 def test_a_planted_violation_is_reported(module, source, expected):
     found = violations(module, source, "fake.py")
@@ -244,6 +258,8 @@ def test_a_unit_without_a_layer_is_reported(monkeypatch):
     ("pendulab.cli.fake", "def f():\n    from ..viz import plot_result\n"),
     ("pendulab.roa.fake", "def f():\n    from pydrake.solvers import MathematicalProgram\n"),
     ("pendulab.control.fake", "from ..contracts import Controller\nfrom .lqr import lqr\n"),
+    ("pendulab.viz.fake", "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                          "    from ..benchmark.result import BenchmarkResult\n"),
 ])
 def test_allowed_imports_pass(module, source):
     assert violations(module, source, "fake.py") == []

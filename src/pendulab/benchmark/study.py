@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
+import re
 from pathlib import Path
 
 from .. import __version__
-from ..control.swingup import NOMINAL_CONTROLLERS, SWINGUP_CONTROLLERS, nominal_trajectory
+from ..control.registry import controller_record
+from ..control.swingup import SWINGUP_CONTROLLERS, nominal_trajectory
 from ..interrupts import sigterm_as_interrupt
 from ..io import write_json
 from .lock import folder_lock
-from .protocol import get_protocol, start_state
+from .protocol import get_protocol
 from .report import write_benchmark_outputs, write_tables
 from .result import BenchmarkResult
 from .runner import run_benchmark
@@ -31,23 +33,24 @@ def study_specs(protocol: str = "paper", controllers=SWINGUP_CONTROLLERS, robots
     for model in (models if proto.model is None else models[:1]):
         for robot in robots:
             for name in controllers:
-                specs.append(BenchmarkSpec(proto, robot, model,
-                                           ControllerSpec(name, x0=start_state(name)), seed))
+                x0 = controller_record(name).x0
+                specs.append(BenchmarkSpec(proto, robot, model, ControllerSpec(name, x0=x0), seed))
     return specs
 
 
 def prepare_nominals(specs: list[BenchmarkSpec]) -> None:
     """Compute (and cache) every nominal trajectory once, before workers need them."""
     for spec in specs:
-        if spec.controller.name in NOMINAL_CONTROLLERS:
+        if controller_record(spec.controller.name).nominal:
             nominal_trajectory(spec.nominal_params())
 
 
 def benchmark_folder(spec: BenchmarkSpec) -> str:
     """The folder of a benchmark in a study: ``controller_robot_model`` (the nominal model
-    the protocol uses, ``/`` as ``_``)."""
+    the protocol uses, ``/`` as ``_``; a plug-in ``dir/file.py:make`` as ``file.py_make``)."""
     model = (spec.protocol.model or spec.model).replace("/", "_")
-    return f"{spec.controller.name}_{spec.robot}_{model}"
+    name = spec.controller.name.replace("\\", "/").rsplit("/", 1)[-1]  # a plug-in file's name
+    return f"{re.sub(r'[^A-Za-z0-9._-]', '_', name)}_{spec.robot}_{model}"
 
 
 def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=None,

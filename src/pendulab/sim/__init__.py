@@ -8,10 +8,11 @@ motor emulator are in :mod:`pendulab.hardware`.
 from ..dynamics.integrators import INTEGRATORS, ORDER, step
 from .effects import DELAY_MODES, SimEffects
 from .perturbation import GaussianPulses
-from .result import DEFAULT_EPS, SimResult
+from .result import DEFAULT_EPS, SUCCESS_RULES, SimResult, run_success
 from .simulation import SimulationError, make_rng, simulate, whole_steps
 
 __all__ = [
-    "DEFAULT_EPS", "DELAY_MODES", "GaussianPulses", "INTEGRATORS", "ORDER", "SimEffects",
-    "SimResult", "SimulationError", "make_rng", "simulate", "step", "whole_steps",
+    "DEFAULT_EPS", "DELAY_MODES", "GaussianPulses", "INTEGRATORS", "ORDER", "SUCCESS_RULES",
+    "SimEffects", "SimResult", "SimulationError", "make_rng", "run_success", "simulate", "step",
+    "whole_steps",
 ]

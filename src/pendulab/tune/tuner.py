@@ -29,7 +29,7 @@ import cma
 import numpy as np
 
 from ..control.lqr import LQRController
-from ..control.pfl import pfl_with_lqr
+from ..control.pfl import PFL_START, pfl_with_lqr
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError, PendulabError
 from ..io import write_json
@@ -204,7 +204,7 @@ class SimulationLoss:
     plant: ModelParams
     design: ModelParams | None = None
     fixed: dict = field(default_factory=dict)
-    x0: tuple = (0.1, 0.0, 0.0, 0.0)
+    x0: tuple = PFL_START
     t_final: float = 20.0
     dt: float = 0.002
     kind: str = "swingup"
