@@ -9,6 +9,7 @@ import numpy as np
 from ..control.base import as_state, as_torque
 from ..errors import OptionError, PendulabError
 from ..filters import LinearFilter, NoFilter
+from ..limits import MAX_SAMPLES, check_size
 from ..params import ModelParams
 from .effects import SimEffects
 from .integrators import method_id
@@ -46,6 +47,7 @@ def _check_options(t_final: float, dt: float, control_dt: float | None) -> tuple
     for name, value in (("t_final", t_final), ("dt", dt)):
         if not np.isfinite(value) or value <= 0:
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+    check_size(t_final / dt, MAX_SAMPLES, "steps", f"t_final {t_final:g} s at dt {dt:g} s")
     n_steps = whole_steps(t_final, dt, "t_final")
     if control_dt is None:
         return n_steps, 1

@@ -34,6 +34,8 @@ __all__ = ["FourierTrajectory", "ExcitationDesign", "design_excitation", "CRITER
 #: Design criteria: ``condition`` (scaled condition number of the regressor) and
 #: ``relative`` (RMS relative standard error for unit noise, see :func:`relative_error_factor`).
 CRITERIA = ("relative", "condition")
+#: Most harmonics of an excitation (its SLSQP problem has 4 N coefficients).
+MAX_HARMONICS = 50
 
 
 def _pair(value, name: str) -> np.ndarray:
@@ -257,8 +259,11 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
     maxiter : SLSQP iterations. n_grid : time samples of the period for the design
         (default ``40 N``); the limits are re-checked on a grid four times finer.
     """
-    if int(harmonics) != harmonics or harmonics < 2:
-        raise OptionError(f"harmonics must be an integer >= 2, got {harmonics}")
+    if not (np.isfinite(period) and period > 0):
+        raise OptionError(f"period must be a positive number of seconds, got {period}")
+    if int(harmonics) != harmonics or not 2 <= harmonics <= MAX_HARMONICS:
+        raise OptionError(f"harmonics must be an integer from 2 to {MAX_HARMONICS}, "
+                          f"got {harmonics}")
     harmonics = int(harmonics)
     if tau_max is None:
         tau_max = 0.5 * params.torque_limit

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import DataFormatError, OptionError
 from ..filters.offline import derivative, edge_samples, zero_phase
+from ..limits import MAX_SAMPLES, check_size
 from .recording import Recording
 
 __all__ = ["SysIdData", "preprocess", "resample"]
@@ -109,10 +110,12 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
     for name, value in (("fs", fs), ("cutoff", cutoff), ("acc_cutoff", acc_cutoff)):
         if not (np.isfinite(value) and value > 0):
             raise OptionError(f"{name} must be a positive frequency (Hz), got {value}")
+    total = sum(r.duration for r in recs)
+    check_size(total * fs, MAX_SAMPLES, "samples", f"fs = {fs:g} Hz over {total:.3g} s of data")
     max_gap = 5.0 / median_fs if max_gap is None else float(max_gap)
     if trim is None:
         n_edge = edge_samples(min(cutoff, acc_cutoff), fs)
-    elif trim < 0:
+    elif not (np.isfinite(trim) and trim >= 0):
         raise OptionError(f"trim must be non-negative, got {trim} s")
     else:
         n_edge = int(round(trim * fs))

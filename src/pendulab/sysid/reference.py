@@ -18,6 +18,7 @@ import numpy as np
 from ..dynamics import inverse_dynamics
 from ..errors import OptionError
 from ..io import write_csv
+from ..limits import MAX_SAMPLES, check_size
 from ..params import ModelParams
 
 __all__ = ["Reference", "VelocitySteps"]
@@ -47,6 +48,7 @@ class Reference:
         duration = self.duration if duration is None else float(duration)
         if not (dt > 0 and duration > 0):
             raise OptionError(f"dt and duration must be positive, got {dt}, {duration}")
+        check_size(duration / dt, MAX_SAMPLES, "samples", f"{duration:g} s at dt {dt:g} s")
         t = np.arange(int(np.floor(duration / dt + 1e-9)) + 1) * dt
         q, dq, ddq = self.evaluate(t)
         x = np.hstack([q, dq])
