@@ -2,33 +2,37 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+import os
 
-from ..io import discard
+from ..io import OutputFolder, staged
 from .result import BenchmarkResult, success_table, table_csv, table_markdown
 
 __all__ = ["write_benchmark_outputs", "write_tables"]
 
 
-def write_tables(results: list[BenchmarkResult], out: Path, stem: str = "table") -> dict:
+def write_tables(results: list[BenchmarkResult], out: OutputFolder, stem: str = "table") -> dict:
     """``table.csv`` and ``table.md``: success counts per criterion plus totals."""
     header, rows = success_table(results)
-    (out / f"{stem}.csv").write_text(table_csv(header, rows))
-    (out / f"{stem}.md").write_text(table_markdown(header, rows))
-    return {"table_csv": str(out / f"{stem}.csv"), "table_md": str(out / f"{stem}.md")}
+    out.file(f"{stem}.csv").write_text(table_csv(header, rows))
+    out.file(f"{stem}.md").write_text(table_markdown(header, rows))
+    return {"table_csv": out.final(out.file(f"{stem}.csv")),
+            "table_md": out.final(out.file(f"{stem}.md"))}
 
 
-def write_benchmark_outputs(result: BenchmarkResult, out: Path, figures: bool = True) -> dict:
-    """``result.json``, the tables and (optionally) the figures of one benchmark."""
-    files = {"result": str(result.to_json(out / "result.json"))}
-    files |= write_tables([result], out)
-    if figures:
-        from ..viz.benchmark import plot_category_scores, plot_relative_costs
+def write_benchmark_outputs(result: BenchmarkResult, out: str | os.PathLike,
+                            figures: bool = True) -> dict:
+    """``result.json``, the tables and (optionally) the figures of one benchmark, replacing
+    those of an earlier run together (see :func:`pendulab.io.staged`)."""
+    with staged(out) as folder:
+        files = {"result": folder.final(result.to_json(folder.file("result.json")))}
+        files |= write_tables([result], folder)
+        if figures:
+            from ..viz.benchmark import plot_category_scores, plot_relative_costs
 
-        plot_category_scores([result], out / "category_scores.png")
-        plot_relative_costs(result, out / "relative_costs.png")
-        files |= {"category_scores": str(out / "category_scores.png"),
-                  "relative_costs": str(out / "relative_costs.png")}
-    else:  # figures of an earlier run would not show this result
-        discard(out, "category_scores.png", "relative_costs.png")
+            plot_category_scores([result], folder.file("category_scores.png"))
+            plot_relative_costs(result, folder.file("relative_costs.png"))
+            files |= {"category_scores": folder.final(folder.file("category_scores.png")),
+                      "relative_costs": folder.final(folder.file("relative_costs.png"))}
+        else:  # figures of an earlier run would not show this result
+            folder.discard("category_scores.png", "relative_costs.png")
     return files

@@ -6,7 +6,7 @@ import concurrent.futures as cf
 from pathlib import Path
 
 from ..control.swingup import NOMINAL_CONTROLLERS, SWINGUP_CONTROLLERS, nominal_trajectory
-from ..io import write_json
+from ..io import staged, write_json
 from .protocol import get_protocol, start_state
 from .report import write_benchmark_outputs, write_tables
 from .result import BenchmarkResult
@@ -70,16 +70,18 @@ def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=Non
                           "successes": sum(c.count for c in crit),
                           "total": sum(c.total for c in crit),
                           "wall_time_total": res.info["wall_time_total"]})
-    files = write_tables(results, out)
-    write_json(out / "result.json", {
-        "command": "study", "protocol": specs[0].protocol.name if specs else None,
-        "protocol_version": specs[0].protocol.version if specs else None,
-        "seed": specs[0].seed if specs else None, "software_version": __version__,
-        "benchmarks": summaries, "files": files})
-    if figures:
-        from ..viz.benchmark import plot_category_scores
+    with staged(out) as folder:
+        files = write_tables(results, folder)
+        write_json(folder.file("result.json"), {
+            "command": "study", "protocol": specs[0].protocol.name if specs else None,
+            "protocol_version": specs[0].protocol.version if specs else None,
+            "seed": specs[0].seed if specs else None, "software_version": __version__,
+            "benchmarks": summaries, "files": files})
+        if figures:
+            from ..viz.benchmark import plot_category_scores
 
-        for model in sorted({r.info["model"] for r in results}):
-            mine = [r for r in results if r.info["model"] == model]
-            plot_category_scores(mine, out / f"category_scores_{model.replace('/', '_')}.png")
+            for model in sorted({r.info["model"] for r in results}):
+                mine = [r for r in results if r.info["model"] == model]
+                plot_category_scores(
+                    mine, folder.file(f"category_scores_{model.replace('/', '_')}.png"))
     return results

@@ -12,9 +12,9 @@ from ..benchmark.report import write_benchmark_outputs
 from ..control.registry import available_controllers, make_controller
 from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
-from ..io import write_json
+from ..io import staged, write_json
 from ..parallel import executor_scope
-from .common import floats, out_dir
+from .common import floats
 
 
 def _controller_options(text: str | None) -> dict:
@@ -78,10 +78,9 @@ def run_benchmark_command(args) -> int:
                                 args.family, x0)
     spec = BenchmarkSpec(protocol, args.robot, params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
-    out = out_dir(args.out)
-    with executor_scope(args.workers, args.scheduler) as ex:
-        result = run_benchmark(spec, out, ex, fresh=args.fresh)
-    files = write_benchmark_outputs(result, out, figures=not args.no_figures)
+    with staged(args.out) as out, executor_scope(args.workers, args.scheduler) as ex:
+        result = run_benchmark(spec, out.path, ex, fresh=args.fresh)
+    files = write_benchmark_outputs(result, out.path, figures=not args.no_figures)
     info = result.info
     sessions = (f" ({info['wall_time_total']:.1f} s over {info['sessions']} sessions)"
                 if info["sessions"] > 1 else "")
@@ -96,19 +95,18 @@ def run_score_command(args) -> int:
     design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
     options = _controller_options(args.controller_options)
     ctrl = make_controller(args.controller, design, **options)
-    out = out_dir(args.out)
-    if args.protocol == "v3":
-        entry = run_v3(ctrl, args.robot, seed=args.seed)
-        score = entry["score_v3"]
-    else:
-        entry = run_performance(ctrl, args.robot, task, seed=args.seed)
-        score = entry[f"score_{args.protocol}"]
-    run = entry.pop("result")
-    run.to_csv(out / "trajectory.csv")
-    write_json(out / "result.json", {"protocol": args.protocol, "robot": args.robot,
-                                     "controller": args.controller,
-                                     "controller_options": options, "seed": args.seed,
-                                     "score": score, **entry})
+    with staged(args.out) as out:
+        if args.protocol == "v3":
+            entry = run_v3(ctrl, args.robot, seed=args.seed)
+            score = entry["score_v3"]
+        else:
+            entry = run_performance(ctrl, args.robot, task, seed=args.seed)
+            score = entry[f"score_{args.protocol}"]
+        run = entry.pop("result")
+        run.to_csv(out.file("trajectory.csv"))
+        write_json(out.file("result.json"), {
+            "protocol": args.protocol, "robot": args.robot, "controller": args.controller,
+            "controller_options": options, "seed": args.seed, "score": score, **entry})
     print(f"{args.protocol} score of {args.controller} ({args.robot}): {score:.3f}")
     return 0
 
@@ -138,8 +136,7 @@ def run_study_command(args) -> int:
         raise OptionError(f"unknown controllers {unknown}; expected {SWINGUP_CONTROLLERS}")
     specs = study_specs(args.protocol, names, args.robots.split(","), args.models.split(","),
                         args.seed)
-    out = out_dir(args.out)
-    with executor_scope(args.workers, args.scheduler) as ex:
-        results = run_study(out, ex, specs=specs)
+    with staged(args.out) as out, executor_scope(args.workers, args.scheduler) as ex:
+        results = run_study(out.path, ex, specs=specs)
     print(table_markdown(*success_table(results)))
     return 0

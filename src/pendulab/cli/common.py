@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import os
-from pathlib import Path
 
 import numpy as np
 
-from ..errors import OptionError
 from ..filters import FILTERS
+from ..io.outputs import OutputFolder
 
 __all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
-           "load_models", "out_dir", "write_run_outputs"]
+           "load_models", "write_run_outputs"]
 
 
 def floats(n: int | None = None):
@@ -82,36 +80,22 @@ def effects_from_args(args):
                       delay_mode=args.delay_mode, torque_response=args.torque_response)
 
 
-def out_dir(path: str) -> Path:
-    """The output directory ``--out``, created if needed (checked before any work)."""
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise OptionError(f"--out {out} exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OptionError(f"--out {out}: cannot create the directory ({exc.strerror})") from None
-    if not os.access(out, os.W_OK):
-        raise OptionError(f"--out {out}: the directory is not writable")
-    return out
-
-
-def write_run_outputs(out: Path, params, result, summary: dict, *, animation: bool,
+def write_run_outputs(out: OutputFolder, params, result, summary: dict, *, animation: bool,
                       title: str, x_des=None, t_des=None, u_des=None) -> dict:
     """Write ``trajectory.csv``, ``timeseries.png``, ``animation.gif`` (optional) and
     ``result.json``."""
-    from ..io import discard, write_json
+    from ..io import write_json
     from ..viz import animate, plot_result
 
-    files = {"trajectory": str(result.to_csv(out / "trajectory.csv"))}
-    plot_result(result, out / "timeseries.png", title=title, x_des=x_des, t_des=t_des,
+    files = {"trajectory": out.final(result.to_csv(out.file("trajectory.csv")))}
+    plot_result(result, out.file("timeseries.png"), title=title, x_des=x_des, t_des=t_des,
                 u_des=u_des)
-    files["timeseries"] = str(out / "timeseries.png")
+    files["timeseries"] = out.final(out.file("timeseries.png"))
     if animation:
-        files["animation"] = str(animate(params, result.t, result.x, out / "animation.gif",
-                                         title=title))
+        files["animation"] = out.final(animate(params, result.t, result.x,
+                                               out.file("animation.gif"), title=title))
     else:
-        discard(out, "animation.gif")
+        out.discard("animation.gif")
     summary = dict(summary, files=files)
-    write_json(out / "result.json", summary)
+    write_json(out.file("result.json"), summary)
     return summary

@@ -6,8 +6,7 @@ from dataclasses import asdict
 
 from ..design import DesignStudy, length_grid, optimize, volume_map
 from ..errors import OptionError
-from ..io import write_json
-from .common import out_dir
+from ..io import staged, write_json
 from .roa import add_estimator_options, estimator_options
 
 
@@ -36,45 +35,51 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    out = out_dir(args.out)
     opts = estimator_options(args)
     runs = opts.pop("runs")
     summary = {"command": "design", "method": args.method, "options": dict(opts, runs=asdict(runs)),
                "Q": args.Q, "R": args.R, "seed": args.seed, "grid": args.grid,
                "range": args.range, "box": args.box, "workers": args.workers, "robots": {}}
-    maps, optima = [], []
-    for robot in args.robot:
-        study = DesignStudy(robot, args.method, Q=tuple(args.Q), R=args.R, seed=args.seed,
-                            options=dict(opts, runs=runs))
-        entry = {}
-        if args.grid > 0:
-            grid = length_grid(args.grid, *args.range)
-            dmap = volume_map(study, grid, grid, args.workers, not args.no_progress)
-            dmap.to_json(out / f"map_{robot}.json")
-            maps.append(dmap)
-            try:
-                l1, l2, vol = dmap.best()
-                entry["grid_best"] = {"l1": l1, "l2": l2, "volume": vol}
-            except OptionError as exc:  # keep going: the map and the optimisation still count
-                entry["grid_best"] = None
-                print(f"{robot}: {exc}")
-            entry["map_wall_time"] = dmap.wall_time
-        if args.max_evals > 0:
-            opt = optimize(study, tuple(args.box), max_evals=args.max_evals, seed=args.seed,
-                           workers=args.workers, progress=not args.no_progress)
-            opt.to_json(out / f"optimum_{robot}.json")
-            optima.append(opt)
-            entry["optimum"] = dict(opt.to_dict()["best"], evaluations=opt.evaluations,
-                                    wall_time=opt.wall_time)
-            b = opt.best
-            print(f"{robot}: optimum l1 = {b.l1:.4f} m, l2 = {b.l2:.4f} m, ROA volume "
-                  f"{b.volume:.4g} ({args.method}, {b.status}, {opt.evaluations} evaluations)")
-        summary["robots"][robot] = entry
-    if maps:
-        from ..viz.roa import plot_volume_map
+    with staged(args.out) as out:
+        maps, optima = [], []
+        for robot in args.robot:
+            study = DesignStudy(robot, args.method, Q=tuple(args.Q), R=args.R, seed=args.seed,
+                                options=dict(opts, runs=runs))
+            entry = {}
+            if args.grid > 0:
+                grid = length_grid(args.grid, *args.range)
+                dmap = volume_map(study, grid, grid, args.workers, not args.no_progress)
+                dmap.to_json(out.file(f"map_{robot}.json"))
+                maps.append(dmap)
+                try:
+                    l1, l2, vol = dmap.best()
+                    entry["grid_best"] = {"l1": l1, "l2": l2, "volume": vol}
+                except OptionError as exc:  # keep going: the map and the optimisation count
+                    entry["grid_best"] = None
+                    print(f"{robot}: {exc}")
+                entry["map_wall_time"] = dmap.wall_time
+            if args.max_evals > 0:
+                opt = optimize(study, tuple(args.box), max_evals=args.max_evals,
+                               seed=args.seed, workers=args.workers,
+                               progress=not args.no_progress)
+                opt.to_json(out.file(f"optimum_{robot}.json"))
+                optima.append(opt)
+                entry["optimum"] = dict(opt.to_dict()["best"], evaluations=opt.evaluations,
+                                        wall_time=opt.wall_time)
+                b = opt.best
+                print(f"{robot}: optimum l1 = {b.l1:.4f} m, l2 = {b.l2:.4f} m, ROA volume "
+                      f"{b.volume:.4g} ({args.method}, {b.status}, {opt.evaluations} "
+                      "evaluations)")
+            summary["robots"][robot] = entry
+        if maps:
+            from ..viz.roa import plot_volume_map
 
-        plot_volume_map(maps, optima if len(optima) == len(maps) else None,
-                        path=out / "volume_map.png")
-    write_json(out / "result.json", summary)
-    print(f"results in {out}/")
+            plot_volume_map(maps, optima if len(optima) == len(maps) else None,
+                            path=out.file("volume_map.png"))
+        else:
+            out.discard("volume_map.png")
+        out.discard(*(f"{kind}_{robot}.json" for kind in ("map", "optimum")
+                      for robot in ("acrobot", "pendubot")))
+        write_json(out.file("result.json"), summary)
+    print(f"results in {out.path}/")
     return 0

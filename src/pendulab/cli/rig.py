@@ -28,7 +28,8 @@ from ..hardware import (
     run,
 )
 from ..hardware.codec import error_name
-from .common import add_model_options, floats, load_models, out_dir
+from ..io import staged
+from .common import add_model_options, floats, load_models
 
 #: Exit codes by stop reason (``completed`` is 0).
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
@@ -166,7 +167,6 @@ def _run(args) -> int:
         max_overruns=args.max_overruns)
     options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
-    out = out_dir(args.out)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "filter": args.filter,
             "x0_emulator": args.x0 if args.interface == "virtual" else None}
@@ -175,11 +175,17 @@ def _run(args) -> int:
         print(f"running {args.controller} at {args.rate:g} Hz for {args.t_final:g} s; "
               "Ctrl-C stops (brake, then disable)", flush=True)
 
-    with _open_rig(args, plant, args.rate) as (rig, emulator):
-        result = run(rig, controller, limits, options, params=plant, metadata=meta, out=out,
-                     on_start=announce)
-    if not args.no_plot and result.recording.n > 1:
-        _plot(result, out, f"{args.controller} on the {plant.robot} ({args.interface})")
+    # a run's recording is evidence: kept even if something fails after it was written
+    with staged(args.out, keep_on_error=True) as out:
+        with _open_rig(args, plant, args.rate) as (rig, emulator):
+            result = run(rig, controller, limits, options, params=plant, metadata=meta,
+                         out=out.stage, on_start=announce)
+        if not args.no_plot and result.recording.n > 1:
+            _plot(result, out.file("timeseries.png"),
+                  f"{args.controller} on the {plant.robot} ({args.interface})")
+        else:
+            out.discard("timeseries.png")
+    out = out.path
     stats = result.stats
     print(f"{result.stop_reason}: {result.message}")
     print(f"  {stats['cycles']} cycles at {_fmt(stats['achieved_rate'], '.1f')} Hz "
@@ -195,14 +201,14 @@ def _run(args) -> int:
     return _EXIT.get(result.stop_reason, 1)
 
 
-def _plot(result, out, title: str) -> None:
+def _plot(result, path, title: str) -> None:
     """The time-series figure (viz is optional here: a failure only warns)."""
     try:
         from ..viz import plot_timeseries
 
         cols = result.recording.columns()
         plot_timeseries(cols["time"], cols["x"], cols["u"], u_des=cols["tau_con"],
-                        title=title, path=out / "timeseries.png")
+                        title=title, path=path)
     except Exception as exc:  # noqa: BLE001 - the run's data is already on disk
         print(f"pendulab: warning: no timeseries.png ({type(exc).__name__}: {exc})",
               file=sys.stderr)

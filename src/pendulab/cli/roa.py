@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from ..errors import OptionError
-from ..io import discard, write_json
+from ..io import staged, write_json
 from ..roa import FORMS, METHODS, SOLVERS, RunSettings, estimate, lqr_closed_loop
-from .common import add_model_options, floats, load_models, out_dir
+from .common import add_model_options, floats, load_models
 
 #: Options of the sos method only: flag, choices, default, help.
 _SOS_OPTIONS = (("--solver", SOLVERS, "clarabel", "SDP solver"),
@@ -67,24 +67,24 @@ def register(sub) -> None:
 def run(args) -> int:
     plant, design = load_models(args)
     loop = lqr_closed_loop(plant, Q=args.Q, R=args.R, design=design)
-    out = out_dir(args.out)
     options = estimator_options(args)
-    est = estimate(loop, args.method, seed=args.seed, **options)
-    files = {"result": str(out / "result.json")}
-    if not args.no_plot:
-        from ..viz.roa import plot_roa_slices
+    with staged(args.out) as out:
+        est = estimate(loop, args.method, seed=args.seed, **options)
+        files = {"result": out.final(out.file("result.json"))}
+        if not args.no_plot:
+            from ..viz.roa import plot_roa_slices
 
-        # the background runs are judged as the estimate's (same length and step)
-        plot_roa_slices(loop, [est], runs=options["runs"], seed=args.seed,
-                        path=out / "slices.png")
-        files["slices"] = str(out / "slices.png")
-    else:
-        discard(out, "slices.png")
-    summary = {"command": "roa", "params": args.params, "robot": plant.robot,
-               "controller_params": args.controller_params, "Q": args.Q, "R": args.R,
-               "K": loop.K, "u_max": loop.u_max, "rho": est.rho, "volume": est.volume,
-               "status": est.status, "estimate": est.to_dict(), "files": files}
-    write_json(out / "result.json", summary)
+            # the background runs are judged as the estimate's (same length and step)
+            plot_roa_slices(loop, [est], runs=options["runs"], seed=args.seed,
+                            path=out.file("slices.png"))
+            files["slices"] = out.final(out.file("slices.png"))
+        else:
+            out.discard("slices.png")
+        summary = {"command": "roa", "params": args.params, "robot": plant.robot,
+                   "controller_params": args.controller_params, "Q": args.Q, "R": args.R,
+                   "K": loop.K, "u_max": loop.u_max, "rho": est.rho, "volume": est.volume,
+                   "status": est.status, "estimate": est.to_dict(), "files": files}
+        write_json(out.file("result.json"), summary)
     print(est.summary())
-    print(f"results in {out}/")
+    print(f"results in {out.path}/")
     return 0

@@ -7,6 +7,7 @@ import numpy as np
 from ..control.registry import available_controllers, make_controller
 from ..dynamics.angles import UPRIGHT, state_error
 from ..filters import make_filter
+from ..io import staged
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
     add_effect_options,
@@ -14,7 +15,6 @@ from .common import (
     effects_from_args,
     floats,
     load_models,
-    out_dir,
     write_run_outputs,
 )
 
@@ -43,23 +43,25 @@ def run(args) -> int:
     controller = make_controller(args.controller, design)
     effects = effects_from_args(args)
     filt = make_filter(args.filter, dt=args.control_dt or args.dt, params=design)
-    out = out_dir(args.out)
-    result = simulate(plant, controller, args.x0, args.t_final, args.dt,
-                      integrator=args.integrator, control_dt=args.control_dt, effects=effects,
-                      filter=filt, seed=args.seed)
-    err = state_error(result.final_state, UPRIGHT)
-    summary = {
-        "command": "simulate", "params": args.params, "robot": plant.robot,
-        "controller": args.controller, "x0": args.x0, "t_final": args.t_final, "dt": args.dt,
-        "integrator": args.integrator, "seed": args.seed, "effects": effects.to_dict(),
-        "filter": args.filter, "final_state": result.final_state, "final_error": err,
-        "eps": DEFAULT_EPS, "success": bool(np.all(np.abs(err) < DEFAULT_EPS)),
-        "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),
-        "wall_time": result.meta["wall_time"], "compiled": result.meta["compiled"],
-    }
-    summary = write_run_outputs(out, plant, result, summary, animation=not args.no_animation,
-                                title=f"{args.controller} on {args.params} ({plant.robot})")
+    with staged(args.out) as out:
+        result = simulate(plant, controller, args.x0, args.t_final, args.dt,
+                          integrator=args.integrator, control_dt=args.control_dt,
+                          effects=effects, filter=filt, seed=args.seed)
+        err = state_error(result.final_state, UPRIGHT)
+        summary = {
+            "command": "simulate", "params": args.params, "robot": plant.robot,
+            "controller": args.controller, "x0": args.x0, "t_final": args.t_final,
+            "dt": args.dt, "integrator": args.integrator, "seed": args.seed,
+            "effects": effects.to_dict(), "filter": args.filter,
+            "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
+            "success": bool(np.all(np.abs(err) < DEFAULT_EPS)),
+            "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),
+            "wall_time": result.meta["wall_time"], "compiled": result.meta["compiled"],
+        }
+        summary = write_run_outputs(out, plant, result, summary,
+                                    animation=not args.no_animation,
+                                    title=f"{args.controller} on {args.params} ({plant.robot})")
     status = "success" if summary["success"] else "not at the goal"
     print(f"{status}: final error {np.round(err, 4).tolist()} after {args.t_final:g} s "
-          f"(simulated in {summary['wall_time']:.3f} s); results in {out}/")
+          f"(simulated in {summary['wall_time']:.3f} s); results in {out.path}/")
     return 0

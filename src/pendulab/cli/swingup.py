@@ -16,12 +16,12 @@ from ..control.swingup import (
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..filters import make_filter
+from ..io import staged
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
     add_effect_options,
     effects_from_args,
     load_models,
-    out_dir,
     write_run_outputs,
 )
 
@@ -61,41 +61,44 @@ def run(args) -> int:
     for name, value in (("--dt", dt), ("--t-final", args.t_final)):
         if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
-    out = out_dir(args.out)
+    with staged(args.out) as out:
+        start = time.perf_counter()
+        nominal = (nominal_trajectory(design) if args.controller in NOMINAL_CONTROLLERS
+                   else None)
+        controller = make_swingup(args.controller, design, nominal)
+        build_time = time.perf_counter() - start
+        effects = effects_from_args(args)
+        filt = make_filter(args.filter, dt=dt, params=design)
+        result = simulate(plant, controller, x0, args.t_final, dt, effects=effects,
+                          filter=filt, seed=args.seed)
 
-    start = time.perf_counter()
-    nominal = nominal_trajectory(design) if args.controller in NOMINAL_CONTROLLERS else None
-    controller = make_swingup(args.controller, design, nominal)
-    build_time = time.perf_counter() - start
-    effects = effects_from_args(args)
-    filt = make_filter(args.filter, dt=dt, params=design)
-    result = simulate(plant, controller, x0, args.t_final, dt, effects=effects, filter=filt,
-                      seed=args.seed)
-
-    crit = performance_criteria(result.t, result.x, result.u, plant.l1, plant.l2, args.t_final)
-    err = state_error(result.final_state, UPRIGHT)
-    balanced_from = result.stays_from(DEFAULT_EPS)
-    summary = {
-        "command": "swingup", "robot": plant.robot, "params": args.params,
-        "controller": args.controller, "x0": x0, "t_final": args.t_final, "dt": dt,
-        "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
-        "success": bool(np.all(np.abs(err) < DEFAULT_EPS)) and balanced_from is not None,
-        "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
-        "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
-        "criteria": crit.to_dict(), "score_v1": score_v1(crit), "score_v2": score_v2(crit),
-        "timing": {"controller_build_s": build_time, "simulation_s": result.meta["wall_time"],
-                   "compiled_loop": result.meta["compiled"]},
-    }
-    x_des = t_des = u_des = None
-    if nominal is not None:
-        t_des, x_des, u_des = nominal.t, nominal.X, nominal.U
-    summary = write_run_outputs(out, plant, result, summary, animation=not args.no_animation,
-                                title=f"{args.controller} swing-up, {args.robot} on {args.params}",
-                                x_des=x_des, t_des=t_des, u_des=u_des)
+        crit = performance_criteria(result.t, result.x, result.u, plant.l1, plant.l2,
+                                    args.t_final)
+        err = state_error(result.final_state, UPRIGHT)
+        balanced_from = result.stays_from(DEFAULT_EPS)
+        summary = {
+            "command": "swingup", "robot": plant.robot, "params": args.params,
+            "controller": args.controller, "x0": x0, "t_final": args.t_final, "dt": dt,
+            "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
+            "success": bool(np.all(np.abs(err) < DEFAULT_EPS)) and balanced_from is not None,
+            "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
+            "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
+            "criteria": crit.to_dict(), "score_v1": score_v1(crit), "score_v2": score_v2(crit),
+            "timing": {"controller_build_s": build_time,
+                       "simulation_s": result.meta["wall_time"],
+                       "compiled_loop": result.meta["compiled"]},
+        }
+        x_des = t_des = u_des = None
+        if nominal is not None:
+            t_des, x_des, u_des = nominal.t, nominal.X, nominal.U
+        summary = write_run_outputs(
+            out, plant, result, summary, animation=not args.no_animation,
+            title=f"{args.controller} swing-up, {args.robot} on {args.params}",
+            x_des=x_des, t_des=t_des, u_des=u_des)
     if summary["success"]:
         print(f"success: swung up at {crit.swingup_time:.2f} s, balanced (within "
               f"{DEFAULT_EPS.tolist()}) from {balanced_from:.2f} s; v2 score "
-              f"{summary['score_v2']:.3f}; results in {out}/")
+              f"{summary['score_v2']:.3f}; results in {out.path}/")
     else:
-        print(f"no success: final error {np.round(err, 3).tolist()}; results in {out}/")
+        print(f"no success: final error {np.round(err, 3).tolist()}; results in {out.path}/")
     return 0

@@ -7,8 +7,8 @@ import argparse
 from .. import params as P
 from .. import sysid
 from ..errors import OptionError
-from ..io import discard, write_json
-from .common import floats, out_dir
+from ..io import staged, write_json
+from .common import floats
 
 
 def register(sub) -> None:
@@ -117,67 +117,78 @@ def _load_data(args):
 def _excite(args) -> int:
     from ..viz import plot_timeseries
 
-    out = out_dir(args.out)
     model = P.load(args.params, robot="full")
+    plant = model if args.plant is None else P.load(args.plant, robot="full")
     free = sysid.DEFAULT_FREE if args.free is None else sysid.parse_keys(args.free)
-    design = sysid.design_excitation(
-        model, period=args.period, harmonics=args.harmonics, q_max=args.q_max,
-        dq_max=args.dq_max, tau_max=args.tau_max, free=free, criterion=args.criterion,
-        seed=args.seed)
-    traj = design.trajectory
-    duration = args.repeats * traj.period
-    cols = traj.sample(model, args.dt, duration)
-    files = {"excitation": str(traj.to_csv(out / "excitation.csv", model, args.dt, duration))}
-    plot_timeseries(cols["time"], cols["x"], cols["u"], title="excitation trajectory",
-                    path=out / "excitation.png")
-    files["plot"] = str(out / "excitation.png")
-    summary = {"command": "sysid excite", "params": args.params, **design.to_dict(),
-               "repeats": args.repeats, "dt": args.dt}
-    if args.track:
-        from ..sysid.tracking import tracking_run
+    with staged(args.out) as out:
+        design = sysid.design_excitation(
+            model, period=args.period, harmonics=args.harmonics, q_max=args.q_max,
+            dq_max=args.dq_max, tau_max=args.tau_max, free=free, criterion=args.criterion,
+            seed=args.seed)
+        traj = design.trajectory
+        duration = _repeats(args.repeats) * traj.period
+        cols = traj.sample(model, args.dt, duration)
+        files = {"excitation": out.final(traj.to_csv(out.file("excitation.csv"), model,
+                                                     args.dt, duration))}
+        plot_timeseries(cols["time"], cols["x"], cols["u"], title="excitation trajectory",
+                        path=out.file("excitation.png"))
+        files["plot"] = out.final(out.file("excitation.png"))
+        summary = {"command": "sysid excite", "params": args.params, **design.to_dict(),
+                   "repeats": args.repeats, "dt": args.dt}
+        if args.track:
+            from ..sysid.tracking import tracking_run
 
-        plant = model if args.plant is None else P.load(args.plant, robot="full")
-        run = tracking_run(plant, traj, duration=duration, model=model,
-                           vel_noise=args.noise_vel, tau_noise=args.noise_tau, seed=args.seed)
-        files["recording"] = str(run.to_csv(out / "recording.csv"))
-        summary["tracking"] = run.meta | {"rms_tracking_error": run.tracking_error}
-    write_json(out / "result.json", summary | {"files": files})
+            run = tracking_run(plant, traj, duration=duration, model=model,
+                               vel_noise=args.noise_vel, tau_noise=args.noise_tau,
+                               seed=args.seed)
+            files["recording"] = out.final(run.to_csv(out.file("recording.csv")))
+            summary["tracking"] = run.meta | {"rms_tracking_error": run.tracking_error}
+        else:
+            out.discard("recording.csv")
+        write_json(out.file("result.json"), summary | {"files": files})
     print(f"excitation: condition number {design.condition_number:.3g}, peaks "
           f"q {design.peaks['q']}, dq {design.peaks['dq']}, tau {design.peaks['tau']}; "
-          f"results in {out}/")
+          f"results in {out.path}/")
     return 0
+
+
+def _repeats(n: int) -> int:
+    if n < 1:
+        raise OptionError(f"--repeats must be at least 1, got {n}")
+    return n
 
 
 def _fit(args) -> int:
     from ..viz.sysid import plot_torque_fit, plot_torque_scatter
 
-    out = out_dir(args.out)
     base = P.load(args.base, robot="full")
     fixed = _parse_fixed(args.fixed)
     if args.free is None:
         free = [k for k in sysid.DEFAULT_FREE if k not in fixed]
     else:
         free = sysid.parse_keys(args.free, "free parameters")
-    data = _load_data(args)
-    result = sysid.fit(data, base, free, fixed=fixed, block=args.block)
-    if result.params is None:  # no valid model: an earlier fit's model.yml must not stay
-        discard(out, "model.yml")
-        files = {}
-    else:
-        files = {"model": str(result.to_yaml(out / "model.yml"))}
-    plot_torque_fit(result, out / "torque_fit.png", title=f"sysid on {len(args.data)} file(s)")
-    plot_torque_scatter(result, out / "torque_scatter.png")
-    files |= {"torque_fit": str(out / "torque_fit.png"),
-              "torque_scatter": str(out / "torque_scatter.png")}
-    base_fit = sysid.evaluate(data, base)
-    summary = {"command": "sysid fit", **result.to_dict(),
-               "comparison_with_base": result.compare(base),
-               "base_rmse": {"joint1": base_fit["rmse"][0], "joint2": base_fit["rmse"][1]},
-               "files": files}
-    write_json(out / "result.json", summary)
+    with staged(args.out) as out:
+        data = _load_data(args)
+        result = sysid.fit(data, base, free, fixed=fixed, block=args.block)
+        if result.params is None:  # no valid model: an earlier fit's model.yml must not stay
+            out.discard("model.yml")
+            files = {}
+        else:
+            files = {"model": out.final(result.to_yaml(out.file("model.yml")))}
+        plot_torque_fit(result, out.file("torque_fit.png"),
+                        title=f"sysid on {len(args.data)} file(s)")
+        plot_torque_scatter(result, out.file("torque_scatter.png"))
+        files |= {"torque_fit": out.final(out.file("torque_fit.png")),
+                  "torque_scatter": out.final(out.file("torque_scatter.png"))}
+        base_fit = sysid.evaluate(data, base)
+        summary = {"command": "sysid fit", **result.to_dict(),
+                   "comparison_with_base": result.compare(base),
+                   "base_rmse": {"joint1": base_fit["rmse"][0], "joint2": base_fit["rmse"][1]},
+                   "files": files}
+        write_json(out.file("result.json"), summary)
     print(result.summary())
     print(f"base model {args.base}: RMSE {base_fit['rmse'][0]:.4f}, {base_fit['rmse'][1]:.4f} "
-          f"N m on the same data; results in {out}/")
+          f"N m on the same data; results in {out.path}/")
     return 0
 
 
@@ -185,16 +196,17 @@ def _friction(args) -> int:
     from ..viz.sysid import plot_friction
 
     base = P.load(args.base, robot="full")
-    data = _load_data(args)
-    fr = sysid.identify_friction(data, base, joints=[j - 1 for j in args.joints],
-                                 min_speed=args.min_speed, max_acc=args.max_acc,
-                                 min_duration=args.min_duration)
-    out = out_dir(args.out)
-    plot_friction(fr, out / "friction.png")
-    write_json(out / "result.json", {"command": "sysid friction", "base": args.base,
-                                     **fr.to_dict(), "values": fr.values(),
-                                     "files": {"friction": str(out / "friction.png")}})
+    with staged(args.out) as out:
+        data = _load_data(args)
+        fr = sysid.identify_friction(data, base, joints=[j - 1 for j in args.joints],
+                                     min_speed=args.min_speed, max_acc=args.max_acc,
+                                     min_duration=args.min_duration)
+        plot_friction(fr, out.file("friction.png"))
+        write_json(out.file("result.json"),
+                   {"command": "sysid friction", "base": args.base, **fr.to_dict(),
+                    "values": fr.values(),
+                    "files": {"friction": out.final(out.file("friction.png"))}})
     for key, value in fr.values().items():
         print(f"{key} = {value:.5g}")
-    print(f"results in {out}/")
+    print(f"results in {out.path}/")
     return 0

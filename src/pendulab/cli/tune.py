@@ -7,8 +7,8 @@ import yaml
 
 from ..control.tune import LOSSES, SPACES, SimulationLoss, tune_controller
 from ..errors import OptionError
-from ..io import write_json
-from .common import add_model_options, floats, load_models, out_dir
+from ..io import staged, write_json
+from .common import add_model_options, floats, load_models
 
 #: The paper's PFL torque limit (N m), the default of ``--controller pfl``.
 PFL_TORQUE_LIMIT = 5.0
@@ -76,7 +76,6 @@ def _preset_entry(args, robot: str, values: dict) -> dict:
 
 
 def run(args) -> int:
-    out = out_dir(args.out)
     if args.t_final is not None and not args.t_final > 0:
         raise OptionError(f"--t-final must be positive, got {args.t_final}")
     limit = args.torque_limit
@@ -95,21 +94,28 @@ def run(args) -> int:
                           dt=args.dt,
                           kind=args.loss or defaults["loss"], perturbations=args.perturbations,
                           seed=args.seed)
-    result = tune_controller(loss, _start(args, loss.space.names), sigma0=args.sigma0,
-                             budget=args.budget, popsize=args.popsize, workers=args.workers,
-                             seed=args.seed, progress=not args.quiet)
-    summary = {"command": "tune", "controller": args.controller, "params": args.params,
-               "variant": args.variant, "robot": plant.robot,
-               "torque_limit": plant.torque_limit, "budget": args.budget,
-               "workers": args.workers, "seed": args.seed, "loss": loss.kind,
-               "loss_start": result.loss0, "loss_best": result.loss_best,
-               "best": result.values, "start": result.meta["start"],
-               "evaluations": result.evaluations, "generations": result.generations,
-               "history": result.history, "wall_time": result.wall_time, "meta": result.meta}
-    write_json(out / "result.json", summary)
-    (out / "tuned.yml").write_text(yaml.safe_dump(_preset_entry(args, plant.robot, result.values),
-                                                  sort_keys=False))
+    start = _start(args, loss.space.names)
+    with staged(args.out) as out:
+        result = tune_controller(loss, start, sigma0=args.sigma0, budget=args.budget,
+                                 popsize=args.popsize, workers=args.workers, seed=args.seed,
+                                 progress=not args.quiet)
+        write_json(out.file("result.json"), _summary(args, plant, loss, result))
+        out.file("tuned.yml").write_text(
+            yaml.safe_dump(_preset_entry(args, plant.robot, result.values), sort_keys=False))
     print(f"loss {result.loss0:.4g} -> {result.loss_best:.4g} after {result.evaluations} "
           f"simulations ({result.wall_time:.1f} s): "
-          + ", ".join(f"{k} = {v:.6g}" for k, v in result.values.items()) + f"; results in {out}/")
+          + ", ".join(f"{k} = {v:.6g}" for k, v in result.values.items())
+          + f"; results in {out.path}/")
     return 0
+
+
+def _summary(args, plant, loss: SimulationLoss, result) -> dict:
+    """The ``result.json`` of a tuning run."""
+    return {"command": "tune", "controller": args.controller, "params": args.params,
+            "variant": args.variant, "robot": plant.robot,
+            "torque_limit": plant.torque_limit, "budget": args.budget,
+            "workers": args.workers, "seed": args.seed, "loss": loss.kind,
+            "loss_start": result.loss0, "loss_best": result.loss_best,
+            "best": result.values, "start": result.meta["start"],
+            "evaluations": result.evaluations, "generations": result.generations,
+            "history": result.history, "wall_time": result.wall_time, "meta": result.meta}
