@@ -128,10 +128,13 @@ class SafetyMonitor:
         self._last_sampled: np.ndarray | None = None
         self.overruns_in_a_row = 0
         self.clipped = 0
+        self._last_state: RigState | None = None
+        self._streak_stamp: np.ndarray | None = None  # reply stamps when the streak began
 
     def check_state(self, state: RigState) -> None:
         """Errors, watchdog, position and velocity limits, position jumps, measured torque."""
         lim = self.limits
+        self._last_state = state
         for j, code in enumerate(state.error):
             if code:
                 raise SafetyError(f"joint {j + 1} motor reports error {code} ({error_name(code)})")
@@ -184,8 +187,24 @@ class SafetyMonitor:
         return np.clip(u, -self._torque, self._torque)
 
     def note_cycle(self, overrun: bool) -> None:
-        """Count consecutive overruns; raise after ``max_overruns`` in a row."""
+        """Count consecutive overruns; raise after ``max_overruns`` in a row.
+
+        A motor that gave no reply during the whole run of late cycles is named as the
+        cause: each cycle waited out its reply timeout, which made the cycles late.
+        """
         self.overruns_in_a_row = self.overruns_in_a_row + 1 if overrun else 0
-        if self.overruns_in_a_row >= self.limits.max_overruns:
-            raise SafetyError(f"{self.overruns_in_a_row} control cycles in a row missed their "
-                              "deadline; lower the rate or use --realtime")
+        state = self._last_state
+        if self.overruns_in_a_row == 1 and state is not None:
+            self._streak_stamp = state.stamp.copy()
+        if self.overruns_in_a_row < self.limits.max_overruns:
+            return
+        if state is not None and self._streak_stamp is not None:
+            for j in range(2):
+                if state.stamp[j] == self._streak_stamp[j]:
+                    raise SafetyError(
+                        f"no reply from the joint {j + 1} motor for {state.age[j] * 1e3:.1f} ms "
+                        f"({self.overruns_in_a_row} cycles): the motor stopped replying "
+                        "(waiting for its replies made the cycles late)")
+        raise SafetyError(f"{self.overruns_in_a_row} control cycles in a row missed their "
+                          "deadline; lower the rate or give the loop a real-time priority "
+                          "(--realtime-priority, --cpu)")
