@@ -323,3 +323,12 @@ def test_divergence_is_reported_not_returned_as_nan():
     with pytest.raises(SimulationError, match="diverged"):
         simulate(plant.replace(tl1=1e300, tl2=1e300), Huge(), np.zeros(4), 1.0, 0.05,
                  integrator="euler")
+
+
+def test_a_controller_for_the_other_robot_is_refused_as_on_the_rig():
+    acrobot, pendubot = (P.load("M1.1", robot=r) for r in ("acrobot", "pendubot"))
+    with pytest.raises(OptionError, match="designed for the acrobot, but the plant is set up "
+                                          "as pendubot"):
+        simulate(pendubot, LQRController(acrobot), [np.pi, 0, 0, 0], 0.01, 0.001)
+    with pytest.raises(OptionError, match="must be callable"):
+        simulate(pendubot, "lqr", [np.pi, 0, 0, 0], 0.01, 0.001)

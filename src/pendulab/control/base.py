@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ControllerError, ShapeError
+from ..errors import ControllerError, OptionError, ShapeError
 
-__all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state"]
+__all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state", "check_controller"]
 
 
 @dataclass
@@ -60,3 +60,24 @@ def as_torque(u, source: str = "controller") -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ControllerError(f"{source} returned a non-finite torque {arr}")
     return arr
+
+
+def check_controller(controller, params, target: str = "the plant") -> None:
+    """Refuse a controller that is not callable or was designed for another robot.
+
+    Parameters
+    ----------
+    controller : the controller; its ``robot`` attribute (if any) names its actuation.
+    params : the :class:`~pendulab.params.ModelParams` it will drive (None: not checked).
+    target : what ``params`` describe, for the message (``"the plant"``, ``"the rig"``).
+    """
+    from ..params import Actuation
+
+    if not callable(controller):
+        raise OptionError(f"the controller must be callable as u = controller(t, x), "
+                          f"got {type(controller).__name__}")
+    robot = getattr(controller, "robot", None)
+    if robot is not None and params is not None and Actuation.parse(robot) != params.actuation:
+        raise OptionError(f"the controller {type(controller).__name__} was designed for the "
+                          f"{Actuation.parse(robot).value}, but {target} is set up as "
+                          f"{params.robot}; rebuild the controller for {params.robot}")

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.base import as_torque
+from ..control.base import as_torque, check_controller
 from ..dynamics.angles import HANGING
 from ..errors import ControllerError, OptionError, PendulabError, SafetyError
-from ..params import Actuation, ModelParams
+from ..params import ModelParams
 from .realtime import realtime_context, wait_until
 from .recorder import Recorder, timing_stats
 from .result import RunResult
@@ -108,18 +108,6 @@ def _signals(enabled: bool):
             signal.signal(s, handler)
 
 
-def check_controller(controller, params: ModelParams | None) -> None:
-    """Refuse a controller that is not callable or was designed for another robot."""
-    if not callable(controller):
-        raise OptionError(f"the controller must be callable as u = controller(t, x), "
-                          f"got {type(controller).__name__}")
-    robot = getattr(controller, "robot", None)
-    if robot is not None and params is not None and Actuation.parse(robot) != params.actuation:
-        raise OptionError(f"the controller {type(controller).__name__} was designed for the "
-                          f"{Actuation.parse(robot).value}, but the rig is set up as "
-                          f"{params.robot}; rebuild the controller for {params.robot}")
-
-
 def _warm_up(controller) -> None:
     """Call ``controller`` once at the hanging rest before the motors are enabled (:func:`run`
     resets it after the start): compiled code compiles now (seconds, from a cold numba
@@ -145,7 +133,7 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     the writing of ``out`` (a directory), if given. ``on_start()`` is called once the
     motors are enabled and the signal handlers installed, before the first cycle.
     """
-    check_controller(controller, params)
+    check_controller(controller, params, "the rig")
     limits.check_ranges(rig.ranges())
     _warm_up(controller)
     monitor = SafetyMonitor(limits)

@@ -6,7 +6,7 @@ import time as _time
 
 import numpy as np
 
-from ..control.base import as_state, as_torque
+from ..control.base import as_state, as_torque, check_controller
 from ..errors import OptionError, PendulabError
 from ..filters import LinearFilter, NoFilter
 from ..limits import MAX_SAMPLES, check_size
@@ -87,6 +87,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         raise OptionError("pass either effects= or effect keyword options, not both")
     if not isinstance(params, ModelParams):
         raise OptionError(f"params must be a ModelParams, got {type(params).__name__}")
+    check_controller(controller, params)
     x0 = as_state(x0, "x0")
     if not np.all(np.isfinite(x0)):
         raise OptionError(f"x0 must be finite, got {x0}")
