@@ -12,6 +12,7 @@ import os
 from contextlib import contextmanager
 
 from .errors import OptionError, require
+from .limits import MAX_WORKERS, check_size
 
 __all__ = ["pin_blas_threads", "make_executor", "SerialExecutor", "executor_scope"]
 
@@ -59,6 +60,7 @@ def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor
         return client.get_executor()
     if workers < 1:
         raise OptionError(f"--workers must be at least 1, got {workers}")
+    check_size(workers, MAX_WORKERS, "worker processes", f"--workers {workers}")
     if workers == 1:
         return SerialExecutor()
     return cf.ProcessPoolExecutor(max_workers=workers, initializer=pin_blas_threads)

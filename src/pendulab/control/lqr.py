@@ -16,21 +16,39 @@ __all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_mat
            "check_weights", "lqr_policy"]
 
 
-def check_weights(Q, R, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Validated weights: ``Q`` (n, n) or its diagonal (n,); ``R`` (m, m), (m,) or a scalar."""
-    Q = np.diag(Q) if np.ndim(Q) == 1 else np.atleast_2d(np.asarray(Q, dtype=np.float64))
+def check_weights(Q, R, n: int, m: int, names: tuple[str, str] = ("Q", "R")
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Validated weights: ``Q`` (n, n) or its diagonal (n,); ``R`` (m, m), (m,) or a scalar.
+
+    ``names`` are the weights' names in error messages (e.g. ``("Qf", "R")``).
+    """
+    qn, rn = names
+    Q, R = _numbers(Q, qn), _numbers(R, rn)
+    Q = np.diag(Q) if np.ndim(Q) == 1 else np.atleast_2d(Q)
     if np.ndim(R) == 0:
         R = float(R) * np.eye(m)  # one weight for every active input
-    R = np.diag(np.atleast_1d(R)) if np.ndim(R) == 1 else np.asarray(R, dtype=np.float64)
+    R = np.diag(np.atleast_1d(R)) if np.ndim(R) == 1 else R
     if Q.shape != (n, n):
-        raise ShapeError(f"Q must be ({n}, {n}) or ({n},), got {Q.shape}")
+        raise ShapeError(f"{qn} must be ({n}, {n}) or ({n},), got {Q.shape}")
     if R.shape != (m, m):
-        raise ShapeError(f"R must be ({m}, {m}) or ({m},) for {m} input(s), got {R.shape}")
+        raise ShapeError(f"{rn} must be ({m}, {m}) or ({m},) for {m} input(s), got {R.shape}")
     if not np.allclose(Q, Q.T) or np.min(np.linalg.eigvalsh(Q)) < -1e-12:
-        raise OptionError("Q must be symmetric positive semi-definite")
+        raise OptionError(f"{qn} must be symmetric positive semi-definite")
     if not np.allclose(R, R.T) or np.min(np.linalg.eigvalsh(R)) <= 0:
-        raise OptionError("R must be symmetric positive definite")
+        raise OptionError(f"{rn} must be symmetric positive definite")
     return Q.astype(np.float64), R.astype(np.float64)
+
+
+def _numbers(value, name: str) -> np.ndarray:
+    """``value`` as a finite float array, or :class:`OptionError` naming ``name``."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise OptionError(f"{name} must be a number or an array of numbers, got "
+                          f"{value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise OptionError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
 
 
 def lqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:

@@ -109,7 +109,7 @@ class PFLController(Controller):
         limit = params.torque_limit[active] if torque_limit is None else float(torque_limit)
         if not limit > 0:
             raise OptionError(f"the torque limit of the active joint {active + 1} is {limit}; "
-                              "PFL cannot act (pass torque_limit=)")
+                              "PFL cannot act (give a positive torque limit, --torque-limit)")
         controlled = active if method == "collocated" else 1 - active
         if method == "noncollocated" and params.m2 * params.l1 * params.r2 == 0:
             raise OptionError("non-collocated PFL needs inertial coupling (m2 l1 r2 > 0)")

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError, PendulabError
+from ..limits import MAX_POPSIZE, MAX_RUNS, check_size
 from ..parallel import executor_scope
 from ..params import ModelParams
 from .lqr import LQRController
@@ -82,6 +83,10 @@ def cmaes(loss, z0, sigma0: float = 0.5, *, budget: int = 100, popsize: int | No
     z0 = np.asarray(z0, dtype=np.float64).reshape(-1)
     if budget < 1 or workers < 1:
         raise OptionError(f"budget and workers must be >= 1, got {budget} and {workers}")
+    check_size(budget, MAX_RUNS, "simulations", f"budget {budget}")
+    if popsize is not None and not 2 <= popsize <= MAX_POPSIZE:
+        raise OptionError(f"popsize must be from 2 to {MAX_POPSIZE:,} (CMA-ES needs two "
+                          f"candidates per generation), got {popsize}")
     if not (np.isfinite(sigma0) and sigma0 > 0):
         raise OptionError(f"sigma0 must be positive, got {sigma0}")
     rng = np.random.default_rng(seed)
@@ -217,6 +222,11 @@ class SimulationLoss:
                               f"{', '.join(SPACES)}")
         if self.kind not in LOSSES:
             raise OptionError(f"unknown loss {self.kind!r}; expected one of {', '.join(LOSSES)}")
+        if int(self.perturbations) != self.perturbations or self.perturbations < 0:
+            raise OptionError(f"perturbations must be a whole number >= 0, got "
+                              f"{self.perturbations}")
+        check_size(1 + self.perturbations, MAX_RUNS, "runs per evaluation",
+                   f"perturbations {self.perturbations}")
 
     @property
     def space(self) -> ParameterSpace:

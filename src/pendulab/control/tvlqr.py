@@ -131,7 +131,7 @@ class TVLQRController(Controller):
         if not active:
             raise OptionError("TVLQR needs at least one actuated joint")
         self.Q, self.R = check_weights(Q, R, 4, len(active))
-        self.Qf = self.Q if Qf is None else check_weights(Qf, R, 4, len(active))[0]
+        self.Qf = self.Q if Qf is None else check_weights(Qf, R, 4, len(active), ("Qf", "R"))[0]
         limit = params.torque_limit if torque_limit is None else torque_limit
         self.torque_limit = np.broadcast_to(np.asarray(limit, dtype=np.float64), (2,)) * \
             params.selection

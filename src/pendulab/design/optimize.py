@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import asdict, dataclass, field
@@ -13,6 +14,7 @@ from tqdm.auto import tqdm
 
 from ..errors import OptionError
 from ..io.results import write_json
+from ..limits import MAX_RUNS, check_size
 from .parallel import WorkerPool
 from .study import DesignPoint, DesignStudy
 
@@ -64,8 +66,11 @@ def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=No
     ``status`` says whether it was verified; it is refuted only if every estimate was).
     """
     low, high = (float(b) for b in bounds)
-    if not 0 < low < high:
+    if not 0 < low < high < math.inf:
         raise OptionError(f"bounds must satisfy 0 < low < high, got {bounds}")
+    max_evals = check_size(max_evals, MAX_RUNS, "evaluations", f"max_evals {max_evals}")
+    if max_evals < 1:
+        raise OptionError(f"max_evals must be at least 1, got {max_evals}")
     x0 = [0.5 * (low + high)] * 2 if x0 is None else [float(v) for v in x0]
     sigma0 = 0.25 * (high - low) if sigma0 is None else float(sigma0)
     opts = {"bounds": [[low, low], [high, high]], "seed": int(seed) + 1,
@@ -76,11 +81,13 @@ def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=No
     bar = tqdm(total=int(max_evals), desc=f"CMA-ES ({study.robot})", disable=not progress,
                leave=False)
     with WorkerPool(workers, progress=False) as pool, bar:
-        while not es.stop():
-            X = es.ask()
+        while not es.stop() and len(history) < max_evals:
+            n = min(es.popsize, max_evals - len(history))  # the last generation may be cut
+            X = es.ask() if n == es.popsize else es.ask(n)
             points = pool.map(study.evaluate, [tuple(x) for x in X])
             history += points
-            es.tell(X, [-_credited_volume(p) for p in points])
+            if n == es.popsize:
+                es.tell(X, [-_credited_volume(p) for p in points])
             best = max(history, key=_credited_volume)
             bar.update(len(points))
             bar.set_postfix(volume=f"{best.volume:.4g}", l1=f"{best.l1:.4f}",

@@ -11,6 +11,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from tqdm.auto import tqdm
 
 from ..errors import OptionError
+from ..limits import MAX_WORKERS, check_size
 
 __all__ = ["WorkerPool", "BLAS_THREAD_VARIABLES"]
 
@@ -55,6 +56,7 @@ class WorkerPool:
     def __init__(self, workers: int = 1, progress: bool = True) -> None:
         if int(workers) != workers or workers < 1:
             raise OptionError(f"workers must be a positive integer, got {workers}")
+        check_size(workers, MAX_WORKERS, "worker processes", f"workers {workers}")
         self.workers, self.progress = int(workers), progress
         self._pool: ProcessPoolExecutor | None = None
         self._env = contextlib.ExitStack()

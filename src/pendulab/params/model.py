@@ -193,7 +193,7 @@ class ModelParams:
             elif tl[j] == 0.0:
                 raise ParameterError(
                     f"joint {j + 1} is active for the {act.value} but its torque limit is 0; "
-                    "pass torque_limit=")
+                    "give a torque limit (--torque-limit on the command line)")
         return dataclasses.replace(self, actuation=act, tl1=tl[0], tl2=tl[1])
 
     def ideal(self) -> ModelParams:

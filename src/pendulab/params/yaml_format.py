@@ -61,7 +61,18 @@ def parse_yaml(data: bytes | str, source: str) -> object:
     except UnicodeDecodeError as exc:
         raise DataFormatError(f"{source} is not UTF-8 text: {exc}") from None
     except yaml.YAMLError as exc:
-        raise DataFormatError(f"{source} is not valid YAML: {exc}") from None
+        raise DataFormatError(f"{source} is not valid YAML: {_one_line(exc)}") from None
+
+
+def _one_line(exc: yaml.YAMLError) -> str:
+    """PyYAML's multi-line message as one line: the problem and where it is."""
+    problem = getattr(exc, "problem", None)
+    mark = getattr(exc, "problem_mark", None)
+    if problem is None:
+        return " ".join(str(exc).split())
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    context = getattr(exc, "context", None)
+    return f"{problem}{where}" + (f" ({context})" if context else "")
 
 
 def yaml_float(value: float) -> str:

@@ -262,7 +262,7 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
     if not (np.isfinite(period) and period > 0):
         raise OptionError(f"period must be a positive number of seconds, got {period}")
     if int(harmonics) != harmonics or not 2 <= harmonics <= MAX_HARMONICS:
-        raise OptionError(f"harmonics must be an integer from 2 to {MAX_HARMONICS}, "
+        raise OptionError(f"harmonics must be an integer >= 2 and <= {MAX_HARMONICS}, "
                           f"got {harmonics}")
     harmonics = int(harmonics)
     if tau_max is None:

@@ -178,6 +178,8 @@ def _setup(base, free, fixed, bounds):
     p_fixed = composed_parameters(base)
     for key, value in fixed.items():
         if value is not None:  # None: the base's value
+            if not np.isfinite(value):
+                raise OptionError(f"fixed parameter {key} must be a finite number, got {value}")
             p_fixed[_INDEX[key]] = float(value)
     free_idx = [_INDEX[k] for k in free]
     p_fixed[free_idx] = 0.0
@@ -214,6 +216,9 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
     chunk : samples per chunk of the stacked regressor (memory vs. speed).
     """
     free, free_idx, p_fixed, lo, hi = _setup(base, free, fixed, bounds)
+    if not (np.isfinite(block) and block >= 0):
+        raise OptionError(f"block must be a non-negative number of seconds (0: independent "
+                          f"samples), got {block}")
     if len(data) * 2 <= len(free):
         raise OptionError(f"{len(data)} samples cannot determine {len(free)} parameters")
     if filter_regressor and not {"cutoff", "order"} <= set(data.settings):

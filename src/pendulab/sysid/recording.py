@@ -101,7 +101,8 @@ def load_recording(path: str | os.PathLike, torque: str = "measured") -> Recordi
         tau, _ = _pick(columns, TORQUE_SOURCES[torque], path, f"{torque} torque")
     except DataFormatError as exc:
         other = "commanded" if torque == "measured" else "measured"
-        raise DataFormatError(f"{exc} (try torque={other!r})") from None
+        raise DataFormatError(f"{exc} (the file may hold {other} torques: --torque {other})"
+                              ) from None
     return Recording(columns["time"], q, dq, tau, name=Path(path).name, torque=torque)
 
 
@@ -110,6 +111,14 @@ def load_recordings(paths: str | os.PathLike | Iterable[str | os.PathLike],
     """Read one or many recording CSVs (see :func:`load_recording`)."""
     if isinstance(paths, (str, os.PathLike)):
         paths = [paths]
+    paths = list(paths)
+    seen: dict[Path, str] = {}
+    for p in paths:
+        key = Path(p).resolve()
+        if key in seen:
+            raise OptionError(f"{p}: the same recording is given twice ({seen[key]}); its "
+                              "samples would count double")
+        seen[key] = str(p)
     recordings = [load_recording(p, torque) for p in paths]
     if not recordings:
         raise OptionError("no recordings given")
