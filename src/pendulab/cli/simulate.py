@@ -23,7 +23,7 @@ def register(sub) -> None:
     parser = sub.add_parser("simulate", help="simulate a controller on the double pendulum",
                             description="Simulate one closed-loop run and write trajectory.csv, "
                             "timeseries.png, animation.gif and result.json to --out.")
-    add_model_options(parser)
+    add_model_options(parser, default_params="M2.1")
     parser.add_argument("--controller", default="lqr",
                         help=f"one of: {', '.join(available_controllers())}")
     parser.add_argument("--x0", type=floats(4), default=[np.pi - 0.05, 0.05, 0.0, 0.0],

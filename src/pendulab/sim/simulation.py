@@ -53,7 +53,8 @@ def _check_options(t_final: float, dt: float, control_dt: float | None) -> tuple
         return n_steps, 1
     if not np.isfinite(control_dt) or control_dt <= 0:
         raise OptionError(f"control_dt must be positive, got {control_dt}")
-    return n_steps, max(1, whole_steps(control_dt, dt, "the control period"))
+    # a period beyond the run is one control at the start (and fits the compiled loop's ints)
+    return n_steps, max(1, min(whole_steps(control_dt, dt, "the control period"), n_steps + 1))
 
 
 def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
@@ -107,7 +108,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
             if np.any(effects.process_noise) else np.zeros((0, 4)))
     t = t0 + dt * np.arange(rows)
     pert = effects.perturbation(t) if effects.perturbation is not None else np.zeros((0, 2))
-    delay_steps = int(np.floor(effects.delay / dt + 1e-9))
+    delay_steps = int(min(np.floor(effects.delay / dt + 1e-9), rows))  # beyond the run: x0
 
     X = np.zeros((rows, 4))
     X[0] = x0
