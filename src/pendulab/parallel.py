@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+import re
 from contextlib import contextmanager
 
 from .errors import OptionError, require
@@ -55,7 +56,7 @@ def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor
                               "workers run the tasks")
         distributed = require("distributed", "distributed", "running on a Dask cluster")
         client = scheduler if isinstance(scheduler, distributed.Client) else \
-            distributed.Client(scheduler)
+            _connect(distributed, scheduler)
         client.run(pin_blas_threads)
         return client.get_executor()
     if workers < 1:
@@ -64,6 +65,25 @@ def make_executor(workers: int = 1, scheduler: str | None = None) -> cf.Executor
     if workers == 1:
         return SerialExecutor()
     return cf.ProcessPoolExecutor(max_workers=workers, initializer=pin_blas_threads)
+
+
+#: A Dask scheduler address: protocol://host:port.
+_ADDRESS = re.compile(r"^[a-z]+://[^\s/:]+:\d+$")
+#: Seconds to wait for a Dask scheduler.
+CONNECT_TIMEOUT = 10.0
+
+
+def _connect(distributed, address: str):
+    """A ``distributed.Client`` of ``address``, or :class:`OptionError` saying why not."""
+    if not isinstance(address, str) or not _ADDRESS.match(address):
+        raise OptionError(f"--scheduler must be an address like tcp://HOST:PORT, got "
+                          f"{address!r}")
+    try:
+        return distributed.Client(address, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise OptionError(f"--scheduler {address}: cannot reach the Dask scheduler within "
+                          f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}: "
+                          f"{' '.join(str(exc).split())})") from None
 
 
 @contextmanager

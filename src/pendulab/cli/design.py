@@ -46,7 +46,7 @@ def run(args) -> int:
             study = DesignStudy(robot, args.method, Q=tuple(args.Q), R=args.R, seed=args.seed,
                                 options=dict(opts, runs=runs))
             entry = {}
-            if args.grid > 0:
+            if args.grid != 0:
                 grid = length_grid(args.grid, *args.range)
                 dmap = volume_map(study, grid, grid, args.workers, not args.no_progress)
                 dmap.to_json(out.file(f"map_{robot}.json"))
@@ -58,7 +58,7 @@ def run(args) -> int:
                     entry["grid_best"] = None
                     print(f"{robot}: {exc}")
                 entry["map_wall_time"] = dmap.wall_time
-            if args.max_evals > 0:
+            if args.max_evals != 0:
                 opt = optimize(study, tuple(args.box), max_evals=args.max_evals,
                                seed=args.seed, workers=args.workers,
                                progress=not args.no_progress)

@@ -33,13 +33,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Entry point; returns the exit code (Ctrl-C while starting up, too, is one line)."""
     try:
+        args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
     except PendulabError as exc:
         print(f"pendulab: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # the machine's answer (disk full, permissions), not a bug
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"pendulab: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("pendulab: interrupted", file=sys.stderr)

@@ -63,7 +63,9 @@ def as_torque(u, source: str = "controller") -> np.ndarray:
 
 
 def check_controller(controller, params, target: str = "the plant") -> None:
-    """Refuse a controller that is not callable or was designed for another robot.
+    """Refuse a controller that is not callable or was designed for another robot (one that
+    drives a joint ``params`` do not actuate: an acrobot controller on the pendubot; on
+    both joints actuated it may run).
 
     Parameters
     ----------
@@ -77,7 +79,11 @@ def check_controller(controller, params, target: str = "the plant") -> None:
         raise OptionError(f"the controller must be callable as u = controller(t, x), "
                           f"got {type(controller).__name__}")
     robot = getattr(controller, "robot", None)
-    if robot is not None and params is not None and Actuation.parse(robot) != params.actuation:
+    if robot is None or params is None:
+        return
+    designed = Actuation.parse(robot)
+    if any(d and not p for d, p in zip(designed.selection, params.actuation.selection,
+                                       strict=True)):
         raise OptionError(f"the controller {type(controller).__name__} was designed for the "
-                          f"{Actuation.parse(robot).value}, but {target} is set up as "
+                          f"{designed.value}, but {target} is set up as "
                           f"{params.robot}; rebuild the controller for {params.robot}")

@@ -11,16 +11,23 @@ import numpy as np
 
 from ..errors import DataFormatError, OptionError
 from ..io.results import read_json, write_json
+from ..limits import MAX_RUNS, check_size
 from .parallel import WorkerPool
 from .study import DesignStudy, points_to_arrays
 
 __all__ = ["DesignMap", "volume_map", "length_grid"]
 
 
+#: Longest link length (m) of a design (the map and the CMA-ES box).
+MAX_LENGTH = 10.0
+
+
 def length_grid(n: int = 50, low: float = 0.1, high: float = 0.4) -> np.ndarray:
     """``n`` link lengths from ``low`` to ``high`` (m), inclusive."""
-    if n < 1 or not 0 < low <= high:
-        raise OptionError(f"need n >= 1 and 0 < low <= high, got n={n}, [{low}, {high}]")
+    if n < 1 or not 0 < low <= high <= MAX_LENGTH:
+        raise OptionError(f"need n >= 1 and 0 < low <= high <= {MAX_LENGTH:g} m, got n={n}, "
+                          f"[{low}, {high}]")
+    check_size(n * n, MAX_RUNS, "map cells", f"a grid of {n} lengths per link")
     return np.linspace(low, high, n)
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 import time
 from dataclasses import asdict, dataclass, field
@@ -15,6 +14,7 @@ from tqdm.auto import tqdm
 from ..errors import OptionError
 from ..io.results import write_json
 from ..limits import MAX_RUNS, check_size
+from .maps import MAX_LENGTH
 from .parallel import WorkerPool
 from .study import DesignPoint, DesignStudy
 
@@ -66,8 +66,9 @@ def optimize(study: DesignStudy, bounds: tuple[float, float] = (0.2, 0.3), x0=No
     ``status`` says whether it was verified; it is refuted only if every estimate was).
     """
     low, high = (float(b) for b in bounds)
-    if not 0 < low < high < math.inf:
-        raise OptionError(f"bounds must satisfy 0 < low < high, got {bounds}")
+    if not 0 < low < high <= MAX_LENGTH:
+        raise OptionError(f"bounds must satisfy 0 < low < high <= {MAX_LENGTH:g} m, got "
+                          f"{bounds}")
     max_evals = check_size(max_evals, MAX_RUNS, "evaluations", f"max_evals {max_evals}")
     if max_evals < 1:
         raise OptionError(f"max_evals must be at least 1, got {max_evals}")

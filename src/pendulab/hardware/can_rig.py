@@ -39,6 +39,10 @@ def open_bus(interface: str, channel: str | int | None = None, bitrate: int = 1_
                           ) from exc
 
 
+#: Longest wait (s) for replies, for the enable and after a set-zero.
+MAX_WAIT = 10.0
+
+
 class CanRig:
     """The two motors (shoulder, elbow) of the rig on one CAN bus.
 
@@ -57,8 +61,9 @@ class CanRig:
         self.motors = check_motor_pair(motors)
         for name, value in (("reply_timeout", reply_timeout), ("enable_timeout", enable_timeout),
                             ("zero_silence", zero_silence)):
-            if not (np.isfinite(value) and value > 0):
-                raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+            if not (np.isfinite(value) and 0 < value <= MAX_WAIT):
+                raise OptionError(f"{name} must be a positive number of seconds, at most "
+                                  f"{MAX_WAIT:g}, got {value}")
         self.bus = bus
         self.reply_timeout = float(reply_timeout)
         self.enable_timeout = float(enable_timeout)

@@ -15,6 +15,7 @@ import contextlib
 import dataclasses
 import datetime
 import math
+import os
 import signal
 import threading
 import time
@@ -25,6 +26,7 @@ import numpy as np
 from ..control.base import as_torque, check_controller
 from ..dynamics.angles import HANGING
 from ..errors import ControllerError, OptionError, PendulabError, SafetyError
+from ..limits import MAX_SAMPLES, check_size
 from ..params import ModelParams
 from .realtime import realtime_context, wait_until
 from .recorder import Recorder, timing_stats
@@ -72,6 +74,16 @@ class LoopOptions:
                               f"got {self.brake_kd}")
         if not 0 <= self.spin < 1.0 / self.rate:
             raise OptionError(f"spin must be in [0, 1/rate) s, got {self.spin}")
+        for name in ("t_final", "brake_time"):
+            value = getattr(self, name)
+            check_size(value * self.rate, MAX_SAMPLES, "control cycles",
+                       f"{name} {value:g} s at {self.rate:g} Hz")
+        if self.priority is not None and not 1 <= self.priority <= 99:
+            raise OptionError(f"priority must be a SCHED_FIFO priority 1..99, got "
+                              f"{self.priority}")
+        if self.cpu is not None and not 0 <= self.cpu < (os.cpu_count() or 1):
+            raise OptionError(f"cpu must be a CPU number 0..{(os.cpu_count() or 1) - 1}, "
+                              f"got {self.cpu}")
 
     @property
     def period(self) -> float:

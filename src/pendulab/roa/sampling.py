@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import OptionError
+from ..limits import MAX_POINTS, MAX_RUNS, MAX_SAMPLES, check_size
 from .closed_loop import ClosedLoop, stable_step
 from .ellipsoid import level_in_box, sample_ellipsoid
 from .result import ROAEstimate, Verification
@@ -41,9 +42,13 @@ class RunSettings:
 
     def step(self, loop: ClosedLoop) -> float:
         """The integration step for ``loop`` (checked against RK4's stability limit)."""
-        if not self.t_final > 0:
-            raise OptionError(f"t_final must be positive, got {self.t_final}")
-        return stable_step(loop.fastest_rate(), self.dt)
+        if not (np.isfinite(self.t_final) and self.t_final > 0):
+            raise OptionError(f"t_final must be a positive number of seconds, got "
+                              f"{self.t_final}")
+        dt = stable_step(loop.fastest_rate(), self.dt)
+        check_size(self.t_final / dt, MAX_SAMPLES, "steps", f"t_final {self.t_final:g} s "
+                   f"at dt {dt:g} s")
+        return dt
 
 
 #: Default judgement of closed-loop runs (5 s, automatic RK4 step, atol 0.01).
@@ -71,9 +76,10 @@ def initial_level(loop: ClosedLoop, rho0: float | None = None, box=None) -> floa
     return level_in_box(loop.S, box)
 
 
-def _check_counts(n_samples: int, batch: int) -> None:
+def _check_counts(n_samples: int, batch: int, limit: int = MAX_POINTS) -> None:
     if n_samples < 1 or batch < 1:
         raise OptionError(f"n_samples and batch must be positive, got {n_samples}, {batch}")
+    check_size(n_samples, limit, "samples", f"n_samples {n_samples}")
 
 
 def boundary_samples(S, rho: float, n: int, rng: np.random.Generator,
@@ -86,14 +92,15 @@ def boundary_samples(S, rho: float, n: int, rng: np.random.Generator,
 
 
 def _shrink(loop: ClosedLoop, rho: float, n_samples: int, batch: int,
-            rng: np.random.Generator, fails, boundary_rounds: int) -> float:
+            rng: np.random.Generator, fails, boundary_rounds: int,
+            limit: int = MAX_POINTS) -> float:
     """Sample batches inside ``{V <= rho}``; shrink rho to the least V where ``fails``.
 
     ``fails(E) -> bool (n,)``. After the ``n_samples`` volume samples, ``boundary_rounds``
     batches of :func:`boundary_samples` shrink rho further: in 4-D the failures that volume
     sampling misses sit on small patches of the boundary.
     """
-    _check_counts(n_samples, batch)
+    _check_counts(n_samples, batch, limit)
     if boundary_rounds < 0:
         raise OptionError(f"boundary_rounds must be >= 0, got {boundary_rounds}")
     rounds = [(min(batch, n_samples - k), False) for k in range(0, n_samples, batch)]
@@ -114,6 +121,10 @@ def verify(loop: ClosedLoop, rho: float, n_samples: int = 200,
     (and the states where ``dV/dt < 0``)."""
     if not 0.0 <= shell <= 1.0:
         raise OptionError(f"shell must be in [0, 1], got {shell}")
+    if n_samples < 0:
+        raise OptionError(f"the number of verification runs must be >= 0 (0: none), got "
+                          f"{n_samples}")
+    check_size(n_samples, MAX_RUNS, "verification runs", f"n_verify {n_samples}")
     dt = runs.step(loop)
     if n_samples <= 0 or rho <= 0:
         return Verification(0, 0, (shell, 1.0), runs.t_final, dt, runs.atol,
@@ -172,7 +183,8 @@ def simulation(loop: ClosedLoop, n_samples: int = 2_000, rho0: float | None = No
     dt = runs.step(loop)
     rho_start = initial_level(loop, rho0, box)
     rho = _shrink(loop, rho_start, n_samples, batch, rng,
-                  lambda E: ~loop.converges(E, runs.t_final, dt, runs.atol), boundary_rounds)
+                  lambda E: ~loop.converges(E, runs.t_final, dt, runs.atol), boundary_rounds,
+                  MAX_RUNS)
     info = {"n_samples": n_samples, "boundary_samples": boundary_rounds * batch,
             "rho0": rho_start,
             "t_final": runs.t_final, "dt": dt, "atol": runs.atol}

@@ -273,6 +273,8 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
     if np.any(np.abs(start) >= limits["q"]):
         raise OptionError(f"start {start} must lie inside q_max {limits['q']}")
     free = parse_keys(free, "free parameters")
+    if not free:
+        raise OptionError("no free parameters to excite")
     n_grid = 40 * harmonics if n_grid is None else int(n_grid)
     if criterion not in CRITERIA:
         raise OptionError(f"criterion must be one of {CRITERIA}, got {criterion!r}")

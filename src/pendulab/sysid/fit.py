@@ -155,7 +155,7 @@ def _block_ids(data: SysIdData, block: float) -> np.ndarray:
     n = len(data)
     first = np.r_[0, np.flatnonzero(np.diff(data.segment)) + 1]
     pos = np.arange(n) - np.repeat(first, np.diff(np.r_[first, n]))
-    length = max(1, int(round(block * data.fs)))
+    length = max(1, int(round(min(block * data.fs, n))))  # longer than the data: one block
     return np.cumsum(pos % length == 0) - 1
 
 

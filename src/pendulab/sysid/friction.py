@@ -62,6 +62,10 @@ def constant_velocity_segments(dq, ddq, fs: float, *, min_speed: float = 0.1,
 
     ``boundaries`` (n,) integer labels (e.g. the recording index) also split runs.
     """
+    for name, value in (("min_speed", min_speed), ("max_acc", max_acc),
+                        ("min_duration", min_duration)):
+        if not (np.isfinite(value) and value >= 0):
+            raise OptionError(f"{name} must be a finite number >= 0, got {value}")
     dq, ddq = np.asarray(dq, dtype=np.float64), np.asarray(ddq, dtype=np.float64)
     good = (np.abs(dq) >= min_speed) & (np.abs(ddq) <= max_acc)
     label = np.sign(dq) * good

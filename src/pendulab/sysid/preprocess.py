@@ -73,6 +73,17 @@ def resample(rec: Recording, fs: float, max_gap: float) -> tuple[np.ndarray, ...
     return grid, interp(rec.q), interp(rec.dq), interp(rec.tau)
 
 
+def _check_finite(rec: Recording, arrays) -> None:
+    """Refuse a recording whose filtered signals overflow (e.g. a velocity of 1e300)."""
+    if all(np.all(np.isfinite(a)) and np.max(np.abs(a), initial=0.0) < 1e100 for a in arrays):
+        return
+    peaks = {name: float(np.max(np.abs(a))) for name, a in
+             (("position", rec.q), ("velocity", rec.dq), ("torque", rec.tau))}
+    name = max(peaks, key=peaks.get)
+    raise DataFormatError(f"{rec.name}: the filtered signals overflow (not finite or beyond "
+                          f"1e100); the largest {name} is {peaks[name]:.3g}: check the recording")
+
+
 def _median_rate(recordings: Sequence[Recording]) -> float:
     steps = np.concatenate([np.diff(r.time) for r in recordings])
     return float(1.0 / np.median(steps))
@@ -132,6 +143,7 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
             ddq = zero_phase(derivative(dqf, dt), acc_cutoff, fs, order)
         except DataFormatError as exc:
             raise DataFormatError(f"{rec.name}: {exc}") from None
+        _check_finite(rec, (qf, dqf, tauf, ddq))
         keep = slice(n_edge, t.size - n_edge)
         parts.append((t[keep], np.hstack([qf, dqf])[keep], ddq[keep], tauf[keep], tau[keep],
                       np.full(t[keep].size, index)))
