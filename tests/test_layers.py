@@ -20,8 +20,8 @@ import pytest
 import pendulab
 
 #: The layers, lowest first: a unit may import only units of a lower number.
-LAYERS: dict[str, int] = {
-    "errors": 0, "_typing": 0,
+LAYERS: dict[str, float] = {
+    "errors": 0, "_typing": 0, "limits": 0.5,  # limits: bounds of user sizes (errors only)
     "params": 1, "io": 1, "parallel": 1, "contracts": 1, "interrupts": 1,
     "pendulab": 2, "dynamics": 2,  # "pendulab": the root package (curated API, __version__)
     "filters": 3, "trajopt": 3,

@@ -23,8 +23,8 @@ import numpy as np
 
 from .errors import ControllerError, OptionError, ShapeError
 
-__all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state", "Rig", "RigState",
-           "RigRanges", "command_array"]
+__all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state", "check_fits_plant", "Rig",
+           "RigState", "RigRanges", "command_array"]
 
 
 # -- the controller contract -------------------------------------------------------------
@@ -74,6 +74,40 @@ def as_torque(u, source: str = "controller") -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ControllerError(f"{source} returned a non-finite torque {arr}")
     return arr
+
+
+#: The joints each actuation drives (as ``Actuation.selection`` in :mod:`pendulab.params`).
+_DRIVES = {"full": (True, True), "pendubot": (True, False), "acrobot": (False, True)}
+
+
+def check_fits_plant(controller: object, params: object | None,
+                     target: str = "the plant") -> None:
+    """Refuse a controller that is not callable or was designed for another robot.
+
+    A controller designed for another robot drives a joint that ``params`` do not actuate
+    (an acrobot controller on the pendubot); one designed for fewer joints may run.
+
+    Parameters
+    ----------
+    controller : the controller; its ``robot`` attribute (if any) names its actuation.
+    params : the :class:`~pendulab.params.ModelParams` it will drive (None: not checked).
+    target : what ``params`` describe, for the message (``"the plant"``, ``"the rig"``).
+    """
+    if not callable(controller):
+        raise OptionError(f"the controller must be callable as u = controller(t, x), "
+                          f"got {type(controller).__name__}")
+    robot = getattr(controller, "robot", None)
+    if robot is None or params is None:
+        return
+    designed = _DRIVES.get(str(robot).strip().lower())
+    if designed is None:
+        raise OptionError(f"the controller {type(controller).__name__} names an unknown robot "
+                          f"{robot!r}; expected one of {', '.join(_DRIVES)}")
+    plant_robot = str(params.robot)  # type: ignore[attr-defined]
+    if any(d and not p for d, p in zip(designed, _DRIVES[plant_robot])):
+        raise OptionError(f"the controller {type(controller).__name__} was designed for the "
+                          f"{robot}, but {target} is set up as {plant_robot}; rebuild the "
+                          f"controller for {plant_robot}")
 
 
 # -- the rig contract ---------------------------------------------------------------------

@@ -12,6 +12,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import ctypes
 import os
+import re
 import signal
 import sys
 import threading
@@ -21,6 +22,7 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from .errors import OptionError, require
+from .limits import MAX_WORKERS, check_size
 
 if TYPE_CHECKING:
     from distributed import Client
@@ -107,11 +109,12 @@ def make_executor(workers: int = 1, scheduler: str | Client | None = None) -> cf
                               "workers run the tasks")
         distributed = require("distributed", "distributed", "running on a Dask cluster")
         client = scheduler if isinstance(scheduler, distributed.Client) else \
-            distributed.Client(scheduler)
+            _connect(distributed, scheduler)
         client.run(pin_blas_threads)
         return client.get_executor()
     if workers < 1:
         raise OptionError(f"--workers must be at least 1, got {workers}")
+    check_size(workers, MAX_WORKERS, "worker processes", f"--workers {workers}")
     if workers == 1:
         return SerialExecutor()
     return cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker)
@@ -123,6 +126,25 @@ def _stop_workers(ex: cf.Executor) -> None:
     for process in list(processes.values()):
         if process.is_alive():
             process.terminate()
+
+
+#: A Dask scheduler address: protocol://host:port.
+_ADDRESS = re.compile(r"^[a-z]+://[^\s/:]+:\d+$")
+#: Seconds to wait for a Dask scheduler.
+CONNECT_TIMEOUT = 10.0
+
+
+def _connect(distributed: Any, address: str) -> Client:
+    """A ``distributed.Client`` of ``address``, or :class:`OptionError` saying why not."""
+    if not isinstance(address, str) or not _ADDRESS.match(address):
+        raise OptionError(f"--scheduler must be an address like tcp://HOST:PORT, got "
+                          f"{address!r}")
+    try:
+        return distributed.Client(address, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise OptionError(f"--scheduler {address}: cannot reach the Dask scheduler within "
+                          f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__}: "
+                          f"{' '.join(str(exc).split())})") from None
 
 
 @contextmanager

@@ -10,7 +10,7 @@ from .. import __version__
 from ..control.registry import controller_record
 from ..control.swingup import SWINGUP_CONTROLLERS, nominal_trajectory
 from ..interrupts import sigterm_as_interrupt
-from ..io import write_json
+from ..io import staged, write_json
 from .lock import folder_lock
 from .protocol import get_protocol
 from .report import write_benchmark_outputs, write_tables
@@ -81,16 +81,18 @@ def _run_study(out: Path, executor: cf.Executor | None, specs: list[BenchmarkSpe
                           "successes": sum(c.count for c in crit),
                           "total": sum(c.total for c in crit),
                           "wall_time_total": res.info["wall_time_total"]})
-    files = write_tables(results, out)
-    write_json(out / "result.json", {
-        "command": "study", "protocol": specs[0].protocol.name if specs else None,
-        "protocol_version": specs[0].protocol.version if specs else None,
-        "seed": specs[0].seed if specs else None, "software_version": __version__,
-        "benchmarks": summaries, "files": files})
-    if figures:
-        from ..viz.benchmark import plot_category_scores  # lazy: matplotlib only for figures
+    with staged(out) as folder:
+        files = write_tables(results, folder)
+        write_json(folder.file("result.json"), {
+            "command": "study", "protocol": specs[0].protocol.name if specs else None,
+            "protocol_version": specs[0].protocol.version if specs else None,
+            "seed": specs[0].seed if specs else None, "software_version": __version__,
+            "benchmarks": summaries, "files": files})
+        if figures:
+            from ..viz.benchmark import plot_category_scores  # lazy: matplotlib only for figures
 
-        for model in sorted({r.info["model"] for r in results}):
-            mine = [r for r in results if r.info["model"] == model]
-            plot_category_scores(mine, out / f"category_scores_{model.replace('/', '_')}.png")
+            for model in sorted({r.info["model"] for r in results}):
+                mine = [r for r in results if r.info["model"] == model]
+                plot_category_scores(
+                    mine, folder.file(f"category_scores_{model.replace('/', '_')}.png"))
     return results

@@ -11,9 +11,9 @@ from ..benchmark.report import write_benchmark_outputs
 from ..control.registry import controller_record
 from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
-from ..io import write_json
+from ..io import staged, write_json
 from ..parallel import executor_scope
-from .common import add_controller_options, controller_options, floats, out_dir, seed
+from .common import add_controller_options, controller_options, floats, seed
 from .score_recordings import RECORDING_OPTIONS, add_recording_options, run_recordings
 
 
@@ -72,11 +72,11 @@ def run_benchmark_command(args) -> int:
     controller = ControllerSpec(args.controller, options, args.family, x0)
     spec = BenchmarkSpec(protocol, args.robot, params, controller, args.seed)
     protocol.settings_for(spec.controller.timing_family)
-    out = out_dir(args.out)
-    with folder_lock(out):  # for the outputs too (run_benchmark takes it again)
+    # the lock covers the outputs too (run_benchmark takes it again)
+    with staged(args.out) as out, folder_lock(out.path):
         with executor_scope(args.workers, args.scheduler) as ex:
-            result = run_benchmark(spec, out, ex, fresh=args.fresh)
-        files = write_benchmark_outputs(result, out, figures=not args.no_figures)
+            result = run_benchmark(spec, out.path, ex, fresh=args.fresh)
+        files = write_benchmark_outputs(result, out.path, figures=not args.no_figures)
     info = result.info
     sessions = (f" ({info['wall_time_total']:.1f} s over {info['sessions']} sessions)"
                 if info["sessions"] > 1 else "")
@@ -101,19 +101,18 @@ def run_score_command(args) -> int:
     design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
     options = controller_options(args.controller_options)
     ctrl = controller_record(args.controller).build(design, **options)
-    out = out_dir(args.out)
-    if args.protocol == "v3":
-        entry = run_v3(ctrl, args.robot, seed=args.seed)
-        score = entry["score_v3"]
-    else:
-        entry = run_performance(ctrl, args.robot, task, seed=args.seed)
-        score = entry[f"score_{args.protocol}"]
-    run = entry.pop("result")
-    run.to_csv(out / "trajectory.csv")
-    write_json(out / "result.json", {"protocol": args.protocol, "robot": args.robot,
-                                     "controller": args.controller,
-                                     "controller_options": options, "seed": args.seed,
-                                     "score": score, **entry})
+    with staged(args.out) as out:
+        if args.protocol == "v3":
+            entry = run_v3(ctrl, args.robot, seed=args.seed)
+            score = entry["score_v3"]
+        else:
+            entry = run_performance(ctrl, args.robot, task, seed=args.seed)
+            score = entry[f"score_{args.protocol}"]
+        run = entry.pop("result")
+        run.to_csv(out.file("trajectory.csv"))
+        write_json(out.file("result.json"), {
+            "protocol": args.protocol, "robot": args.robot, "controller": args.controller,
+            "controller_options": options, "seed": args.seed, "score": score, **entry})
     print(f"{args.protocol} score of {args.controller} ({args.robot}): {score:.3f}")
     return 0
 
@@ -146,8 +145,7 @@ def run_study_command(args) -> int:
         controller_record(name)
     specs = study_specs(args.protocol, names, args.robots.split(","), args.models.split(","),
                         args.seed)
-    out = out_dir(args.out)
-    with executor_scope(args.workers, args.scheduler) as ex:
-        results = run_study(out, ex, specs=specs)
+    with staged(args.out) as out, executor_scope(args.workers, args.scheduler) as ex:
+        results = run_study(out.path, ex, specs=specs)
     print(table_markdown(*success_table(results)))
     return 0

@@ -30,13 +30,13 @@ from ..hardware import (
     run,
 )
 from ..hardware.codec import error_name
+from ..io import staged
 from .common import (
     add_controller_options,
     add_model_options,
     controller_options,
     floats,
     load_models,
-    out_dir,
     seed,
 )
 
@@ -174,7 +174,6 @@ def _run(args) -> int:
         max_overruns=args.max_overruns)
     options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
-    out = out_dir(args.out)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options,
             "filter": args.filter,
@@ -184,11 +183,17 @@ def _run(args) -> int:
         print(f"running {args.controller} at {args.rate:g} Hz for {args.t_final:g} s; "
               "Ctrl-C stops (brake, then disable)", flush=True)
 
-    with _open_rig(args, plant, args.rate) as (rig, emulator):
-        result = run(rig, controller, limits, options, params=plant, metadata=meta, out=out,
-                     on_start=announce, judge=rig_judge(plant, args.t_final))
-    if not args.no_plot and result.recording.n > 1:
-        _plot(result, out, f"{args.controller} on the {plant.robot} ({args.interface})")
+    # a run's recording is evidence: kept even if something fails after it was written
+    with staged(args.out, keep_on_error=True) as out:
+        with _open_rig(args, plant, args.rate) as (rig, emulator):
+            result = run(rig, controller, limits, options, params=plant, metadata=meta,
+                         out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final))
+        if not args.no_plot and result.recording.n > 1:
+            _plot(result, out.file("timeseries.png"),
+                  f"{args.controller} on the {plant.robot} ({args.interface})")
+        else:
+            out.discard("timeseries.png")
+    out = out.path
     stats = result.stats
     print(f"{result.stop_reason}: {result.message}")
     print(f"  judged: {result.verdict.describe()}" if result.verdict is not None else
@@ -206,14 +211,14 @@ def _run(args) -> int:
     return _EXIT.get(result.stop_reason, 1)
 
 
-def _plot(result, out, title: str) -> None:
+def _plot(result, path, title: str) -> None:
     """The time-series figure (viz is optional here: a failure only warns)."""
     try:
         from ..viz import plot_timeseries
 
         cols = result.recording.columns()
         plot_timeseries(cols["time"], cols["x"], cols["u"], u_des=cols["tau_con"],
-                        title=title, path=out / "timeseries.png")
+                        title=title, path=path)
     except Exception as exc:  # noqa: BLE001 - the run's data is already on disk
         print(f"pendulab: warning: no timeseries.png ({type(exc).__name__}: {exc})",
               file=sys.stderr)

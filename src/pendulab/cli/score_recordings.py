@@ -7,8 +7,7 @@ import math
 from ..benchmark.judge import Judgement
 from ..benchmark.recordings import PROTOCOLS, score_recordings
 from ..errors import OptionError
-from ..io import write_json
-from .common import out_dir
+from ..io import staged, write_json
 
 __all__ = ["RECORDING_OPTIONS", "add_recording_options", "run_recordings"]
 
@@ -43,7 +42,6 @@ def run_recordings(args) -> int:
     if not (math.isfinite(t_final) and t_final > 0):
         raise OptionError(f"--t-final must be a positive number of seconds, got {t_final}")
     normalisers = args.normalisers or "real"
-    out = out_dir(args.out) if args.out is not None else None
     board = score_recordings(args.recording, protocol=args.protocol, robot=args.robot,
                              params=args.params or "design_C.1/model_1.0", t_planned=t_final,
                              normalisers=normalisers)
@@ -66,7 +64,8 @@ def run_recordings(args) -> int:
         print(f"best {board['best']['score']:.3f} ({board['best']['file']}), average "
               f"{board['average']:.3f}, successes {board['successes']}/{board['count']} "
               f"({args.protocol}{norm})")
-    if out is not None:
-        write_json(out / "result.json", dict(board, command="score --recording"))
-        print(f"result.json in {out}")
+    if args.out is not None:
+        with staged(args.out) as out:
+            write_json(out.file("result.json"), dict(board, command="score --recording"))
+        print(f"result.json in {out.path}")
     return 0

@@ -26,7 +26,7 @@ from .codec import (
 from .drive import impedance_torque
 from .emulator import DriveEvent, Fault, MotorEmulator, emulated_rig
 from .firmware import DEFAULT_FIRMWARE, FIRMWARES, Firmware, get_firmware
-from .loop import LoopOptions, check_controller, run
+from .loop import LoopOptions, run
 from .motor import MASTER_ID, MotorConfig, TurnCounter, check_motor_pair
 from .recorder import Recorder, timing_stats
 from .result import STOP_REASONS, RunResult, load_run
@@ -38,7 +38,7 @@ __all__ = [
     "Fault", "Firmware", "LoopOptions", "MASTER_ID", "MotorCommand", "MotorConfig",
     "MotorEmulator", "MotorReply", "Recorder", "Rig", "RigRanges", "RigState", "RunResult",
     "SET_ZERO", "STOP_REASONS", "SafetyLimits", "SafetyMonitor", "SimulatedRig", "TurnCounter",
-    "check_controller", "check_motor_pair", "command_array", "decode_command", "decode_reply",
+    "check_motor_pair", "command_array", "decode_command", "decode_reply",
     "emulated_rig", "encode_command", "encode_reply", "get_firmware", "impedance_torque",
     "load_run", "open_bus", "position_period", "run", "special_kind", "timing_stats",
 ]

@@ -15,6 +15,7 @@ import contextlib
 import dataclasses
 import datetime
 import math
+import os
 import signal
 import threading
 import time
@@ -22,16 +23,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..contracts import Rig, as_torque
+from ..contracts import Rig, as_torque, check_fits_plant
 from ..dynamics.angles import HANGING
 from ..errors import ControllerError, OptionError, PendulabError, SafetyError
-from ..params import Actuation, ModelParams
+from ..limits import MAX_SAMPLES, check_size
+from ..params import ModelParams
 from .realtime import realtime_context, wait_until
 from .recorder import Recorder, timing_stats
 from .result import RunResult
 from .safety import SafetyLimits, SafetyMonitor
 
-__all__ = ["LoopOptions", "run", "check_controller", "MIN_RATE", "MAX_RATE"]
+__all__ = ["LoopOptions", "run", "MIN_RATE", "MAX_RATE"]
 
 MIN_RATE, MAX_RATE = 100.0, 1000.0
 _NS = 1_000_000_000
@@ -71,6 +73,16 @@ class LoopOptions:
                               f"got {self.brake_kd}")
         if not 0 <= self.spin < 1.0 / self.rate:
             raise OptionError(f"spin must be in [0, 1/rate) s, got {self.spin}")
+        for name in ("t_final", "brake_time"):
+            value = getattr(self, name)
+            check_size(value * self.rate, MAX_SAMPLES, "control cycles",
+                       f"{name} {value:g} s at {self.rate:g} Hz")
+        if self.priority is not None and not 1 <= self.priority <= 99:
+            raise OptionError(f"priority must be a SCHED_FIFO priority 1..99, got "
+                              f"{self.priority}")
+        if self.cpu is not None and not 0 <= self.cpu < (os.cpu_count() or 1):
+            raise OptionError(f"cpu must be a CPU number 0..{(os.cpu_count() or 1) - 1}, "
+                              f"got {self.cpu}")
 
     @property
     def period(self) -> float:
@@ -107,18 +119,6 @@ def _signals(enabled: bool):
             signal.signal(s, handler)
 
 
-def check_controller(controller, params: ModelParams | None) -> None:
-    """Refuse a controller that is not callable or was designed for another robot."""
-    if not callable(controller):
-        raise OptionError(f"the controller must be callable as u = controller(t, x), "
-                          f"got {type(controller).__name__}")
-    robot = getattr(controller, "robot", None)
-    if robot is not None and params is not None and Actuation.parse(robot) != params.actuation:
-        raise OptionError(f"the controller {type(controller).__name__} was designed for the "
-                          f"{Actuation.parse(robot).value}, but the rig is set up as "
-                          f"{params.robot}; rebuild the controller for {params.robot}")
-
-
 def _warm_up(controller) -> None:
     """Call ``controller`` once at the hanging rest before the motors are enabled (:func:`run`
     resets it after the start): compiled code compiles now (seconds, from a cold numba
@@ -147,7 +147,7 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     written into ``result.json``); if it raises, the reason goes into the metadata
     (``judge_error``) and the files are written all the same.
     """
-    check_controller(controller, params)
+    check_fits_plant(controller, params, "the rig")
     limits.check_ranges(rig.ranges())
     _warm_up(controller)
     monitor = SafetyMonitor(limits)

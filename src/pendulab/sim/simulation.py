@@ -6,10 +6,11 @@ import time as _time
 
 import numpy as np
 
-from ..contracts import as_state, as_torque
+from ..contracts import as_state, as_torque, check_fits_plant
 from ..dynamics.integrators import method_id
 from ..errors import OptionError, PendulabError
 from ..filters import LinearFilter, NoFilter
+from ..limits import MAX_SAMPLES, check_size
 from ..params import ModelParams
 from .effects import SimEffects
 from .pipeline import actuate_and_advance, run_compiled, sense_and_filter
@@ -46,12 +47,14 @@ def _check_options(t_final: float, dt: float, control_dt: float | None) -> tuple
     for name, value in (("t_final", t_final), ("dt", dt)):
         if not np.isfinite(value) or value <= 0:
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+    check_size(t_final / dt, MAX_SAMPLES, "steps", f"t_final {t_final:g} s at dt {dt:g} s")
     n_steps = whole_steps(t_final, dt, "t_final")
     if control_dt is None:
         return n_steps, 1
     if not np.isfinite(control_dt) or control_dt <= 0:
         raise OptionError(f"control_dt must be positive, got {control_dt}")
-    return n_steps, max(1, whole_steps(control_dt, dt, "the control period"))
+    # a period beyond the run is one control at the start (and fits the compiled loop's ints)
+    return n_steps, max(1, min(whole_steps(control_dt, dt, "the control period"), n_steps + 1))
 
 
 def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
@@ -85,6 +88,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         raise OptionError("pass either effects= or effect keyword options, not both")
     if not isinstance(params, ModelParams):
         raise OptionError(f"params must be a ModelParams, got {type(params).__name__}")
+    check_fits_plant(controller, params)
     x0 = as_state(x0, "x0")
     if not np.all(np.isfinite(x0)):
         raise OptionError(f"x0 must be finite, got {x0}")
@@ -104,7 +108,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
             if np.any(effects.process_noise) else np.zeros((0, 4)))
     t = t0 + dt * np.arange(rows)
     pert = effects.perturbation(t) if effects.perturbation is not None else np.zeros((0, 2))
-    delay_steps = int(np.floor(effects.delay / dt + 1e-9))
+    delay_steps = int(min(np.floor(effects.delay / dt + 1e-9), rows))  # beyond the run: x0
 
     X = np.zeros((rows, 4))
     X[0] = x0

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import DataFormatError, OptionError
 from ..filters.offline import derivative, edge_samples, zero_phase
+from ..limits import MAX_SAMPLES, check_size
 from .recording import Recording
 
 __all__ = ["SysIdData", "preprocess", "resample"]
@@ -72,6 +73,17 @@ def resample(rec: Recording, fs: float, max_gap: float) -> tuple[np.ndarray, ...
     return grid, interp(rec.q), interp(rec.dq), interp(rec.tau)
 
 
+def _check_finite(rec: Recording, arrays) -> None:
+    """Refuse a recording whose filtered signals overflow (e.g. a velocity of 1e300)."""
+    if all(np.all(np.isfinite(a)) and np.max(np.abs(a), initial=0.0) < 1e100 for a in arrays):
+        return
+    peaks = {name: float(np.max(np.abs(a))) for name, a in
+             (("position", rec.q), ("velocity", rec.dq), ("torque", rec.tau))}
+    name = max(peaks, key=peaks.get)
+    raise DataFormatError(f"{rec.name}: the filtered signals overflow (not finite or beyond "
+                          f"1e100); the largest {name} is {peaks[name]:.3g}: check the recording")
+
+
 def _median_rate(recordings: Sequence[Recording]) -> float:
     steps = np.concatenate([np.diff(r.time) for r in recordings])
     return float(1.0 / np.median(steps))
@@ -109,10 +121,12 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
     for name, value in (("fs", fs), ("cutoff", cutoff), ("acc_cutoff", acc_cutoff)):
         if not (np.isfinite(value) and value > 0):
             raise OptionError(f"{name} must be a positive frequency (Hz), got {value}")
+    total = sum(r.duration for r in recs)
+    check_size(total * fs, MAX_SAMPLES, "samples", f"fs = {fs:g} Hz over {total:.3g} s of data")
     max_gap = 5.0 / median_fs if max_gap is None else float(max_gap)
     if trim is None:
         n_edge = edge_samples(min(cutoff, acc_cutoff), fs)
-    elif trim < 0:
+    elif not (np.isfinite(trim) and trim >= 0):
         raise OptionError(f"trim must be non-negative, got {trim} s")
     else:
         n_edge = int(round(trim * fs))
@@ -129,6 +143,7 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
             ddq = zero_phase(derivative(dqf, dt), acc_cutoff, fs, order)
         except DataFormatError as exc:
             raise DataFormatError(f"{rec.name}: {exc}") from None
+        _check_finite(rec, (qf, dqf, tauf, ddq))
         keep = slice(n_edge, t.size - n_edge)
         parts.append((t[keep], np.hstack([qf, dqf])[keep], ddq[keep], tauf[keep], tau[keep],
                       np.full(t[keep].size, index)))
