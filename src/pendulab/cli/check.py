@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .. import params as P
 from ..control.check import check_controller
-from .common import controller_options
+from .common import controller_options, seed
 
 
 def register(sub) -> None:
@@ -23,7 +23,7 @@ def register(sub) -> None:
     parser.add_argument("--robot", choices=["acrobot", "pendubot", "full"], default="acrobot")
     parser.add_argument("--params", default="M2.1",
                         help="design model (default %(default)s)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random states")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the random states")
     parser.set_defaults(func=run)
 
 
