@@ -1,16 +1,26 @@
 """State filters: online (causal) filters for control loops; zero-phase filters offline."""
 
+from .base import OnlineFilter, check_filter, is_affine
 from .offline import butter_sos, derivative, edge_samples, zero_phase
 from .online import (
-    FILTERS,
     Butterworth,
     FilterMatrices,
     KalmanFilter,
     LinearFilter,
     LowPass,
     NoFilter,
-    make_filter,
 )
+from .registry import (
+    FILTERS,
+    FilterEntry,
+    available_filters,
+    filter_entry,
+    make_filter,
+    register_filter,
+)
+from .ukf import UnscentedKalmanFilter
 
-__all__ = ["FILTERS", "Butterworth", "FilterMatrices", "KalmanFilter", "LinearFilter", "LowPass",
-           "NoFilter", "butter_sos", "derivative", "edge_samples", "make_filter", "zero_phase"]
+__all__ = ["FILTERS", "Butterworth", "FilterEntry", "FilterMatrices", "KalmanFilter",
+           "LinearFilter", "LowPass", "NoFilter", "OnlineFilter", "UnscentedKalmanFilter",
+           "available_filters", "butter_sos", "check_filter", "derivative", "edge_samples",
+           "filter_entry", "is_affine", "make_filter", "register_filter", "zero_phase"]

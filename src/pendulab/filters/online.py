@@ -28,10 +28,7 @@ from ..dynamics.angles import UPRIGHT, turn_shift
 from ..errors import OptionError, ShapeError
 
 __all__ = ["FilterMatrices", "LinearFilter", "LowPass", "Butterworth", "KalmanFilter",
-           "NoFilter", "make_filter", "FILTERS"]
-
-#: The filter names of :func:`make_filter`.
-FILTERS = ("none", "lowpass", "butterworth", "kalman")
+           "NoFilter"]
 
 
 @dataclass(frozen=True)
@@ -125,7 +122,7 @@ class LowPass(LinearFilter):
 
     name = "lowpass"
 
-    def __init__(self, alpha) -> None:
+    def __init__(self, alpha=(1.0, 1.0, 0.3, 0.3)) -> None:
         a = np.broadcast_to(np.asarray(alpha, dtype=np.float64), (4,)).copy()
         if np.any(a <= 0) or np.any(a > 1):
             raise OptionError(f"low-pass alpha must lie in (0, 1], got {a}")
@@ -208,20 +205,3 @@ class KalmanFilter(LinearFilter):
 
     def initial_state(self, x0) -> np.ndarray:
         return np.asarray(x0, dtype=np.float64).copy()
-
-
-def make_filter(kind: str | None, *, dt: float, params=None, alpha=None, cutoff=None,
-                order: int = 2) -> LinearFilter:
-    """Build a filter by name: ``none``, ``lowpass``, ``butterworth``, ``kalman``."""
-    kind = (kind or "none").lower()
-    if kind == "none":
-        return NoFilter()
-    if kind == "lowpass":
-        return LowPass([1.0, 1.0, 0.3, 0.3] if alpha is None else alpha)
-    if kind == "butterworth":
-        return Butterworth(cutoff=cutoff or 0.1 / dt, dt=dt, order=order)
-    if kind == "kalman":
-        if params is None:
-            raise OptionError("the Kalman filter needs the model parameters")
-        return KalmanFilter(params, dt)
-    raise OptionError(f"unknown filter {kind!r}; expected one of {', '.join(FILTERS)}")

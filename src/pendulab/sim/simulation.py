@@ -8,7 +8,7 @@ import numpy as np
 
 from ..control.base import as_state, as_torque
 from ..errors import OptionError, PendulabError
-from ..filters import LinearFilter, NoFilter
+from ..filters import NoFilter, OnlineFilter, check_filter, is_affine
 from ..params import ModelParams
 from .effects import SimEffects
 from .integrators import method_id
@@ -56,7 +56,7 @@ def _check_options(t_final: float, dt: float, control_dt: float | None) -> tuple
 
 def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
              integrator: str = "rk4", control_dt: float | None = None,
-             effects: SimEffects | None = None, filter: LinearFilter | None = None,
+             effects: SimEffects | None = None, filter: OnlineFilter | None = None,
              seed=None, compiled: bool | None = None, t0: float = 0.0,
              reset_controller: bool = True, **effect_options) -> SimResult:
     """Simulate the closed loop of ``controller`` on the plant ``params``.
@@ -71,13 +71,15 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     control_dt : control period (s), a whole multiple of ``dt`` (default ``dt``).
     effects : :class:`SimEffects`, or its fields as keyword options
         (``meas_noise=[0, 0, 0.05, 0.05]``, ``delay=0.01``, ...).
-    filter : online filter between measurement and controller.
+    filter : online filter between measurement and controller: an affine one
+        (``matrices()``) runs in the compiled stage, any other (``reset(x0)`` +
+        ``f(x_meas, u_prev) -> x_est``, e.g. the UKF) in the Python loop's filter stage.
     seed : int, SeedSequence or Generator for all noise; the same seed gives the same run.
     t0 : start time (s). reset_controller : call ``controller.reset()`` first (default);
         False continues a controller across chained runs.
 
-    Raises :class:`SimulationError` (with ``.partial``) when the controller raises or
-    returns a non-finite torque, or the state diverges.
+    Raises :class:`SimulationError` (with ``.partial``) when the controller or the filter
+    raises, the controller returns a non-finite torque, or the state diverges.
     """
     if effects is None:
         effects = SimEffects.from_options(**effect_options)
@@ -90,8 +92,10 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         raise OptionError(f"x0 must be finite, got {x0}")
     n_steps, n_ctrl = _check_options(t_final, dt, control_dt)
     method = method_id(integrator)
-    filt = filter if filter is not None else NoFilter()
-    fm = filt.matrices()
+    filt = check_filter(filter) if filter is not None else NoFilter()
+    py_filter = not is_affine(filt)  # the Python filter stage: the compiled one passes through
+    stage = NoFilter() if py_filter else filt
+    fm = stage.matrices()
 
     rng = make_rng(seed)
     r_meas, r_tau, r_proc = rng.spawn(3)
@@ -110,7 +114,9 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     X[0] = x0
     Xm, Xe = np.zeros((rows, 4)), np.zeros((rows, 4))
     Ucon, U = np.zeros((rows, 2)), np.zeros((rows, 2))
-    z = np.concatenate([filt.initial_state(x0), np.zeros(fm.nz)])  # state + work area
+    z = np.concatenate([stage.initial_state(x0), np.zeros(fm.nz)])  # state + work area
+    if py_filter:
+        filt.reset(x0)
     # both joints take torque in the plant: _actuate zeroes the passive joint's motor torque,
     # the perturbation acts on both (SPEC.md 3); a tuple keeps the constants in registers
     pv = tuple(params.plant_array())
@@ -119,10 +125,12 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     if reset_controller and hasattr(controller, "reset"):
         controller.reset()
 
-    policy = controller.compiled() if (compiled is not False and
+    policy = controller.compiled() if (compiled is not False and not py_filter and
                                        hasattr(controller, "compiled")) else None
     if compiled and policy is None:
-        raise OptionError(f"{type(controller).__name__} has no compiled form")
+        what = (f"the filter {getattr(filt, 'name', type(filt).__name__)} is not affine"
+                if py_filter else f"{type(controller).__name__} has no compiled form")
+        raise OptionError(f"cannot run compiled: {what}")
     start = _time.perf_counter()
     failure, cause = None, None
     if policy is not None:
@@ -140,6 +148,14 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         for k in range(0, rows, n_ctrl):
             sense_and_filter(k, X, delay_steps, vel_only, meas, Xm, fm.A, fm.B, fm.C, fm.D,
                              fm.e_z, fm.e_y, fm.center, z, u_prev, Xe)
+            if py_filter:
+                try:
+                    Xe[k] = as_state(filt(Xm[k].copy(), u_prev.copy()), "the filter's estimate")
+                except Exception as exc:  # the filter may be user code: keep the run
+                    failure = (f"filter {getattr(filt, 'name', type(filt).__name__)} failed at "
+                               f"t = {t[k]:.6g} s: {type(exc).__name__}: {exc}", k)
+                    cause = exc
+                    break
             try:
                 u_des = as_torque(controller(t[k], Xe[k].copy()), name)
             except Exception as exc:  # the controller is user code: keep the run
