@@ -5,20 +5,31 @@ parameter, an effect of the simulation), over which values, how often each value
 repeated, in which variants (e.g. with and without a filter) and which category it counts
 for. Nothing here runs a simulation: :mod:`.tasks` turns a protocol into tasks. The version
 is a hash of the whole specification, so any change to a protocol changes its version.
+
+Criteria are checked against the registry of criterion kinds (:mod:`.criteria`) and their
+variants against the filter registry when they are built. A protocol is data: its
+:meth:`Protocol.to_dict` form is also its YAML file (:meth:`Protocol.from_yaml`,
+:func:`load_protocol`).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass, field, replace
+import os
+import types
+import typing
+from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import OptionError
+from ..filters import available_filters
+from .criteria import get_kind
 
 __all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "get_protocol", "PAPER_TIMING",
-           "start_state"]
+           "start_state", "load_protocol"]
 
 #: Model-parameter criteria of the paper: (name, parameter, relative?, low, high).
 _MODEL = (("m1r1", "r1", True, 0.75, 1.25), ("m2r2", "r2", True, 0.75, 1.25),
@@ -32,11 +43,16 @@ _MODEL = (("m1r1", "r1", True, 0.75, 1.25), ("m2r2", "r2", True, 0.75, 1.25),
 class Criterion:
     """One robustness sweep.
 
-    kind : ``model`` (vary ``quantity`` of the plant, ``relative`` to nominal or absolute),
-        ``meas_noise_vel`` (std on dq), ``torque_noise`` (std on the active joint),
-        ``torque_response`` (k_resp), ``delay`` (s, full state) or ``perturbation``
-        (``repetitions`` random pulse profiles, no values).
-    variants : filter names applied per value (``none``, ``lowpass``); scores pool them.
+    kind : a registered criterion kind (:func:`.criteria.available_kinds`): ``model`` (vary
+        ``quantity`` of the plant, ``relative`` to nominal or absolute), ``meas_noise_vel``
+        (std on dq), ``torque_noise`` (std on the active joint), ``torque_response``
+        (k_resp), ``delay`` (s, full state) or ``perturbation`` (``repetitions`` random
+        pulse profiles, no values).
+    variants : registered filter names applied per value (``none``, ``lowpass``, ...);
+        scores pool them.
+
+    Raises :class:`OptionError` for an unknown kind or variant, or a criterion its kind
+    cannot run (missing values, a quantity that is no model parameter, ...).
     """
 
     name: str
@@ -48,10 +64,37 @@ class Criterion:
     repetitions: int = 1
     variants: tuple[str, ...] = ("none",)
 
+    def __post_init__(self) -> None:
+        for key in ("name", "category"):
+            if not isinstance(getattr(self, key), str) or not getattr(self, key):
+                raise OptionError(f"criterion {key} must be a non-empty string, "
+                                  f"got {getattr(self, key)!r}")
+        reps = self.repetitions
+        if isinstance(reps, bool) or not isinstance(reps, (int, np.integer)) or reps < 1:
+            raise OptionError(f"criterion {self.name!r}: repetitions must be a positive "
+                              f"integer, got {reps!r}")
+        if not self.variants or len(set(self.variants)) != len(self.variants):
+            raise OptionError(f"criterion {self.name!r}: variants must be distinct filter "
+                              f"names, got {self.variants!r}")
+        unknown = [v for v in self.variants if v not in available_filters()]
+        if unknown:
+            raise OptionError(f"criterion {self.name!r}: unknown variant(s) {unknown}; "
+                              f"known filters: {', '.join(available_filters())}")
+        try:
+            get_kind(self.kind).check(self)
+        except OptionError as exc:
+            if str(exc).startswith("criterion "):
+                raise
+            raise OptionError(f"criterion {self.name!r}: {exc}") from None
+
+    @property
+    def sweep(self) -> tuple[float, ...]:
+        """The values its tasks take (one ``nan`` for a kind without values)."""
+        return get_kind(self.kind).values(self)
+
     @property
     def n_runs(self) -> int:
-        n_values = len(self.values) if self.kind != "perturbation" else 1
-        return n_values * self.repetitions * len(self.variants)
+        return len(self.sweep) * self.repetitions * len(self.variants)
 
 
 @dataclass(frozen=True)
@@ -101,6 +144,11 @@ class Protocol:
         names = [c.name for c in self.criteria]
         if len(set(names)) != len(names):
             raise OptionError(f"protocol {self.name}: duplicate criterion names")
+        if "nominal" in names:
+            raise OptionError(f"protocol {self.name}: 'nominal' is the name of the "
+                              "unperturbed run, not of a criterion")
+        for kind in dict.fromkeys(c.kind for c in self.criteria):
+            get_kind(kind).check_protocol(self)
 
     @property
     def categories(self) -> tuple[str, ...]:
@@ -128,17 +176,37 @@ class Protocol:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> Protocol:
-        """The protocol of :meth:`to_dict` (also after a JSON round trip: lists become the
-        tuples they were, so the version is the same)."""
-        def tuples(d: dict, names) -> dict:
-            return {k: (tuple(v) if k in names and v is not None else v) for k, v in d.items()}
+    def from_dict(cls, data: dict, source: str = "protocol") -> Protocol:
+        """The protocol of :meth:`to_dict` (also after a JSON or YAML round trip: lists
+        become the tuples they were, so the version is the same).
 
-        d = tuples(dict(data), ("eps", "lowpass_alpha", "cost_Q", "cost_Qf"))
-        d["criteria"] = tuple(Criterion(**tuples(c, ("values", "variants")))
-                              for c in d["criteria"])
-        d["run"] = None if d.get("run") is None else RunSettings(**d["run"])
-        return cls(**d)
+        Raises :class:`OptionError` naming the key (``source: criteria[2].kind: ...``) for
+        unknown or missing keys, wrong types and values the protocol refuses.
+        """
+        return _build(cls, data, source)
+
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike) -> Protocol:
+        """The protocol of a YAML file in the :meth:`to_dict` layout (docs/benchmark.md)."""
+        from ..params.yaml_format import parse_yaml
+
+        path = Path(path)
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise OptionError(f"cannot read protocol file {path}: {exc.strerror}") from None
+        return cls.from_dict(parse_yaml(data, str(path)), str(path))
+
+    def to_yaml(self, path: str | os.PathLike | None = None) -> str:
+        """The protocol as YAML text (written to ``path`` if given); :meth:`from_yaml`
+        reads it back with the same version."""
+        import yaml
+
+        text = yaml.safe_dump(json.loads(json.dumps(self.to_dict())), sort_keys=False,
+                              default_flow_style=None, width=100)
+        if path is not None:
+            Path(path).write_text(text)
+        return text
 
     @property
     def version(self) -> str:
@@ -196,3 +264,77 @@ def get_protocol(name: str) -> Protocol:
     if name not in PROTOCOLS:
         raise OptionError(f"unknown protocol {name!r}; available: {', '.join(PROTOCOLS)}")
     return PROTOCOLS[name]
+
+
+def load_protocol(name_or_path: str | os.PathLike | Protocol) -> Protocol:
+    """A shipped protocol by name, or the protocol of a YAML file (``.yml``/``.yaml``)."""
+    if isinstance(name_or_path, Protocol):
+        return name_or_path
+    text = os.fspath(name_or_path)
+    if text in PROTOCOLS:
+        return PROTOCOLS[text]
+    if text.endswith((".yml", ".yaml")) or Path(text).is_file():
+        return Protocol.from_yaml(text)
+    raise OptionError(f"unknown protocol {text!r}; available: {', '.join(PROTOCOLS)}, "
+                      "or a YAML file")
+
+
+# --- building the dataclasses from plain data (JSON, YAML), by their field types ---------
+def _build(cls, data, source: str, path: str = ""):
+    """``cls(**data)`` with each value converted to its field's type; unknown, missing and
+    ill-typed keys raise :class:`OptionError` naming them (``source: path: ...``)."""
+    where = f"{source}: {path}" if path else source
+    if not isinstance(data, dict):
+        raise OptionError(f"{where}: expected a mapping, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in fields(cls)]
+    unknown = [k for k in data if k not in names]
+    if unknown:
+        raise OptionError(f"{where}: unknown key(s) {unknown}; known: {', '.join(names)}")
+    missing = [f.name for f in fields(cls) if f.name not in data
+               and f.default is MISSING and f.default_factory is MISSING]
+    if missing:
+        raise OptionError(f"{where}: missing key(s) {missing}")
+    kwargs = {k: _convert(v, hints[k], source, f"{path}.{k}" if path else k)
+              for k, v in data.items()}
+    try:
+        return cls(**kwargs)
+    except OptionError as exc:
+        raise OptionError(f"{where}: {exc}") from None
+
+
+def _convert(value, hint, source: str, path: str):
+    """``value`` as the type ``hint`` (float, int, bool, str, dict, tuples, optionals,
+    dataclasses), or an :class:`OptionError` naming ``path``."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        (inner,) = [a for a in args if a is not type(None)]
+        return _convert(value, inner, source, path)
+    if is_dataclass(hint):
+        return _build(hint, value, source, path)
+    where = f"{source}: {path}"
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise OptionError(f"{where}: expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            args = (args[0],) * len(value)
+        elif len(value) != len(args):
+            raise OptionError(f"{where}: expected {len(args)} entries, got {len(value)}")
+        return tuple(_convert(v, a, source, f"{path}[{i}]")
+                     for i, (v, a) in enumerate(zip(value, args)))
+    if hint not in _SCALARS:
+        raise TypeError(f"{where}: no conversion to {hint}")  # a field type to add here
+    expected, ok = _SCALARS[hint]
+    if not ok(value):
+        raise OptionError(f"{where}: expected {expected}, got {value!r}")
+    return float(value) if hint is float else value
+
+
+#: Field types read from plain data: (what the error says, the test of a value).
+_SCALARS = {float: ("a number", lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)),
+            int: ("an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+            bool: ("true or false", lambda v: isinstance(v, bool)),
+            str: ("a string", lambda v: isinstance(v, str)),
+            dict: ("a mapping", lambda v: isinstance(v, dict))}

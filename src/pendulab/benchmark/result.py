@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import DataFormatError
 from ..io import read_json, write_json
+from .criteria import get_kind
 from .protocol import Criterion, Protocol, get_protocol
 from .tasks import TaskResult
 
@@ -37,8 +38,8 @@ class CriterionSummary:
 
 def _summarise(crit: Criterion, rows: list[TaskResult], majority: float,
                nominal_cost: float | None) -> CriterionSummary:
-    perturb = crit.kind == "perturbation"
-    values = [float("nan")] if perturb else list(crit.values)
+    per_run = not get_kind(crit.kind).sweeps_values  # random profiles count run by run
+    values = list(crit.sweep)
     succ, level, cost, rel = {}, {}, {}, {}
     for variant in crit.variants:
         succ[variant], level[variant], cost[variant], rel[variant] = [], [], [], []
@@ -46,7 +47,7 @@ def _summarise(crit: Criterion, rows: list[TaskResult], majority: float,
             mine = [r for r in rows if r.variant == variant and r.value_index == vi]
             n_ok = sum(r.success for r in mine)
             succ[variant].append(n_ok)
-            if crit.repetitions > 1 and not perturb:
+            if crit.repetitions > 1 and not per_run:
                 level[variant].append(n_ok > majority * len(mine))
             else:
                 level[variant].append(n_ok == len(mine) and len(mine) > 0)
@@ -54,7 +55,7 @@ def _summarise(crit: Criterion, rows: list[TaskResult], majority: float,
             c = float(np.mean(costs)) if costs else None
             cost[variant].append(c)
             rel[variant].append(None if c is None or not nominal_cost else c / nominal_cost)
-    if perturb:
+    if per_run:
         count = sum(succ[v][0] for v in crit.variants)
         total = crit.repetitions * len(crit.variants)
     else:
@@ -124,7 +125,7 @@ class BenchmarkResult:
         data = read_json(path)
         if "protocol_spec" in data:
             try:
-                protocol = Protocol.from_dict(data["protocol_spec"])
+                protocol = Protocol.from_dict(data["protocol_spec"], f"{path} protocol_spec")
             except (TypeError, KeyError, ValueError) as exc:
                 raise DataFormatError(f"{path}: unreadable protocol specification ({exc})") \
                     from None

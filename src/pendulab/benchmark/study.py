@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..control.swingup import NOMINAL_CONTROLLERS, SWINGUP_CONTROLLERS, nominal_trajectory
 from ..io import write_json
-from .protocol import get_protocol, start_state
+from .protocol import Protocol, load_protocol, start_state
 from .report import write_benchmark_outputs, write_tables
 from .result import BenchmarkResult
 from .runner import run_benchmark
@@ -19,11 +19,12 @@ ROBOTS = ("acrobot", "pendubot")
 MODELS = ("M1", "M2")
 
 
-def study_specs(protocol: str = "paper", controllers=SWINGUP_CONTROLLERS, robots=ROBOTS,
-                models=MODELS, seed: int = 0) -> list[BenchmarkSpec]:
-    """The benchmarks of the study, in a fixed order. A protocol with a fixed nominal model
-    (the leaderboards') runs each robot and controller once, whatever ``models`` says."""
-    proto = get_protocol(protocol)
+def study_specs(protocol: str | Protocol = "paper", controllers=SWINGUP_CONTROLLERS,
+                robots=ROBOTS, models=MODELS, seed: int = 0) -> list[BenchmarkSpec]:
+    """The benchmarks of the study, in a fixed order (``protocol``: a shipped name, a YAML
+    file or a :class:`Protocol`). A protocol with a fixed nominal model (the leaderboards')
+    runs each robot and controller once, whatever ``models`` says."""
+    proto = load_protocol(protocol)
     specs = []
     for model in (models if proto.model is None else models[:1]):
         for robot in robots:

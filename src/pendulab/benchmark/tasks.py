@@ -4,7 +4,8 @@ A :class:`BenchmarkSpec` fixes the protocol, the robot, the nominal model and th
 controller; :func:`make_tasks` lists its tasks (task 0 is the unperturbed nominal run used
 for relative costs); :func:`run_task` runs one in any process. Each task's randomness comes
 from ``SeedSequence(root_seed, spawn_key=(index,))``, so results do not depend on the order
-or the place in which tasks run.
+or the place in which tasks run. A task whose run fails (the simulation diverged, the
+controller raised) is a failed task; a configuration error raises out of the benchmark.
 """
 
 from __future__ import annotations
@@ -18,9 +19,9 @@ import numpy as np
 
 from .. import params as P
 from ..control.registry import make_controller
-from ..errors import OptionError, PendulabError
-from ..filters import LowPass
-from ..sim import GaussianPulses, SimEffects, simulate
+from ..filters import OnlineFilter, make_filter
+from ..sim import SimEffects, SimulationError, simulate
+from .criteria import RunContext, get_kind
 from .protocol import Criterion, Protocol
 
 __all__ = ["ControllerSpec", "BenchmarkSpec", "Task", "TaskResult", "make_tasks", "run_task",
@@ -100,40 +101,27 @@ def make_tasks(protocol: Protocol) -> list[Task]:
     """All tasks of a protocol; index 0 is the nominal (unperturbed) run."""
     tasks = [Task(0, "nominal", 0, float("nan"), "none", 0)]
     for c in protocol.criteria:
-        values = c.values if c.kind != "perturbation" else (float("nan"),)
-        for vi, value in enumerate(values):
+        for vi, value in enumerate(c.sweep):
             for variant in c.variants:
                 for rep in range(c.repetitions):
                     tasks.append(Task(len(tasks), c.name, vi, float(value), variant, rep))
     return tasks
 
 
-def _plant_and_effects(spec: BenchmarkSpec, crit: Criterion | None, task: Task,
-                       nominal: P.ModelParams, rng: np.random.Generator, t_final: float):
-    plant, effects, filt = nominal, {}, None
+def variant_filter(protocol: Protocol, variant: str, dt: float,
+                   nominal: P.ModelParams) -> OnlineFilter:
+    """The filter of a criterion variant (a registered filter name) for the step ``dt`` on
+    the nominal model; ``lowpass`` takes the protocol's ``lowpass_alpha``."""
+    options = {"alpha": protocol.lowpass_alpha} if variant == "lowpass" else {}
+    return make_filter(variant, dt=dt, params=nominal, **options)
+
+
+def _plant_and_effects(crit: Criterion | None, task: Task,
+                       ctx: RunContext) -> tuple[P.ModelParams, SimEffects]:
     if crit is None:
-        return plant, SimEffects(), None
-    if crit.kind == "model":
-        base = getattr(nominal, crit.quantity)
-        plant = nominal.replace(**{crit.quantity: base * task.value if crit.relative
-                                   else task.value})
-    elif crit.kind == "meas_noise_vel":
-        effects["meas_noise"] = [0.0, 0.0, task.value, task.value]
-    elif crit.kind == "torque_noise":
-        effects["torque_noise"] = nominal.selection * task.value
-    elif crit.kind == "torque_response":
-        effects["torque_response"] = task.value
-    elif crit.kind == "delay":
-        effects["delay"] = task.value
-    elif crit.kind == "perturbation":
-        effects["perturbation"] = GaussianPulses.random(rng, t_final, **spec.protocol.perturbation)
-    else:
-        raise OptionError(f"unknown criterion kind {crit.kind!r}")
-    if task.variant == "lowpass":
-        filt = LowPass(spec.protocol.lowpass_alpha)
-    elif task.variant != "none":
-        raise OptionError(f"unknown variant {task.variant!r}")
-    return plant, SimEffects(**effects), filt
+        return ctx.nominal, SimEffects()
+    plant, effects = get_kind(crit.kind).apply(crit, task.value, ctx)
+    return plant, SimEffects(**effects)
 
 
 def run_cost(result, protocol: Protocol, error: np.ndarray | None = None) -> float:
@@ -160,8 +148,10 @@ def benchmark_controller(spec: BenchmarkSpec, nominal: P.ModelParams | None = No
 
 
 def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
-    """Run one task (any process); a failing simulation is a failed task, not an error (a
-    controller that cannot be built is an error: see :func:`benchmark_controller`)."""
+    """Run one task (any process); a failing simulation (:class:`SimulationError`: it
+    diverged, the controller raised) is a failed task, not an error. Configuration errors
+    raise: a controller that cannot be built (:func:`benchmark_controller`), options the
+    simulation or a criterion kind refuses."""
     start = time.perf_counter()
     protocol = spec.protocol
     settings = protocol.settings_for(spec.controller.timing_family)
@@ -172,18 +162,20 @@ def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
     rng_pert, rng_sim = (np.random.default_rng(s) for s in seed.spawn(2))
     error, reached, final, cost = None, False, False, None
     ctrl = benchmark_controller(spec, nominal)
+    plant, effects = _plant_and_effects(crit, task, RunContext(protocol, nominal, rng_pert,
+                                                               settings.t_final))
+    filt = variant_filter(protocol, task.variant, settings.dt, nominal)
     try:
-        plant, effects, filt = _plant_and_effects(spec, crit, task, nominal, rng_pert,
-                                                  settings.t_final)
         res = simulate(plant, ctrl, spec.controller.x0, settings.t_final, settings.dt,
                        integrator=protocol.integrator, effects=effects, filter=filt,
                        seed=rng_sim)
+    except SimulationError as exc:
+        error = f"{type(exc).__name__}: {exc}"
+    else:
         deviation = res.error()
         inside = np.all(np.abs(deviation) < np.asarray(protocol.eps), axis=-1)
         reached, final = bool(inside.any()), bool(inside[-1])
         cost = run_cost(res, protocol, deviation)
-    except PendulabError as exc:
-        error = f"{type(exc).__name__}: {exc}"
     success = reached if protocol.success_rule == "reached" else final
     return TaskResult(**asdict(task), success=bool(success), reached=bool(reached),
                       final=bool(final), cost=cost, error=error,
