@@ -53,7 +53,7 @@ def test_make_filter_builds_what_the_classes_build(plant):
     ("median", {}, OptionError, "unknown filter 'median'; expected one of none, lowpass"),
     ("lowpass", {"alfa": 0.2}, OptionError,
      r"unknown option\(s\) \['alfa'\] of filter 'lowpass'; known: alpha"),
-    ("none", {"alpha": 0.2}, OptionError, "of filter 'none'; known: none"),
+    ("none", {"alpha": 0.2}, OptionError, "of filter 'none'; it takes none"),
     ("kalman", {}, OptionError, "the kalman filter needs the model parameters"),
     ("lowpass", {"alpha": "strong"}, OptionError, "bad options .* of filter 'lowpass'"),
     ("butterworth", {"order": [1, 2]}, OptionError, "of filter 'butterworth'"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from .. import params as P
-from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchmark
+from ..benchmark import PROTOCOLS, BenchmarkSpec, ControllerSpec, load_protocol, run_benchmark
 from ..benchmark.performance import PerformanceTask, run_performance, run_v3
 from ..benchmark.protocol import start_state
 from ..benchmark.report import write_benchmark_outputs
@@ -29,6 +29,10 @@ def _controller_options(text: str | None) -> dict:
     return value
 
 
+_PROTOCOL_HELP = (f"robustness protocol: {', '.join(PROTOCOLS)} or a YAML file in the layout of "
+                  "Protocol.to_yaml (default %(default)s)")
+
+
 def register(sub) -> None:
     b = sub.add_parser("benchmark", help="robustness benchmark of one controller",
                        description="Run the paper's (or a leaderboard's) robustness protocol: "
@@ -43,7 +47,7 @@ def register(sub) -> None:
     b.add_argument("--family", default=None, help="timing family (default: the controller name)")
     b.add_argument("--x0", type=floats(4), default=None,
                    help="initial state (default 0 0 0 0; PFL 0.1 0 0 0)")
-    b.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
+    b.add_argument("--protocol", default="paper", help=_PROTOCOL_HELP)
     b.add_argument("--workers", type=int, default=1)
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     b.add_argument("--seed", type=int, default=0)
@@ -67,7 +71,7 @@ def register(sub) -> None:
 
 
 def run_benchmark_command(args) -> int:
-    protocol = get_protocol(args.protocol)
+    protocol = load_protocol(args.protocol)
     if protocol.model and args.params is not None:
         raise OptionError(f"--params does not apply to --protocol {args.protocol}: its "
                           f"nominal model is fixed ({protocol.model})")
@@ -120,7 +124,7 @@ def register_study(sub) -> None:
     s.add_argument("--controllers", default=",".join(SWINGUP_CONTROLLERS))
     s.add_argument("--robots", default="acrobot,pendubot")
     s.add_argument("--models", default="M1,M2")
-    s.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
+    s.add_argument("--protocol", default="paper", help=_PROTOCOL_HELP)
     s.add_argument("--workers", type=int, default=1)
     s.add_argument("--scheduler", default=None)
     s.add_argument("--seed", type=int, default=0)

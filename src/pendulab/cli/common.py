@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import OptionError
-from ..filters import FILTERS
+from ..errors import OptionError, PendulabError
+from ..filters import available_filters, make_filter
 
-__all__ = ["add_model_options", "add_effect_options", "effects_from_args", "floats",
-           "load_models", "out_dir", "write_run_outputs"]
+__all__ = ["add_model_options", "add_effect_options", "add_filter_options", "effects_from_args",
+           "filter_from_args", "floats", "load_models", "mapping_option", "out_dir",
+           "write_run_outputs"]
 
 
 def floats(n: int | None = None):
@@ -68,9 +70,44 @@ def add_effect_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--delay", type=float, default=0.0, help="measurement delay (s)")
     g.add_argument("--delay-mode", choices=["posvel", "vel"], default="posvel")
     g.add_argument("--torque-response", type=float, default=1.0, help="k_resp (1 = ideal)")
-    g.add_argument("--filter", choices=FILTERS,
-                   default="none", help="online filter before the controller")
+    add_filter_options(g)
     g.add_argument("--seed", type=int, default=0, help="seed of all randomness")
+
+
+def add_filter_options(parser, help: str = "online filter before the controller") -> None:
+    """``--filter NAME`` (a registered filter) and ``--filter-options MAPPING``."""
+    parser.add_argument("--filter", choices=available_filters(), default="none", help=help)
+    parser.add_argument("--filter-options", default=None, metavar="MAPPING",
+                        help="options of the filter as a JSON or YAML mapping, e.g. "
+                        "'{\"alpha\": [1, 1, 0.2, 0.2]}' (lowpass) or "
+                        "'{\"R_meas\": [1e-6, 1e-6, 0.0025, 0.0025]}' (kalman, ukf)")
+
+
+def mapping_option(text: str | None, flag: str) -> dict:
+    """The mapping of a JSON or YAML option value (``{}`` for none), or an
+    :class:`OptionError` naming ``flag``."""
+    if not text:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError:
+        from ..params.yaml_format import parse_yaml
+
+        try:
+            value = parse_yaml(text, flag)
+        except PendulabError as exc:  # on one line
+            raise OptionError(f"{flag} must be a JSON or YAML mapping: "
+                              f"{' '.join(str(exc).split())}") from None
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise OptionError(f"{flag} must be a mapping of option names to values, got {text!r}")
+    return value
+
+
+def filter_from_args(args, dt: float, params) -> tuple[object, dict]:
+    """``(filter, options)``: the filter of ``--filter`` with the options of
+    ``--filter-options`` for the step ``dt`` (s) on the model ``params``."""
+    options = mapping_option(getattr(args, "filter_options", None), "--filter-options")
+    return make_filter(args.filter, dt=dt, params=params, **options), options
 
 
 def effects_from_args(args):

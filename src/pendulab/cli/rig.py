@@ -16,7 +16,6 @@ from .. import params as P
 from ..control import Filtered
 from ..control.registry import available_controllers, make_controller
 from ..dynamics.angles import HANGING
-from ..filters import FILTERS, make_filter
 from ..hardware import (
     DEFAULT_FIRMWARE,
     FIRMWARES,
@@ -28,7 +27,14 @@ from ..hardware import (
     run,
 )
 from ..hardware.codec import error_name
-from .common import add_model_options, floats, load_models, out_dir
+from .common import (
+    add_filter_options,
+    add_model_options,
+    filter_from_args,
+    floats,
+    load_models,
+    out_dir,
+)
 
 #: Exit codes by stop reason (``completed`` is 0).
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
@@ -52,9 +58,8 @@ def register(sub) -> None:
     run_p.add_argument("--rate", type=float, default=500.0, help="control rate in Hz "
                        "(100..1000, default %(default)s)")
     run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
-    run_p.add_argument("--filter", choices=FILTERS, default="none",
-                       help="online filter of the readings before the controller, at the "
-                       "control rate (the recording keeps the raw readings)")
+    add_filter_options(run_p, help="online filter of the readings before the controller, at "
+                       "the control rate (the recording keeps the raw readings)")
     _add_connection_options(run_p)
     _add_safety_options(run_p)
     g = run_p.add_argument_group("real time")
@@ -155,9 +160,9 @@ def _open_rig(args, plant, rate: float | None = None):
 def _run(args) -> int:
     plant, design = load_models(args)
     controller = make_controller(args.controller, design)
+    filt, filter_options = filter_from_args(args, 1.0 / args.rate, design)
     if args.filter != "none":
-        controller = Filtered(controller, make_filter(args.filter, dt=1.0 / args.rate,
-                                                      params=design))
+        controller = Filtered(controller, filt)
     limits = SafetyLimits.for_params(
         plant, position=args.position_limit, velocity=args.velocity_limit,
         clip_torque=not args.strict_torque,
@@ -168,7 +173,7 @@ def _run(args) -> int:
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
     out = out_dir(args.out)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
-            "filter": args.filter,
+            "filter": args.filter, "filter_options": filter_options,
             "x0_emulator": args.x0 if args.interface == "virtual" else None}
 
     def announce() -> None:

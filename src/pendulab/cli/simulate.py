@@ -6,12 +6,12 @@ import numpy as np
 
 from ..control.registry import available_controllers, make_controller
 from ..dynamics.angles import UPRIGHT, state_error
-from ..filters import make_filter
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
     add_effect_options,
     add_model_options,
     effects_from_args,
+    filter_from_args,
     floats,
     load_models,
     out_dir,
@@ -42,7 +42,7 @@ def run(args) -> int:
     plant, design = load_models(args)
     controller = make_controller(args.controller, design)
     effects = effects_from_args(args)
-    filt = make_filter(args.filter, dt=args.control_dt or args.dt, params=design)
+    filt, filter_options = filter_from_args(args, args.control_dt or args.dt, design)
     out = out_dir(args.out)
     result = simulate(plant, controller, args.x0, args.t_final, args.dt,
                       integrator=args.integrator, control_dt=args.control_dt, effects=effects,
@@ -52,7 +52,8 @@ def run(args) -> int:
         "command": "simulate", "params": args.params, "robot": plant.robot,
         "controller": args.controller, "x0": args.x0, "t_final": args.t_final, "dt": args.dt,
         "integrator": args.integrator, "seed": args.seed, "effects": effects.to_dict(),
-        "filter": args.filter, "final_state": result.final_state, "final_error": err,
+        "filter": args.filter, "filter_options": filter_options,
+        "final_state": result.final_state, "final_error": err,
         "eps": DEFAULT_EPS, "success": bool(np.all(np.abs(err) < DEFAULT_EPS)),
         "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),
         "wall_time": result.meta["wall_time"], "compiled": result.meta["compiled"],

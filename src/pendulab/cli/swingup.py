@@ -15,11 +15,11 @@ from ..control.swingup import (
 )
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
-from ..filters import make_filter
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
     add_effect_options,
     effects_from_args,
+    filter_from_args,
     load_models,
     out_dir,
     write_run_outputs,
@@ -61,6 +61,7 @@ def run(args) -> int:
     for name, value in (("--dt", dt), ("--t-final", args.t_final)):
         if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+    filt, filter_options = filter_from_args(args, dt, design)
     out = out_dir(args.out)
 
     start = time.perf_counter()
@@ -68,7 +69,6 @@ def run(args) -> int:
     controller = make_swingup(args.controller, design, nominal)
     build_time = time.perf_counter() - start
     effects = effects_from_args(args)
-    filt = make_filter(args.filter, dt=dt, params=design)
     result = simulate(plant, controller, x0, args.t_final, dt, effects=effects, filter=filt,
                       seed=args.seed)
 
@@ -79,6 +79,7 @@ def run(args) -> int:
         "command": "swingup", "robot": plant.robot, "params": args.params,
         "controller": args.controller, "x0": x0, "t_final": args.t_final, "dt": dt,
         "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
+        "filter_options": filter_options,
         "success": bool(np.all(np.abs(err) < DEFAULT_EPS)) and balanced_from is not None,
         "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
         "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,

@@ -51,9 +51,8 @@ class FilterEntry:
     def build(self, dt: float, params, options: dict) -> OnlineFilter:
         unknown = sorted(set(options) - set(self.options))
         if unknown:
-            known = ", ".join(self.options) or "none"
-            raise OptionError(f"unknown option(s) {unknown} of filter {self.name!r}; "
-                              f"known: {known}")
+            known = f"known: {', '.join(self.options)}" if self.options else "it takes none"
+            raise OptionError(f"unknown option(s) {unknown} of filter {self.name!r}; {known}")
         if self.needs_params and params is None:
             raise OptionError(f"the {self.name} filter needs the model parameters")
         takes = self._signature.parameters
