@@ -222,6 +222,9 @@ def test_a_protocol_file_runs(tmp_path):
     (("repetitions: 2", "repetitions: two"),
      r"criteria\[1\].repetitions: expected an integer, got 'two'"),
     (("name: small\n", ""), r"small.yml: missing key\(s\) \['name'\]"),
+    (("success_rule: final", "success_rule: final\nintegrator: rk5"),
+     "small.yml: protocol small: unknown integrator 'rk5'; known: euler, rk4"),
+    (("success_rule: final", "success_rule: sometimes"), "unknown success rule 'sometimes'"),
     (("criteria:", "criteria: 3\nx:"), "small.yml: unknown key"),
     (("success_rule: final", "success_rule: final\nsuccess_rule: reached"),
      "found the key 'success_rule' twice"),
@@ -231,6 +234,14 @@ def test_a_bad_protocol_file_names_the_key(tmp_path, edit, message):
     path.write_text(EXAMPLE.replace(*edit))
     with pytest.raises(PendulabError, match=message):
         load_protocol(path)
+
+
+def test_the_example_file_of_the_docs_loads():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "docs" / "examples" / "protocol.yml"
+    proto = load_protocol(path)
+    assert proto.n_runs == 63 and proto.criteria[1].variants == ("none", "lowpass", "kalman")
 
 
 def test_a_protocol_file_that_is_not_a_mapping(tmp_path):

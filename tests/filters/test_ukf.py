@@ -58,3 +58,20 @@ def test_ukf_follows_the_measured_turn_and_starts_at_the_reset_state(plant):
     np.testing.assert_allclose(f(x0), x0, atol=1e-15)  # the first call only corrects
     shifted = f(x0 - [2 * np.pi, 0, 0, 0])  # the same state, one turn lower
     assert abs(shifted[0] - (np.pi - 2 * np.pi)) < 1e-3
+
+
+def test_ukf_on_the_rig_path_is_the_simulation_filter_stage(plant):
+    # Filtered(controller, ukf), as `pendulab rig run --filter ukf` runs it, and the
+    # simulation's Python filter stage: the same run (process noise, so that the first reading
+    # at which Filtered starts the filter is the start state)
+    from pendulab.control import Filtered
+
+    dt, x0 = 2e-3, [np.pi - 0.05, 0.05, 0.0, 0.0]
+    noise = {"process_noise": [0.0, 0.0, 0.005, 0.005], "seed": 5}
+    staged = simulate(plant, LQRController(plant), x0, 1.0, dt,
+                      filter=UnscentedKalmanFilter(plant, dt), **noise)
+    wrapped = simulate(plant, Filtered(LQRController(plant), UnscentedKalmanFilter(plant, dt)),
+                       x0, 1.0, dt, **noise)
+    assert np.max(np.abs(staged.x_est - staged.x)) > 1e-5  # the filter matters here
+    np.testing.assert_allclose(wrapped.x, staged.x, rtol=0, atol=1e-9)
+    assert staged.ends_at()

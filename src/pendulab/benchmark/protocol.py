@@ -23,9 +23,12 @@ from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass,
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from ..errors import OptionError
 from ..filters import available_filters
+from ..params.yaml_format import parse_yaml
+from ..sim import INTEGRATORS
 from .criteria import get_kind
 
 __all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "get_protocol", "PAPER_TIMING",
@@ -140,7 +143,14 @@ class Protocol:
 
     def __post_init__(self) -> None:
         if self.success_rule not in ("reached", "final"):
-            raise OptionError(f"unknown success rule {self.success_rule!r}")
+            raise OptionError(f"unknown success rule {self.success_rule!r}; expected reached "
+                              "or final")
+        if self.integrator not in INTEGRATORS:
+            raise OptionError(f"protocol {self.name}: unknown integrator {self.integrator!r}; "
+                              f"known: {', '.join(INTEGRATORS)}")
+        if self.nominal_variant not in (0, 1, 2):
+            raise OptionError(f"protocol {self.name}: nominal_variant must be 0, 1 or 2, got "
+                              f"{self.nominal_variant!r}")
         names = [c.name for c in self.criteria]
         if len(set(names)) != len(names):
             raise OptionError(f"protocol {self.name}: duplicate criterion names")
@@ -188,8 +198,6 @@ class Protocol:
     @classmethod
     def from_yaml(cls, path: str | os.PathLike) -> Protocol:
         """The protocol of a YAML file in the :meth:`to_dict` layout (docs/benchmark.md)."""
-        from ..params.yaml_format import parse_yaml
-
         path = Path(path)
         try:
             data = path.read_bytes()
@@ -200,8 +208,6 @@ class Protocol:
     def to_yaml(self, path: str | os.PathLike | None = None) -> str:
         """The protocol as YAML text (written to ``path`` if given); :meth:`from_yaml`
         reads it back with the same version."""
-        import yaml
-
         text = yaml.safe_dump(json.loads(json.dumps(self.to_dict())), sort_keys=False,
                               default_flow_style=None, width=100)
         if path is not None:

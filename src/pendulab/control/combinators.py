@@ -28,6 +28,7 @@ from ..dynamics import equations as eq
 from ..dynamics import gravity_vector
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import DataFormatError, OptionError, ShapeError
+from ..filters.base import check_filter
 from ..io.csv import check_time
 from ..params import ModelParams
 from ..params.yaml_format import parse_yaml
@@ -456,10 +457,7 @@ class Filtered(Controller):
 
     def __init__(self, controller, filter) -> None:
         self.controller = _check_part(controller, "controller")
-        if not (callable(filter) and hasattr(filter, "reset")):
-            raise OptionError(f"filter must be an online filter with reset() and "
-                              f"f(x_meas, u_prev), got {type(filter).__name__}")
-        self.filter = filter
+        self.filter = check_filter(filter)
         self.robot = getattr(controller, "robot", None)
         self.reset()
 
