@@ -4,7 +4,7 @@ or recorded runs: :mod:`.score_recordings`)."""
 from __future__ import annotations
 
 from .. import params as P
-from ..benchmark import BenchmarkSpec, ControllerSpec, get_protocol, run_benchmark
+from ..benchmark import PROTOCOLS, BenchmarkSpec, ControllerSpec, load_protocol, run_benchmark
 from ..benchmark.lock import folder_lock
 from ..benchmark.performance import PerformanceTask, run_performance, run_v3
 from ..benchmark.report import write_benchmark_outputs
@@ -15,6 +15,9 @@ from ..io import staged, write_json
 from ..parallel import executor_scope
 from .common import add_controller_options, controller_options, floats, seed
 from .score_recordings import RECORDING_OPTIONS, add_recording_options, run_recordings
+
+_PROTOCOL_HELP = (f"robustness protocol: {', '.join(PROTOCOLS)} or a YAML file in the layout of "
+                  "Protocol.to_yaml (default %(default)s)")
 
 
 def register(sub) -> None:
@@ -30,7 +33,7 @@ def register(sub) -> None:
                    "controller (default: the controller's own)")
     b.add_argument("--x0", type=floats(4), default=None,
                    help="initial state (default the controller's start: hanging; PFL 0.1 0 0 0)")
-    b.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
+    b.add_argument("--protocol", default="paper", help=_PROTOCOL_HELP)
     b.add_argument("--workers", type=int, default=1)
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     b.add_argument("--seed", type=seed, default=0)
@@ -59,7 +62,7 @@ def register(sub) -> None:
 
 
 def run_benchmark_command(args) -> int:
-    protocol = get_protocol(args.protocol)
+    protocol = load_protocol(args.protocol)
     if protocol.model and args.params is not None:
         raise OptionError(f"--params does not apply to --protocol {args.protocol}: its "
                           f"nominal model is fixed ({protocol.model})")
@@ -126,7 +129,7 @@ def register_study(sub) -> None:
                    "five)")
     s.add_argument("--robots", default="acrobot,pendubot")
     s.add_argument("--models", default="M1,M2")
-    s.add_argument("--protocol", choices=["paper", "v1", "v2"], default="paper")
+    s.add_argument("--protocol", default="paper", help=_PROTOCOL_HELP)
     s.add_argument("--workers", type=int, default=1)
     s.add_argument("--scheduler", default=None)
     s.add_argument("--seed", type=seed, default=0)

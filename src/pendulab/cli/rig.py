@@ -17,7 +17,6 @@ from ..benchmark.judge import rig_judge
 from ..control import Filtered
 from ..control.registry import controller_record
 from ..dynamics.angles import HANGING
-from ..filters import FILTERS, make_filter
 from ..hardware import (
     DEFAULT_FIRMWARE,
     FIRMWARES,
@@ -33,8 +32,10 @@ from ..hardware.codec import error_name
 from ..io import staged
 from .common import (
     add_controller_options,
+    add_filter_options,
     add_model_options,
     controller_options,
+    filter_from_args,
     floats,
     load_models,
     seed,
@@ -61,9 +62,8 @@ def register(sub) -> None:
     run_p.add_argument("--rate", type=float, default=500.0, help="control rate in Hz "
                        "(100..1000, default %(default)s)")
     run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
-    run_p.add_argument("--filter", choices=FILTERS, default="none",
-                       help="online filter of the readings before the controller, at the "
-                       "control rate (the recording keeps the raw readings)")
+    add_filter_options(run_p, help="online filter of the readings before the controller, at "
+                       "the control rate (the recording keeps the raw readings)")
     _add_connection_options(run_p)
     _add_safety_options(run_p)
     g = run_p.add_argument_group("real time")
@@ -163,9 +163,9 @@ def _run(args) -> int:
     plant, design = load_models(args)
     ctrl_options = controller_options(args.controller_options)
     controller = controller_record(args.controller).build(design, **ctrl_options)
+    filt, filter_options = filter_from_args(args, 1.0 / args.rate, design)
     if args.filter != "none":
-        controller = Filtered(controller, make_filter(args.filter, dt=1.0 / args.rate,
-                                                      params=design))
+        controller = Filtered(controller, filt)
     limits = SafetyLimits.for_params(
         plant, position=args.position_limit, velocity=args.velocity_limit,
         clip_torque=not args.strict_torque,
@@ -176,7 +176,7 @@ def _run(args) -> int:
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options,
-            "filter": args.filter,
+            "filter": args.filter, "filter_options": filter_options,
             "x0_emulator": args.x0 if args.interface == "virtual" else None}
 
     def announce() -> None:

@@ -6,7 +6,6 @@ import numpy as np
 
 from ..control.registry import controller_record
 from ..dynamics.angles import UPRIGHT, state_error
-from ..filters import make_filter
 from ..io import staged
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
@@ -15,6 +14,7 @@ from .common import (
     add_model_options,
     controller_options,
     effects_from_args,
+    filter_from_args,
     floats,
     load_models,
     write_run_outputs,
@@ -47,7 +47,7 @@ def run(args) -> int:
     controller = record.build(design, **options)
     x0 = list(record.x0) if args.x0 is None else args.x0
     effects = effects_from_args(args)
-    filt = make_filter(args.filter, dt=args.control_dt or args.dt, params=design)
+    filt, filter_options = filter_from_args(args, args.control_dt or args.dt, design)
     with staged(args.out) as out:
         result = simulate(plant, controller, x0, args.t_final, args.dt,
                           integrator=args.integrator, control_dt=args.control_dt,
@@ -58,6 +58,7 @@ def run(args) -> int:
             "controller": args.controller, "controller_options": options, "x0": x0,
             "t_final": args.t_final, "dt": args.dt, "integrator": args.integrator,
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
+            "filter_options": filter_options,
             "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
             "success": result.success(DEFAULT_EPS, "final"),
             "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),

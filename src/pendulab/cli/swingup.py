@@ -11,7 +11,6 @@ from ..control.registry import controller_record
 from ..control.swingup import nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
-from ..filters import make_filter
 from ..io import staged
 from ..sim import DEFAULT_EPS, simulate
 from ..trajopt import Trajectory
@@ -20,6 +19,7 @@ from .common import (
     add_effect_options,
     controller_options,
     effects_from_args,
+    filter_from_args,
     load_models,
     write_run_outputs,
 )
@@ -59,6 +59,7 @@ def run(args) -> int:
     for name, value in (("--dt", dt), ("--t-final", args.t_final)):
         if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+    filt, filter_options = filter_from_args(args, dt, design)
     with staged(args.out) as out:
         start = time.perf_counter()
         nominal = None
@@ -70,7 +71,6 @@ def run(args) -> int:
         controller = record.build(design, **options)
         build_time = time.perf_counter() - start
         effects = effects_from_args(args)
-        filt = make_filter(args.filter, dt=dt, params=design)
         result = simulate(plant, controller, x0, args.t_final, dt, effects=effects,
                           filter=filt, seed=args.seed)
 
@@ -83,6 +83,7 @@ def run(args) -> int:
             "controller": args.controller, "controller_options": given_options, "x0": x0,
             "t_final": args.t_final, "dt": dt,
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
+            "filter_options": filter_options,
             "success": result.success(DEFAULT_EPS, "final"),
             "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
             "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
