@@ -93,6 +93,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     n_steps, n_ctrl = _check_options(t_final, dt, control_dt)
     method = method_id(integrator)
     filt = check_filter(filter) if filter is not None else NoFilter()
+    filter_name = getattr(filt, "name", type(filt).__name__)
     py_filter = not is_affine(filt)  # the Python filter stage: the compiled one passes through
     stage = NoFilter() if py_filter else filt
     fm = stage.matrices()
@@ -128,8 +129,8 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     policy = controller.compiled() if (compiled is not False and not py_filter and
                                        hasattr(controller, "compiled")) else None
     if compiled and policy is None:
-        what = (f"the filter {getattr(filt, 'name', type(filt).__name__)} is not affine"
-                if py_filter else f"{type(controller).__name__} has no compiled form")
+        what = (f"the filter {filter_name} is not affine" if py_filter
+                else f"{type(controller).__name__} has no compiled form")
         raise OptionError(f"cannot run compiled: {what}")
     start = _time.perf_counter()
     failure, cause = None, None
@@ -152,8 +153,8 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
                 try:
                     Xe[k] = as_state(filt(Xm[k].copy(), u_prev.copy()), "the filter's estimate")
                 except Exception as exc:  # the filter may be user code: keep the run
-                    failure = (f"filter {getattr(filt, 'name', type(filt).__name__)} failed at "
-                               f"t = {t[k]:.6g} s: {type(exc).__name__}: {exc}", k)
+                    failure = (f"filter {filter_name} failed at t = {t[k]:.6g} s: "
+                               f"{type(exc).__name__}: {exc}", k)
                     cause = exc
                     break
             try:
@@ -176,7 +177,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     meta = {"dt": dt, "control_dt": dt * n_ctrl, "integrator": integrator,
             "params": params.name, "robot": params.robot, "controller": type(controller).__name__,
             "compiled": policy is not None, "seed": seed if isinstance(seed, int) else None,
-            "effects": effects.to_dict(), "filter": getattr(filt, "name", type(filt).__name__),
+            "effects": effects.to_dict(), "filter": filter_name,
             "wall_time": wall, "steps": n_steps}
     pert_full = pert if pert.shape[0] else np.zeros((rows, 2))
     if failure is not None:
