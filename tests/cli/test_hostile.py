@@ -51,6 +51,7 @@ BASE = {
     ("sysid", "friction"): ["STEPS", "--joints", "2", "--out", "OUT"],
     ("rig", "run"): ["--t-final", "0.02", "--no-plot", "--out", "OUT"],
     ("rig", "check"): [],
+    ("check-controller",): ["lqr", "--robot", "acrobot"],
     ("roa",): ["--n-samples", "200", "--n-verify", "4", "--t-final", "0.2", "--no-plot",
                "--out", "OUT"],
     ("design",): ["--robot", "acrobot", "--grid", "2", "--max-evals", "0", "--n-samples",
@@ -63,13 +64,8 @@ INTEGERS = ["-1", "0", "1000000000000", "abc", ""]
 TEXT = ["", "nope", "MISSING", "DIR", "BADYAML", "{"]
 PATHS = ["FILE", "FILE/sub", "/proc", ""]
 DATA = ["MISSING", "DIR", "EMPTY", "BADYAML", "BINARY"]
-#: Known failures owned by another part of issue 17 (flipped by the lead after the merge).
-KNOWN: dict[tuple, str] = {
-    **{(path, "--seed", "-1"): "negative --seed: relbench's part of issue 17 (item 5)"
-       for path in [("simulate",), ("swingup",), ("benchmark",), ("score",), ("study",),
-                    ("tune",), ("sysid", "excite"), ("rig", "run"), ("rig", "check"),
-                    ("roa",), ("design",)]},
-}
+#: Known failures, each with the reason (none at present: every hostile value is handled).
+KNOWN: dict[tuple, str] = {}
 #: Messages that speak Python to a user of the command line.
 PYTHON_WORDING = re.compile(r"\b(pass|try|use) \w+=|np\.\w+\(|\bkwargs?\b")
 

@@ -76,7 +76,7 @@ def test_plugin_in_swingup_and_simulate(plugin, tmp_path):
 
 
 def test_plugin_in_benchmark_with_worker_processes(plugin, tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(benchmark_cli, "get_protocol", lambda name: tiny_protocol())
+    monkeypatch.setattr(benchmark_cli, "load_protocol", lambda name: tiny_protocol())
     out = tmp_path / "bench"
     assert main(["benchmark", "--robot", "acrobot", "--controller", f"{plugin}:RECORD",
                  "--workers", "2", "--no-figures", "--out", str(out)]) == 0
@@ -147,7 +147,7 @@ def test_missing_plugin_file_is_one_line(tmp_path, capsys):
 def test_plugin_in_study(plugin, tmp_path, monkeypatch):
     from pendulab.benchmark import study
 
-    monkeypatch.setattr(study, "get_protocol", lambda name: tiny_protocol())
+    monkeypatch.setattr(study, "load_protocol", lambda name: tiny_protocol())
     out = tmp_path / "study"
     assert main(["study", "--controllers", f"{plugin}:RECORD", "--robots", "acrobot",
                  "--models", "M1", "--out", str(out)]) == 0

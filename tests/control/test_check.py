@@ -127,7 +127,8 @@ def test_check_controller_command(tmp_path, capsys):
                       "    return lambda t, x: np.zeros(2)\n")
     assert main(["check-controller", f"{plugin}:make"]) == 1
     out = capsys.readouterr().out
-    assert "FAIL  reset: no reset() method" in out and "fails 1 check(s)" in out
+    assert "FAIL  reset: no reset() method" in out
+    assert "fails 1 check of the controller contract" in out
     assert main(["check-controller", "lqr", "--controller-options", '{"q": 1}']) == 1
     assert "FAIL  build: OptionError: controller 'lqr' takes no option 'q'" in \
         capsys.readouterr().out

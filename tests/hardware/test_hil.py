@@ -185,8 +185,7 @@ def test_a_silent_motor_is_named_when_its_waits_make_the_cycles_late(
 
 
 def test_late_cycles_with_replying_motors_are_a_timing_problem(plant):
-    from pendulab.hardware.rig import RigState
-
+    from pendulab.contracts import RigState
     from pendulab.errors import SafetyError
     from pendulab.hardware import SafetyMonitor
 

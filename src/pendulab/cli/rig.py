@@ -163,9 +163,6 @@ def _run(args) -> int:
     plant, design = load_models(args)
     ctrl_options = controller_options(args.controller_options)
     controller = controller_record(args.controller).build(design, **ctrl_options)
-    filt, filter_options = filter_from_args(args, 1.0 / args.rate, design)
-    if args.filter != "none":
-        controller = Filtered(controller, filt)
     limits = SafetyLimits.for_params(
         plant, position=args.position_limit, velocity=args.velocity_limit,
         clip_torque=not args.strict_torque,
@@ -174,6 +171,10 @@ def _run(args) -> int:
         max_overruns=args.max_overruns)
     options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
+    # the filter's step is the control period: built once the rate is known to be valid
+    filt, filter_options = filter_from_args(args, 1.0 / options.rate, design)
+    if args.filter != "none":
+        controller = Filtered(controller, filt)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options,
             "filter": args.filter, "filter_options": filter_options,

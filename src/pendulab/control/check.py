@@ -54,8 +54,10 @@ class ControllerReport:
 
     def __str__(self) -> str:
         lines = [f"{'PASS' if c.passed else 'FAIL'}  {c.name}: {c.message}" for c in self.checks]
-        verdict = "passes" if self.ok else f"fails {len(self.failures)} check(s)"
-        return "\n".join([*lines, f"{self.controller} {verdict} the controller contract"])
+        n = len(self.failures)
+        verdict = ("passes the controller contract" if self.ok else
+                   f"fails {n} check{'s' if n > 1 else ''} of the controller contract")
+        return "\n".join([*lines, f"{self.controller} {verdict}"])
 
 
 def _states(rng: np.random.Generator, n_random: int, start) -> list[tuple[str, np.ndarray]]:
