@@ -288,6 +288,7 @@ ISSUE = [
     (("tune",), ["--popsize", "0"], "popsize must be from 2"),
     (("tune",), ["--popsize", "1"], "popsize must be from 2"),
     (("tune",), ["--perturbations", "-1"], "perturbations must be a whole number >= 0"),
+    (("tune",), ["--start", "0 0 0 0 0"], "{'q1': 0.0, 'q2': 0.0, 'q3': 0.0, 'q4': 0.0, "),
     (("rig", "run"), ["--cpu", "-1"], "cpu must be a CPU number"),
     (("rig", "run"), ["--reply-timeout", "0.0018", "--t-final", "1e9"], "control cycles, more"),
     (("score",), ["--controller-options", '{"Q": "abc"}'], "Q must be a number or an array"),

@@ -169,9 +169,9 @@ class ParameterSpace:
     def encode(self, values: dict) -> np.ndarray:
         """``log10`` of the named values (n,)."""
         v = np.array([float(values[k]) for k in self.names])
-        if np.any(v <= 0):
-            raise OptionError(f"parameters {dict(zip(self.names, v, strict=True))} must be "
-                              "positive to tune")
+        if not np.all(np.isfinite(v) & (v > 0)):
+            raise OptionError(f"parameters {dict(zip(self.names, v.tolist(), strict=True))} "
+                              "must be positive finite numbers to tune")
         return np.log10(v)
 
     def decode(self, z) -> dict[str, float]:
