@@ -185,14 +185,13 @@ def _run(args) -> int:
                   f"{args.controller} on the {plant.robot} ({args.interface})")
         else:
             out.discard("timeseries.png")
-    out = out.path
     stats = result.stats
     print(f"{result.stop_reason}: {result.message}")
     print(f"  {stats['cycles']} cycles at {_fmt(stats['achieved_rate'], '.1f')} Hz "
           f"(nominal {args.rate:g}), period jitter p99 {_ms(stats['jitter']['p99'])}, "
           f"max {_ms(stats['jitter']['max'])}, overruns {stats['overruns']}")
     print(f"  motors {'disabled' if result.disabled else 'NOT CONFIRMED DISABLED'}; "
-          f"files in {out}")
+          f"files in {out.path}")
     if args.realtime_priority is not None or args.cpu is not None:
         granted = result.metadata["realtime"]
         print(f"  real time: SCHED_FIFO {granted['sched_fifo']}, pinned {granted['cpu']}")
