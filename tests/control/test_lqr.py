@@ -77,3 +77,17 @@ def test_commissioning_controllers():
     np.testing.assert_allclose(make_controller("damping", p, kd=0.5)(0.0, x), [-0.5, 1.0])
     pd = make_controller("pd", p, goal=[1.0, 0, 0, 0], kp=5.0, kd=0.5)
     np.testing.assert_allclose(pd(0.0, x), [4.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("Q,R,names,error,message", [
+    ([1, 1, 1], 1.0, ("Qf", "R"), ShapeError, r"^Qf must be \(4, 4\) or \(4,\)"),
+    (-np.eye(4), 1.0, ("Qf", "R"), OptionError, "^Qf must be symmetric positive semi"),
+    ("abc", 1.0, ("Q", "R"), OptionError, "^Q must be a number or an array of numbers, got 'abc'"),
+    ([1, 1, np.nan, 1], 1.0, ("Q", "R"), OptionError, r"^Q must be finite, got \[1.0, 1.0, nan"),
+    ([1, 1, 1, 1], [[1, "x"]], ("Q", "R"), OptionError, "^R must be a number"),
+])
+def test_bad_weights_are_named_in_the_error(Q, R, names, error, message):
+    from pendulab.control.lqr import check_weights
+
+    with pytest.raises(error, match=message):
+        check_weights(Q, R, 4, 1, names)
