@@ -129,7 +129,7 @@ class SafetyMonitor:
         self.overruns_in_a_row = 0
         self.clipped = 0
         self._last_state: RigState | None = None
-        self._streak_stamp: np.ndarray | None = None  # reply stamps when the streak began
+        self._streak_stamp: np.ndarray | None = None  # reply stamps halfway through a streak
 
     def check_state(self, state: RigState) -> None:
         """Errors, watchdog, position and velocity limits, position jumps, measured torque."""
@@ -189,12 +189,15 @@ class SafetyMonitor:
     def note_cycle(self, overrun: bool) -> None:
         """Count consecutive overruns; raise after ``max_overruns`` in a row.
 
-        A motor that gave no reply during the whole run of late cycles is named as the
-        cause: each cycle waited out its reply timeout, which made the cycles late.
+        A motor that gave no reply during the later half of the run of late cycles is
+        named as the cause: each cycle waited out its reply timeout, which made the cycles
+        late (the first late cycles may still have had its replies).
         """
         self.overruns_in_a_row = self.overruns_in_a_row + 1 if overrun else 0
         state = self._last_state
-        if self.overruns_in_a_row == 1 and state is not None:
+        if self.overruns_in_a_row == 1:
+            self._streak_stamp = None
+        if self.overruns_in_a_row == self.limits.max_overruns // 2 and state is not None:
             self._streak_stamp = state.stamp.copy()
         if self.overruns_in_a_row < self.limits.max_overruns:
             return

@@ -43,7 +43,7 @@ class RunSettings:
     def step(self, loop: ClosedLoop) -> float:
         """The integration step for ``loop`` (checked against RK4's stability limit)."""
         if not (np.isfinite(self.t_final) and self.t_final > 0):
-            raise OptionError(f"t_final must be a positive number of seconds, got "
+            raise OptionError(f"t_final must be positive (a finite number of seconds), got "
                               f"{self.t_final}")
         dt = stable_step(loop.fastest_rate(), self.dt)
         check_size(self.t_final / dt, MAX_SAMPLES, "steps", f"t_final {self.t_final:g} s "
