@@ -36,7 +36,7 @@ def test_roa_sos_reports_solver_and_verification(tmp_path):
 @pytest.mark.parametrize("argv,message", [
     (["roa", "--method", "sos", "--n-samples", "5", "--out", "OUT"], "does not apply"),
     (["roa", "--params", "M1.1", "--robot", "full", "--t-final", "-1", "--out", "OUT"],
-     "t_final must be a positive number of seconds"),
+     "t_final must be positive (a finite number of seconds)"),
 ])
 def test_bad_roa_options_give_one_line_errors(tmp_path, argv, message):
     argv = [a.replace("OUT", str(tmp_path / "o")) for a in argv]
