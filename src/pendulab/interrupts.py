@@ -3,6 +3,9 @@
 Inside :func:`sigterm_as_interrupt` a SIGTERM raises :class:`Terminated`, a
 ``KeyboardInterrupt``: the same ``finally`` blocks run (checkpoint sessions recorded, pool
 workers stopped) and the CLI exits with 143 (128 + SIGTERM) instead of dying at once.
+Inside :func:`interrupts_held` both signals wait until the block ends: an interrupt raised
+inside an extension module's import (numba's) comes back as an ``ImportError`` with a
+traceback already printed, so start-up holds them.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["Terminated", "sigterm_as_interrupt", "EXIT_TERMINATED"]
+__all__ = ["Terminated", "sigterm_as_interrupt", "interrupts_held", "EXIT_TERMINATED"]
 
 #: Exit status of a process ended by SIGTERM (128 + 15), as the shells report it.
 EXIT_TERMINATED = 128 + signal.SIGTERM
@@ -54,3 +57,32 @@ def sigterm_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+
+
+@contextmanager
+def interrupts_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM within the block; raise the first one held when it ends.
+
+    Ctrl-C raises ``KeyboardInterrupt`` and SIGTERM :class:`Terminated` at the block's end
+    instead of inside it. Outside the main thread the block changes nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    watched = (signal.SIGINT, signal.SIGTERM)
+    previous = {signum: signal.getsignal(signum) for signum in watched}
+    for signum in watched:
+        signal.signal(signum, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
+    if held and held[0] == signal.SIGTERM:
+        handler = previous[signal.SIGTERM]
+        if isinstance(handler, _Handler):
+            handler.fired = True
+        raise Terminated("terminated by SIGTERM")
+    if held:
+        raise KeyboardInterrupt

@@ -13,7 +13,7 @@ import importlib
 import sys
 
 from ..errors import PendulabError
-from ..interrupts import EXIT_TERMINATED, Terminated, sigterm_as_interrupt
+from ..interrupts import EXIT_TERMINATED, Terminated, interrupts_held, sigterm_as_interrupt
 
 #: Command modules, in the order shown by ``pendulab --help``.
 COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig", "roa", "design",
@@ -21,7 +21,10 @@ COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every command registered."""
+    """The argument parser with every command registered.
+
+    Importing the commands imports numba; Ctrl-C and SIGTERM are held until it is done.
+    """
     from .. import __version__
 
     parser = argparse.ArgumentParser(
@@ -30,8 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"pendulab {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMANDS:
-        importlib.import_module(f"pendulab.cli.{name}").register(sub)
+    with interrupts_held():
+        for name in COMMANDS:
+            importlib.import_module(f"pendulab.cli.{name}").register(sub)
     return parser
 
 
