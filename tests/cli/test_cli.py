@@ -23,6 +23,28 @@ def test_simulate_writes_results(tmp_path):
     assert "animation" not in json.loads((out / "result.json").read_text())["files"]
 
 
+def test_simulate_compensates_the_identified_models_friction(tmp_path):
+    """The default --friction-comp auto: the acrobot's two motors compensate, the LQR is
+    designed on b = cf = 0 and balances the identified model; none designs on the model
+    (whose Coulomb slope, 100 cf, the LQR takes for damping) and falls."""
+    from pendulab.io import read_csv
+
+    base = ["simulate", "--params", "design_C.1/model_1.0", "--robot", "acrobot",
+            "--controller", "lqr", "--t-final", "3", "--no-animation"]
+    assert main([*base, "--out", str(tmp_path / "auto")]) == 0
+    r = json.loads((tmp_path / "auto" / "result.json").read_text())
+    assert r["designed_on"] == "design_C.1/model_1.0 (b = cf = 0)" and r["success"] is True
+    assert r["friction_comp"]["joints"] == ["shoulder", "elbow"]
+    assert r["friction_comp"]["limit"] == [0.5, None]
+    cols = read_csv(tmp_path / "auto" / "trajectory.csv")
+    assert max(abs(cols["tau_fric2"])) > 0.0
+    assert main([*base, "--friction-comp", "none", "--out", str(tmp_path / "none")]) == 0
+    r = json.loads((tmp_path / "none" / "result.json").read_text())
+    assert r["designed_on"] == "design_C.1/model_1.0" and r["friction_comp"]["joints"] == []
+    assert r["success"] is False  # the LQR of the model with friction falls, uncompensated
+    assert "tau_fric1" not in read_csv(tmp_path / "none" / "trajectory.csv")
+
+
 def test_params_show(capsys):
     assert main(["params", "show", "M1", "--robot", "acrobot"]) == 0
     text = capsys.readouterr().out
@@ -47,6 +69,8 @@ def test_params_show_yaml_reads_back_exactly_with_any_yaml_reader(capsys):
     (["simulate", "--params", "M9", "--out", "OUT"], "unknown parameter set 'M9'"),
     (["simulate", "--control-dt", "0.0015", "--out", "OUT"], "whole multiple of dt"),
     (["simulate", "--controller", "magic", "--out", "OUT"], "unknown controller 'magic'"),
+    (["simulate", "--friction-comp-limit", "-1", "--out", "OUT"],
+     "--friction-comp-limit must be a finite torque >= 0 N m, got -1"),
     (["params", "show", "nope.yml"], "does not exist"),
     (["simulate", "--out", "FILE/sub"], "cannot create the directory"),
     (["tune", "--out", "FILE"], "exists and is not a directory"),  # before any simulation

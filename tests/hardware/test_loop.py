@@ -19,7 +19,7 @@ from pendulab.hardware.simulated import SimulatedRig
 from pendulab.io import read_csv
 from pendulab.sim import simulate
 
-from .conftest import NEAR_TOP
+from .conftest import NEAR_TOP, RELAXED
 
 
 class SpyRig:
@@ -299,3 +299,48 @@ def test_loop_options_are_validated():
                           ({"brake_time": -1}, "brake_time"), ({"spin": 0.1}, "spin")]:
         with pytest.raises(OptionError, match=match):
             LoopOptions(**kwargs)
+
+
+def test_the_loop_adds_and_records_the_friction_compensation(plant, fast_options, tmp_path):
+    """The pendubot compensates its passive elbow (the paper's default): the elbow motor gets
+    the compensation alone, at the velocity the controller saw (a filtered controller's
+    estimate), within its bound; ``tau_fric`` is an experiment column."""
+    from pendulab.control import Filtered
+    from pendulab.dynamics.compensation import plan_compensation
+    from pendulab.filters import make_filter
+
+    design, comp = plan_compensation(plant)
+    assert comp.joints == (1,) and design.cf1 == design.cf2 == 0.0
+    limits = SafetyLimits.for_params(plant, torque=comp.motor_limits(plant.torque_limit),
+                                     watchdog=0.5, max_overruns=1000)
+    assert limits.torque == (plant.tl1, 0.5)
+    filt = make_filter("lowpass", dt=0.002, params=design, alpha=[1, 1, 0.3, 0.3])
+    controller = Filtered(LQRController(design), filt)
+    estimates = []
+    inner = controller.controller
+
+    def spy(t, x):
+        estimates.append(np.array(x))
+        return inner(t, x)
+
+    controller.controller = spy
+    rig = SimulatedRig(plant, NEAR_TOP + [0, 0, 0.5, -1.0], dt=0.002, noise=[0, 0, 0.05, 0.05])
+    result = run(rig, controller, limits, fast_options, params=plant, out=tmp_path,
+                 friction_comp=comp)
+    assert result.ok
+    rec = result.recording
+    seen = np.array(estimates[1:])  # the first is the loop's warm-up call
+    np.testing.assert_allclose(rec.tau_fric[:rec.n], comp.torque(seen[:, 2:]), atol=1e-15)
+    assert np.all(rec.tau_fric[:rec.n, 0] == 0.0)
+    assert np.max(np.abs(rec.tau_fric[:rec.n, 1])) > 0.05
+    np.testing.assert_allclose(rec.tau[:rec.n, 1], rec.tau_fric[:rec.n, 1], atol=1e-15)
+    np.testing.assert_allclose(rec.tau[:rec.n, 0],
+                               np.clip(rec.tau_con[:rec.n, 0], -plant.tl1, plant.tl1))
+    summary, columns = load_run(tmp_path)
+    np.testing.assert_array_equal(columns["tau_fric2"], rec.tau_fric[:rec.n, 1])
+    assert summary["metadata"]["friction_comp"]["joints"] == ["elbow"]
+    # the passive joint's safety limit of 0 N m cannot carry a compensation
+    low = SafetyLimits.for_params(plant, **RELAXED)
+    with pytest.raises(OptionError, match="joint 2 compensates friction up to 0.5 N m"):
+        run(SpyRig(SimulatedRig(plant, NEAR_TOP, dt=0.002)), LQRController(design), low,
+            fast_options, params=plant, friction_comp=comp)

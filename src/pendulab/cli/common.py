@@ -12,7 +12,8 @@ from ..filters import OnlineFilter, available_filters, make_filter
 from ..io.outputs import OutputFolder
 
 __all__ = ["add_controller_options", "add_model_options", "add_effect_options",
-           "add_filter_options", "controller_options", "effects_from_args", "filter_from_args",
+           "add_filter_options", "add_friction_options", "compensation_from_args",
+           "controller_options", "effects_from_args", "filter_from_args",
            "floats", "load_models", "mapping_option", "seed", "write_run_outputs"]
 
 
@@ -111,6 +112,32 @@ def add_effect_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--torque-response", type=float, default=1.0, help="k_resp (1 = ideal)")
     add_filter_options(g)
     g.add_argument("--seed", type=seed, default=0, help="seed of all randomness")
+
+
+def add_friction_options(parser) -> None:
+    """``--friction-comp MODE`` and ``--friction-comp-limit N_M`` (the motors' friction
+    compensation from the controller's model, :mod:`pendulab.dynamics.compensation`)."""
+    from ..dynamics.compensation import COMPENSATION_MODES, PASSIVE_LIMIT
+
+    g = parser.add_argument_group("friction compensation")
+    g.add_argument("--friction-comp", choices=COMPENSATION_MODES, default="auto",
+                   help="motors that add b dq + cf atan(100 dq) of the controller's model to "
+                   "its torque; auto (default): the paper's, both on the acrobot, the passive "
+                   "elbow on the pendubot. When any joint is compensated the controller is "
+                   "designed on the model with b = cf = 0")
+    g.add_argument("--friction-comp-limit", type=float, default=PASSIVE_LIMIT,
+                   help="bound of a passive joint's compensation (N m, default %(default)s)")
+
+
+def compensation_from_args(args, design):
+    """``(model, compensation)``: the :func:`~pendulab.dynamics.compensation.plan_compensation`
+    of the controller's model ``design`` under ``--friction-comp`` and its limit."""
+    from ..dynamics.compensation import plan_compensation
+
+    limit = args.friction_comp_limit
+    if not (np.isfinite(limit) and limit >= 0):
+        raise OptionError(f"--friction-comp-limit must be a finite torque >= 0 N m, got {limit}")
+    return plan_compensation(design, args.friction_comp, limit)
 
 
 def add_filter_options(parser, help: str = "online filter before the controller") -> None:

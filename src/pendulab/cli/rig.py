@@ -33,7 +33,9 @@ from ..io import staged
 from .common import (
     add_controller_options,
     add_filter_options,
+    add_friction_options,
     add_model_options,
+    compensation_from_args,
     controller_options,
     filter_from_args,
     floats,
@@ -64,6 +66,7 @@ def register(sub) -> None:
     run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
     add_filter_options(run_p, help="online filter of the readings before the controller, at "
                        "the control rate (the recording keeps the raw readings)")
+    add_friction_options(run_p)
     _add_connection_options(run_p)
     _add_safety_options(run_p)
     g = run_p.add_argument_group("real time")
@@ -160,11 +163,14 @@ def _open_rig(args, plant, rate: float | None = None):
 
 
 def _run(args) -> int:
-    plant, design = load_models(args)
+    plant, model = load_models(args)
+    design, comp = compensation_from_args(args, model)
     ctrl_options = controller_options(args.controller_options)
     controller = controller_record(args.controller).build(design, **ctrl_options)
+    # a compensated passive joint's motor may give its compensation, no more
     limits = SafetyLimits.for_params(
-        plant, position=args.position_limit, velocity=args.velocity_limit,
+        plant, torque=comp.motor_limits(plant.torque_limit), position=args.position_limit,
+        velocity=args.velocity_limit,
         clip_torque=not args.strict_torque,
         watchdog=((VIRTUAL_WATCHDOG if args.interface == "virtual" else SafetyLimits.watchdog)
                   if args.watchdog is None else args.watchdog),
@@ -178,6 +184,7 @@ def _run(args) -> int:
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options,
             "filter": args.filter, "filter_options": filter_options,
+            "designed_on": design.name, "friction_comp": comp.to_dict(),
             "x0_emulator": args.x0 if args.interface == "virtual" else None}
 
     def announce() -> None:
@@ -188,7 +195,8 @@ def _run(args) -> int:
     with staged(args.out, keep_on_error=True) as out:
         with _open_rig(args, plant, args.rate) as (rig, emulator):
             result = run(rig, controller, limits, options, params=plant, metadata=meta,
-                         out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final))
+                         out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final),
+                         friction_comp=comp)
         if not args.no_plot and result.recording.n > 1:
             _plot(result, out.file("timeseries.png"),
                   f"{args.controller} on the {plant.robot} ({args.interface})")

@@ -11,7 +11,9 @@ from ..sim import DEFAULT_EPS, simulate
 from .common import (
     add_controller_options,
     add_effect_options,
+    add_friction_options,
     add_model_options,
+    compensation_from_args,
     controller_options,
     effects_from_args,
     filter_from_args,
@@ -35,13 +37,15 @@ def register(sub) -> None:
     parser.add_argument("--control-dt", type=float, default=None, help="control period (s)")
     parser.add_argument("--integrator", choices=["rk4", "euler", "midpoint"], default="rk4")
     add_effect_options(parser)
+    add_friction_options(parser)
     parser.add_argument("--no-animation", action="store_true", help="skip animation.gif")
     parser.add_argument("--out", required=True, help="output directory")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
-    plant, design = load_models(args)
+    plant, model = load_models(args)
+    design, comp = compensation_from_args(args, model)
     record = controller_record(args.controller)
     options = controller_options(args.controller_options)
     controller = record.build(design, **options)
@@ -51,7 +55,7 @@ def run(args) -> int:
     with staged(args.out) as out:
         result = simulate(plant, controller, x0, args.t_final, args.dt,
                           integrator=args.integrator, control_dt=args.control_dt,
-                          effects=effects, filter=filt, seed=args.seed)
+                          effects=effects, filter=filt, seed=args.seed, friction_comp=comp)
         err = state_error(result.final_state, UPRIGHT)
         summary = {
             "command": "simulate", "params": args.params, "robot": plant.robot,
@@ -59,6 +63,7 @@ def run(args) -> int:
             "t_final": args.t_final, "dt": args.dt, "integrator": args.integrator,
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
             "filter_options": filter_options,
+            "designed_on": design.name, "friction_comp": comp.to_dict(),
             "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
             "success": result.success(DEFAULT_EPS, "final"),
             "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),

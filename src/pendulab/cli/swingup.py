@@ -17,6 +17,8 @@ from ..trajopt import Trajectory
 from .common import (
     add_controller_options,
     add_effect_options,
+    add_friction_options,
+    compensation_from_args,
     controller_options,
     effects_from_args,
     filter_from_args,
@@ -43,13 +45,15 @@ def register(sub) -> None:
     parser.add_argument("--dt", type=float, default=None,
                         help="step (s); default the controller's (0.002, MPCs 0.005)")
     add_effect_options(parser)
+    add_friction_options(parser)
     parser.add_argument("--no-animation", action="store_true")
     parser.add_argument("--out", default="out/swingup")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
-    plant, design = load_models(args)
+    plant, model = load_models(args)
+    design, comp = compensation_from_args(args, model)
     record = controller_record(args.controller)
     options = controller_options(args.controller_options)
     record.check_options(options)  # before the nominal's iLQR, not after
@@ -72,7 +76,7 @@ def run(args) -> int:
         build_time = time.perf_counter() - start
         effects = effects_from_args(args)
         result = simulate(plant, controller, x0, args.t_final, dt, effects=effects,
-                          filter=filt, seed=args.seed)
+                          filter=filt, seed=args.seed, friction_comp=comp)
 
         crit = performance_criteria(result.t, result.x, result.u, plant.l1, plant.l2,
                                     args.t_final)
@@ -84,6 +88,7 @@ def run(args) -> int:
             "t_final": args.t_final, "dt": dt,
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
             "filter_options": filter_options,
+            "designed_on": design.name, "friction_comp": comp.to_dict(),
             "success": result.success(DEFAULT_EPS, "final"),
             "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
             "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,

@@ -2,7 +2,8 @@
 
 One cycle, on deadlines ``t0 + k / rate`` of the monotonic clock: wait, read both motors,
 check the reading (:class:`~pendulab.hardware.safety.SafetyMonitor`), call the controller,
-check and clip its torque, send both commands and collect both replies, record (into
+add the friction compensation (:mod:`pendulab.dynamics.compensation`), check and clip the
+torque, send both commands and collect both replies, record (into
 preallocated buffers, no I/O). However the run ends (``t_final`` reached, a safety limit,
 a controller that raises or returns NaN, Ctrl-C, SIGTERM, any error), the loop then brakes
 (``kp = 0, kd = brake_kd, tau = 0`` for ``brake_time``), sends zero torque and disables the
@@ -25,6 +26,7 @@ import numpy as np
 
 from ..contracts import Rig, as_torque, check_fits_plant
 from ..dynamics.angles import HANGING
+from ..dynamics.compensation import NO_COMPENSATION, FrictionCompensation, compensation_torque
 from ..errors import ControllerError, OptionError, PendulabError, SafetyError
 from ..limits import MAX_SAMPLES, check_size
 from ..params import ModelParams
@@ -133,7 +135,8 @@ def _warm_up(controller) -> None:
 
 def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
         params: ModelParams | None = None, metadata: dict | None = None,
-        out=None, on_start=None, judge=None) -> RunResult:
+        out=None, on_start=None, judge=None,
+        friction_comp: FrictionCompensation = NO_COMPENSATION) -> RunResult:
     """Run ``controller`` on ``rig`` under ``limits``; always brake and disable at the end.
 
     Bad configuration (controller for another robot than ``params``, limits beyond the
@@ -146,13 +149,21 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     ``judge(result)``, if given, returns the run's verdict (kept in ``result.verdict`` and
     written into ``result.json``); if it raises, the reason goes into the metadata
     (``judge_error``) and the files are written all the same.
+
+    ``friction_comp`` (default none) is added to the controller's torque each cycle at the
+    velocity the controller saw (the ``estimate`` of a filtered controller such as
+    :class:`~pendulab.control.Filtered`, else the reading); a compensated passive joint of
+    ``params`` gets the compensation alone, and the safety torque limit of such a joint
+    must admit its bound. The recording holds ``tau_con``, ``tau_fric`` and the sum sent.
     """
     check_fits_plant(controller, params, "the rig")
+    drive = _check_compensation(friction_comp, limits, params)
     limits.check_ranges(rig.ranges())
     _warm_up(controller)
     monitor = SafetyMonitor(limits)
     period = options.period
     recording = Recorder(math.floor(options.t_final * options.rate + 1e-9) + 1)
+    recording.compensated = friction_comp.enabled
     brake = Recorder(math.ceil(options.brake_time * options.rate) + 1)
     started = datetime.datetime.now(datetime.timezone.utc).isoformat()
     reason, message, fault, pending = "completed", "t_final reached", None, None
@@ -166,7 +177,8 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
                 controller.reset()
             if on_start is not None:
                 on_start()
-            _control(rig, controller, monitor, recording, options, flag)
+            _control(rig, controller, monitor, recording, options, flag,
+                     friction_comp.vector() if friction_comp.enabled else None, drive)
         except BaseException as exc:  # noqa: BLE001 - every ending must brake and disable
             reason, message = _classify(exc, flag)
             fault = _fault(recording, reason, message)
@@ -190,6 +202,7 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
             "rig": rig.describe(), "limits": limits.to_dict(),
             "options": dataclasses.asdict(options), "realtime": granted,
             "torque_clipped_cycles": monitor.clipped, "brake_error": brake_error,
+            "friction_comp": friction_comp.to_dict(),
             **(metadata or {})}
     result = RunResult(reason, message, recording, brake, timing_stats(recording, period),
                        meta, fault, disabled)
@@ -205,8 +218,32 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     return result
 
 
+def _check_compensation(comp: FrictionCompensation, limits: SafetyLimits,
+                        params: ModelParams | None) -> np.ndarray:
+    """The controller's share per motor (1 on driven joints, 0 on passive ones, from
+    ``params``); refuse (:class:`OptionError`) a compensated joint whose safety torque limit
+    is below its compensation bound (a passive joint's limit is 0 unless raised)."""
+    if not isinstance(comp, FrictionCompensation):
+        raise OptionError(f"friction_comp must be a FrictionCompensation, got "
+                          f"{type(comp).__name__}")
+    for j in comp.joints:
+        if math.isfinite(comp.limit[j]) and limits.torque[j] < comp.limit[j]:
+            raise OptionError(f"joint {j + 1} compensates friction up to {comp.limit[j]:g} N m "
+                              f"but its safety torque limit is {limits.torque[j]:g} N m; raise "
+                              "the limit or lower the compensation limit")
+    return np.ones(2) if params is None else params.selection.astype(np.float64)
+
+
+def _seen_velocity(controller, x: np.ndarray) -> np.ndarray:
+    """The velocities (2,) the controller saw this cycle: a filtered controller's estimate,
+    else the reading."""
+    est = getattr(controller, "estimate", None)
+    return x[2:] if est is None else np.asarray(est, dtype=np.float64)[2:]
+
+
 def _control(rig: Rig, controller, monitor: SafetyMonitor, rec: Recorder,
-             options: LoopOptions, flag: _SignalFlag) -> None:
+             options: LoopOptions, flag: _SignalFlag, comp: np.ndarray | None = None,
+             drive: np.ndarray | None = None) -> None:
     period_ns = round(_NS / options.rate)
     spin_ns = round(options.spin * _NS)
     pace = options.pace
@@ -228,6 +265,11 @@ def _control(rig: Rig, controller, monitor: SafetyMonitor, rec: Recorder,
             raise ControllerError(f"the controller raised {type(exc).__name__}: {exc}") from exc
         u = as_torque(u)
         rec.tau_con[k] = u
+        if comp is not None:
+            dq = _seen_velocity(controller, state.x)
+            fric = np.array(compensation_torque(comp, float(dq[0]), float(dq[1])))
+            rec.tau_fric[k] = fric
+            u = u * drive + fric
         u = monitor.limit_torque(u)
         rec.tau[k] = u
         sent = time.perf_counter_ns()

@@ -1,7 +1,8 @@
 """Preallocated per-cycle buffers of the real-time loop and their timing statistics.
 
 Nothing is allocated or written to disk while the loop runs; :meth:`Recorder.columns` gives
-the experiment columns of SPEC.md 11 (``time, pos, vel, tau, tau_con, tau_meas``) and
+the experiment columns of SPEC.md 11 (``time, pos, vel, tau, tau_con``, ``tau_fric`` when
+the run compensated friction, ``tau_meas``) and
 :meth:`Recorder.timing` the per-cycle timing, both cut at the last recorded cycle.
 """
 
@@ -22,8 +23,9 @@ class Recorder:
     """Buffers for at most ``capacity`` cycles.
 
     Per cycle: ``time`` (s since the start), the reading ``x`` (4,) and measured torque
-    ``tau_meas`` (2,), the controller's output ``tau_con`` (2,) and the torque sent ``tau``
-    (2,) (zero until set: a cycle that failed before its command records no torque), and
+    ``tau_meas`` (2,), the controller's output ``tau_con`` (2,), the friction compensation
+    ``tau_fric`` (2,; a column only if ``compensated``) and the torque sent ``tau`` (2,)
+    (zero until set: a cycle that failed before its command records no torque), and
     timing: ``latency`` (wake-up minus deadline), ``compute`` (read, checks and controller),
     ``roundtrip`` (command sent to replies in), ``overrun`` (finished after the next
     deadline). Times in s.
@@ -40,6 +42,9 @@ class Recorder:
         self.x = np.zeros((capacity, 4))
         self.tau = np.zeros((capacity, 2))
         self.tau_con = np.zeros((capacity, 2))
+        self.tau_fric = np.zeros((capacity, 2))
+        #: Whether the run compensated friction (``tau_fric`` is then a column).
+        self.compensated = False
         self.tau_meas = np.zeros((capacity, 2))
         self.latency = np.zeros(capacity)
         self.compute = np.zeros(capacity)
@@ -61,11 +66,13 @@ class Recorder:
         self.n = k + 1
         return k
 
-    def columns(self) -> dict[str, np.ndarray]:
+    def columns(self) -> dict[str, np.ndarray | None]:
         """Experiment CSV columns (SPEC.md 11) of the recorded cycles."""
         n = self.n
         return {"time": self.time[:n], "x": self.x[:n], "u": self.tau[:n],
-                "tau_con": self.tau_con[:n], "tau_meas": self.tau_meas[:n]}
+                "tau_con": self.tau_con[:n],
+                "tau_fric": self.tau_fric[:n] if self.compensated else None,
+                "tau_meas": self.tau_meas[:n]}
 
     def timing(self) -> dict[str, np.ndarray]:
         """Per-cycle timing (:data:`TIMING_COLUMNS`); ``period`` is 0 for the first cycle."""

@@ -6,8 +6,10 @@ two per-control-step kernels the Python loop calls around a plain Python control
 (:func:`sense_and_filter`, :func:`actuate_and_advance`).
 
 Arrays: ``X`` (N+1, 4) true states; ``Xm``/``Xe`` (N+1, 4) measured and estimated states;
-``Ucon`` (N+1, 2) controller outputs; ``U`` (N+1, 2) actuator outputs (without the
-perturbation). Noise arrays have zero rows when the effect is off.
+``Ucon`` (N+1, 2) controller outputs; ``Ufric`` (N+1, 2) friction compensation; ``U``
+(N+1, 2) actuator outputs (without the perturbation). Noise arrays have zero rows when the
+effect is off; ``comp`` (:meth:`~pendulab.dynamics.compensation.FrictionCompensation.vector`)
+and ``Ufric`` have zero length without compensation.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from ..dynamics.angles import turn_shift
+from ..dynamics.compensation import LIMIT, ON, compensation_torque
 from ..dynamics.integrators import step_by_id
 
 
@@ -77,14 +80,25 @@ def _filter(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe):
 
 
 @register_jitable
-def _actuate(k, u_des1, u_des2, u_prev, k_resp, tau_noise, limit, sel):
-    """Torque response, torque noise, clipping and the D matrix; updates ``u_prev``."""
+def _actuate(k, u_des1, u_des2, u_prev, k_resp, tau_noise, limit, sel, comp, f1, f2):
+    """Torque response, torque noise, clipping and the D matrix; updates ``u_prev``.
+
+    With compensation (``comp`` not empty) an active joint's motor gets ``u_des + f``, a
+    compensated passive joint's motor ``f`` alone, within its compensation bound.
+    """
     for j in range(2):
         ud = u_des1 if j == 0 else u_des2
+        lim, s = limit[j], sel[j]
+        if comp.shape[0] > 0:
+            f = f1 if j == 0 else f2
+            if s != 0.0:
+                ud = ud + f
+            elif comp[ON + j] != 0.0:
+                ud, lim, s = f, comp[LIMIT + j], 1.0
         u = u_prev[j] + k_resp * (ud - u_prev[j])
         if tau_noise.shape[0] > 0:
             u += tau_noise[k, j]
-        u = min(max(u, -limit[j]), limit[j]) * sel[j]
+        u = min(max(u, -lim), lim) * s
         u_prev[j] = u
 
 
@@ -119,18 +133,25 @@ def sense_and_filter(k, X, delay_steps, vel_only, meas_noise, Xm,
 
 
 @numba.njit(cache=True)
-def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel,
-                        X, Xm, Xe, Ucon, U, pert, proc_noise, pv, method, dt):
-    """Actuate ``u_des`` at step ``k`` and integrate ``n_hold`` steps holding it.
+def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel, comp,
+                        X, Xm, Xe, Ucon, Ufric, U, pert, proc_noise, pv, method, dt):
+    """Actuate ``u_des`` (plus the friction compensation at the estimated velocity
+    ``Xe[k]``) at step ``k`` and integrate ``n_hold`` steps holding it.
 
     Returns the index of the last state written, or ``-(index)`` - 1 on divergence.
     """
     n = X.shape[0] - 1
-    _actuate(k, u_des[0], u_des[1], u_prev, k_resp, tau_noise, limit, sel)
+    f1 = f2 = 0.0
+    if comp.shape[0] > 0:
+        f1, f2 = compensation_torque(comp, Xe[k, 2], Xe[k, 3])
+    _actuate(k, u_des[0], u_des[1], u_prev, k_resp, tau_noise, limit, sel, comp, f1, f2)
     last = k
     for i in range(k, min(k + n_hold, n + 1)):
         Ucon[i, 0] = u_des[0]
         Ucon[i, 1] = u_des[1]
+        if comp.shape[0] > 0:
+            Ufric[i, 0] = f1
+            Ufric[i, 1] = f2
         U[i, 0] = u_prev[0]
         U[i, 1] = u_prev[1]
         if i > k:  # between control updates the controller's view is held
@@ -145,9 +166,9 @@ def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel,
 
 
 @numba.njit
-def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U, delay_steps, vel_only,
-                 meas_noise, FA, FB, FC, FD, Fez, Fey, Fc, z, k_resp, tau_noise, limit, sel,
-                 pert, proc_noise, pv, method):
+def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay_steps,
+                 vel_only, meas_noise, FA, FB, FC, FD, Fez, Fey, Fc, z, k_resp, tau_noise, limit,
+                 sel, comp, pert, proc_noise, pv, method):
     """The whole closed loop in compiled code, for a numba ``policy(t, x, data) -> (u1, u2)``.
 
     Returns the last state index written (N on success), or ``-k - 1`` with ``k`` the first
@@ -167,7 +188,8 @@ def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U, delay_steps,
         if not (np.isfinite(u_des[0]) and np.isfinite(u_des[1])):
             return -k - 1
         last = actuate_and_advance(k, n_ctrl, u_des, u_prev, k_resp, tau_noise, limit, sel,
-                                   X, Xm, Xe, Ucon, U, pert, proc_noise, pv, method, dt)
+                                   comp, X, Xm, Xe, Ucon, Ufric, U, pert, proc_noise, pv,
+                                   method, dt)
         if last < 0:
             return last
         k += n_ctrl

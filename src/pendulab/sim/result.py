@@ -44,8 +44,9 @@ class SimResult:
     """One run: times ``t`` (N+1,), true states ``x`` (N+1, 4), actuator torques ``u`` (N+1, 2)
     (without perturbation; ``u[k]`` acts on ``[t_k, t_k+1)``, the last row is what the loop
     would apply next), controller outputs ``u_con``, perturbations ``u_pert``, measured and
-    estimated states ``x_meas``, ``x_est`` (all N+1 rows) and ``meta`` (dt, integrator, seed,
-    effects, wall time, ...)."""
+    estimated states ``x_meas``, ``x_est`` (all N+1 rows), ``meta`` (dt, integrator, seed,
+    effects, wall time, ...) and the friction compensation ``u_fric`` (N+1, 2), part of
+    ``u``, or ``None`` for a run without."""
 
     t: np.ndarray
     x: np.ndarray
@@ -55,6 +56,7 @@ class SimResult:
     x_meas: np.ndarray
     x_est: np.ndarray
     meta: dict = field(default_factory=dict)
+    u_fric: np.ndarray | None = None
 
     @property
     def final_state(self) -> np.ndarray:
@@ -90,10 +92,10 @@ class SimResult:
 
     def to_csv(self, path: str | os.PathLike) -> Path:
         """Write the SPEC.md 11 layout (``pos/vel/tau``, ``*_meas``, ``*_filt``, ``tau_con``,
-        ``tau_pert``)."""
+        ``tau_fric`` if compensated, ``tau_pert``)."""
         return write_csv(path, {"time": self.t, "x": self.x, "u": self.u, "x_meas": self.x_meas,
                                 "x_filt": self.x_est, "tau_con": self.u_con,
-                                "tau_pert": self.u_pert})
+                                "tau_fric": self.u_fric, "tau_pert": self.u_pert})
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike, meta: dict | None = None) -> SimResult:
@@ -104,4 +106,5 @@ class SimResult:
                                      else default)
         return cls(t=cols["time"], x=x, u=u, u_con=opt("tau_con", u.copy()),
                    u_pert=opt("tau_pert", np.zeros_like(u)), x_meas=opt("x_meas", x.copy()),
-                   x_est=opt("x_filt", x.copy()), meta=dict(meta or {}))
+                   x_est=opt("x_filt", x.copy()), meta=dict(meta or {}),
+                   u_fric=group(cols, "tau_fric", required=False))

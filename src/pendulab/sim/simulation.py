@@ -7,6 +7,7 @@ import time as _time
 import numpy as np
 
 from ..contracts import as_state, as_torque, check_fits_plant
+from ..dynamics.compensation import NO_COMPENSATION, FrictionCompensation
 from ..dynamics.integrators import method_id
 from ..errors import OptionError, PendulabError
 from ..filters import NoFilter, OnlineFilter, check_filter, is_affine
@@ -61,7 +62,9 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
              integrator: str = "rk4", control_dt: float | None = None,
              effects: SimEffects | None = None, filter: OnlineFilter | None = None,
              seed=None, compiled: bool | None = None, t0: float = 0.0,
-             reset_controller: bool = True, **effect_options) -> SimResult:
+             reset_controller: bool = True,
+             friction_comp: FrictionCompensation = NO_COMPENSATION,
+             **effect_options) -> SimResult:
     """Simulate the closed loop of ``controller`` on the plant ``params``.
 
     Parameters
@@ -80,6 +83,10 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     seed : int, SeedSequence or Generator for all noise; the same seed gives the same run.
     t0 : start time (s). reset_controller : call ``controller.reset()`` first (default);
         False continues a controller across chained runs.
+    friction_comp : the motors' friction compensation
+        (:class:`~pendulab.dynamics.compensation.FrictionCompensation`, default none), at
+        the estimated velocity of each control step, added to the controller's torque;
+        recorded in :attr:`SimResult.u_fric` (``tau_fric``) when enabled.
 
     Raises :class:`SimulationError` (with ``.partial``) when the controller or the filter
     raises, the controller returns a non-finite torque, or the state diverges.
@@ -96,6 +103,10 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
         raise OptionError(f"x0 must be finite, got {x0}")
     n_steps, n_ctrl = _check_options(t_final, dt, control_dt)
     method = method_id(integrator)
+    if not isinstance(friction_comp, FrictionCompensation):
+        raise OptionError(f"friction_comp must be a FrictionCompensation, got "
+                          f"{type(friction_comp).__name__}")
+    comp = friction_comp.vector() if friction_comp.enabled else np.zeros(0)
     filt = check_filter(filter) if filter is not None else NoFilter()
     filter_name = getattr(filt, "name", type(filt).__name__)
     py_filter = not is_affine(filt)  # the Python filter stage: the compiled one passes through
@@ -119,6 +130,7 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     X[0] = x0
     Xm, Xe = np.zeros((rows, 4)), np.zeros((rows, 4))
     Ucon, U = np.zeros((rows, 2)), np.zeros((rows, 2))
+    Ufric = np.zeros((rows if comp.size else 0, 2))
     z = np.concatenate([stage.initial_state(x0), np.zeros(fm.nz)])  # state + work area
     if py_filter:
         filt.reset(x0)
@@ -139,10 +151,10 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     start = _time.perf_counter()
     failure, cause = None, None
     if policy is not None:
-        last = run_compiled(policy.fn, policy.data, t0, dt, n_ctrl, X, Xm, Xe, Ucon, U,
+        last = run_compiled(policy.fn, policy.data, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U,
                             delay_steps, vel_only, meas, fm.A, fm.B, fm.C, fm.D, fm.e_z,
                             fm.e_y, fm.center, z, effects.torque_response, tau_noise, limit,
-                            sel, pert, proc, pv, method)
+                            sel, comp, pert, proc, pv, method)
         if last < 0:
             k = -last - 1
             failure = ("the compiled controller returned a non-finite torque or the state "
@@ -169,8 +181,8 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
                 cause = exc
                 break
             last = actuate_and_advance(k, n_ctrl, u_des, u_prev, effects.torque_response,
-                                       tau_noise, limit, sel, X, Xm, Xe, Ucon, U, pert, proc,
-                                       pv, method, dt)
+                                       tau_noise, limit, sel, comp, X, Xm, Xe, Ucon, Ufric, U,
+                                       pert, proc, pv, method, dt)
             if last < 0:
                 j = -last - 1
                 failure = (f"the state diverged (non-finite) at t = {t[j]:.6g} s; "
@@ -182,14 +194,16 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
             "params": params.name, "robot": params.robot, "controller": type(controller).__name__,
             "compiled": policy is not None, "seed": seed if isinstance(seed, int) else None,
             "effects": effects.to_dict(), "filter": filter_name,
+            "friction_comp": friction_comp.to_dict(),
             "wall_time": wall, "steps": n_steps}
     pert_full = pert if pert.shape[0] else np.zeros((rows, 2))
     if failure is not None:
         msg, k = failure
         end = max(k, 1)
         partial = SimResult(t[:end], X[:end], U[:end], Ucon[:end], pert_full[:end], Xm[:end],
-                            Xe[:end], meta | {"failed": msg})
+                            Xe[:end], meta | {"failed": msg},
+                            Ufric[:end] if comp.size else None)
         err = SimulationError(msg, partial)
         raise err from cause
-    return SimResult(t, X, U, Ucon, pert_full, Xm, Xe, meta)
+    return SimResult(t, X, U, Ucon, pert_full, Xm, Xe, meta, Ufric if comp.size else None)
 
