@@ -57,3 +57,23 @@ def test_swingup_options_a_controller_would_ignore_are_refused():
         make_swingup("ilqr-mpc", design, cut=5.0)
     with pytest.raises(OptionError, match="tracks no nominal trajectory"):
         make_swingup("ilqr-mpc-free", design, trajectory="nominal.csv")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["acrobot", "pendubot"])
+def test_swingups_on_the_identified_model_design_friction_free_and_compensate(tmp_path, robot):
+    """design_C.1/model_1.0 (Coulomb friction 0.16 / 0.12 N m): the nominal and the gains are
+    made on b = cf = 0 and the paper's motors compensate (issue 18 item 2); on the model
+    itself the pendubot's iLQR misses the upright and the acrobot's TVLQR falls. PFL asks
+    for both motors (its record) and runs its paper length, 20 s."""
+    for controller in ("tvlqr", "ilqr-riccati", "pfl"):
+        out = tmp_path / controller
+        assert main(["swingup", "--robot", robot, "--params", "design_C.1/model_1.0",
+                     "--controller", controller, "--no-animation", "--out", str(out)]) == 0
+        r = json.loads((out / "result.json").read_text())
+        assert r["success"] is True, (controller, r["final_error"])
+        assert 3.0 < r["swingup_time"] < 10.0
+        assert r["designed_on"] == "design_C.1/model_1.0 (b = cf = 0)"
+        assert r["t_final"] == (20.0 if controller == "pfl" else 10.0)
+        both = robot == "acrobot" or controller == "pfl"
+        assert r["friction_comp"]["joints"] == (["shoulder", "elbow"] if both else ["elbow"])

@@ -197,3 +197,10 @@ def test_run_success_rules():
     assert run_success([False, True], "final") and not run_success([], "reached")
     with pytest.raises(OptionError, match="unknown success rule 'any'; expected one of reached"):
         run_success(inside, "any")
+
+
+def test_a_record_names_its_friction_compensation():
+    assert controller_record("pfl").friction_comp == "both"
+    assert controller_record("tvlqr").friction_comp == "auto"
+    with pytest.raises(OptionError, match="friction_comp must be one of auto, none"):
+        ControllerRecord("x", lambda params: None, friction_comp="wrist")

@@ -129,15 +129,21 @@ def add_friction_options(parser) -> None:
                    help="bound of a passive joint's compensation (N m, default %(default)s)")
 
 
-def compensation_from_args(args, design):
+def compensation_from_args(args, design, record=None):
     """``(model, compensation)``: the :func:`~pendulab.dynamics.compensation.plan_compensation`
-    of the controller's model ``design`` under ``--friction-comp`` and its limit."""
+    of the controller's model ``design`` under ``--friction-comp`` and its limit; ``auto``
+    takes the controller's own choice (:attr:`ControllerRecord.friction_comp` of ``record``,
+    if given) where it names one."""
     from ..dynamics.compensation import plan_compensation
+
+    mode = args.friction_comp
+    if mode == "auto" and record is not None:
+        mode = record.friction_comp
 
     limit = args.friction_comp_limit
     if not (np.isfinite(limit) and limit >= 0):
         raise OptionError(f"--friction-comp-limit must be a finite torque >= 0 N m, got {limit}")
-    return plan_compensation(design, args.friction_comp, limit)
+    return plan_compensation(design, mode, limit)
 
 
 def add_filter_options(parser, help: str = "online filter before the controller") -> None:

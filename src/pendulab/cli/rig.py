@@ -164,9 +164,10 @@ def _open_rig(args, plant, rate: float | None = None):
 
 def _run(args) -> int:
     plant, model = load_models(args)
-    design, comp = compensation_from_args(args, model)
+    record = controller_record(args.controller)
+    design, comp = compensation_from_args(args, model, record)
     ctrl_options = controller_options(args.controller_options)
-    controller = controller_record(args.controller).build(design, **ctrl_options)
+    controller = record.build(design, **ctrl_options)
     # a compensated passive joint's motor may give its compensation, no more
     limits = SafetyLimits.for_params(
         plant, torque=comp.motor_limits(plant.torque_limit), position=args.position_limit,

@@ -45,8 +45,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plant, model = load_models(args)
-    design, comp = compensation_from_args(args, model)
     record = controller_record(args.controller)
+    design, comp = compensation_from_args(args, model, record)
     options = controller_options(args.controller_options)
     controller = record.build(design, **options)
     x0 = list(record.x0) if args.x0 is None else args.x0

@@ -26,6 +26,9 @@ from .common import (
     write_run_outputs,
 )
 
+#: Default run length (s); a controller whose paper timing is longer runs that long.
+DEFAULT_T_FINAL = 10.0
+
 
 def register(sub) -> None:
     parser = sub.add_parser(
@@ -41,7 +44,9 @@ def register(sub) -> None:
     add_controller_options(parser, default="tvlqr")
     parser.add_argument("--torque-limit", type=float, default=6.0,
                         help="active joint limit in the simulation (N m)")
-    parser.add_argument("--t-final", type=float, default=10.0)
+    parser.add_argument("--t-final", type=float, default=None,
+                        help=f"run length (s); default {DEFAULT_T_FINAL:g}, or the "
+                        "controller's paper run length if longer (pfl: 20)")
     parser.add_argument("--dt", type=float, default=None,
                         help="step (s); default the controller's (0.002, MPCs 0.005)")
     add_effect_options(parser)
@@ -53,14 +58,16 @@ def register(sub) -> None:
 
 def run(args) -> int:
     plant, model = load_models(args)
-    design, comp = compensation_from_args(args, model)
     record = controller_record(args.controller)
+    design, comp = compensation_from_args(args, model, record)
+    t_final = (max(DEFAULT_T_FINAL, record.timing.t_final) if args.t_final is None
+               else args.t_final)
     options = controller_options(args.controller_options)
     record.check_options(options)  # before the nominal's iLQR, not after
     given_options = options
     x0 = record.x0
     dt = record.dt if args.dt is None else args.dt
-    for name, value in (("--dt", dt), ("--t-final", args.t_final)):
+    for name, value in (("--dt", dt), ("--t-final", t_final)):
         if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
     filt, filter_options = filter_from_args(args, dt, design)
@@ -75,17 +82,17 @@ def run(args) -> int:
         controller = record.build(design, **options)
         build_time = time.perf_counter() - start
         effects = effects_from_args(args)
-        result = simulate(plant, controller, x0, args.t_final, dt, effects=effects,
+        result = simulate(plant, controller, x0, t_final, dt, effects=effects,
                           filter=filt, seed=args.seed, friction_comp=comp)
 
         crit = performance_criteria(result.t, result.x, result.u, plant.l1, plant.l2,
-                                    args.t_final)
+                                    t_final)
         err = state_error(result.final_state, UPRIGHT)
         balanced_from = result.stays_from(DEFAULT_EPS)
         summary = {
             "command": "swingup", "robot": plant.robot, "params": args.params,
             "controller": args.controller, "controller_options": given_options, "x0": x0,
-            "t_final": args.t_final, "dt": dt,
+            "t_final": t_final, "dt": dt,
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
             "filter_options": filter_options,
             "designed_on": design.name, "friction_comp": comp.to_dict(),

@@ -21,6 +21,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..dynamics.compensation import COMPENSATION_MODES
 from ..errors import ControllerError, OptionError, PendulabError
 from ..params import ModelParams
 
@@ -66,6 +67,9 @@ class ControllerRecord:
     options : accepted option names; ``None`` derives them from the factory's keyword
         parameters (a factory taking ``**options`` must declare them).
     presets : shipped preset files its defaults come from (``control/presets/<name>.yml``).
+    friction_comp : the friction compensation it runs with under ``--friction-comp auto``
+        (a mode of :data:`~pendulab.dynamics.compensation.COMPENSATION_MODES`; ``auto``:
+        the paper's per robot).
     """
 
     name: str
@@ -77,6 +81,7 @@ class ControllerRecord:
     dt: float = DEFAULT_DT
     options: tuple[str, ...] | None = None
     presets: tuple[str, ...] = ()
+    friction_comp: str = "auto"
 
     def __post_init__(self) -> None:
         if not callable(self.factory):
@@ -86,6 +91,9 @@ class ControllerRecord:
         if len(x0) != 4:
             raise OptionError(f"controller {self.name!r}: x0 must have 4 entries, got {len(x0)}")
         object.__setattr__(self, "x0", x0)
+        if self.friction_comp not in COMPENSATION_MODES:
+            raise OptionError(f"controller {self.name!r}: friction_comp must be one of "
+                              f"{', '.join(COMPENSATION_MODES)}, got {self.friction_comp!r}")
         if not isinstance(self.timing, RunSettings):
             object.__setattr__(self, "timing", RunSettings(*self.timing))
         if self.options is None:

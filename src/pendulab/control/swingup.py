@@ -166,6 +166,10 @@ PFL_OPTIONS = ("model",) + tuple(inspect.signature(pfl_with_lqr).parameters)[1:]
 #: 1 ms, MPCs 10 s at 5 ms, PFL 20 s at 2 ms.
 _NOMINAL_TIMING, _MPC_TIMING, _PFL_TIMING = (RunSettings(6.0, 0.001), RunSettings(10.0, 0.005),
                                              RunSettings(20.0, 0.002))
+#: PFL cancels the dynamics of its active joint exactly, so that joint's friction, left to
+#: feedback by the paper's pendubot compensation (the passive elbow only), breaks it there
+#: (design_C.1/model_1.0: cf1 = 0.16 N m); its motors compensate both joints.
+_PFL_COMPENSATION = "both"
 for _record in (
         ControllerRecord("tvlqr", _tvlqr, "TVLQR along the iLQR swing-up, then LQR",
                          nominal=True, timing=_NOMINAL_TIMING, presets=("tvlqr",)),
@@ -181,10 +185,11 @@ for _record in (
         ControllerRecord("pfl", _pfl(False),
                          "partial feedback linearisation with energy shaping, then LQR",
                          x0=PFL_START, timing=_PFL_TIMING, options=PFL_OPTIONS,
-                         presets=("pfl",)),
+                         presets=("pfl",), friction_comp=_PFL_COMPENSATION),
         ControllerRecord("pfl-tuned", _pfl(True),
                          "PFL with CMA-ES-tuned gains (faster swing-up), then LQR", x0=PFL_START,
-                         timing=_PFL_TIMING, options=PFL_OPTIONS, presets=("pfl",))):
+                         timing=_PFL_TIMING, options=PFL_OPTIONS, presets=("pfl",),
+                         friction_comp=_PFL_COMPENSATION)):
     register_record(_record)
 
 
