@@ -26,7 +26,11 @@ from pendulab.control import Controller
 from pendulab.errors import OptionError, PendulabError
 
 #: The shipped versions key the checkpoints of running benchmarks: they must not change.
-VERSIONS = {"paper": "paper-e4d629809442", "v1": "v1-d544d832d5b0", "v2": "v2-ef3fa88660a4"}
+#: ``v2`` became the community's protocol (perturbations through the actuation matrix); its
+#: earlier definition (pulses on both joints, once ``v2-ef3fa88660a4``) is ``v2-push``, the
+#: same specification under its own name (test below).
+VERSIONS = {"paper": "paper-e4d629809442", "v1": "v1-d544d832d5b0", "v2": "v2-c66d46dd189b",
+            "v2-push": "v2-push-8db7f60eb4f0"}
 NEAR_TOP = (np.pi - 0.15, 0.15, 0.0, 0.0)
 
 
@@ -59,6 +63,17 @@ def extra_kind():
 
 def test_shipped_protocol_versions_are_unchanged():
     assert {n: p.version for n, p in PROTOCOLS.items()} == VERSIONS
+
+
+def test_v2_push_is_the_earlier_v2_and_v2_differs_only_in_the_perturbed_joints():
+    push, parity = PROTOCOLS["v2-push"], PROTOCOLS["v2"]
+    assert push.with_changes(name="v2").version == "v2-ef3fa88660a4"  # the old v2, renamed
+    assert push.perturbed_joints == "both" and parity.perturbed_joints == "actuated"
+    assert parity.with_changes(name="v2-push", perturbed_joints="both") == push
+    # the field is written only when not at its default, so older versions keep their hash
+    assert "perturbed_joints" not in push.to_dict() and "perturbed_joints" in parity.to_dict()
+    with pytest.raises(OptionError, match="perturbed_joints must be one of both, actuated"):
+        parity.with_changes(perturbed_joints="passive")
 
 
 def test_every_shipped_kind_is_registered_and_unknown_kinds_name_the_known_ones():
@@ -178,7 +193,7 @@ def test_shipped_protocol_written_to_yaml_reads_back_with_the_same_version(tmp_p
 def test_load_protocol_by_name_or_file(tmp_path):
     assert load_protocol("v2") is get_protocol("v2")
     with pytest.raises(OptionError, match="unknown protocol 'v9'; available: paper, v1, v2, "
-                                          "or a YAML file"):
+                                          "v2-push, or a YAML file"):
         load_protocol("v9")
     with pytest.raises(OptionError, match="cannot read protocol file"):
         load_protocol(str(tmp_path / "missing.yml"))

@@ -103,8 +103,8 @@ def test_v3_run_resets_apart_seeded_and_scored_by_uptime():
     from pendulab.benchmark.performance import run_v3
     from pendulab.control.builtin import ZeroTorque
 
-    runs = [run_v3(ZeroTorque(), "pendubot", seed=s, t_final=6.0, n_resets=10)
-            for s in (1, 1, 2)]
+    runs = [run_v3(ZeroTorque(), "pendubot", seed=s, protocol="v3-pd", t_final=6.0,
+                   n_resets=10) for s in (1, 1, 2)]
     a, b, c = runs
     starts = a["reset_times"]
     assert len(starts) == 10 and starts[0] >= 0.2 and starts[-1] + 0.4 <= 6.0 + 1e-9

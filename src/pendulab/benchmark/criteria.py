@@ -166,7 +166,8 @@ class _TorqueNoise(_Effect):
 
 class _Perturbation(CriterionKind):
     name = "perturbation"
-    help = "random Gaussian torque pulses (protocol.perturbation), repetitions profiles"
+    help = ("random Gaussian torque pulses (protocol.perturbation, on protocol.perturbed_joints)"
+            ", repetitions profiles")
     sweeps_values = False
 
     def check_protocol(self, protocol: Protocol) -> None:
@@ -183,8 +184,10 @@ class _Perturbation(CriterionKind):
                               f"{protocol.perturbation}: {exc}") from None
 
     def apply(self, crit, value, ctx):
-        return ctx.nominal, {"perturbation": GaussianPulses.random(
-            ctx.rng, ctx.t_final, **ctx.protocol.perturbation)}
+        pulses = GaussianPulses.random(ctx.rng, ctx.t_final, **ctx.protocol.perturbation)
+        if ctx.protocol.perturbed_joints == "actuated":  # through B: never the passive joint
+            pulses = pulses.through(ctx.nominal.selection)
+        return ctx.nominal, {"perturbation": pulses}
 
 
 for _kind in (_Model(),

@@ -14,26 +14,27 @@ variants against the filter registry when they are built. A protocol is data: it
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
-import types
-import typing
-from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..control.registry import RunSettings, controller_record
 from ..errors import OptionError
 from ..filters import available_filters
-from ..params.yaml_format import parse_yaml
 from ..sim import INTEGRATORS
 from ..sim.result import SUCCESS_RULES
 from .criteria import get_kind
+from .spec import VersionedSpec
 
-__all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "get_protocol", "load_protocol"]
+__all__ = ["Criterion", "Protocol", "RunSettings", "PROTOCOLS", "PERTURBED_JOINTS",
+           "get_protocol", "load_protocol"]
+
+#: Which joints the perturbation pulses act on: ``actuated`` (the torque profile times the
+#: actuation matrix B, as the community's simulator adds every torque: the passive joint is
+#: never perturbed) or ``both`` (an external push, as with a stick, acts on both joints).
+PERTURBED_JOINTS = ("both", "actuated")
 
 #: Model-parameter criteria of the paper: (name, parameter, relative?, low, high).
 _MODEL = (("m1r1", "r1", True, 0.75, 1.25), ("m2r2", "r2", True, 0.75, 1.25),
@@ -102,8 +103,15 @@ class Criterion:
 
 
 @dataclass(frozen=True)
-class Protocol:
-    """A robustness protocol: nominal model, criteria, success rule, run settings."""
+class Protocol(VersionedSpec):
+    """A robustness protocol: nominal model, criteria, success rule, run settings.
+
+    ``perturbed_joints`` (one of :data:`PERTURBED_JOINTS`) says where the perturbation
+    pulses act. Data round trips (``to_dict``, ``from_dict``, ``from_yaml``, ``to_yaml``)
+    and ``version`` come from :class:`~.spec.VersionedSpec`.
+    """
+
+    LATE_FIELDS = ("perturbed_joints",)
 
     name: str
     criteria: tuple[Criterion, ...]
@@ -120,8 +128,12 @@ class Protocol:
     cost_Qf: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     model: str | None = None  # fixed nominal model (leaderboards), else chosen per benchmark
     perturbation: dict = field(default_factory=dict)
+    perturbed_joints: str = "both"
 
     def __post_init__(self) -> None:
+        if self.perturbed_joints not in PERTURBED_JOINTS:
+            raise OptionError(f"protocol {self.name}: perturbed_joints must be one of "
+                              f"{', '.join(PERTURBED_JOINTS)}, got {self.perturbed_joints!r}")
         if self.success_rule not in SUCCESS_RULES:
             raise OptionError(f"unknown success rule {self.success_rule!r}; expected one of "
                               f"{', '.join(SUCCESS_RULES)}")
@@ -159,47 +171,6 @@ class Protocol:
             return self.run
         return controller_record(controller).timing
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict, source: str = "protocol") -> Protocol:
-        """The protocol of :meth:`to_dict` (also after a JSON or YAML round trip: lists
-        become the tuples they were, so the version is the same).
-
-        Raises :class:`OptionError` naming the key (``source: criteria[2].kind: ...``) for
-        unknown or missing keys, wrong types and values the protocol refuses.
-        """
-        return _build(cls, data, source)
-
-    @classmethod
-    def from_yaml(cls, path: str | os.PathLike) -> Protocol:
-        """The protocol of a YAML file in the :meth:`to_dict` layout (docs/benchmark.md)."""
-        path = Path(path)
-        try:
-            data = path.read_bytes()
-        except OSError as exc:
-            raise OptionError(f"cannot read protocol file {path}: {exc.strerror}") from None
-        return cls.from_dict(parse_yaml(data, str(path)), str(path))
-
-    def to_yaml(self, path: str | os.PathLike | None = None) -> str:
-        """The protocol as YAML text (written to ``path`` if given); :meth:`from_yaml`
-        reads it back with the same version."""
-        text = yaml.safe_dump(json.loads(json.dumps(self.to_dict())), sort_keys=False,
-                              default_flow_style=None, width=100)
-        if path is not None:
-            Path(path).write_text(text)
-        return text
-
-    @property
-    def version(self) -> str:
-        """``name-<hash>``: changes whenever anything in the specification changes."""
-        text = json.dumps(self.to_dict(), sort_keys=True, default=float)
-        return f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:12]}"
-
-    def with_changes(self, **changes) -> Protocol:
-        return replace(self, **changes)
-
 
 def _lin(lo: float, hi: float, n: int = 21) -> tuple[float, ...]:
     return tuple(float(v) for v in np.linspace(lo, hi, n))
@@ -221,7 +192,10 @@ def _paper() -> Protocol:
     return Protocol("paper", crit, "reached", (0.1, 0.1, 0.5, 0.5))
 
 
-def _leaderboard(version: int) -> Protocol:
+def _leaderboard(version: int, perturbed_joints: str = "actuated") -> Protocol:
+    """The leaderboards' robustness protocols; ``v2`` perturbs through the actuation matrix
+    as the community's simulator does, ``v2-push`` (``perturbed_joints="both"``) is
+    pendulab's variant: the pulses act on both joints (SPEC.md 3), as a push with a stick."""
     crit = _model_criteria() + (
         Criterion("velocity_noise", "velocity_noise", "meas_noise_vel", _lin(0.0, 0.5),
                   repetitions=10),
@@ -231,19 +205,21 @@ def _leaderboard(version: int) -> Protocol:
     )
     if version == 2:
         crit += (Criterion("perturbation", "perturbation", "perturbation", repetitions=50),)
-        return Protocol("v2", crit, "final", (0.35, 0.35, 1.0, 1.0), run=RunSettings(10.0, 0.002),
-                        model="design_C.1/model_1.0",
+        name = "v2" if perturbed_joints == "actuated" else "v2-push"
+        return Protocol(name, crit, "final", (0.35, 0.35, 1.0, 1.0),
+                        run=RunSettings(10.0, 0.002), model="design_C.1/model_1.0",
                         perturbation={"n_per_joint": 3, "min_dist": 1.0, "s_range": (0.05, 0.1),
-                                      "a_range": (0.5, 5.0)})
+                                      "a_range": (0.5, 5.0)}, perturbed_joints=perturbed_joints)
     return Protocol("v1", crit, "reached", (0.1, 0.1, 0.5, 0.5), run=RunSettings(10.0, 0.002),
                     model="design_C.1/model_1.0")
 
 
-PROTOCOLS = {"paper": _paper(), "v1": _leaderboard(1), "v2": _leaderboard(2)}
+PROTOCOLS = {"paper": _paper(), "v1": _leaderboard(1), "v2": _leaderboard(2),
+             "v2-push": _leaderboard(2, "both")}
 
 
 def get_protocol(name: str) -> Protocol:
-    """A shipped protocol by name (``paper``, ``v1``, ``v2``)."""
+    """A shipped protocol by name (``paper``, ``v1``, ``v2``, ``v2-push``)."""
     if name not in PROTOCOLS:
         raise OptionError(f"unknown protocol {name!r}; available: {', '.join(PROTOCOLS)}")
     return PROTOCOLS[name]
@@ -260,64 +236,3 @@ def load_protocol(name_or_path: str | os.PathLike | Protocol) -> Protocol:
         return Protocol.from_yaml(text)
     raise OptionError(f"unknown protocol {text!r}; available: {', '.join(PROTOCOLS)}, "
                       "or a YAML file")
-
-
-# --- building the dataclasses from plain data (JSON, YAML), by their field types ---------
-def _build(cls, data, source: str, path: str = ""):
-    """``cls(**data)`` with each value converted to its field's type; unknown, missing and
-    ill-typed keys raise :class:`OptionError` naming them (``source: path: ...``)."""
-    where = f"{source}: {path}" if path else source
-    if not isinstance(data, dict):
-        raise OptionError(f"{where}: expected a mapping, got {type(data).__name__}")
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in fields(cls)]
-    unknown = [k for k in data if k not in names]
-    if unknown:
-        raise OptionError(f"{where}: unknown key(s) {unknown}; known: {', '.join(names)}")
-    missing = [f.name for f in fields(cls) if f.name not in data
-               and f.default is MISSING and f.default_factory is MISSING]
-    if missing:
-        raise OptionError(f"{where}: missing key(s) {missing}")
-    kwargs = {k: _convert(v, hints[k], source, f"{path}.{k}" if path else k)
-              for k, v in data.items()}
-    try:
-        return cls(**kwargs)
-    except OptionError as exc:
-        raise OptionError(f"{where}: {exc}") from None
-
-
-def _convert(value, hint, source: str, path: str):
-    """``value`` as the type ``hint`` (float, int, bool, str, dict, tuples, optionals,
-    dataclasses), or an :class:`OptionError` naming ``path``."""
-    origin, args = typing.get_origin(hint), typing.get_args(hint)
-    if origin in (typing.Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
-        (inner,) = [a for a in args if a is not type(None)]
-        return _convert(value, inner, source, path)
-    if is_dataclass(hint):
-        return _build(hint, value, source, path)
-    where = f"{source}: {path}"
-    if origin is tuple:
-        if not isinstance(value, (list, tuple)):
-            raise OptionError(f"{where}: expected a list, got {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            args = (args[0],) * len(value)
-        elif len(value) != len(args):
-            raise OptionError(f"{where}: expected {len(args)} entries, got {len(value)}")
-        return tuple(_convert(v, a, source, f"{path}[{i}]")
-                     for i, (v, a) in enumerate(zip(value, args)))
-    if hint not in _SCALARS:
-        raise TypeError(f"{where}: no conversion to {hint}")  # a field type to add here
-    expected, ok = _SCALARS[hint]
-    if not ok(value):
-        raise OptionError(f"{where}: expected {expected}, got {value!r}")
-    return float(value) if hint is float else value
-
-
-#: Field types read from plain data: (what the error says, the test of a value).
-_SCALARS = {float: ("a number", lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)),
-            int: ("an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
-            bool: ("true or false", lambda v: isinstance(v, bool)),
-            str: ("a string", lambda v: isinstance(v, str)),
-            dict: ("a mapping", lambda v: isinstance(v, dict))}

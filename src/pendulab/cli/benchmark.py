@@ -6,7 +6,13 @@ from __future__ import annotations
 from .. import params as P
 from ..benchmark import PROTOCOLS, BenchmarkSpec, ControllerSpec, load_protocol, run_benchmark
 from ..benchmark.lock import folder_lock
-from ..benchmark.performance import PerformanceTask, run_performance, run_v3
+from ..benchmark.performance import (
+    PERFORMANCE_PROTOCOLS,
+    design_model,
+    load_performance_protocol,
+    run_performance,
+    run_v3,
+)
 from ..benchmark.report import write_benchmark_outputs
 from ..control.registry import controller_record
 from ..control.swingup import SWINGUP_CONTROLLERS
@@ -51,8 +57,10 @@ def register(sub) -> None:
     s.add_argument("--robot", choices=["acrobot", "pendubot"], default=None,
                    help="required with --controller; with --recording inferred per file")
     add_controller_options(s, default=None, required=False)
-    s.add_argument("--protocol", choices=["v1", "v2", "v3"], default="v2",
-                   help="the score (default %(default)s; v3 only with --controller)")
+    s.add_argument("--protocol", choices=list(PERFORMANCE_PROTOCOLS), default="v2",
+                   help="the score: the community's v1, v2, v3 or pendulab's stricter "
+                   "v1-strict, v2-strict, v3-pd (docs/benchmark.md; default %(default)s; "
+                   "recordings: v1 or v2)")
     s.add_argument("--seed", type=seed, default=None, help="seed of the simulated task (0)")
     add_recording_options(s)
     s.add_argument("--out", default=None,
@@ -100,23 +108,25 @@ def run_score_command(args) -> int:
         raise OptionError(f"score needs --recording FILE..., or {', '.join(missing)} "
                           "for the simulated task")
     args.seed = 0 if args.seed is None else args.seed
-    task = PerformanceTask()
-    design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
+    protocol = load_performance_protocol(args.protocol)
+    design = design_model(args.robot, protocol)
     options = controller_options(args.controller_options)
     ctrl = controller_record(args.controller).build(design, **options)
     with staged(args.out) as out:
-        if args.protocol == "v3":
-            entry = run_v3(ctrl, args.robot, seed=args.seed)
-            score = entry["score_v3"]
+        if protocol.score == "v3":
+            entry = run_v3(ctrl, args.robot, seed=args.seed, protocol=protocol)
         else:
-            entry = run_performance(ctrl, args.robot, task, seed=args.seed)
-            score = entry[f"score_{args.protocol}"]
+            entry = run_performance(ctrl, args.robot, protocol, seed=args.seed)
         run = entry.pop("result")
         run.to_csv(out.file("trajectory.csv"))
+        entry["protocol_version"] = entry.pop("protocol")
         write_json(out.file("result.json"), {
             "protocol": args.protocol, "robot": args.robot, "controller": args.controller,
-            "controller_options": options, "seed": args.seed, "score": score, **entry})
-    print(f"{args.protocol} score of {args.controller} ({args.robot}): {score:.3f}")
+            "controller_options": options, "seed": args.seed, **entry,
+            "protocol_spec": protocol.to_dict()})
+    failed = f" (the run ended early: {entry['failed']})" if entry.get("failed") else ""
+    print(f"{args.protocol} score of {args.controller} ({args.robot}): {entry['score']:.3f}"
+          f"{failed}")
     return 0
 
 

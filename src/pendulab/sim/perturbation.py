@@ -41,6 +41,15 @@ class GaussianPulses:
             out[:, j] = pulses[:, self.joint == j].sum(axis=1)
         return out
 
+    def through(self, selection) -> GaussianPulses:
+        """The profile times the actuation matrix ``B = diag(selection)`` (2,): a pulse on a
+        joint with a zero entry gets amplitude 0 (the community's simulator adds every torque
+        through B, so its passive joint is never perturbed); times and widths are kept."""
+        sel = np.asarray(selection, dtype=np.float64).reshape(-1)
+        if sel.shape != (2,):
+            raise ShapeError(f"selection must have 2 entries, got {sel.shape}")
+        return GaussianPulses(self.joint, self.t0, self.s, self.a * sel[self.joint])
+
     @classmethod
     def random(cls, rng: np.random.Generator, t_final: float, n_per_joint: int = 3,
                min_dist: float = 1.0, s_range=(0.05, 0.1), a_range=(0.5, 5.0),
