@@ -277,4 +277,4 @@ def _import_file(source: str):
 
 
 def _load_builtins() -> None:
-    from . import builtin, swingup  # noqa: F401  (register on import)
+    from . import builtin, community, swingup  # noqa: F401  (register on import)

@@ -7,6 +7,7 @@ headers with spaces after commas, and ``time`` columns that are not exactly unif
 from __future__ import annotations
 
 import io as _io
+import lzma
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -53,11 +54,18 @@ def read_csv(path: str | os.PathLike, required: tuple[str, ...] = ("time",),
 
     Raises :class:`DataFormatError` (naming the file, line and column) for a missing file,
     a missing required column, non-numeric or non-finite values, ragged rows, or no data
-    rows (unless ``allow_empty``: then every column is an empty array).
+    rows (unless ``allow_empty``: then every column is an empty array). A ``.xz`` file is
+    decompressed first (the shipped community trajectories).
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        if path.suffix == ".xz":
+            with lzma.open(path, "rt", encoding="utf-8") as fh:
+                text = fh.read()
+        else:
+            text = path.read_text()
+    except lzma.LZMAError as exc:
+        raise DataFormatError(f"cannot read {path}: not an xz file ({exc})") from None
     except OSError as exc:
         raise DataFormatError(f"cannot read {path}: {exc.strerror}") from None
     except UnicodeDecodeError:
