@@ -10,14 +10,17 @@ gives the model an entry designs on: the trajectory's own model (friction-free, 
 community designs), with the robot and the torque limits of the model it is given, which
 must be the same rig (same masses, lengths and inertias).
 
-Registered here: ``tvlqr-community`` (TVLQR along the trajectory, handing over once, for
-good, to LQR inside the entry's box ``handover_eps``).
+Registered here, each handing over once, for good, to LQR inside the entry's box
+``handover_eps``: ``tvlqr-community`` (TVLQR along the trajectory),
+``ilqr-riccati-community`` (the trajectory replayed with its own feed-forward and gains,
+``u = u_d + k + K (x - x_d)``) and ``ilqr-mpc-community`` (iLQR-MPC tracking the trajectory
+fitted by piecewise cubics, :func:`piecewise_fit`).
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from importlib import resources
 
@@ -34,7 +37,7 @@ from .lqr import LQRController
 from .registry import ControllerRecord, RunSettings, register_record
 
 __all__ = ["CommunityTrajectory", "community_trajectory", "community_design",
-           "community_entry", "community_qf", "COMMUNITY_TIMING", "RIG_KEYS"]
+           "community_entry", "community_qf", "piecewise_fit", "COMMUNITY_TIMING", "RIG_KEYS"]
 
 #: The leaderboards' task: 10 s at 2 ms (LEADERBOARDS.md "Common task").
 COMMUNITY_TIMING = RunSettings(10.0, 0.002)
@@ -121,34 +124,119 @@ def community_entry(file: str, robot: str) -> tuple[dict, CommunityTrajectory]:
     return preset, community_trajectory(str(preset["trajectory"]))
 
 
-def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf=None,
-                     handover_eps=None, lqr_Q=None, lqr_R=None, torque_limit=None):
-    """The community's TVLQR entry: their trajectory, TVLQR weights and handover box."""
-    from .tvlqr import TVLQRController
+def piecewise_fit(trajectory: Trajectory, pieces: int = 40, degree: int = 3) -> Trajectory:
+    """``X`` and ``U`` fitted per column by least-squares polynomials of ``degree`` on
+    ``pieces`` equal pieces of the time span (a sample on a boundary belongs to the later
+    piece; the last one to the last piece), at the trajectory's own times; gains dropped.
+    The community's iLQR-MPC entry starts from (and tracks) this fit of its trajectory."""
+    pieces, degree = int(pieces), int(degree)
+    t = trajectory.t
+    if pieces < 1 or degree < 0 or t.size < pieces * (degree + 1):
+        raise OptionError(f"cannot fit {pieces} pieces of degree {degree} to {t.size} samples")
+    edges = np.linspace(t[0], t[-1], pieces + 1)
+    piece = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, pieces - 1)
+    Y = np.hstack([trajectory.X, trajectory.U])
+    fit = np.empty_like(Y)
+    for p in range(pieces):
+        rows = piece == p
+        vander = np.vander(t[rows] - edges[p], degree + 1)  # local time: well conditioned
+        coef, *_ = np.linalg.lstsq(vander, Y[rows], rcond=None)
+        fit[rows] = vander @ coef
+    return Trajectory(t.copy(), fit[:, :4], fit[:, 4:] * (trajectory.U != 0).any(axis=0),
+                      metadata=dict(trajectory.metadata, fit=f"{pieces} pieces of degree "
+                                    f"{degree}"))
 
+
+def _entry(name: str, file: str, params: ModelParams, trajectory):
+    """The preset, the design model and the trajectory of entry ``name`` (``trajectory``:
+    None for theirs, a CSV path or a Trajectory)."""
     if params.robot not in ("acrobot", "pendubot"):
-        raise OptionError(f"tvlqr-community is for the acrobot or the pendubot, "
-                          f"not {params.robot!r}")
-    preset, entry = community_entry("tvlqr_community", params.robot)
-    design = community_design(params, entry.model, "tvlqr-community")
+        raise OptionError(f"{name} is for the acrobot or the pendubot, not {params.robot!r}")
+    preset, entry = community_entry(file, params.robot)
+    design = community_design(params, entry.model, name)
     if trajectory is None:
         traj = entry.trajectory
     else:
         traj = Trajectory.from_csv(trajectory) if isinstance(trajectory, (str, os.PathLike)) \
             else trajectory
-    lqr = LQRController(design, Q=preset["lqr"]["Q"] if lqr_Q is None else lqr_Q,
-                        R=preset["lqr"]["R"] if lqr_R is None else lqr_R,
-                        torque_limit=torque_limit)
+    return preset, design, traj
+
+
+def _lqr(preset: dict, design: ModelParams, lqr_Q, lqr_R, torque_limit) -> LQRController:
+    """The entry's LQR at the upright (the preset's weights unless overridden)."""
+    return LQRController(design, Q=preset["lqr"]["Q"] if lqr_Q is None else lqr_Q,
+                         R=preset["lqr"]["R"] if lqr_R is None else lqr_R,
+                         torque_limit=torque_limit)
+
+
+def _handover(preset: dict, primary, lqr, handover_eps) -> SwitchingController:
+    """``primary``, then once, for good, ``lqr`` inside the box ``handover_eps``."""
+    eps = preset["handover_eps"] if handover_eps is None else handover_eps
+    return SwitchingController(primary, lqr, StateInBox(UPRIGHT, eps), latch=True)
+
+
+def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf=None,
+                     handover_eps=None, lqr_Q=None, lqr_R=None, torque_limit=None):
+    """The community's TVLQR entry: their trajectory, TVLQR weights and handover box."""
+    from .tvlqr import TVLQRController
+
+    preset, design, traj = _entry("tvlqr-community", "tvlqr_community", params, trajectory)
+    lqr = _lqr(preset, design, lqr_Q, lqr_R, torque_limit)
     Qv = np.asarray(preset["Q"] if Q is None else Q, dtype=np.float64)
     Qm = np.diag(Qv) if Qv.ndim == 1 else Qv
     qf = community_qf(preset["Qf"] if Qf is None else Qf, Qm, lqr, float(traj.dt))
     tv = TVLQRController(design, traj, Q=Qm, R=preset["R"] if R is None else R, Qf=qf,
                          torque_limit=torque_limit)
-    eps = preset["handover_eps"] if handover_eps is None else handover_eps
-    return SwitchingController(tv, lqr, StateInBox(UPRIGHT, eps), latch=True)
+    return _handover(preset, tv, lqr, handover_eps)
 
 
-register_record(ControllerRecord(
-    "tvlqr-community", _tvlqr_community,
-    "the community's TVLQR entry: their iLQR trajectory, TVLQR, then LQR inside their box",
-    timing=COMMUNITY_TIMING, presets=("tvlqr_community",)))
+def _riccati_community(params: ModelParams, trajectory=None, *, handover_eps=None, lqr_Q=None,
+                       lqr_R=None, torque_limit=None):
+    """The community's iLQR-Riccati entry: ``u = u_d + k + K (x - x_d)``, then LQR."""
+    from .riccati import RiccatiController
+
+    preset, design, traj = _entry("ilqr-riccati-community", "ilqr_riccati_community", params,
+                                  trajectory)
+    if traj.k is not None:  # their feed-forward enters with the nominal input
+        traj = replace(traj, U=traj.U + traj.k)
+    ctrl = RiccatiController(design, traj, torque_limit=torque_limit)
+    return _handover(preset, ctrl, _lqr(preset, design, lqr_Q, lqr_R, torque_limit),
+                     handover_eps)
+
+
+#: The MPC settings ``ilqr-mpc-community`` takes as options (over its preset's ``mpc``).
+_MPC_KEYS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "ls_steps", "Q",
+             "R", "Qf", "final_phase")
+
+
+def _mpc_community(params: ModelParams, trajectory=None, *, handover_eps=None, lqr_Q=None,
+                   lqr_R=None, torque_limit=None, fit_pieces=None, fit_degree=None, **mpc):
+    """The community's iLQR-MPC entry: MPC tracking their fitted trajectory, then LQR."""
+    from .ilqr_mpc import stabilizing_mpc
+
+    preset, design, traj = _entry("ilqr-mpc-community", "ilqr_mpc_community", params,
+                                  trajectory)
+    fitted = piecewise_fit(traj, preset["fit_pieces"] if fit_pieces is None else fit_pieces,
+                           preset["fit_degree"] if fit_degree is None else fit_degree)
+    ctrl = stabilizing_mpc(design, fitted, **(preset["mpc"] | mpc),
+                           **({} if torque_limit is None else {"torque_limit": torque_limit}))
+    return _handover(preset, ctrl, _lqr(preset, design, lqr_Q, lqr_R, torque_limit),
+                     handover_eps)
+
+
+for _record in (
+        ControllerRecord("tvlqr-community", _tvlqr_community,
+                         "the community's TVLQR entry: their iLQR trajectory, TVLQR, then LQR "
+                         "inside their box", timing=COMMUNITY_TIMING,
+                         presets=("tvlqr_community",)),
+        ControllerRecord("ilqr-riccati-community", _riccati_community,
+                         "the community's iLQR-Riccati entry: their trajectory with its own "
+                         "gains, then LQR inside their box", timing=COMMUNITY_TIMING,
+                         presets=("ilqr_riccati_community",)),
+        ControllerRecord("ilqr-mpc-community", _mpc_community,
+                         "the community's iLQR-MPC entry: MPC along their fitted trajectory, "
+                         "then LQR inside their box", timing=COMMUNITY_TIMING,
+                         options=("trajectory", "handover_eps", "lqr_Q", "lqr_R",
+                                  "torque_limit", "fit_pieces", "fit_degree") + _MPC_KEYS,
+                         presets=("ilqr_mpc_community",))):
+    register_record(_record)
