@@ -175,3 +175,14 @@ def test_misspelt_protocol_names_and_keys_are_errors(tmp_path, capsys):
                  "lqr", "--out", str(tmp_path / "b")]) == 2
     assert "unknown protocol 'v2-psh'; available: paper, v1, v2, v2-push" in \
         capsys.readouterr().err
+
+
+def test_uptime_counts_each_up_sample_for_the_step_before_it_under_the_community_rule():
+    p = _nominal("acrobot")
+    t, x, u = _constructed_run(10.0, 3.0, down_at_end=True)
+    c = judge_performance(t, x, u, p.l1, p.l2, get_performance_protocol("v3"), 10.0)
+    s = judge_performance(t, x, u, p.l1, p.l2, get_performance_protocol("v3-pd"), 10.0)
+    up = x[:, 0] == np.pi
+    assert c.uptime == pytest.approx(np.sum(np.diff(t, prepend=0.0)[up]))
+    assert s.uptime == pytest.approx(np.sum(np.diff(t)[up[:-1]]))
+    assert c.uptime == pytest.approx(s.uptime, abs=0.0021)  # one boundary step apart

@@ -183,12 +183,18 @@ def judge_performance(t, x, u, l1: float, l2: float, protocol: PerformanceProtoc
                       t_planned: float | None = None) -> Criteria:
     """The criteria of a run (``t`` (n,) s, ``x`` (n, 4), ``u`` (n, 2) N m) with the
     success and swing-up time of ``protocol.success_rule`` (the community's: the run ends
-    up, any length; strict: SPEC.md 9, the planned length ``t_planned`` run)."""
+    up, any length, and their uptime, each up sample counting for the step before it;
+    strict: SPEC.md 9, the planned length ``t_planned`` run)."""
     crit = performance_criteria(t, x, u, l1, l2, t_planned)
     if protocol.success_rule == "strict":
         return crit
-    swingup, success = community_swingup(np.asarray(t, dtype=np.float64), is_up(x, l1, l2))
-    return replace(crit, success=success, swingup_time=swingup if success else None)
+    t = np.asarray(t, dtype=np.float64)
+    up = is_up(x, l1, l2)
+    swingup, success = community_swingup(t, up)
+    # their uptime: each up sample counts for the step that led to it (from time 0)
+    uptime = float(np.sum(np.diff(t, prepend=0.0)[up]))
+    return replace(crit, success=success, swingup_time=swingup if success else None,
+                   uptime=uptime)
 
 
 def _signals(res: SimResult, protocol: PerformanceProtocol) -> tuple[np.ndarray, np.ndarray]:
@@ -319,7 +325,7 @@ def run_v3(controller, robot: str, seed: int = 0, protocol: PerformanceProtocol 
                       ("t", "x", "u", "u_con", "u_pert", "x_meas", "x_est")),
                     meta={"resets": starts.tolist(), "seed": seed})
     xs, us = _signals(run, protocol)
-    crit = performance_criteria(run.t, xs, us, plant.l1, plant.l2, t_final)
+    crit = judge_performance(run.t, xs, us, plant.l1, plant.l2, protocol, t_final)
     score = score_v3(crit.uptime, t_final)
     return {"criteria": crit.to_dict(), "score_v3": score, "score": score,
             "protocol": protocol.version, "reset_times": starts, "result": run}
