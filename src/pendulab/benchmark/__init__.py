@@ -1,15 +1,24 @@
-"""Robustness benchmarks (the paper's protocol, leaderboard v1/v2) and performance scores."""
+"""Robustness benchmarks (the paper's protocol, leaderboard v1/v2) and performance protocols
+and scores (leaderboard v1/v2/v3, the community's and pendulab's strict variants)."""
 
 from .criteria import CriterionKind, RunContext, available_kinds, get_kind, register_kind
+from .performance import (
+                          PERFORMANCE_PROTOCOLS,
+                          PerformanceProtocol,
+                          load_performance_protocol,
+                          run_performance,
+                          run_v3,
+)
 from .protocol import PROTOCOLS, Criterion, Protocol, RunSettings, get_protocol, load_protocol
 from .result import BenchmarkResult, success_table, table_csv, table_markdown
 from .runner import load_checkpoint, run_benchmark
 from .scores import Criteria, performance_criteria, score_v1, score_v2, score_v3
 from .tasks import BenchmarkSpec, ControllerSpec, Task, TaskResult, make_tasks, run_task
 
-__all__ = ["PROTOCOLS", "BenchmarkResult", "BenchmarkSpec", "ControllerSpec", "Criteria",
-           "Criterion", "CriterionKind", "Protocol", "RunContext", "RunSettings", "Task",
-           "TaskResult", "available_kinds", "get_kind", "get_protocol", "load_checkpoint",
+__all__ = ["PERFORMANCE_PROTOCOLS", "PROTOCOLS", "BenchmarkResult", "BenchmarkSpec",
+           "ControllerSpec", "Criteria", "Criterion", "CriterionKind", "PerformanceProtocol",
+           "Protocol", "RunContext", "RunSettings", "Task", "TaskResult", "available_kinds",
+           "get_kind", "get_protocol", "load_checkpoint", "load_performance_protocol",
            "load_protocol", "make_tasks", "performance_criteria", "register_kind",
-           "run_benchmark", "run_task", "score_v1", "score_v2", "score_v3", "success_table",
-           "table_csv", "table_markdown"]
+           "run_benchmark", "run_performance", "run_task", "run_v3", "score_v1", "score_v2",
+           "score_v3", "success_table", "table_csv", "table_markdown"]
