@@ -285,6 +285,8 @@ def test_wall_time_adds_up_over_resumed_sessions(tmp_path):
 
 
 def test_figures_label_the_varied_quantity_and_mark_failures(tmp_path):
+    from matplotlib.colors import to_hex
+
     from pendulab.viz.benchmark import plot_category_scores, plot_relative_costs
 
     result = run_benchmark(spec(), progress=False)
@@ -295,11 +297,20 @@ def test_figures_label_the_varied_quantity_and_mark_failures(tmp_path):
     assert axes["torque_noise"].get_xlabel() == "torque noise std (N m)"
     assert all(ax.get_ylabel() == "J / J_nominal" for ax in axes.values())
     crit = result.criteria()
-    failed = sum(len(c.values) * len(c.variants) - sum(sum(ok) for ok in
-                 c.level_success.values()) for name, c in crit.items() if name in axes)
-    crosses = sum(len(line.get_xdata()) for ax in axes.values() for line in ax.lines
-                  if line.get_marker() == "x")
-    assert failed > 0 and crosses == failed  # every failed value is drawn, cost or not
+    # one background per value and variant, red where it failed, green where it counted
+    colours = {name: [to_hex(p.get_facecolor()) for p in ax.patches] for name, ax in axes.items()}
+    for name in axes:
+        c = crit[name]
+        ok = [v for variant in c.variants for v in c.level_success[variant]]
+        assert len(colours[name]) == len(ok)
+        assert colours[name].count("#f08080") == len(ok) - sum(ok)
+        assert colours[name].count("#7fc97f") == sum(ok)
+    assert sum(c.count("#f08080") for c in colours.values()) > 0
+    # the design model's value is marked: 1 for a relative parameter, no delay, k_resp 1
+    marks = {name: [line.get_xdata()[0] for line in ax.lines if line.get_linestyle() == ":"]
+             for name, ax in axes.items()}
+    assert marks["m2"] == [1.0] and marks["delay"] == [0.0]
+    assert marks["torque_response"] == [1.0]
     plot_relative_costs(result, tmp_path / "r.png")
     plot_category_scores([result], tmp_path / "c.png")
     for name in ("r.png", "c.png"):

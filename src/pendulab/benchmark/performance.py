@@ -13,13 +13,14 @@ import numpy as np
 
 from .. import params as P
 from ..contracts import Controller
+from ..control.registry import controller_record
 from ..dynamics.angles import wrap_to_pi
 from ..errors import OptionError
 from ..sim import SimResult, simulate
 from .scores import performance_criteria, score_v1, score_v2, score_v3
 
-__all__ = ["PerformanceTask", "leaderboard_plant", "run_performance", "run_v3",
-           "RESET_PD_GAINS"]
+__all__ = ["PerformanceTask", "leaderboard_plant", "design_model", "task_controller",
+           "run_performance", "run_v3", "RESET_PD_GAINS"]
 
 #: PD gains (kp, kd) of the v3 reset controller, per joint.
 RESET_PD_GAINS = (40.0, 4.0)
@@ -45,6 +46,18 @@ def leaderboard_plant(robot: str, task: PerformanceTask = PerformanceTask()) -> 
     limits = [task.passive_limit if nominal.selection[j] == 0 else task.torque_limit
               for j in range(2)]
     return nominal.replace(actuation="full", tl1=limits[0], tl2=limits[1])
+
+
+def design_model(robot: str, task: PerformanceTask = PerformanceTask()) -> P.ModelParams:
+    """The model the entries are designed for: the task's model and variant, its limit."""
+    return P.load(task.model, robot=robot, variant=task.variant, torque_limit=task.torque_limit)
+
+
+def task_controller(name: str, robot: str, options: dict | None = None,
+                    task: PerformanceTask = PerformanceTask()):
+    """The controller ``name`` (a registered name, preset or plug-in spec) built with
+    ``options`` for :func:`design_model`."""
+    return controller_record(name).build(design_model(robot, task), **(options or {}))
 
 
 def run_performance(controller, robot: str, task: PerformanceTask = PerformanceTask(),

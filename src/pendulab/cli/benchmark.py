@@ -6,7 +6,7 @@ from __future__ import annotations
 from .. import params as P
 from ..benchmark import PROTOCOLS, BenchmarkSpec, ControllerSpec, load_protocol, run_benchmark
 from ..benchmark.lock import folder_lock
-from ..benchmark.performance import PerformanceTask, run_performance, run_v3
+from ..benchmark.performance import PerformanceTask, run_performance, run_v3, task_controller
 from ..benchmark.report import write_benchmark_outputs
 from ..control.registry import controller_record
 from ..control.swingup import SWINGUP_CONTROLLERS
@@ -101,9 +101,8 @@ def run_score_command(args) -> int:
                           "for the simulated task")
     args.seed = 0 if args.seed is None else args.seed
     task = PerformanceTask()
-    design = P.load(task.model, robot=args.robot, variant=1, torque_limit=task.torque_limit)
     options = controller_options(args.controller_options)
-    ctrl = controller_record(args.controller).build(design, **options)
+    ctrl = task_controller(args.controller, args.robot, options, task)
     with staged(args.out) as out:
         if args.protocol == "v3":
             entry = run_v3(ctrl, args.robot, seed=args.seed)

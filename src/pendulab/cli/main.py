@@ -16,8 +16,8 @@ from ..errors import PendulabError
 from ..interrupts import EXIT_TERMINATED, Terminated, interrupts_held, sigterm_as_interrupt
 
 #: Command modules, in the order shown by ``pendulab --help``.
-COMMANDS = ("params", "simulate", "swingup", "benchmark", "tune", "sysid", "rig", "roa", "design",
-            "check")
+COMMANDS = ("params", "simulate", "swingup", "benchmark", "leaderboard", "tune", "sysid", "rig",
+            "roa", "design", "check")
 
 
 def build_parser() -> argparse.ArgumentParser:
