@@ -41,6 +41,8 @@ BASE = {
     ("benchmark",): ["--robot", "acrobot", "--controller", "pfl", "--no-figures",
                      "--out", "OUT"],
     ("score",): ["--robot", "acrobot", "--controller", "lqr", "--out", "OUT"],
+    ("leaderboard",): ["--robot", "acrobot", "--boards", "sim-v2", "--controllers", "lqr",
+                       "--no-animation", "--out", "OUT"],
     ("study",): ["--controllers", "pfl", "--robots", "acrobot", "--models", "M1",
                  "--out", "OUT"],
     ("tune",): ["--controller", "lqr", "--budget", "4", "--t-final", "0.05", "--quiet",

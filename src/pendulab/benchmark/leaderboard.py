@@ -292,6 +292,8 @@ def recording_entries(folder: str | os.PathLike) -> dict[str, list[str | os.Path
     """The entries of a recordings folder: each sub-folder holding ``*.csv`` runs is one
     entry (named by the sub-folder); CSV files directly in ``folder`` are one entry named
     by ``folder``. Raises :class:`OptionError` for a missing folder or one without runs."""
+    if str(folder) == "":
+        raise OptionError("--recordings must name a directory, got an empty path")
     root = Path(folder)
     if not root.is_dir():
         raise OptionError(f"--recordings {root}: not a directory")

@@ -17,8 +17,10 @@ from .leaderboard import BoardTable, EntryData, Leaderboard
 
 __all__ = ["write_leaderboard", "format_value", "ANIMATION_FPS"]
 
-#: Frames per second of the entry animations (GIF).
-ANIMATION_FPS = 15
+#: Frames per second and resolution (dots per inch of a 4 inch square) of the entry
+#: animations (GIF): 10 s of run in 100 frames of 280 x 280 pixels.
+ANIMATION_FPS = 10
+ANIMATION_DPI = 70
 
 _CSS = """
 body { font-family: sans-serif; margin: 1.5em; color: #222; }
@@ -162,7 +164,7 @@ def _entry_figures(entry: EntryData, folder: OutputFolder, animation: bool) -> d
         if animation and entry.params is not None:
             files["animation"] = f"{entry.slug}.gif"
             animate(entry.params, t, x, folder.file(files["animation"]), fps=ANIMATION_FPS,
-                    title=f"{entry.name} ({entry.robot})")
+                    dpi=ANIMATION_DPI, title=f"{entry.name} ({entry.robot})")
     return files
 
 

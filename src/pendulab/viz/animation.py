@@ -29,11 +29,12 @@ def ffmpeg_available() -> bool:
 
 def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.PathLike, *,
             fps: int = 25, max_seconds: float | None = None, title: str = "",
-            tail: float = 0.5) -> Path:
+            tail: float = 0.5, dpi: float | None = None) -> Path:
     """Write an animation of the pendulum for states ``x`` (n, 4) at times ``t`` (n,).
 
     The format follows the suffix of ``path`` (``.gif`` or ``.mp4``); frames are sampled at
-    ``fps``. ``tail`` draws the tip's path over the last seconds.
+    ``fps``. ``tail`` draws the tip's path over the last seconds; ``dpi`` sets the frames'
+    resolution (default the figure's: 400 x 400 pixels).
     """
     path = Path(path)
     if path.suffix not in (".gif", ".mp4"):
@@ -69,6 +70,6 @@ def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.Path
     anim = mpl_animation.FuncAnimation(fig, draw, frames=len(idx), blit=True)
     writer = (mpl_animation.PillowWriter(fps=fps) if path.suffix == ".gif"
               else mpl_animation.FFMpegWriter(fps=fps))
-    anim.save(path, writer=writer)
+    anim.save(path, writer=writer, dpi=dpi)
     plt.close(fig)
     return path

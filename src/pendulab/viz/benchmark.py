@@ -154,8 +154,9 @@ def plot_relative_costs(result: BenchmarkResult, path: str | os.PathLike | None 
         ax.set_title(f"{c.name} ({c.count}/{c.total})", fontsize=9)
         ax.set_xlabel(_axis_label(specs[c.name]), fontsize=8)
         ax.set_ylabel("J / J_nominal", fontsize=8)
-        if np.any(np.array([v for var in c.variants for v in c.relative_cost[var]
-                            if v is not None]) > 0):
+        costs = np.array([v for var in c.variants for v in c.relative_cost[var]
+                          if v is not None and v > 0])
+        if costs.size and costs.max() > 10 * costs.min():  # log only over a decade or more
             ax.set_yscale("log")
         ax.grid(alpha=0.3)
         if n_var > 1:
