@@ -128,3 +128,35 @@ def test_a_recordings_folder_without_runs_is_refused(tmp_path, capsys):
     assert main(["leaderboard", "--recordings", str(tmp_path), "--out",
                  str(tmp_path / "out")]) == 2
     assert "no runs (*.csv) in it or in its sub-folders" in capsys.readouterr().err
+
+
+PLUGIN = '''
+import numpy as np
+
+
+def make(params):
+    """Holds still for 1 s, then commands NaN (the run fails)."""
+    def control(t, x):
+        return np.zeros(2) if t < 1.0 else np.full(2, np.nan)
+    control.reset = lambda: None
+    return control
+'''
+
+
+def test_a_failing_plug_in_scores_zero_and_its_page_has_no_run(tmp_path, capsys):
+    plugin = tmp_path / "bad.py"
+    plugin.write_text(PLUGIN)
+    out = tmp_path / "out"
+    assert main(["leaderboard", "--robot", "acrobot", "--boards", "sim-v2", "--controllers",
+                 f"lqr,{plugin}:make", "--no-animation", "--out", str(out)]) == 0
+    data = json.loads((out / "result.json").read_text())
+    rows = {r["entry"]: r for r in data["boards"][0]["rows"]}
+    bad = rows[f"{plugin}:make"]
+    assert bad["score"] == 0.0 and bad["slug"] == "bad.py_make_acrobot"
+    record = json.loads((out / "runs/sim-v2/bad.py_make_acrobot/tasks.jsonl").read_text()
+                        .splitlines()[1])
+    assert "non-finite" in record["error"] and record["criteria"] is None
+    assert not (out / "runs/sim-v2/bad.py_make_acrobot/trajectory.csv").exists()
+    page = (out / "entry_bad.py_make_acrobot.html").read_text()
+    assert "<img" not in page and "lqr_acrobot_timeseries.png" in (
+        out / "entry_lqr_acrobot.html").read_text()

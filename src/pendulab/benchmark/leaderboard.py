@@ -244,8 +244,7 @@ def _read_job(runs: Path, job: _Job) -> tuple[dict, SimResult | None] | None:
     return rows[-1], (SimResult.from_csv(csv) if rows[-1]["error"] is None else None)
 
 
-def _save_job(runs: Path, job: _Job, record: dict, res: SimResult | None,
-              wall_time: float) -> None:
+def _save_job(runs: Path, job: _Job, record: dict, res: SimResult | None) -> None:
     folder = runs / job.folder
     folder.mkdir(parents=True, exist_ok=True)
     if res is not None:  # the trajectory first: a record means its trajectory is there
@@ -253,7 +252,8 @@ def _save_job(runs: Path, job: _Job, record: dict, res: SimResult | None,
         res.to_csv(tmp)
         tmp.replace(folder / "trajectory.csv")
     ckpt = Checkpoint(folder / "tasks.jsonl", job.identity(), what="leaderboard run")
-    ckpt.append([record, {"session": {"wall_time": wall_time, "tasks": 1, "workers": 1}}])
+    ckpt.append([record, {"session": {"wall_time": record["wall_time"], "tasks": 1,
+                                      "workers": 1}}])
     ckpt.close()
 
 
@@ -269,7 +269,6 @@ def _run_jobs(jobs: list[_Job], runs: Path, executor: cf.Executor, progress: boo
         task_controller(name, robot)  # a controller that cannot be built fails before any run
     bar = tqdm(total=len(jobs), initial=len(done), disable=not progress, unit="run",
                desc="single-run boards")
-    start = time.perf_counter()
     futures: dict[cf.Future, _Job] = {}
     try:
         for job in pending:
@@ -277,7 +276,7 @@ def _run_jobs(jobs: list[_Job], runs: Path, executor: cf.Executor, progress: boo
         for fut in cf.as_completed(futures):
             job = futures[fut]
             record, res = fut.result()
-            _save_job(runs, job, record, res, time.perf_counter() - start)
+            _save_job(runs, job, record, res)
             done[job] = (record, res)
             bar.update(1)
     finally:

@@ -8,11 +8,14 @@ are inline, images are relative links, nothing is fetched from elsewhere.
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import html
 import math
+from pathlib import Path
 
 from .. import __version__
 from ..io import OutputFolder, write_json
+from ..parallel import SerialExecutor
 from .leaderboard import BoardTable, EntryData, Leaderboard
 
 __all__ = ["write_leaderboard", "format_value", "ANIMATION_FPS"]
@@ -145,25 +148,26 @@ def _csv(board: Leaderboard) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _entry_figures(entry: EntryData, folder: OutputFolder, animation: bool) -> dict[str, str]:
-    """Draw an entry's figures; returns file names by what they show."""
+def _entry_figures(entry: EntryData, stage: Path, animation: bool) -> dict[str, str]:
+    """Draw an entry's figures into the folder ``stage`` (any process); returns the file
+    names by what they show."""
     # lazy: matplotlib loads only when figures are drawn
     from ..viz import animate, plot_category_scores, plot_relative_costs, plot_timeseries
 
     files = {}
     for name, res in entry.robustness.items():
         files[f"categories {name}"] = f"{entry.slug}_{name}_categories.png"
-        plot_category_scores([res], folder.file(files[f"categories {name}"]))
+        plot_category_scores([res], stage / files[f"categories {name}"])
         files[f"relative costs {name}"] = f"{entry.slug}_{name}_relative_costs.png"
-        plot_relative_costs(res, folder.file(files[f"relative costs {name}"]))
+        plot_relative_costs(res, stage / files[f"relative costs {name}"])
     if entry.run is not None:
         t, x, u = entry.run
         files["time series"] = f"{entry.slug}_timeseries.png"
         plot_timeseries(t, x, u, title=f"{entry.name} ({entry.robot}): {entry.run_label}",
-                        path=folder.file(files["time series"]))
+                        path=stage / files["time series"])
         if animation and entry.params is not None:
             files["animation"] = f"{entry.slug}.gif"
-            animate(entry.params, t, x, folder.file(files["animation"]), fps=ANIMATION_FPS,
+            animate(entry.params, t, x, stage / files["animation"], fps=ANIMATION_FPS,
                     dpi=ANIMATION_DPI, title=f"{entry.name} ({entry.robot})")
     return files
 
@@ -196,15 +200,20 @@ def _entry_html(entry: EntryData, files: dict[str, str]) -> str:
 
 
 def write_leaderboard(board: Leaderboard, folder: OutputFolder, figures: bool = True,
-                      animation: bool = True) -> dict[str, str]:
+                      animation: bool = True, executor: cf.Executor | None = None
+                      ) -> dict[str, str]:
     """Write the tables, ``result.json`` and the site into ``folder``; returns the main
     files' final paths. ``figures=False`` leaves out every image (``animation=False`` only
-    the animations)."""
+    the animations). ``executor`` (local processes: they write into ``folder``) draws the
+    entries' figures in parallel."""
     folder.file("leaderboard.md").write_text(_markdown(board))
     folder.file("leaderboard.csv").write_text(_csv(board))
+    executor = executor or SerialExecutor()
+    drawn = {slug: executor.submit(_entry_figures, entry, folder.stage, animation)
+             for slug, entry in board.entries.items()} if figures else {}
     pages = {}
     for slug, entry in board.entries.items():
-        files = _entry_figures(entry, folder, animation) if figures else {}
+        files = drawn[slug].result() if figures else {}
         pages[slug] = files
         folder.file(f"entry_{slug}.html").write_text(_entry_html(entry, files))
     overview = {}

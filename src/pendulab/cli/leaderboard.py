@@ -61,8 +61,10 @@ def run_leaderboard_command(args) -> int:
     with staged(args.out) as out, folder_lock(out.path):
         with executor_scope(args.workers, args.scheduler) as ex:
             board = run_leaderboard(spec, out.path, ex)
-        files = write_leaderboard(board, out, figures=not args.no_figures,
-                                  animation=not args.no_animation)
+            # local workers draw the entries' figures too (a cluster's cannot write here)
+            files = write_leaderboard(board, out, figures=not args.no_figures,
+                                      animation=not args.no_animation,
+                                      executor=None if args.scheduler else ex)
     for table in board.tables:
         best = table.rows[0] if table.rows else None
         lead = f"{best['entry']} {best['score']:.3f}" if best else "no entries"
