@@ -31,10 +31,17 @@ from .test_site import tiny_protocol
     (["--boards", "sim-v2"], "--boards need --controllers"),
     (["--controllers", ","], "--controllers names no controller"),
     ([], "nothing to do: give --controllers and --boards, or --recordings DIR"),
+    (["--boards", "sim-v2", "--controllers", "lqr,PLUGIN_A,PLUGIN_B"],
+     "would share the folder and page name 'p.py_make'; rename one"),
 ])
 def test_misspelt_names_are_one_line_before_any_run(argv, message, tmp_path, capsys,
                                                     monkeypatch):
     monkeypatch.setattr(L, "run_job", lambda job: pytest.fail("a run started"))
+    for name in ("a", "b"):  # two plug-ins of the same file name
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "p.py").write_text("def make(params):\n    return None\n")
+    argv = [a.replace("PLUGIN_A", f"{tmp_path}/a/p.py:make")
+            .replace("PLUGIN_B", f"{tmp_path}/b/p.py:make") for a in argv]
     out = tmp_path / "out"
     assert main(["leaderboard", *argv, "--out", str(out)]) == 2
     err = capsys.readouterr().err
@@ -160,3 +167,14 @@ def test_a_failing_plug_in_scores_zero_and_its_page_has_no_run(tmp_path, capsys)
     page = (out / "entry_bad.py_make_acrobot.html").read_text()
     assert "<img" not in page and "lqr_acrobot_timeseries.png" in (
         out / "entry_lqr_acrobot.html").read_text()
+
+
+def test_a_process_pool_gives_the_serial_tables(tmp_path):
+    from pendulab.parallel import executor_scope
+
+    spec = L.LeaderboardSpec(("sim-v2", "v3"), ("acrobot", "pendubot"), ("lqr",))
+    serial = L.run_leaderboard(spec, tmp_path / "serial", progress=False)
+    with executor_scope(2) as ex:
+        pooled = L.run_leaderboard(spec, tmp_path / "pool", ex, progress=False)
+    assert [t.to_dict() for t in pooled.tables] == [t.to_dict() for t in serial.tables]
+    assert pooled.info["workers"] == 2

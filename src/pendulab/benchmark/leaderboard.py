@@ -86,6 +86,10 @@ class LeaderboardSpec:
     criteria: tuple[str, ...] | None = None
     seed: int = 0
 
+    def __post_init__(self) -> None:  # each name once, in order
+        for key in ("boards", "robots", "controllers"):
+            object.__setattr__(self, key, tuple(dict.fromkeys(getattr(self, key))))
+
     def check(self) -> list[Board]:
         """Refuse unknown boards, robots, controllers and criteria (before any run); returns
         the boards."""
@@ -104,6 +108,13 @@ class LeaderboardSpec:
                               "--recordings DIR")
         for name in self.controllers:  # unknown names and broken plug-ins fail here
             controller_record(name)
+        slugs: dict[str, str] = {}
+        for name in self.controllers:
+            other = slugs.setdefault(entry_slug(name, ""), name)
+            if other != name:
+                raise OptionError(f"controllers {other!r} and {name!r} would share the folder "
+                                  f"and page name {entry_slug(name, '').rstrip('_')!r}; "
+                                  "rename one")
         if self.criteria is not None:
             known = dict.fromkeys(c for b in boards + ([REAL_BOARD] if self.recordings else [])
                                   for c in board_columns(b))
@@ -338,8 +349,9 @@ def run_leaderboard(spec: LeaderboardSpec, out: str | os.PathLike,
         runs = out / "runs"
         single = [b for b in boards if b.kind in ("performance", "uptime")]
         robust = [b for b in boards if b.kind == "robustness"]
-        specs = {b: study_specs(b.protocol, spec.controllers, spec.robots, seed=spec.seed)
-                 for b in robust}
+        # a protocol without a fixed model (the paper's) runs on M1, once
+        specs = {b: study_specs(b.protocol, spec.controllers, spec.robots, models=("M1",),
+                                seed=spec.seed) for b in robust}
         if specs:
             prepare_nominals([s for ss in specs.values() for s in ss])
         jobs = [_Job(b, r, c, spec.seed) for b in single for r in spec.robots
