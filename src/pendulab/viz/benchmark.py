@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from .. import params as P  # noqa: E402
 from ..errors import PendulabError  # noqa: E402
@@ -158,6 +159,8 @@ def plot_relative_costs(result: BenchmarkResult, path: str | os.PathLike | None 
                           if v is not None and v > 0])
         if costs.size and costs.max() > 10 * costs.min():  # log only over a decade or more
             ax.set_yscale("log")
+            ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4))  # Ir: 1e-4 N m s^2
         ax.grid(alpha=0.3)
         if n_var > 1:
             ax.legend(fontsize=6)
