@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import params as P
 from ..contracts import Controller, as_state
+from ..control.registry import controller_record
 from ..dynamics import gravity_vector
 from ..dynamics.angles import wrap_to_pi
 from ..errors import OptionError
@@ -43,7 +44,8 @@ from .spec import VersionedSpec
 
 __all__ = ["PerformanceProtocol", "PERFORMANCE_PROTOCOLS", "get_performance_protocol",
            "load_performance_protocol", "leaderboard_plant", "run_performance", "run_v3",
-           "judge_performance", "ResetPID", "PERFORMANCE_SUCCESS_RULES", "RESET_CONTROLLERS",
+           "judge_performance", "task_controller", "ResetPID", "PERFORMANCE_SUCCESS_RULES",
+           "RESET_CONTROLLERS",
            "SIGNALS"]
 
 #: ``community``: the run ends "up" (the final contiguous up segment starts before the last
@@ -165,6 +167,14 @@ def design_model(robot: str, protocol: PerformanceProtocol) -> P.ModelParams:
     """The model the tested controller is designed on: the plant with its robot's actuation."""
     return P.load(protocol.model, robot=robot, variant=protocol.variant,
                   torque_limit=protocol.torque_limit)
+
+
+def task_controller(name: str, robot: str, options: dict | None = None,
+                    protocol: PerformanceProtocol | str = "v2"):
+    """The controller ``name`` (a registered name, preset or plug-in spec) built with
+    ``options`` for the :func:`design_model` of ``protocol``."""
+    design = design_model(robot, load_performance_protocol(protocol))
+    return controller_record(name).build(design, **(options or {}))
 
 
 def leaderboard_plant(robot: str, protocol: PerformanceProtocol) -> P.ModelParams:

@@ -8,10 +8,10 @@ from ..benchmark import PROTOCOLS, BenchmarkSpec, ControllerSpec, load_protocol,
 from ..benchmark.lock import folder_lock
 from ..benchmark.performance import (
     PERFORMANCE_PROTOCOLS,
-    design_model,
     load_performance_protocol,
     run_performance,
     run_v3,
+    task_controller,
 )
 from ..benchmark.report import write_benchmark_outputs
 from ..control.registry import controller_record
@@ -109,9 +109,8 @@ def run_score_command(args) -> int:
                           "for the simulated task")
     args.seed = 0 if args.seed is None else args.seed
     protocol = load_performance_protocol(args.protocol)
-    design = design_model(args.robot, protocol)
     options = controller_options(args.controller_options)
-    ctrl = controller_record(args.controller).build(design, **options)
+    ctrl = task_controller(args.controller, args.robot, options, protocol)
     with staged(args.out) as out:
         if protocol.score == "v3":
             entry = run_v3(ctrl, args.robot, seed=args.seed, protocol=protocol)
