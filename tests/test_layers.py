@@ -26,8 +26,9 @@ LAYERS: dict[str, float] = {
     "pendulab": 2, "dynamics": 2,  # "pendulab": the root package (curated API, __version__)
     "filters": 3, "trajopt": 3,
     "control": 4, "sim": 4, "hardware": 4,
-    "roa": 5, "sysid": 5, "gym": 5,
+    "roa": 5, "sysid": 5,
     "design": 6, "viz": 6,
+    "gym": 6.5,  # gym renders through viz
     "benchmark": 7,
     "tune": 8,
     "cli": 9,
@@ -36,7 +37,7 @@ LAYERS: dict[str, float] = {
 ONLY_IN = {"matplotlib": {"viz", "cli"}}
 #: Optional extras: imported inside functions or through ``errors.require``, never at module
 #: level, so that ``import pendulab.x`` works without them.
-EXTRAS = {"pydrake", "can", "dask", "distributed", "gymnasium"}
+EXTRAS = {"pydrake", "can", "dask", "distributed", "gymnasium", "stable_baselines3", "torch"}
 #: Units whose function-level imports of other units need no ``# lazy:`` comment (the CLI
 #: defers its imports so that ``pendulab --help`` and each command start fast).
 LAZY_FREE = {"cli"}

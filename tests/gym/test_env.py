@@ -17,7 +17,7 @@ from pendulab.errors import OptionError, PendulabError  # noqa: E402
 from pendulab.gym import ENV_IDS, DoublePendulumEnv  # noqa: E402
 
 
-@pytest.mark.parametrize("observation", ["sincos", "wrapped"])
+@pytest.mark.parametrize("observation", ["sincos", "wrapped", "realaigym", "realaigym-sincos"])
 @pytest.mark.parametrize("env_id", sorted(ENV_IDS))
 def test_check_env_passes(env_id, observation):
     env = gym.make(env_id, observation=observation)
@@ -69,8 +69,12 @@ def test_make_by_module_path_and_bad_options():
     assert env.unwrapped.params.robot == "pendubot"
     with pytest.raises(OptionError, match="observation"):
         DoublePendulumEnv(observation="pixels")
-    with pytest.raises(OptionError, match="rendering"):
-        DoublePendulumEnv(render_mode="human")
+    with pytest.raises(OptionError, match="unknown render_mode 'pixels'"):
+        DoublePendulumEnv(render_mode="pixels")
+    with pytest.raises(OptionError, match="unknown action convention"):
+        DoublePendulumEnv(action="scaled")
+    with pytest.raises(OptionError, match="max_velocity"):
+        DoublePendulumEnv(max_velocity=0.0)
     env = DoublePendulumEnv("full")
     assert env.action_space.shape == (2,)
     with pytest.raises(OptionError, match="action must have shape"):

@@ -1,0 +1,76 @@
+"""Env-steps per second of the compiled vector environment against Gymnasium's SyncVectorEnv.
+
+For 1, 64 and 1024 copies of the pendubot swing-up (dt = 2 ms, random actions drawn before
+timing): median env-steps/s (copies x vector steps / wall time; in brackets by the
+process's CPU time, which on a shared machine says what the code costs) of
+``DoublePendulumVectorEnv`` (serial kernel below 256 copies, numba threads from 256 on;
+``--threads`` sets numba's thread count) and of ``SyncVectorEnv`` over the plain
+``DoublePendulumEnv``, and their ratio; then the time of one ``rgb_array`` frame.
+
+    python benchmarks/gym_vector.py [--repeats 5] [--threads 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import _common  # noqa: F401  (pins BLAS threads)
+import numba
+import numpy as np
+from _common import median_time
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+from pendulab.gym import DoublePendulumEnv, DoublePendulumVectorEnv
+
+
+def rate(env, n: int, steps: int, repeats: int) -> tuple[float, float]:
+    """Median env-steps/s by wall time and by this process's CPU time."""
+    env.reset(seed=0)
+    actions = np.random.default_rng(0).uniform(-6, 6, (steps, n, 1)).astype(np.float32)
+
+    def run() -> None:
+        for a in actions:
+            env.step(a)
+
+    t, _ = median_time(run, repeats=repeats)
+    cpu = []
+    for _ in range(repeats):
+        start = time.process_time()
+        run()
+        cpu.append(time.process_time() - start)
+    return n * steps / t, n * steps / statistics.median(cpu)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--threads", type=int, default=numba.config.NUMBA_NUM_THREADS)
+    args = parser.parse_args()
+    numba.set_num_threads(args.threads)
+    print(f"numba threads: {numba.get_num_threads()}; medians of {args.repeats} repeats")
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; env-steps/s by "
+          "wall time (by CPU time of this process, all its threads)")
+    print(f"{'copies':>7} {'vector':>22} {'SyncVectorEnv':>22} {'ratio (wall)':>12}")
+    for n in (1, 64, 1024):
+        vec = DoublePendulumVectorEnv(n, "pendubot")
+        sync = SyncVectorEnv([lambda: DoublePendulumEnv("pendubot") for _ in range(n)],
+                             autoreset_mode=AutoresetMode.NEXT_STEP)
+        steps = max(20, 200_000 // n)
+        v, vc = rate(vec, n, steps, args.repeats)
+        s, sc = rate(sync, n, max(3, 3000 // n), args.repeats)
+        print(f"{n:>7} {v:>10,.0f} ({vc:>9,.0f}) {s:>10,.0f} ({sc:>9,.0f}) {v / s:>11.0f}x")
+    env = DoublePendulumEnv("pendubot", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.render()
+    t, _ = median_time(lambda: [env.render() for _ in range(20)], repeats=args.repeats)
+    start = time.perf_counter()
+    frame = env.render()
+    print(f"rgb_array frame {frame.shape}: {t / 20 * 1e3:.1f} ms median "
+          f"(one more: {(time.perf_counter() - start) * 1e3:.1f} ms)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""The compiled step of the environments: every copy of a batch in one call.
+
+:func:`step_batch` (serial) and :func:`step_batch_parallel` (numba threads over the copies)
+run the same body, :func:`_step_copy`: the action through the action convention, one RK4
+step of the plant, the reward, the truncation flag, the "up" flag and the observation. The
+plain environment calls the serial kernel with one copy, so that one code serves both.
+
+The task's scalars travel in one float array ``cfg`` (layout :data:`CFG_KEYS`): fewer
+arguments make the call from Python cheaper, which is most of a small batch's step.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba.extending import register_jitable
+
+from ..dynamics import equations as eq
+from ..dynamics.integrators import rk4
+from .mapping import action_torque, observe
+
+__all__ = ["step_batch", "step_batch_parallel", "CFG_KEYS"]
+
+#: Layout of ``cfg``: action code, dt (s), steps per episode, R, up bonus, up height (m),
+#: observation code, max velocity (rad/s).
+CFG_KEYS = ("action", "dt", "n_steps", "R", "up_bonus", "up_height", "observation",
+            "max_velocity")
+
+
+@register_jitable
+def _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up):
+    act_code, dt, n_steps = int(cfg[0]), cfg[1], int(cfg[2])
+    R, up_bonus, up_height = cfg[3], cfg[4], cfg[5]
+    obs_code, vmax = int(cfg[6]), cfg[7]
+    x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
+    reward = 0.0
+    done = False
+    if not skip[i]:
+        u1 = 0.0
+        u2 = 0.0
+        cost_u = 0.0
+        for j in range(active.shape[0]):
+            t = action_torque(A[i, j], act_code, limits[j])
+            cost_u += t * t
+            if active[j] == 0:
+                u1 = t
+            else:
+                u2 = t
+        x = rk4(pt, x, (u1, u2), dt)
+        X[i, 0] = x[0]
+        X[i, 1] = x[1]
+        X[i, 2] = x[2]
+        X[i, 3] = x[3]
+        steps[i] += 1
+        # the wrapped error to the goal [pi, 0, 0, 0] (dynamics.angles.state_error)
+        e0 = np.pi - np.mod(np.pi - (x[0] - np.pi), 2.0 * np.pi)
+        e1 = np.pi - np.mod(np.pi - x[1], 2.0 * np.pi)
+        e2, e3 = x[2], x[3]
+        # e^T Q e written out (a loop indexing the tuple e doubled the step's time)
+        cost_x = (e0 * (e0 * Q[0, 0] + e1 * Q[1, 0] + e2 * Q[2, 0] + e3 * Q[3, 0])
+                  + e1 * (e0 * Q[0, 1] + e1 * Q[1, 1] + e2 * Q[2, 1] + e3 * Q[3, 1])
+                  + e2 * (e0 * Q[0, 2] + e1 * Q[1, 2] + e2 * Q[2, 2] + e3 * Q[3, 2])
+                  + e3 * (e0 * Q[0, 3] + e1 * Q[1, 3] + e2 * Q[2, 3] + e3 * Q[3, 3]))
+        reward = -cost_x - R * cost_u
+        done = steps[i] >= n_steps
+    c1, s1, c2, s2 = np.cos(x[0]), np.sin(x[0]), np.cos(x[1]), np.sin(x[1])
+    height = -pt[eq.L1] * c1 - pt[eq.L2] * (c1 * c2 - s1 * s2)  # the tip's y (m)
+    is_up = height > up_height
+    up[i] = is_up
+    if not skip[i]:
+        reward += up_bonus if is_up else 0.0
+        reward *= dt
+    rew[i] = reward
+    trunc[i] = done
+    o0, o1, o2, o3, o4, o5 = observe(obs_code, vmax, x[0], x[1], x[2], x[3], c1, s1, c2, s2)
+    obs[i, 0] = o0
+    obs[i, 1] = o1
+    obs[i, 2] = o2
+    obs[i, 3] = o3
+    if obs.shape[1] == 6:
+        obs[i, 4] = o4
+        obs[i, 5] = o5
+
+
+@numba.njit(cache=True)
+def step_batch(pv, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up):
+    """Step every copy ``i`` with ``skip[i]`` False (in place); write all outputs.
+
+    ``pv`` (19,) the plant; ``X`` (n, 4) states; ``A`` (n, m) actions (float64, in the
+    action convention of ``cfg``); ``steps`` (n,) int64 step counters; ``active`` (m,),
+    ``limits`` (m,) the driven joints and their limits (N m); ``Q`` (4, 4); ``cfg``
+    (:data:`CFG_KEYS`); outputs ``obs`` (n, d) float32, ``rew`` (n,), ``trunc`` (n,) bool,
+    ``up`` (n,) bool. A skipped copy (being reset) gets its observation, reward 0, no flag.
+    """
+    pt = eq.param_tuple(pv)
+    for i in range(X.shape[0]):
+        _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up)
+
+
+@numba.njit(cache=True, parallel=True)
+def step_batch_parallel(pv, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up):
+    """:func:`step_batch` with the copies shared among numba's threads."""
+    pt = eq.param_tuple(pv)
+    for i in numba.prange(X.shape[0]):
+        _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up)

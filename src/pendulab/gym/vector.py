@@ -1,0 +1,208 @@
+"""The swing-up task as a Gymnasium vector environment: all copies in one compiled call.
+
+:class:`DoublePendulumVectorEnv` follows ``gymnasium.vector.VectorEnv`` with the
+``NEXT_STEP`` autoreset mode (Gymnasium 1.x's default): the step after a copy's episode
+ended resets that copy (observation of the new start, reward 0, both flags False) and
+ignores its action. Copy ``i`` owns a random generator, seeded ``seed + i`` by
+``reset(seed=seed)`` (or from a list of seeds), which draws its start states, also on
+autoreset; so copy ``i`` behaves step for step like a :class:`~pendulab.gym.DoublePendulumEnv`
+reset with the same seed inside ``gymnasium.vector.SyncVectorEnv``.
+
+The step runs :func:`~pendulab.gym.kernels.step_batch` (serial) or, from
+``parallel_from`` copies on, its threaded twin; ``benchmarks/gym_vector.py`` measures both
+against ``SyncVectorEnv``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .._typing import ArrayLike
+from ..errors import OptionError, require
+from ..limits import MAX_RUNS, check_size
+from ..params import ModelParams
+from .env import SwingUpTask
+from .kernels import step_batch, step_batch_parallel
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+    from gymnasium.vector import AutoresetMode, VectorEnv
+else:
+    gym = require("gymnasium", "gym", "the Gymnasium vector environment")
+    AutoresetMode, VectorEnv = gym.vector.AutoresetMode, gym.vector.VectorEnv
+
+__all__ = ["DoublePendulumVectorEnv"]
+
+
+class DoublePendulumVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`~pendulab.gym.DoublePendulumEnv` stepped together.
+
+    Takes the environment's options (``robot``, ``params``, ``observation``, ``action``,
+    ...) plus ``num_envs`` (>= 1) and ``parallel_from`` (the number of copies from which the
+    step uses numba's threads). ``render_mode="rgb_array"`` renders every copy
+    (``render()`` returns a tuple of frames).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50,
+                "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, robot: str = "acrobot",
+                 params: str | ModelParams = "design_C.1/model_1.1", *,
+                 parallel_from: int = 256, render_mode: str | None = None,
+                 render_size: tuple[int, int] = (400, 400), **options: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
+                or num_envs < 1:
+            raise OptionError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        check_size(int(num_envs), MAX_RUNS, "environment copies", f"num_envs={num_envs}")
+        if render_mode not in (None, "rgb_array"):
+            raise OptionError(f"unknown render_mode {render_mode!r} for the vector "
+                              "environment; expected 'rgb_array' or None")
+        try:
+            task = SwingUpTask(robot, params, **options)
+        except TypeError as exc:
+            raise OptionError(f"DoublePendulumVectorEnv: {exc}") from None
+        n = int(num_envs)
+        self.task, self.num_envs = task, n
+        self.params, self.mapping = task.params, task.mapping
+        self.render_mode = render_mode
+        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.single_observation_space, self.single_action_space = task.spaces()
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, n)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, n)
+        self._kernel: Callable[..., None] = (step_batch_parallel if n >= parallel_from
+                                             else step_batch)
+        self._args = task.kernel_args()
+        m, d = len(task.active), task.mapping.obs_size
+        self._X = np.zeros((n, 4))
+        self._A = np.zeros((n, m))
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._obs = np.zeros((n, d), dtype=np.float32)
+        self._rew = np.zeros(n)
+        self._trunc = np.zeros(n, dtype=np.bool_)
+        self._up = np.zeros(n, dtype=np.bool_)
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._started = False
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._torque = np.zeros((n, 2))
+        self._renderer: Any = None
+
+    # --- state --------------------------------------------------------------------------
+    @property
+    def states(self) -> np.ndarray:
+        """The copies' states (n, 4) (a view)."""
+        return self._X
+
+    def _rng(self, i: int) -> np.random.Generator:
+        rng = self._rngs[i]
+        if rng is None:
+            rng, _ = gym.utils.seeding.np_random()
+            self._rngs[i] = rng
+        return rng
+
+    def _info(self) -> dict[str, Any]:
+        n = self.num_envs
+        mask = np.ones(n, dtype=np.bool_)
+        return {"state": self._X.copy(), "_state": mask, "time": self._steps * self.task.dt,
+                "_time": mask.copy(), "up": self._up.copy(), "_up": mask.copy()}
+
+    def _run(self, skip: np.ndarray) -> None:
+        self._kernel(self.task.pv, self._X, self._A, skip, self._steps, *self._args,
+                     self._obs, self._rew, self._trunc, self._up)
+
+    # --- the Gymnasium vector API ---------------------------------------------------------
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the copies (all, or those of ``options["reset_mask"]`` (n,) bool).
+
+        ``seed``: ``None`` (keep each copy's generator), an int (copy ``i`` gets
+        ``seed + i``) or a list of ``num_envs`` seeds; ``options["state"]``: start state
+        (4,) or (n, 4) instead of the random offset.
+        """
+        super().reset(seed=seed if isinstance(seed, (int, np.integer)) else None)
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)  # type: ignore[arg-type]
+            if len(seeds) != n:
+                raise OptionError(f"reset: {len(seeds)} seeds for {n} copies")
+        options = dict(options or {})
+        mask = np.ones(n, dtype=np.bool_)
+        if "reset_mask" in options:
+            mask = np.asarray(options.pop("reset_mask"))
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise OptionError(f"options['reset_mask'] must be a bool array ({n},) with a "
+                                  f"True entry, got {mask.dtype} {mask.shape}")
+        start = None
+        if "state" in options:
+            start = np.broadcast_to(np.asarray(options.pop("state"), dtype=np.float64),
+                                    (n, 4)) if np.ndim(options["state"]) <= 2 else None
+            if start is None or not np.all(np.isfinite(start)):
+                raise OptionError("options['state'] must be finite, shape (4,) or (n, 4)")
+        if options:
+            raise OptionError(f"reset takes the options 'state' and 'reset_mask', got "
+                              f"{', '.join(map(repr, options))}")
+        for i in np.flatnonzero(mask):
+            if seeds[i] is not None:
+                self._rngs[i], _ = gym.utils.seeding.np_random(seeds[i])
+            self._X[i] = self.task.start_state(self._rng(int(i))) if start is None else start[i]
+        self._steps[mask] = 0
+        self._torque[mask] = 0.0
+        self._autoreset[mask] = False
+        if not self._started:
+            self._autoreset[:] = False
+            self._started = True
+        self._run(np.ones(n, dtype=np.bool_))
+        return self._obs.copy(), self._info()
+
+    def step(self, actions: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                  np.ndarray, dict[str, Any]]:
+        """Step every copy with its row of ``actions`` (n, m).
+
+        Copies whose episode ended on the previous step are reset instead (``NEXT_STEP``).
+        """
+        if not self._started:
+            raise OptionError("call reset() before step()")
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != self._A.shape:
+            raise OptionError(f"actions must have shape {self._A.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise OptionError("actions must be finite")
+        self._A[:] = a
+        skip = self._autoreset.copy()
+        for i in np.flatnonzero(skip):
+            self._X[i] = self.task.start_state(self._rng(int(i)))
+            self._steps[i] = 0
+        self._run(skip)
+        if self.render_mode is not None:
+            self._torque[:] = 0.0
+            lim, act, code = self.task.limits, self.task.active, self.mapping.action_code
+            self._torque[:, act] = np.clip(a * lim if code == 1 else a, -lim, lim)
+            self._torque[skip] = 0.0
+        terminated = np.zeros(self.num_envs, dtype=np.bool_)
+        truncated = self._trunc.copy()
+        self._autoreset = truncated | terminated
+        return self._obs.copy(), self._rew.copy(), terminated, truncated, self._info()
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """A frame (h, w, 3) uint8 per copy (``rgb_array``), else ``None``."""
+        if self.render_mode is None:
+            gym.logger.warn("render() without a render_mode; pass render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            from ..viz.render import FrameRenderer  # lazy: matplotlib on demand
+
+            self._renderer = FrameRenderer(self.params, self.render_size)
+        return tuple(self._renderer.frame(x, s * self.task.dt, u)
+                     for x, s, u in zip(self._X, self._steps, self._torque))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Release the renderer."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

@@ -1,0 +1,120 @@
+"""The vector environment against N plain environments in Gymnasium's SyncVectorEnv:
+step-by-step agreement, NEXT_STEP autoreset, seeding, bad options."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+from gymnasium.vector import AutoresetMode, SyncVectorEnv  # noqa: E402
+
+import pendulab.gym  # noqa: E402,F401
+from pendulab.errors import OptionError  # noqa: E402
+from pendulab.gym import DoublePendulumEnv, DoublePendulumVectorEnv  # noqa: E402
+
+
+def _pair(n, parallel_from=256, **kw):
+    vec = DoublePendulumVectorEnv(n, parallel_from=parallel_from, **kw)
+    sync = SyncVectorEnv([lambda: DoublePendulumEnv(**kw) for _ in range(n)],
+                         autoreset_mode=AutoresetMode.NEXT_STEP)
+    return vec, sync
+
+
+@pytest.mark.parametrize("parallel_from", [1, 256])  # threaded and serial kernels
+@pytest.mark.parametrize("kw", [
+    {"robot": "pendubot"},
+    {"robot": "acrobot", "observation": "realaigym", "action": "normalized"},
+    {"robot": "full", "observation": "wrapped", "Q": np.eye(4) + 0.1},
+])
+def test_vector_agrees_with_sync_vector_env_across_autoresets(kw, parallel_from):
+    n, steps = 5, 40
+    kw = {**kw, "t_final": 0.03}  # 15 steps: two autoresets inside the run
+    vec, sync = _pair(n, parallel_from, **kw)
+    assert vec.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    ov, iv = vec.reset(seed=7)
+    os_, is_ = sync.reset(seed=7)
+    np.testing.assert_array_equal(ov, os_)
+    np.testing.assert_array_equal(iv["state"], is_["state"])
+    rng = np.random.default_rng(0)
+    resets = 0
+    for _ in range(steps):
+        a = rng.uniform(-1.5, 1.5, vec.action_space.shape).astype(np.float32)
+        out_v, out_s = vec.step(a), sync.step(a)
+        for x, y in zip(out_v[:4], out_s[:4]):
+            np.testing.assert_array_equal(x, y)
+        for key in ("state", "time", "up"):
+            np.testing.assert_array_equal(out_v[4][key], out_s[4][key])
+        resets += int(np.sum(out_v[4]["time"] == 0.0))
+    assert resets == 2 * n  # every copy was autoreset twice, in step with the plain envs
+
+
+def test_autoreset_step_ignores_the_action_and_gives_zero_reward():
+    vec = DoublePendulumVectorEnv(2, "pendubot", t_final=0.004)  # 2 steps
+    vec.reset(seed=0)
+    vec.step(np.zeros((2, 1)))
+    _, _, term, trunc, _ = vec.step(np.zeros((2, 1)))
+    assert trunc.all() and not term.any()
+    obs, rew, term, trunc, info = vec.step(np.full((2, 1), 6.0))  # the reset step
+    assert np.all(rew == 0) and not trunc.any() and np.all(info["time"] == 0)
+    assert np.all(np.abs(info["state"]) <= 0.01)  # a new start, not a driven state
+    fresh = DoublePendulumVectorEnv(2, "pendubot").reset(seed=0)[0]
+    assert not np.array_equal(obs, fresh)  # drawn from the continued generators
+
+
+def test_seeding_is_reproducible_and_per_copy():
+    a = DoublePendulumVectorEnv(3, "acrobot").reset(seed=11)[1]["state"]
+    b = DoublePendulumVectorEnv(3, "acrobot").reset(seed=11)[1]["state"]
+    c = DoublePendulumVectorEnv(3, "acrobot").reset(seed=[11, 12, 13])[1]["state"]
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a, c)  # int seed s means s + i for copy i
+    assert len({tuple(r) for r in a}) == 3
+    single = DoublePendulumEnv("acrobot").reset(seed=12)[1]["state"]
+    np.testing.assert_array_equal(a[1], single)
+
+
+def test_reset_mask_and_start_state_options():
+    vec = DoublePendulumVectorEnv(3, "pendubot")
+    vec.reset(seed=0)
+    vec.step(np.ones((3, 1)))
+    before = vec.states.copy()
+    obs, info = vec.reset(options={"reset_mask": np.array([False, True, False]),
+                                   "state": [np.pi, 0, 0, 0]})
+    np.testing.assert_array_equal(info["state"][[0, 2]], before[[0, 2]])
+    np.testing.assert_array_equal(info["state"][1], [np.pi, 0, 0, 0])
+    assert info["time"].tolist() == [0.002, 0.0, 0.002]
+
+
+def test_make_vec_uses_the_compiled_vector_env():
+    env = gym.make_vec("pendulab/Pendubot-v0", num_envs=3,
+                       vectorization_mode="vector_entry_point")
+    assert isinstance(env.unwrapped, DoublePendulumVectorEnv) and env.num_envs == 3
+    assert env.unwrapped.params.robot == "pendubot"
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"num_envs": 0}, "num_envs must be an integer >= 1"),
+    ({"num_envs": 2.5}, "num_envs must be an integer >= 1"),
+    ({"num_envs": 2, "render_mode": "human"}, "render_mode"),
+    ({"num_envs": 2, "observation": "pixels"}, "unknown observation"),
+    ({"num_envs": 2, "action": "torques"}, "unknown action convention"),
+    ({"num_envs": 2, "reward": 3}, "unexpected keyword"),
+])
+def test_bad_options_are_one_clear_error(kwargs, match):
+    with pytest.raises(OptionError, match=match):
+        DoublePendulumVectorEnv(**kwargs)
+
+
+def test_bad_actions_and_step_before_reset_are_refused():
+    vec = DoublePendulumVectorEnv(2)
+    with pytest.raises(OptionError, match="reset"):
+        vec.step(np.zeros((2, 1)))
+    vec.reset(seed=0)
+    before = vec.states.copy()
+    with pytest.raises(OptionError, match="shape"):
+        vec.step(np.zeros((3, 1)))
+    with pytest.raises(OptionError, match="finite"):
+        vec.step(np.array([[0.0], [np.nan]]))
+    np.testing.assert_array_equal(vec.states, before)
+    with pytest.raises(OptionError, match="seeds for 2 copies"):
+        vec.reset(seed=[1, 2, 3])
