@@ -64,13 +64,17 @@ def main() -> None:
         print(f"{n:>7} {v:>10,.0f} ({vc:>9,.0f}) {s:>10,.0f} ({sc:>9,.0f}) {v / s:>11.0f}x")
     env = DoublePendulumEnv("pendubot", render_mode="rgb_array")
     env.reset(seed=0)
-    env.render()
-    t, _ = median_time(lambda: [env.render() for _ in range(20)], repeats=args.repeats)
-    start = time.perf_counter()
     frame = env.render()
-    print(f"rgb_array frame {frame.shape}: {t / 20 * 1e3:.1f} ms median "
-          f"(one more: {(time.perf_counter() - start) * 1e3:.1f} ms)")
-
+    wall, cpu = [], []
+    for _ in range(args.repeats):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        for _ in range(20):
+            env.step(np.ones(1))
+            env.render()
+        wall.append((time.perf_counter() - start) / 20)
+        cpu.append((time.process_time() - start_cpu) / 20)
+    print(f"rgb_array frame {frame.shape} (with a step): {statistics.median(wall) * 1e3:.1f} "
+          f"ms median ({statistics.median(cpu) * 1e3:.1f} ms CPU)")
 
 if __name__ == "__main__":
     main()

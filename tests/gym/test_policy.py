@@ -117,7 +117,7 @@ def plugin(tmp_path):
     return path
 
 
-def test_policy_plugin_in_simulate_score_and_rig_run(plugin, tmp_path, capsys):
+def test_policy_plugin_in_simulate_score_check_and_rig_run(plugin, tmp_path, capsys):
     out = tmp_path / "sim"
     assert main(["simulate", "--robot", "pendubot", "--params", "design_C.1/model_1.1",
                  "--controller", f"{plugin}:RECORD", "--t-final", "2", "--dt", "0.002",
@@ -129,6 +129,8 @@ def test_policy_plugin_in_simulate_score_and_rig_run(plugin, tmp_path, capsys):
     assert main(["score", "--robot", "pendubot", "--controller", f"{plugin}:make",
                  "--out", str(tmp_path / "score")]) == 0
     assert "v2 score of" in capsys.readouterr().out  # an LQR cannot swing up: score 0
+    assert main(["check-controller", f"{plugin}:make", "--robot", "pendubot"]) == 0
+    assert "passes the controller contract" in capsys.readouterr().out
     pytest.importorskip("can")
     assert main(["rig", "run", "--robot", "pendubot", "--controller", f"{plugin}:make",
                  "--x0", "3.09 0.05 0 0", "--t-final", "0.3", "--rate", "250",
