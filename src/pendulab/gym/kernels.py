@@ -11,13 +11,22 @@ arguments make the call from Python cheaper, which is most of a small batch's st
 
 from __future__ import annotations
 
-import numba
-import numpy as np
-from numba.extending import register_jitable
+import os
 
-from ..dynamics import equations as eq
-from ..dynamics.integrators import rk4
-from .mapping import action_torque, observe
+# numba's OpenMP threads spin while they wait for work by default; on a machine whose cores
+# are shared (CI, a lab server) a spinning thread keeps its core from the thread that has
+# the work: 1024 copies stepped at 0.07 M env-steps/s with spinning and 3.3 M with passive
+# waiting (2 cores, load 14; benchmarks/gym_vector.py). libgomp reads this when numba
+# starts its threads (at the first parallel step); a value set by the user wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+from numba.extending import register_jitable  # noqa: E402
+
+from ..dynamics import equations as eq  # noqa: E402
+from ..dynamics.integrators import rk4  # noqa: E402
+from .mapping import action_torque, observe  # noqa: E402
 
 __all__ = ["step_batch", "step_batch_parallel", "CFG_KEYS"]
 
