@@ -118,3 +118,7 @@ def test_bad_actions_and_step_before_reset_are_refused():
     np.testing.assert_array_equal(vec.states, before)
     with pytest.raises(OptionError, match="seeds for 2 copies"):
         vec.reset(seed=[1, 2, 3])
+    with pytest.raises(OptionError, match=r"shape \(4,\) or \(2, 4\), got shape \(3,\)"):
+        vec.reset(options={"state": [0.0, 0.0, 0.0]})
+    with pytest.raises(OptionError, match="'state' and 'reset_mask'"):
+        vec.reset(options={"start": 1})

@@ -140,10 +140,11 @@ class DoublePendulumVectorEnv(VectorEnv):
                                   f"True entry, got {mask.dtype} {mask.shape}")
         start = None
         if "state" in options:
-            start = np.broadcast_to(np.asarray(options.pop("state"), dtype=np.float64),
-                                    (n, 4)) if np.ndim(options["state"]) <= 2 else None
-            if start is None or not np.all(np.isfinite(start)):
-                raise OptionError("options['state'] must be finite, shape (4,) or (n, 4)")
+            given = np.asarray(options.pop("state"), dtype=np.float64)
+            if given.shape not in ((4,), (n, 4)) or not np.all(np.isfinite(given)):
+                raise OptionError(f"options['state'] must be finite numbers of shape (4,) or "
+                                  f"({n}, 4), got shape {given.shape}")
+            start = np.broadcast_to(given, (n, 4))
         if options:
             raise OptionError(f"reset takes the options 'state' and 'reset_mask', got "
                               f"{', '.join(map(repr, options))}")
