@@ -3,7 +3,7 @@ r"""Train SAC on the vectorised pendubot environment, then score it on the simul
 Needs the ``rl`` extra (``pip install "pendulab[rl]"``: Stable-Baselines3 on a CPU torch).
 
     python examples/train_sac_pendubot.py --steps 3000 --out runs/sac-smoke   # a smoke run
-    python examples/train_sac_pendubot.py --out runs/sac                       # the full run
+    python examples/train_sac_pendubot.py --minutes 50 --out runs/sac          # the full run
 
 Training: ``pendulab/Pendubot-v0`` as :class:`~pendulab.gym.DoublePendulumVectorEnv`
 (``--envs`` copies in one compiled step, seeded per copy), the community's normalised
@@ -91,14 +91,14 @@ def plot_learning_curve(monitor: Path, path: Path, n_envs: int) -> None:
     data = np.array([[float(v) for v in line.split(",")] for line in lines]).reshape(-1, 3)
     fig, ax = plt.subplots(figsize=(5, 3), dpi=80)
     if len(data):
-        steps = np.cumsum(data[:, 1])
+        steps = np.cumsum(data[:, 1]) / 1e6
         ax.plot(steps, data[:, 0], ".", ms=2, alpha=0.4, color="C0", label="episode")
         k = max(1, n_envs)
         if len(data) >= k:
             run = np.convolve(data[:, 0], np.ones(k) / k, mode="valid")
             ax.plot(steps[k - 1:], run, color="C3", label=f"mean of {k}")
         ax.legend(fontsize=7)
-    ax.set_xlabel("environment steps")
+    ax.set_xlabel("environment steps (millions, finished episodes)")
     ax.set_ylabel("episode return")
     ax.set_title("SAC on the pendubot swing-up", fontsize=9)
     fig.tight_layout()
@@ -109,9 +109,9 @@ def plot_learning_curve(monitor: Path, path: Path, n_envs: int) -> None:
 def main(argv: list[str] | None = None) -> dict:
     """Train, score, plot; returns what ``result.json`` holds."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=1_000_000,
+    parser.add_argument("--steps", type=int, default=2_000_000,
                         help="environment steps over all copies (default %(default)s)")
-    parser.add_argument("--envs", type=int, default=8, help="copies (default %(default)s)")
+    parser.add_argument("--envs", type=int, default=16, help="copies (default %(default)s)")
     parser.add_argument("--dt", type=float, default=0.01,
                         help="control step of the training environment (s)")
     parser.add_argument("--minutes", type=float, default=np.inf,
