@@ -122,3 +122,13 @@ def test_bad_actions_and_step_before_reset_are_refused():
         vec.reset(options={"state": [0.0, 0.0, 0.0]})
     with pytest.raises(OptionError, match="'state' and 'reset_mask'"):
         vec.reset(options={"start": 1})
+
+
+def test_rgb_array_renders_every_copy():
+    vec = DoublePendulumVectorEnv(2, "pendubot", render_mode="rgb_array", render_size=(64, 48))
+    vec.reset(seed=0)
+    vec.step(np.array([[6.0], [-6.0]]))
+    frames = vec.render()
+    assert len(frames) == 2 and frames[0].shape == (48, 64, 3) and frames[0].dtype == np.uint8
+    assert not np.array_equal(frames[0], frames[1])  # each copy its own picture
+    vec.close()

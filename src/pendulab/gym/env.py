@@ -39,7 +39,7 @@ from ..errors import OptionError, require
 from ..params import ModelParams, load
 from ..trajopt.problem import as_weight_matrix
 from .kernels import step_batch
-from .mapping import OBSERVATIONS, EnvMapping
+from .mapping import EnvMapping
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -70,9 +70,6 @@ class SwingUpTask:
                  action: str = "torque", reset_noise: float = 0.01,
                  Q: ArrayLike = (1.0, 1.0, 0.01, 0.01), R: float = 0.01,
                  up_bonus: float = 10.0, max_velocity: float | None = None) -> None:
-        if observation not in OBSERVATIONS:
-            raise OptionError(f"unknown observation {observation!r}; expected one of "
-                              f"{', '.join(OBSERVATIONS)}")
         if not (dt > 0 and dt <= t_final < np.inf and reset_noise >= 0):
             raise OptionError(f"need dt > 0, a finite t_final >= dt, reset_noise >= 0; got "
                               f"{dt}, {t_final}, {reset_noise}")

@@ -86,7 +86,7 @@ class DoublePendulumVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._started = False
         self._rngs: list[np.random.Generator | None] = [None] * n
-        self._torque = np.zeros((n, 2))
+        self._applied = np.zeros(n, dtype=np.bool_)
         self._renderer: Any = None
 
     # --- state --------------------------------------------------------------------------
@@ -153,7 +153,7 @@ class DoublePendulumVectorEnv(VectorEnv):
                 self._rngs[i], _ = gym.utils.seeding.np_random(seeds[i])
             self._X[i] = self.task.start_state(self._rng(int(i))) if start is None else start[i]
         self._steps[mask] = 0
-        self._torque[mask] = 0.0
+        self._applied[mask] = False
         self._autoreset[mask] = False
         if not self._started:
             self._autoreset[:] = False
@@ -180,11 +180,7 @@ class DoublePendulumVectorEnv(VectorEnv):
             self._X[i] = self.task.start_state(self._rng(int(i)))
             self._steps[i] = 0
         self._run(skip)
-        if self.render_mode is not None:
-            self._torque[:] = 0.0
-            lim, act, code = self.task.limits, self.task.active, self.mapping.action_code
-            self._torque[:, act] = np.clip(a * lim if code == 1 else a, -lim, lim)
-            self._torque[skip] = 0.0
+        self._applied = ~skip  # the copies whose action was applied (for render())
         terminated = np.zeros(self.num_envs, dtype=np.bool_)
         truncated = self._trunc.copy()
         self._autoreset = truncated | terminated
@@ -199,8 +195,10 @@ class DoublePendulumVectorEnv(VectorEnv):
             from ..viz.render import FrameRenderer  # lazy: matplotlib on demand
 
             self._renderer = FrameRenderer(self.params, self.render_size)
+        torque = [self.mapping.torque(a) if on else np.zeros(2)
+                  for a, on in zip(self._A, self._applied)]
         return tuple(self._renderer.frame(x, s * self.task.dt, u)
-                     for x, s, u in zip(self._X, self._steps, self._torque))
+                     for x, s, u in zip(self._X, self._steps, torque))
 
     def close_extras(self, **kwargs: Any) -> None:
         """Release the renderer."""
