@@ -150,7 +150,7 @@ def make(params):
 '''
 
 
-def test_a_failing_plug_in_scores_zero_and_its_page_has_no_run(tmp_path, capsys):
+def test_a_plug_in_failing_mid_run_is_scored_on_its_part_and_says_why(tmp_path, capsys):
     plugin = tmp_path / "bad.py"
     plugin.write_text(PLUGIN)
     out = tmp_path / "out"
@@ -162,11 +162,10 @@ def test_a_failing_plug_in_scores_zero_and_its_page_has_no_run(tmp_path, capsys)
     assert bad["score"] == 0.0 and bad["slug"] == "bad.py_make_acrobot"
     record = json.loads((out / "runs/sim-v2/bad.py_make_acrobot/tasks.jsonl").read_text()
                         .splitlines()[1])
-    assert "non-finite" in record["error"] and record["criteria"] is None
-    assert not (out / "runs/sim-v2/bad.py_make_acrobot/trajectory.csv").exists()
-    page = (out / "entry_bad.py_make_acrobot.html").read_text()
-    assert "<img" not in page and "lqr_acrobot_timeseries.png" in (
-        out / "entry_lqr_acrobot.html").read_text()
+    assert "non-finite" in record["error"] and not record["criteria"]["success"]
+    part = (out / "runs/sim-v2/bad.py_make_acrobot/trajectory.csv").read_text().splitlines()
+    assert 1 < len(part) - 1 < 5001  # the part up to the failure, not the planned 10 s
+    assert "lqr_acrobot_timeseries.png" in (out / "entry_lqr_acrobot.html").read_text()
 
 
 def test_a_process_pool_gives_the_serial_tables(tmp_path):

@@ -56,13 +56,14 @@ REAL_COLUMNS = ("average", "successes", "runs", *PERFORMANCE_COLUMNS)
 
 
 def simulated_run(ctrl, robot: str, protocol: str, seed: int
-                  ) -> tuple[float, dict, SimResult]:
+                  ) -> tuple[float, dict, SimResult, str | None]:
     """The single run of a performance or uptime board under the performance protocol
-    ``protocol`` (``v1``, ``v2``, ``v3`` or a pendulab variant): ``(score, criteria, run)``."""
+    ``protocol`` (``v1``, ``v2``, ``v3`` or a pendulab variant): ``(score, criteria, run,
+    failed)``; a run that ended early is scored on its part, ``failed`` says why."""
     spec = load_performance_protocol(protocol)
     run = run_v3 if spec.score == "v3" else run_performance
     out = run(ctrl, robot, protocol=spec, seed=seed)
-    return out["score"], out["criteria"], out["result"]
+    return out["score"], out["criteria"], out["result"], out.get("failed")
 
 
 def entry_slug(controller: str, robot: str) -> str:
@@ -226,15 +227,17 @@ class _Job:
 
 def run_job(job: _Job) -> tuple[dict, SimResult | None]:
     """Run one entry on a single-run board (any process): ``(record, run)``; a run that
-    fails (:class:`SimulationError`) scores 0 and has no run."""
+    ended early is scored on its part (the community's rule) with ``error`` saying why; one
+    that fails before any step (:class:`SimulationError`) scores 0 and has no run."""
     start = time.perf_counter()
     ctrl = task_controller(job.controller, job.robot, protocol=job.board.protocol)
     try:
-        score, criteria, res = simulated_run(ctrl, job.robot, job.board.protocol, job.seed)
+        score, criteria, res, failed = simulated_run(ctrl, job.robot, job.board.protocol,
+                                                     job.seed)
     except SimulationError as exc:
         return {"index": 0, "score": 0.0, "criteria": None, "error": f"{exc}",
                 "wall_time": time.perf_counter() - start}, None
-    return {"index": 0, "score": float(score), "criteria": criteria, "error": None,
+    return {"index": 0, "score": float(score), "criteria": criteria, "error": failed,
             "wall_time": time.perf_counter() - start}, res
 
 
