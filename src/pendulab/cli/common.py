@@ -171,7 +171,8 @@ def write_run_outputs(out: OutputFolder, params, result, summary: dict, *, anima
     files["timeseries"] = out.final(out.file("timeseries.png"))
     if animation:
         files["animation"] = out.final(animate(params, result.t, result.x,
-                                               out.file("animation.gif"), title=title))
+                                               out.file("animation.gif"), u=result.u,
+                                               x_des=x_des, t_des=t_des, title=title))
     else:
         out.discard("animation.gif")
     summary = dict(summary, files=files)

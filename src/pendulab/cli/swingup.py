@@ -23,6 +23,7 @@ from .common import (
     load_models,
     write_run_outputs,
 )
+from .first_run import compile_notice
 
 
 def register(sub) -> None:
@@ -48,6 +49,14 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
+def _kernels(nominal: bool) -> list:
+    """The cached numba kernels the main job compiles on a first run (for the notice)."""
+    from ..sim.pipeline import actuate_and_advance
+    from ..trajopt import _kernels as kn
+
+    return [actuate_and_advance, kn.linearize] if nominal else [actuate_and_advance]
+
+
 def run(args) -> int:
     plant, design = load_models(args)
     record = controller_record(args.controller)
@@ -60,19 +69,20 @@ def run(args) -> int:
         if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
     filt, filter_options = filter_from_args(args, dt, design)
+    effects = effects_from_args(args)
     with staged(args.out) as out:
-        start = time.perf_counter()
-        nominal = None
-        if record.nominal:  # computed here (timed, and plotted) unless given as a CSV path
-            given = options.get("trajectory")
-            nominal = (nominal_trajectory(design) if given is None
-                       else Trajectory.from_csv(given))
-            options = options | {"trajectory": nominal}
-        controller = record.build(design, **options)
-        build_time = time.perf_counter() - start
-        effects = effects_from_args(args)
-        result = simulate(plant, controller, x0, args.t_final, dt, effects=effects,
-                          filter=filt, seed=args.seed)
+        with compile_notice("swingup", _kernels(record.nominal)) as cold:
+            start = time.perf_counter()
+            nominal = None
+            if record.nominal:  # computed here (timed, and plotted) unless given as a CSV path
+                given = options.get("trajectory")
+                nominal = (nominal_trajectory(design) if given is None
+                           else Trajectory.from_csv(given))
+                options = options | {"trajectory": nominal}
+            controller = record.build(design, **options)
+            build_time = time.perf_counter() - start
+            result = simulate(plant, controller, x0, args.t_final, dt, effects=effects,
+                              filter=filt, seed=args.seed)
 
         crit = performance_criteria(result.t, result.x, result.u, plant.l1, plant.l2,
                                     args.t_final)
@@ -90,7 +100,7 @@ def run(args) -> int:
             "criteria": crit.to_dict(), "score_v1": score_v1(crit), "score_v2": score_v2(crit),
             "timing": {"controller_build_s": build_time,
                        "simulation_s": result.meta["wall_time"],
-                       "compiled_loop": result.meta["compiled"]},
+                       "compiled_loop": result.meta["compiled"], "cold_cache": cold},
         }
         x_des = t_des = u_des = None
         if nominal is not None:

@@ -1,25 +1,34 @@
-"""Animation of the two links, written as GIF (Pillow) or MP4 (ffmpeg, where available)."""
+"""Animation of the two links, written as GIF (Pillow) or MP4 (ffmpeg, where available).
+
+Frames come from one reused Agg canvas (:class:`~pendulab.viz.render.FrameRenderer`, blitted,
+about a millisecond each); a GIF gets one adaptive palette, computed once from a few frames
+spread over the run, and every frame is mapped onto it without dithering (fast, and no
+flicker between frames). Each frame shows both links in their own colours, the torque of
+each driven joint as an arc, the reference's ghost (the nominal, when given) and a trail of
+the tip at the simulation's resolution.
+"""
 
 from __future__ import annotations
 
 import os
 import shutil
+import subprocess
+from collections.abc import Callable
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from PIL import Image
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import animation as mpl_animation  # noqa: E402
-from matplotlib.artist import Artist  # noqa: E402
+from .._typing import ArrayLike
+from ..dynamics import forward_kinematics
+from ..errors import OptionError
+from ..params import ModelParams
+from .render import FrameRenderer
 
-from .._typing import ArrayLike  # noqa: E402
-from ..dynamics import forward_kinematics  # noqa: E402
-from ..errors import OptionError  # noqa: E402
-from ..params import ModelParams  # noqa: E402
+__all__ = ["animate", "ffmpeg_available", "frame_indices"]
 
-__all__ = ["animate", "ffmpeg_available"]
+#: Colours in a GIF's adaptive palette (the picture has few: links, ghost, text, blends).
+PALETTE_COLORS = 64
 
 
 def ffmpeg_available() -> bool:
@@ -27,48 +36,112 @@ def ffmpeg_available() -> bool:
     return shutil.which("ffmpeg") is not None
 
 
+def frame_indices(t: np.ndarray, fps: float, t_end: float) -> np.ndarray:
+    """Row of ``t`` (n,) shown by each frame: the first at or after each ``1/fps`` tick."""
+    frame_t = np.arange(t[0], t_end + 1e-9, 1.0 / fps)
+    return np.minimum(np.searchsorted(t, frame_t), len(t) - 1)
+
+
 def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.PathLike, *,
-            fps: int = 25, max_seconds: float | None = None, title: str = "",
-            tail: float = 0.5) -> Path:
+            u: ArrayLike | None = None, x_des: ArrayLike | None = None,
+            t_des: ArrayLike | None = None, fps: int = 25, max_seconds: float | None = None,
+            title: str = "", tail: float = 0.5, size: int = 360) -> Path:
     """Write an animation of the pendulum for states ``x`` (n, 4) at times ``t`` (n,).
 
-    The format follows the suffix of ``path`` (``.gif`` or ``.mp4``); frames are sampled at
-    ``fps``. ``tail`` draws the tip's path over the last seconds.
+    Parameters
+    ----------
+    params : ModelParams
+        The pendulum drawn (link lengths, torque limits for the arcs).
+    t, x : array_like
+        Times (n,) in s and states (n, 4).
+    path : path-like
+        Output; the format follows the suffix (``.gif`` or ``.mp4``).
+    u : array_like, optional
+        Applied torques (n, 2) in N m, drawn as arcs at the joints and printed.
+    x_des, t_des : array_like, optional
+        A reference (the nominal) drawn as a grey ghost: states (m, 4) at times (m,)
+        (default ``t``); held at its last state after its end.
+    fps : int
+        Frames per second of the playback (one frame per ``1/fps`` of simulated time).
+    max_seconds : float, optional
+        Animate only the first seconds.
+    title : str
+        Title above the picture.
+    tail : float
+        Seconds of the tip's path drawn behind it.
+    size : int
+        Width and height of the frames in pixels.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     if path.suffix not in (".gif", ".mp4"):
         raise OptionError(f"animation path must end in .gif or .mp4, got {path.name}")
     if path.suffix == ".mp4" and not ffmpeg_available():
         raise OptionError("MP4 output needs ffmpeg on the PATH; write a .gif instead")
-    t, x = np.asarray(t), np.asarray(x)
+    if not (np.isfinite(fps) and fps > 0):
+        raise OptionError(f"fps must be a positive number, got {fps}")
+    t, x = np.asarray(t, dtype=np.float64), np.asarray(x, dtype=np.float64)
     t_end = t[-1] if max_seconds is None else min(t[-1], t[0] + max_seconds)
-    frame_t = np.arange(t[0], t_end + 1e-9, 1.0 / fps)
-    idx = np.minimum(np.searchsorted(t, frame_t), len(t) - 1)
-    pts = forward_kinematics(params, x[:, :2])  # (n, 2, 2)
-    reach = params.l1 + params.l2
-    fig, ax = plt.subplots(figsize=(4, 4))
-    ax.set_xlim(-1.15 * reach, 1.15 * reach)
-    ax.set_ylim(-1.15 * reach, 1.15 * reach)
-    ax.set_aspect("equal")
-    ax.axhline(reach, color="0.8", ls="--", lw=0.8)
-    ax.set_title(title, fontsize=9)
-    (links,) = ax.plot([], [], "o-", lw=3, color="C0", markersize=6)
-    (trace,) = ax.plot([], [], "-", lw=1, color="C1", alpha=0.6)
-    label = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=8)
-    n_tail = max(1, int(tail * fps))
+    idx = frame_indices(t, fps, t_end)
+    tips = forward_kinematics(params, x[:, :2])[:, 1]  # (n, 2)
+    trail_step = max(1, int(round(0.005 / max(float(np.median(np.diff(t))), 1e-9))))
+    n_tail = int(np.searchsorted(t, t[0] + tail))  # rows of the trail
+    ghost = None
+    if x_des is not None:
+        xd = np.asarray(x_des, dtype=np.float64)
+        td = t if t_des is None else np.asarray(t_des, dtype=np.float64)
+        ghost = xd[np.minimum(np.searchsorted(td, t[idx] - 1e-9), len(td) - 1)]
+    uu = None if u is None else np.asarray(u, dtype=np.float64)
+    renderer = FrameRenderer(params, (size, size), title=title, ghost=ghost is not None)
 
-    def draw(frame: int) -> tuple[Artist, ...]:
-        i = idx[frame]
-        (x1, y1), (x2, y2) = pts[i]
-        links.set_data([0.0, x1, x2], [0.0, y1, y2])
-        past = idx[max(0, frame - n_tail):frame + 1]
-        trace.set_data(pts[past, 1, 0], pts[past, 1, 1])
-        label.set_text(f"t = {t[i]:.2f} s")
-        return links, trace, label
+    def frame(f: int) -> np.ndarray:
+        i = idx[f]
+        return renderer.frame(x[i], t[i], None if uu is None else uu[i],
+                              x_ghost=None if ghost is None else ghost[f],
+                              trail=tips[max(0, i - n_tail):i + 1:trail_step])
 
-    anim = mpl_animation.FuncAnimation(fig, draw, frames=len(idx), blit=True)
-    writer = (mpl_animation.PillowWriter(fps=fps) if path.suffix == ".gif"
-              else mpl_animation.FFMpegWriter(fps=fps))
-    anim.save(path, writer=writer)
-    plt.close(fig)
+    try:
+        if path.suffix == ".gif":
+            _write_gif(path, frame, len(idx), fps)
+        else:
+            _write_mp4(path, frame, len(idx), fps, renderer.size)
+    finally:
+        renderer.close()
     return path
+
+
+def _palette(frames: list[np.ndarray]) -> Image.Image:
+    """One adaptive palette (P image) for frames like ``frames`` (a few (h, w, 3) samples)."""
+    mosaic = Image.fromarray(np.concatenate(frames, axis=0))
+    return mosaic.quantize(colors=PALETTE_COLORS, method=Image.Quantize.MEDIANCUT,
+                           dither=Image.Dither.NONE)
+
+
+def _write_gif(path: Path, frame: Callable[[int], np.ndarray], n: int, fps: float) -> None:
+    """Write ``n`` frames (``frame(i)`` -> (h, w, 3) uint8) as a looping GIF."""
+    samples = np.unique(np.linspace(0, n - 1, min(n, 8)).astype(int))
+    palette = _palette([frame(int(i)) for i in samples])
+    images = [Image.fromarray(frame(i)).quantize(palette=palette, dither=Image.Dither.NONE)
+              for i in range(n)]
+    images[0].save(path, save_all=True, append_images=images[1:], loop=0,
+                   duration=int(round(1000.0 / fps)), optimize=False)
+
+
+def _write_mp4(path: Path, frame: Callable[[int], np.ndarray], n: int, fps: float,
+               size: tuple[int, int]) -> None:
+    """Pipe ``n`` raw RGB frames into ffmpeg (H.264)."""
+    w, h = size
+    cmd = ["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
+           "-s", f"{w}x{h}", "-r", str(fps), "-i", "-", "-pix_fmt", "yuv420p",
+           "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", str(path)]
+    with subprocess.Popen(cmd, stdin=subprocess.PIPE) as proc:
+        assert proc.stdin is not None
+        for i in range(n):
+            proc.stdin.write(frame(i).tobytes())
+        proc.stdin.close()
+        if proc.wait() != 0:
+            raise OptionError(f"ffmpeg failed writing {path.name}")
