@@ -211,7 +211,7 @@ class FrameRenderer:
         if text:
             ImageDraw.Draw(image).multiline_text(self._label_xy, text, fill=(0, 0, 0),
                                                  font=self._font, spacing=2)
-        return np.asarray(image)
+        return np.array(image)  # writable, like a copied buffer
 
     def close(self) -> None:
         """Release the figure."""
