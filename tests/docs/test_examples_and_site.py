@@ -63,7 +63,11 @@ def test_site_builds_in_strict_mode(gallery_dir, tmp_path):
     assert "Write an animation of the pendulum" in (site / "api" / "viz" / "index.html"
                                                      ).read_text()
     page = (site / "gallery" / "swingup" / "index.html").read_text()
-    assert "swingup-swingup.png" in page and (site / "gallery" / "swingup-swingup.png").is_file()
+    if list((gallery_dir / "swingup").glob("*.png")):  # the example ran in this session
+        assert "swingup-swingup.png" in page
+        assert (site / "gallery" / "swingup-swingup.png").is_file()
+    else:  # run alone (-k): the page says the example was not run
+        assert "was not run for this build" in page
 
 
 def test_strict_build_fails_on_a_broken_reference(tmp_path):
