@@ -20,10 +20,10 @@ from .leaderboard import BoardTable, EntryData, Leaderboard
 
 __all__ = ["write_leaderboard", "format_value", "ANIMATION_FPS"]
 
-#: Frames per second and resolution (dots per inch of a 4 inch square) of the entry
-#: animations (GIF): 10 s of run in 100 frames of 280 x 280 pixels.
+#: Frames per second and size (pixels, square) of the entry animations (GIF): 10 s of run
+#: in 100 frames of 280 x 280 pixels.
 ANIMATION_FPS = 10
-ANIMATION_DPI = 70
+ANIMATION_SIZE = 280
 
 _CSS = """
 body { font-family: sans-serif; margin: 1.5em; color: #222; }
@@ -167,8 +167,8 @@ def _entry_figures(entry: EntryData, stage: Path, animation: bool) -> dict[str, 
                         path=stage / files["time series"])
         if animation and entry.params is not None:
             files["animation"] = f"{entry.slug}.gif"
-            animate(entry.params, t, x, stage / files["animation"], fps=ANIMATION_FPS,
-                    dpi=ANIMATION_DPI, title=f"{entry.name} ({entry.robot})")
+            animate(entry.params, t, x, stage / files["animation"], u=u, fps=ANIMATION_FPS,
+                    size=ANIMATION_SIZE, title=f"{entry.name} ({entry.robot})")
     return files
 
 
