@@ -28,17 +28,23 @@ def _state(problem, rng):
     U = np.zeros((n, 2))
     U[:-1] = rng.uniform(-1, 1, size=(problem.N, 2)) * problem.params.selection
     X = np.zeros((n, 4))
-    kn.rollout(a["pv"], a["x0"], a["dt"], U, X, a["Xref"], a["Uref"], a["Wx"], a["Wu"],
-               a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
+    kn.rollout(a, U, X)
     F = np.zeros((problem.N, 4, 6))
-    kn.linearize(a["pv"], a["dt"], X, U, F)
+    kn.linearize(a.pv, a.dt, X, U, F)
     return a, X, U, F
 
 
 def _cost(a, U):
     X = np.zeros((U.shape[0], 4))
-    return kn.rollout(a["pv"], a["x0"], a["dt"], U.copy(), X, a["Xref"], a["Uref"], a["Wx"],
-                      a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
+    return kn.rollout(a, U.copy(), X)
+
+
+def _work(X, U, F, K=None, k=None):
+    """A workspace on the iterate (X, U), its Jacobians F and the gains K, k (zeros)."""
+    n = X.shape[0]
+    K = np.zeros((n, 2, 4)) if K is None else K
+    k = np.zeros((n, 2)) if k is None else k
+    return kn.Workspace(X, U, np.zeros((n, 4)), np.zeros((n, 2)), F, K, k, np.zeros(1))
 
 
 @pytest.mark.parametrize("robot,energy", [("acrobot", 0.0), ("pendubot", 0.5)])
@@ -46,8 +52,7 @@ def test_cost_gradient_matches_finite_differences(robot, energy, rng):
     problem = _small_problem(robot, energy)
     a, X, U, F = _state(problem, rng)
     G = np.zeros((problem.N, 2))
-    kn.cost_gradient(a["pv"], X, U, F, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"],
-                     a["Eref"], a["n_track"], a["scale"], G)
+    kn.cost_gradient(a, X, U, F, G)
     j = problem.params.active_joints[0]
     for i in (0, 7, 20, problem.N - 1):
         dU = np.zeros_like(U)
@@ -60,19 +65,14 @@ def test_cost_gradient_matches_finite_differences(robot, energy, rng):
 def test_expected_decrease_matches_actual(rng):
     problem = _small_problem("acrobot", energy=0.3)
     a, X, U, F = _state(problem, rng)
-    n = problem.N + 1
-    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
-    Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
-    ok, dv1, dv2 = kn.backward_pass(a["pv"], X, U, F, K, k, a["Xref"], a["Uref"], a["Wx"],
-                                    a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"],
-                                    1e-12, a["lo"] * 100, a["hi"] * 100)
+    ws = _work(X, U, F)
+    wide = a._replace(lo=a.lo * 100, hi=a.hi * 100)
+    ok, dv1, dv2 = kn.backward_pass(wide, ws, 1e-12)
     assert ok and dv1 < 0
     J0 = _cost(a, U)
     ratios = []
     for alpha in (1e-2, 1e-3, 1e-4):
-        J = kn.forward_pass(a["pv"], a["dt"], X, U, K, k, alpha, Xn, Un, a["Xref"], a["Uref"],
-                            a["Wx"], a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"],
-                            a["lo"] * 100, a["hi"] * 100)
+        J = kn.forward_pass(wide, ws, alpha)
         ratios.append((J - J0) / (alpha * dv1 + alpha ** 2 * dv2))
     assert abs(ratios[-1] - 1.0) < 1e-3
     assert abs(ratios[-1] - 1.0) < abs(ratios[0] - 1.0) + 1e-9
@@ -82,20 +82,18 @@ def test_parameter_tuple_and_fused_linearisation_give_the_same_numbers(rng):
     # kn.solve and simulate() pass the parameters as a tuple (faster): same results
     problem = _small_problem("acrobot", energy=0.3)
     a, X, U, F = _state(problem, rng)
-    pt = tuple(a["pv"])
-    assert pt == eq.param_tuple(a["pv"])
+    pt = tuple(a.pv)
+    assert pt == eq.param_tuple(a.pv)
     X2, F2 = np.zeros_like(X), np.zeros_like(F)
     J1 = _cost(a, U)
-    J2 = kn.rollout(pt, a["x0"], a["dt"], U.copy(), X2, a["Xref"], a["Uref"], a["Wx"], a["Wu"],
-                    a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
-    kn.linearize(pt, a["dt"], X2, U, F2)
+    J2 = kn.rollout(a._replace(pv=pt), U.copy(), X2)
+    kn.linearize(pt, a.dt, X2, U, F2)
     assert J1 == J2
     np.testing.assert_array_equal(X2, X)
     np.testing.assert_array_equal(F2, F)
     # the rollout that also linearises (kn.solve's first) matches rollout + linearize
     X3, F3 = np.zeros_like(X), np.zeros_like(F)
-    J3 = kn.rollout(pt, a["x0"], a["dt"], U.copy(), X3, a["Xref"], a["Uref"], a["Wx"],
-                    a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"], F3)
+    J3 = kn.rollout(a._replace(pv=pt), U.copy(), X3, F3)
     assert J3 == J1
     np.testing.assert_array_equal(X3, X)
     np.testing.assert_array_equal(F3, F)
@@ -104,18 +102,14 @@ def test_parameter_tuple_and_fused_linearisation_give_the_same_numbers(rng):
 def test_line_search_trial_stops_only_when_it_cannot_be_accepted(rng):
     problem = _small_problem("pendubot", energy=0.3)
     a, X, U, F = _state(problem, rng)
-    assert kn.costs_nonnegative(a["Wx"], a["Wu"], a["We"])
-    n = problem.N + 1
-    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
-    kn.backward_pass(a["pv"], X, U, F, K, k, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"],
-                     a["Eref"], a["n_track"], a["scale"], 1.0, a["lo"], a["hi"])
+    assert kn.costs_nonnegative(a.Wx, a.Wu, a.We)
+    ws = _work(X, U, F)
+    kn.backward_pass(a, ws, 1.0)
 
     def trial(cap):
-        Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
-        J = kn.forward_pass(a["pv"], a["dt"], X, U, K, k, 0.5, Xn, Un, a["Xref"], a["Uref"],
-                            a["Wx"], a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"],
-                            a["lo"], a["hi"], cap)
-        return J, Xn
+        ws.Xn[:] = 0.0
+        J = kn.forward_pass(a, ws, 0.5, cap)
+        return J, ws.Xn.copy()
 
     J_full, X_full = trial(np.inf)
     assert np.isfinite(J_full)
@@ -152,15 +146,11 @@ def test_line_search_trial_at_zero_step_repeats_the_rollout(rng):
     # feedback the trial must reproduce the rollout's states and cost exactly
     problem = _small_problem("acrobot", energy=0.3)
     a, X, U, F = _state(problem, rng)
-    n = problem.N + 1
-    J = kn.rollout(a["pv"], a["x0"], a["dt"], U, X.copy(), a["Xref"], a["Uref"], a["Wx"],
-                   a["Wu"], a["We"], a["Eref"], a["n_track"], a["scale"], a["lo"], a["hi"])
-    Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
-    Jt = kn.forward_pass(a["pv"], a["dt"], X, U, np.zeros((n, 2, 4)), np.zeros((n, 2)), 0.0,
-                         Xn, Un, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"], a["Eref"],
-                         a["n_track"], a["scale"], a["lo"], a["hi"])
+    J = kn.rollout(a, U, X.copy())
+    ws = _work(X, U, F)  # zero gains
+    Jt = kn.forward_pass(a, ws, 0.0)
     assert Jt == J
-    np.testing.assert_array_equal(Xn, X)
+    np.testing.assert_array_equal(ws.Xn, X)
 
 
 def test_costs_nonnegative_needs_diagonal_nonnegative_weights():
@@ -282,15 +272,11 @@ def test_no_gains_are_handed_out_when_no_backward_pass_succeeds():
     # gains of a failed pass in K, k as if they were gains at the solution
     problem = _small_problem()
     a = problem_arrays(problem)
-    a["Wu"] = np.full_like(a["Wu"], -1e6)
-    n = problem.N + 1
-    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
-    it, status, _ = kn.solve(*a.values(), ILQROptions(max_iter=50).as_array(),
-                             np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 4)),
-                             np.zeros((n, 2)), np.zeros((problem.N, 4, 6)), K, k,
-                             np.zeros(51))
+    a = a._replace(Wu=np.full_like(a.Wu, -1e6))
+    ws = kn.workspace(problem.N + 1, 50)
+    it, status, _ = kn.solve(a, ILQROptions(max_iter=50).as_array(), ws)
     assert status == kn.ST_REG_LIMIT
-    assert np.all(np.isnan(k))
+    assert np.all(np.isnan(ws.k))
 
 
 @pytest.mark.parametrize("robot", ["acrobot", "pendubot"])
@@ -300,15 +286,14 @@ def test_one_input_backward_pass_equals_the_full_sweep(rng, robot, limit):
     # (the passive column's terms are zeros) bit for bit
     problem = _small_problem(robot, energy=0.3)
     a, X, U, F = _state(problem, rng)
-    lo, hi = a["lo"] * limit, a["hi"] * limit
+    a = a._replace(lo=a.lo * limit, hi=a.hi * limit)
     n = problem.N + 1
     act = tuple(bool(v) for v in problem.params.selection)
     out = []
     for ins in ((0, 1), None):
         K, k = np.full((n, 2, 4), np.nan), np.full((n, 2), np.nan)
-        args = (a["pv"], X, U, F, K, k, a["Xref"], a["Uref"], a["Wx"], a["Wu"], a["We"],
-                a["Eref"], a["n_track"], a["scale"], 0.5, lo, hi)
-        res = kn._backward(*args, ins, *act) if ins else kn.backward_pass(*args)
+        ws = _work(X, U, F, K, k)
+        res = kn._backward(a, ws, 0.5, ins, *act) if ins else kn.backward_pass(a, ws, 0.5)
         out.append((res, K[:-1], k[:-1]))
     (full, K_full, k_full), (one, K_one, k_one) = out
     assert full == one and full[0]

@@ -19,6 +19,8 @@ settings ship as presets (``presets/ilqr_mpc.yml``, ``presets/ilqr_mpc_free.yml`
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 from numba.extending import register_jitable
@@ -74,13 +76,14 @@ def _shift(U, Utail, m):
 
 
 @numba.njit(cache=True)
-def _mpc_step(t, x, tracking, pv, dt, goal, Eref, scale, Wx, Wu, We, lo, hi, opts,
-              header, Xnom, Unom, Xref, Uref, guess, Xg, Ug, Xgw, Ugw, X, U, Xn, Un, F, K, k,
-              hist, st):
+def _mpc_step(t, x, data, b):
     """One control step: window, warm start, iLQR; returns the first input (u1, u2).
 
-    ``guess``, ``Xg``, ``Ug``: header and knots of the warm-start trajectory; ``Xgw``,
-    ``Ugw`` (N+1, 4/2) receive its window (inputs entering the horizon)."""
+    ``data`` is the controller buffer, ``b`` its :func:`_views`. The warm-start trajectory
+    (``b.hg``, ``b.Xg``, ``b.Ug``) gives its window in ``b.Xgw``, ``b.Ugw`` (N+1, 4/2): the
+    inputs entering the horizon."""
+    dt, goal, Xref, Uref, X, U, st = data[1], b.goal, b.Xref, b.Uref, b.X, b.U, b.st
+    opts, lo, hi = b.opts, b.lo, b.hi
     N = X.shape[0] - 1
     x0 = np.empty(4)
     x0[0] = wrap_to_pi(x[0])
@@ -88,18 +91,20 @@ def _mpc_step(t, x, tracking, pv, dt, goal, Eref, scale, Wx, Wu, We, lo, hi, opt
     x0[2] = x[2]
     x0[3] = x[3]
     n_track = N + 1
-    if tracking:
-        n_track = _window(t, dt, goal, header, Xnom, Unom, Xref, Uref)
+    if data[0] > 0.5:  # tracking
+        n_track = _window(t, dt, goal, b.hn, b.Xnom, b.Unom, Xref, Uref)
     if st[_HAS_LAST] == 0.0:
         st[_T_LAST] = t
     m = int(np.floor((t - st[_T_LAST]) / dt + 1e-9))
     if m > 0:
-        _window(t, dt, goal, guess, Xg, Ug, Xgw, Ugw)
-        _shift(U, Ugw, m)
+        _window(t, dt, goal, b.hg, b.Xg, b.Ug, b.Xgw, b.Ugw)
+        _shift(U, b.Ugw, m)
         st[_T_LAST] += m * dt
     opts[kn.O_MU0] = st[_MU]
-    it, status, mu = kn.solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo,
-                              hi, opts, X, U, Xn, Un, F, K, k, hist, False)
+    problem = kn.Problem(b.pv, x0, dt, Xref, Uref, b.Wx, b.Wu, b.We, data[2], n_track,
+                         data[3], lo, hi)
+    ws = kn.Workspace(X, U, b.Xn, b.Un, b.F, b.K, b.k, b.hist)
+    it, status, mu = kn.solve(problem, opts, ws, False)
     st[_HAS_LAST] = 1.0
     st[_MU] = min(max(mu, opts[kn.O_MU_MIN]), opts[kn.O_MU_MAX])
     st[_ITERS] = it
@@ -112,6 +117,38 @@ def _mpc_step(t, x, tracking, pv, dt, goal, Eref, scale, Wx, Wu, We, lo, hi, opt
 # The controller's flat buffer: a header ``[tracking, dt, Eref, scale, N, n_nominal,
 # n_guess, n_hist]``, then the arrays in the order of :func:`_views`.
 _HEAD = 8
+
+
+class _Views(NamedTuple):
+    """The arrays of the controller buffer, in buffer order (see :func:`_views`)."""
+
+    pv: np.ndarray
+    goal: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    opts: np.ndarray
+    Wx: np.ndarray
+    Wu: np.ndarray
+    We: np.ndarray
+    hn: np.ndarray
+    Xnom: np.ndarray
+    Unom: np.ndarray
+    hg: np.ndarray
+    Xg: np.ndarray
+    Ug: np.ndarray
+    Xref: np.ndarray
+    Uref: np.ndarray
+    Xgw: np.ndarray
+    Ugw: np.ndarray
+    X: np.ndarray
+    U: np.ndarray
+    Xn: np.ndarray
+    Un: np.ndarray
+    F: np.ndarray
+    K: np.ndarray
+    k: np.ndarray
+    hist: np.ndarray
+    st: np.ndarray
 
 
 def _buffer_size(N: int, n_nominal: int, n_guess: int, n_hist: int) -> int:
@@ -168,8 +205,8 @@ def _views(data):
     o += 10 * n
     hist = data[o:o + nh]
     st = data[o + nh:o + nh + 5]
-    return (pv, goal, lo, hi, opts, Wx, Wu, We, hn, Xnom, Unom, hg, Xg, Ug, Xref, Uref, Xgw,
-            Ugw, X, U, Xn, Un, F, K, k, hist, st)
+    return _Views(pv, goal, lo, hi, opts, Wx, Wu, We, hn, Xnom, Unom, hg, Xg, Ug, Xref, Uref,
+                  Xgw, Ugw, X, U, Xn, Un, F, K, k, hist, st)
 
 
 @numba.njit(cache=True)
@@ -178,11 +215,7 @@ def mpc_policy(t, x, data):
 
     ``x`` is the measured state (4-tuple); the compiled policy of
     :meth:`ILQRMPCController.compiled` and the Python calls both run this."""
-    (pv, goal, lo, hi, opts, Wx, Wu, We, hn, Xnom, Unom, hg, Xg, Ug, Xref, Uref, Xgw, Ugw,
-     X, U, Xn, Un, F, K, k, hist, st) = _views(data)
-    return _mpc_step(t, x, data[0] > 0.5, pv, data[1], goal, data[2], data[3], Wx, Wu, We,
-                     lo, hi, opts, hn, Xnom, Unom, Xref, Uref, hg, Xg, Ug, Xgw, Ugw, X, U, Xn,
-                     Un, F, K, k, hist, st)
+    return _mpc_step(t, x, data, _views(data))
 
 
 class ILQRMPCController(Controller):

@@ -1,16 +1,10 @@
 """The compiled iLQR core (numba, cached): rollout, cost, backward pass, line search.
 
-Problem data travel as plain arrays so that the trajectory optimiser and the MPC
-controllers call the same compiled functions:
-
-- ``pv`` (19,) parameter vector; the actuation ``D = diag(pv[D1], pv[D2])`` tells which
-  inputs are free (a passive input is held at 0);
-- ``Xref`` (N+1, 4), ``Uref`` (N+1, 2): the reference per knot (row N of ``Uref`` unused);
-- ``Wx`` (2, 2, 4, 4): state weights ``[phase, stage/final]``; ``Wu`` (2, 2, 2): input
-  weights per phase; ``We`` (2, 2): energy weights ``[phase, stage/final]``; knots
-  ``i < n_track`` use phase 0, the others phase 1 (MPC windows running past the nominal);
-- ``Eref``: the reference energy (J); ``scale``: factor on the stage-cost sum;
-- ``lo``, ``hi`` (2,): input bounds (N m); ``opts``: see the ``O_*`` indices.
+Problem data travel as plain arrays, grouped in two named tuples (numba passes them as
+it passes their fields), so that the trajectory optimiser and the MPC controllers call the
+same compiled functions: a :class:`Problem` (model, start, reference, weights, bounds) and a
+:class:`Workspace` (the iterate, the trial rollout, Jacobians, gains, cost history).
+``opts`` holds the solver settings at the ``O_*`` indices.
 
 Cost: ``J = scale sum_{i<N} l_i + l_f``, ``l_i = e^T Q e + du^T R du + w (E - Eref)^2``,
 ``l_f = e^T Qf e + wf (E - Eref)^2`` with ``e = x - xref`` (angles wrapped), ``du = u - uref``.
@@ -18,6 +12,8 @@ The energy term enters the Hessian in Gauss-Newton form ``2 w Ex Ex^T``.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numba
 import numpy as np
@@ -27,12 +23,98 @@ from ..dynamics.angles import wrap_to_pi
 from ..dynamics.integrators import rk4
 from .derivatives import energy_gradient, rk4_jacobian
 
+if TYPE_CHECKING:
+    from .._typing import FloatArray
+
 # indices into ``opts``
 O_MAX_ITER, O_RTOL, O_ATOL, O_MU0, O_MU_MIN, O_MU_MAX, O_MU_UP, O_MU_DOWN, O_LS_STEPS, \
     O_LS_DECAY, O_LS_ACCEPT = range(11)
 N_OPTS = 11
 # solver status codes
 ST_MAX_ITER, ST_CONVERGED, ST_REG_LIMIT, ST_NONFINITE = 0, 1, 2, 3
+
+
+class Problem(NamedTuple):
+    """An iLQR problem as the compiled core reads it.
+
+    Attributes
+    ----------
+    pv : ndarray, shape (19,), or tuple of 19 floats
+        Model parameter vector (:func:`~pendulab.dynamics.equations.param_tuple` gives the
+        tuple :func:`solve` passes on); the actuation ``D = diag(pv[D1], pv[D2])`` tells
+        which inputs are free (a passive input is held at 0).
+    x0 : ndarray, shape (4,)
+        Start state (rad, rad/s).
+    dt : float
+        Step (s).
+    Xref, Uref : ndarray, shape (N+1, 4) and (N+1, 2)
+        The reference per knot (row N of ``Uref`` unused).
+    Wx : ndarray, shape (2, 2, 4, 4)
+        State weights ``[phase, stage/final]``; knots ``i < n_track`` use phase 0, the
+        others phase 1 (MPC windows running past the nominal).
+    Wu : ndarray, shape (2, 2, 2)
+        Input weights per phase.
+    We : ndarray, shape (2, 2)
+        Energy weights ``[phase, stage/final]`` (1/J).
+    Eref : float
+        Reference energy (J).
+    n_track : int
+        Number of knots in phase 0.
+    scale : float
+        Factor on the stage-cost sum.
+    lo, hi : ndarray, shape (2,)
+        Input bounds (N m).
+    """
+
+    pv: Any
+    x0: FloatArray
+    dt: float
+    Xref: FloatArray
+    Uref: FloatArray
+    Wx: FloatArray
+    Wu: FloatArray
+    We: FloatArray
+    Eref: float
+    n_track: int
+    scale: float
+    lo: FloatArray
+    hi: FloatArray
+
+
+class Workspace(NamedTuple):
+    """The arrays :func:`solve` works in (all written; allocate once, reuse).
+
+    Attributes
+    ----------
+    X, U : ndarray, shape (N+1, 4) and (N+1, 2)
+        The iterate: states, and inputs (row N unused); ``U`` holds the initial inputs on
+        entry, the solution on return.
+    Xn, Un : ndarray, shape (N+1, 4) and (N+1, 2)
+        A line-search trial rollout.
+    F : ndarray, shape (N, 4, 6)
+        Step Jacobians ``d x_{i+1} / d (x_i, u_i)``.
+    K, k : ndarray, shape (N+1, 2, 4) and (N+1, 2)
+        Feedback and feed-forward gains (row N unused).
+    hist : ndarray, shape (max_iter + 1,)
+        Cost after each iteration.
+    """
+
+    X: FloatArray
+    U: FloatArray
+    Xn: FloatArray
+    Un: FloatArray
+    F: FloatArray
+    K: FloatArray
+    k: FloatArray
+    hist: FloatArray
+
+
+def workspace(n_knots: int, max_iter: int) -> Workspace:
+    """A zeroed :class:`Workspace` for ``n_knots`` = N + 1 knots and ``max_iter`` iterations."""
+    n = int(n_knots)
+    return Workspace(np.zeros((n, 4)), np.zeros((n, 2)), np.zeros((n, 4)), np.zeros((n, 2)),
+                     np.zeros((n - 1, 4, 6)), np.zeros((n, 2, 4)), np.zeros((n, 2)),
+                     np.zeros(int(max_iter) + 1))
 
 
 @numba.njit(cache=True)
@@ -77,39 +159,42 @@ def _quad4(W, ph, f, e):
 
 
 @numba.njit(cache=True, inline="always")
-def _state_cost(pv, X, i, Xref, Wx, ph, f, We, e_ref):
+def _state_cost(pr, X, i, ph, f):
     """``e^T W e + w (E - Eref)^2`` of knot ``i`` (weights ``[ph, f]``, f: 0 stage, 1 final)."""
-    c = _quad4(Wx, ph, f, _error(X, i, Xref))
-    w_e = We[ph, f]
+    c = _quad4(pr.Wx, ph, f, _error(X, i, pr.Xref))
+    w_e = pr.We[ph, f]
     if w_e != 0.0:
-        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
+        de = eq.energy(pr.pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - pr.Eref
         c += w_e * de * de
     return c
 
 
 @numba.njit(cache=True, inline="always")
-def _input_cost(U, Uref, i, Wu, ph):
+def _input_cost(pr, U, i, ph):
+    """``du^T Wu[ph] du`` of knot ``i``, ``du = U[i] - Uref[i]``."""
+    Uref, Wu = pr.Uref, pr.Wu
     d1 = U[i, 0] - Uref[i, 0]
     d2 = U[i, 1] - Uref[i, 1]
     return Wu[ph, 0, 0] * d1 * d1 + 2.0 * Wu[ph, 0, 1] * d1 * d2 + Wu[ph, 1, 1] * d2 * d2
 
 
 @numba.njit(cache=True, inline="always")
-def _state_derivs(pv, X, i, Xref, Wx, ph, f, We, e_ref, c, gx, Hxx):
+def _state_derivs(pr, X, i, ph, f, c, gx, Hxx):
     """Add the derivatives of knot ``i``'s state cost to ``gx[:4]``, ``Hxx[:4, :4]``.
 
     They are ``c d/dx`` and ``c d2/dx2`` (Gauss-Newton).
     """
-    e = _error(X, i, Xref)
+    pv, Wx = pr.pv, pr.Wx
+    e = _error(X, i, pr.Xref)
     for a in range(4):
         s = 0.0
         for b in range(4):
             s += Wx[ph, f, a, b] * e[b]
             Hxx[a, b] += 2.0 * c * Wx[ph, f, a, b]
         gx[a] += 2.0 * c * s
-    w_e = We[ph, f]
+    w_e = pr.We[ph, f]
     if w_e != 0.0:
-        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
+        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - pr.Eref
         ex = energy_gradient(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3])
         for a in range(4):
             gx[a] += 2.0 * c * w_e * de * ex[a]
@@ -119,6 +204,7 @@ def _state_derivs(pv, X, i, Xref, Wx, ph, f, We, e_ref, c, gx, Hxx):
 
 @numba.njit(cache=True, inline="always")
 def _clip(v, lo, hi):
+    """``v`` clipped into ``[lo, hi]``."""
     return lo if v < lo else (hi if v > hi else v)
 
 
@@ -128,18 +214,20 @@ def _clip(v, lo, hi):
 
 
 @numba.njit(cache=True, inline="always")
-def _final(pv, X, Xref, Wx, We, Eref, n_track):
+def _final(pr, X):
+    """Final cost of the rollout ``X`` (N+1, 4)."""
     N = X.shape[0] - 1
-    return _state_cost(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref)
+    return _state_cost(pr, X, N, 0 if N < pr.n_track else 1, 1)
 
 
 @numba.njit(cache=True)
-def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, F=None):
-    """Clip ``U`` (N, 2+) into the bounds, roll out into ``X`` (N+1, 4); return the cost.
+def rollout(pr, U, X, F=None):
+    """Clip ``U`` (N, 2+) into the bounds, roll out from ``pr.x0`` into ``X`` (N+1, 4).
 
-    With ``F`` (N, 4, 6), also write the step Jacobians (as :func:`linearize` would after
-    the rollout, from the same RK4 stages).
+    Returns the cost. With ``F`` (N, 4, 6), also write the step Jacobians (as
+    :func:`linearize` would after the rollout, from the same RK4 stages).
     """
+    pv, x0, dt, n_track, lo, hi = pr.pv, pr.x0, pr.dt, pr.n_track, pr.lo, pr.hi
     for j in range(4):
         X[0, j] = x0[j]
     J = 0.0
@@ -147,26 +235,29 @@ def rollout(pv, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, 
         for j in range(2):
             U[i, j] = _clip(U[i, j], lo[j], hi[j])
         ph = 0 if i < n_track else 1
-        c = _state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref)
-        c += _input_cost(U, Uref, i, Wu, ph)
+        c = _state_cost(pr, X, i, ph, 0)
+        c += _input_cost(pr, U, i, ph)
         x, u = (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1])
         xn = rk4(pv, x, u, dt) if F is None else rk4_jacobian(pv, x, u, dt, F, i)
         for j in range(4):
             X[i + 1, j] = xn[j]
         J += c
-    return scale * J + _final(pv, X, Xref, Wx, We, Eref, n_track)
+    return pr.scale * J + _final(pr, X)
 
 
 @numba.njit(cache=True)
-def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref, n_track,
-                 scale, lo, hi, J_cap=np.inf):
+def forward_pass(pr, ws, alpha, J_cap=np.inf):
     """Roll out ``u = clip(U + alpha k + K (x - X))`` into ``Xn``, ``Un``; return the cost.
+
+    ``X``, ``U``, ``K``, ``k``, ``Xn``, ``Un`` are those of the :class:`Workspace` ``ws``.
 
     With nonnegative costs (:func:`costs_nonnegative`), a pass whose partial cost reaches
     ``J_cap`` cannot end below it: it stops there and returns ``inf`` (``Xn``, ``Un`` then
     hold a partial rollout). Partial sums of nonnegative terms only grow, also in floating
     point, so the pass is abandoned exactly when its full cost would be ``>= J_cap``.
     """
+    pv, dt, n_track, scale, lo, hi = pr.pv, pr.dt, pr.n_track, pr.scale, pr.lo, pr.hi
+    X, U, K, k, Xn, Un = ws.X, ws.U, ws.K, ws.k, ws.Xn, ws.Un
     for j in range(4):
         Xn[0, j] = X[0, j]
     J = 0.0
@@ -177,15 +268,15 @@ def forward_pass(pv, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We, Eref
                 v += K[i, r, j] * (Xn[i, j] - X[i, j])
             Un[i, r] = _clip(v, lo[r], hi[r])
         ph = 0 if i < n_track else 1
-        c = _state_cost(pv, Xn, i, Xref, Wx, ph, 0, We, Eref)
-        c += _input_cost(Un, Uref, i, Wu, ph)
+        c = _state_cost(pr, Xn, i, ph, 0)
+        c += _input_cost(pr, Un, i, ph)
         xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1]), dt)
         for j in range(4):
             Xn[i + 1, j] = xn[j]
         J += c
         if scale * J >= J_cap:
             return np.inf
-    J = scale * J + _final(pv, Xn, Xref, Wx, We, Eref, n_track)
+    J = scale * J + _final(pr, Xn)
     return J if np.isfinite(J) else np.inf
 
 
@@ -274,25 +365,24 @@ def _boxqp(H, g, lo, hi, act, d, free):
 
 
 @numba.njit(cache=True)
-def backward_pass(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
-                  lo, hi):
+def backward_pass(pr, ws, mu):
     """Riccati sweep with a box-constrained QP per stage (control-limited DDP, Tassa 2014).
 
     Regularisation is Levenberg-Marquardt style, ``Quu + mu diag(Quu)`` (dimensionless
-    ``mu``). Writes ``K`` (N, 2, 4), ``k`` (N, 2). Returns ``(ok, dv1, dv2)``: the expected
+    ``mu``) on the iterate ``ws.X``, ``ws.U`` with its Jacobians ``ws.F``. Writes ``ws.K``
+    (N, 2, 4), ``ws.k`` (N, 2). Returns ``(ok, dv1, dv2)``: the expected
     cost change of a step ``alpha`` is ``alpha dv1 + alpha^2 dv2``.
 
     An input is free when its actuation ``D`` and its bounds' range are nonzero. With one
     free input (acrobot, pendubot) the sweep runs on the 5 columns ``[x | u_free]`` of
     ``F`` only; the passive input's gains are 0, as the full sweep gives them.
     """
+    pv, lo, hi = pr.pv, pr.lo, pr.hi
     act0 = pv[eq.D1] != 0.0 and hi[0] > lo[0]
     act1 = pv[eq.D2] != 0.0 and hi[1] > lo[1]
     if act0 != act1:  # one free input: the passive one's terms are zero, skip them
-        return _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
-                         lo, hi, (0,) if act0 else (1,), act0, act1)
-    return _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu,
-                     lo, hi, (0, 1), act0, act1)
+        return _backward(pr, ws, mu, (0,) if act0 else (1,), act0, act1)
+    return _backward(pr, ws, mu, (0, 1), act0, act1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -302,14 +392,15 @@ def _col(ins, c):
 
 
 @numba.njit(cache=True)
-def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, mu, lo, hi,
-              ins, act0, act1):
+def _backward(pr, ws, mu, ins, act0, act1):
     """:func:`backward_pass` over the inputs ``ins`` (a 1- or 2-tuple of input indices).
 
     The tuple's length is a compile-time constant, so each case compiles to its own
     unrolled loops. ``Qz``, ``Qzz``, ``H``, ... use reduced indices: states 0-3, then
     ``ins``.
     """
+    Uref, Wu, n_track, scale, lo, hi = pr.Uref, pr.Wu, pr.n_track, pr.scale, pr.lo, pr.hi
+    X, U, F, K, k = ws.X, ws.U, ws.F, ws.K, ws.k
     m = len(ins)
     nz = 4 + m
     N = X.shape[0] - 1
@@ -327,7 +418,7 @@ def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, m
     act = np.empty(2, dtype=np.bool_)
     act[0] = act0
     act[1] = act1
-    _state_derivs(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref, 1.0, Vx, Vxx)
+    _state_derivs(pr, X, N, 0 if N < n_track else 1, 1, 1.0, Vx, Vxx)
     dv1 = 0.0
     dv2 = 0.0
     for i in range(N - 1, -1, -1):
@@ -352,7 +443,7 @@ def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, m
                 Qzz[a, b] = s
                 Qzz[b, a] = s
         # stage cost (its state part goes into Qz[:4], Qzz[:4, :4])
-        _state_derivs(pv, X, i, Xref, Wx, ph, 0, We, Eref, scale, Qz, Qzz)
+        _state_derivs(pr, X, i, ph, 0, scale, Qz, Qzz)
         for a in range(m):
             ia = ins[a]
             Qz[4 + a] += 2.0 * scale * (Wu[ph, ia, 0] * (U[i, 0] - Uref[i, 0])
@@ -423,25 +514,29 @@ def _backward(pv, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, m
 
 
 @numba.njit(cache=True)
-def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts,
-          X, U, Xn, Un, F, K, k, hist, final_gains=True):
-    """Solve by iLQR from the initial inputs ``U`` (N+1, 2; row N unused), in place.
+def solve(problem, opts, ws, final_gains=True):
+    """Solve ``problem`` by iLQR from the initial inputs ``ws.U`` (N+1, 2; row N unused).
 
-    On return ``X``, ``U`` hold the solution and (with ``final_gains``) ``K``, ``k`` the
-    gains of a successful backward pass at it (regularised more if needed; ``k`` is all
-    ``nan`` if none succeeds up to ``mu_max``); ``hist[0..n]`` the cost after each
-    iteration. Returns ``(n_iterations, status, mu)`` with the ``ST_*`` status codes.
+    Works in place in the :class:`Workspace` ``ws``: on return ``X``, ``U`` hold the
+    solution and (with ``final_gains``) ``K``, ``k`` the gains of a successful backward pass
+    at it (regularised more if needed; ``k`` is all ``nan`` if none succeeds up to
+    ``mu_max``); ``hist[0..n]`` the cost after each iteration. Returns ``(n_iterations,
+    status, mu)`` with the ``ST_*`` status codes.
     """
-    p = eq.param_tuple(pv)  # constants in registers (see param_tuple)
+    q = problem
+    p = eq.param_tuple(q.pv)  # constants in registers (see param_tuple)
+    pr = Problem(p, q.x0, q.dt, q.Xref, q.Uref, q.Wx, q.Wu, q.We, q.Eref, q.n_track, q.scale,
+                 q.lo, q.hi)
+    dt, X, U, Xn, Un, F, k, hist = pr.dt, ws.X, ws.U, ws.Xn, ws.Un, ws.F, ws.k, ws.hist
     max_iter = int(opts[O_MAX_ITER])
     # the first rollout also linearises (saves a second pass over the same RK4 stages)
-    J = rollout(p, x0, dt, U, X, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, F)
+    J = rollout(pr, U, X, F)
     hist[0] = J
     if not np.isfinite(J):
         return 0, ST_NONFINITE, opts[O_MU0]
     mu = opts[O_MU0]
     status = ST_MAX_ITER
-    abandon = costs_nonnegative(Wx, Wu, We)  # may line-search trials stop early?
+    abandon = costs_nonnegative(pr.Wx, pr.Wu, pr.We)  # may line-search trials stop early?
     linear = True       # is F that of the current (X, U)?
     fresh = False       # are K, k those of the current (X, U)?
     it = 0
@@ -450,8 +545,7 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
         if not linear:
             linearize(p, dt, X, U, F)
             linear = True
-        ok, dv1, dv2 = backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref,
-                                     n_track, scale, mu, lo, hi)
+        ok, dv1, dv2 = backward_pass(pr, ws, mu)
         fresh = ok  # a failed pass leaves K, k partly written
         if not ok:
             hist[it] = J
@@ -469,8 +563,7 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
         Jn = J
         for _ in range(int(opts[O_LS_STEPS])):
             # a trial is only accepted below J, so it may stop as soon as it reaches J
-            Jn = forward_pass(p, dt, X, U, K, k, alpha, Xn, Un, Xref, Uref, Wx, Wu, We,
-                              Eref, n_track, scale, lo, hi, J if abandon else np.inf)
+            Jn = forward_pass(pr, ws, alpha, J if abandon else np.inf)
             expected = -(alpha * dv1 + alpha * alpha * dv2)
             if J - Jn > opts[O_LS_ACCEPT] * max(expected, 0.0) and Jn < J:
                 accepted = True
@@ -498,8 +591,7 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
         if not linear:
             linearize(p, dt, X, U, F)
         mu_gains = mu
-        while not backward_pass(p, X, U, F, K, k, Xref, Uref, Wx, Wu, We, Eref, n_track,
-                                scale, mu_gains, lo, hi)[0]:
+        while not backward_pass(pr, ws, mu_gains)[0]:
             mu_gains *= opts[O_MU_UP]
             if mu_gains > opts[O_MU_MAX]:
                 k[:] = np.nan  # no valid gains at the solution
@@ -508,17 +600,18 @@ def solve(pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi, opts
 
 
 @numba.njit(cache=True)
-def cost_gradient(pv, X, U, F, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, G):
+def cost_gradient(pr, X, U, F, G):
     """Open-loop gradient ``G[i] = dJ / du_i`` (N, 2) by the adjoint sweep along (X, U).
 
     ``F`` are the step Jacobians of :func:`linearize`; the energy term's gradient is exact.
     """
+    Uref, Wu, n_track, scale = pr.Uref, pr.Wu, pr.n_track, pr.scale
     N = X.shape[0] - 1
     lam = np.zeros(4)
     nxt = np.zeros(4)
     gx = np.zeros(4)
     Hxx = np.zeros((4, 4))
-    _state_derivs(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref, 1.0, lam, Hxx)
+    _state_derivs(pr, X, N, 0 if N < n_track else 1, 1, 1.0, lam, Hxx)
     for i in range(N - 1, -1, -1):
         ph = 0 if i < n_track else 1
         for a in range(2):
@@ -528,7 +621,7 @@ def cost_gradient(pv, X, U, F, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, G):
                 s += F[i, r, 4 + a] * lam[r]
             G[i, a] = s
         gx[:] = 0.0
-        _state_derivs(pv, X, i, Xref, Wx, ph, 0, We, Eref, scale, gx, Hxx)
+        _state_derivs(pr, X, i, ph, 0, scale, gx, Hxx)
         for c in range(4):
             s = gx[c]
             for r in range(4):

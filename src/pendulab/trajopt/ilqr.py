@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
-from typing import Any
 
 import numpy as np
 
@@ -84,8 +83,11 @@ class ILQROptions:
         return o
 
 
-def problem_arrays(problem: TrajOptProblem) -> dict[str, Any]:
-    """The compiled core's problem arrays for a fixed-goal problem (both phases equal)."""
+def problem_arrays(problem: TrajOptProblem) -> kn.Problem:
+    """The compiled core's :class:`~pendulab.trajopt._kernels.Problem` for ``problem``.
+
+    A fixed-goal problem: both cost phases are equal, all N + 1 knots track the goal.
+    """
     c = problem.cost
     Wx = np.empty((2, 2, 4, 4))
     Wx[:, 0], Wx[:, 1] = c.Q, c.Qf
@@ -93,9 +95,10 @@ def problem_arrays(problem: TrajOptProblem) -> dict[str, Any]:
     We = np.array([[c.energy, c.energy_final]] * 2)
     lo, hi = problem.bounds
     n = problem.N + 1
-    return dict(pv=problem.params.as_array(), x0=problem.x0, dt=problem.dt,
-                Xref=np.tile(problem.goal, (n, 1)), Uref=np.zeros((n, 2)), Wx=Wx, Wu=Wu,
-                We=We, Eref=problem.goal_energy, n_track=n, scale=problem.scale, lo=lo, hi=hi)
+    return kn.Problem(pv=problem.params.as_array(), x0=problem.x0, dt=problem.dt,
+                      Xref=np.tile(problem.goal, (n, 1)), Uref=np.zeros((n, 2)), Wx=Wx, Wu=Wu,
+                      We=We, Eref=problem.goal_energy, n_track=n, scale=problem.scale, lo=lo,
+                      hi=hi)
 
 
 def _initial_inputs(problem: TrajOptProblem, U0: ArrayLike | None) -> FloatArray:
@@ -127,15 +130,10 @@ def ilqr(problem: TrajOptProblem, U0: ArrayLike | None = None,
     options = options or ILQROptions()
     arrays = problem_arrays(problem)
     n = problem.N + 1
-    U = _initial_inputs(problem, U0)
-    X = np.zeros((n, 4))
-    Xn, Un = np.zeros((n, 4)), np.zeros((n, 2))
-    F = np.zeros((problem.N, 4, 6))
-    K, k = np.zeros((n, 2, 4)), np.zeros((n, 2))
-    hist = np.zeros(options.max_iter + 1)
+    ws = kn.workspace(n, options.max_iter)._replace(U=_initial_inputs(problem, U0))
+    X, U, K, k, hist = ws.X, ws.U, ws.K, ws.k, ws.hist
     start = time.perf_counter()
-    iters, status, mu = kn.solve(*arrays.values(), options.as_array(), X, U, Xn, Un, F, K, k,
-                                 hist)  # type: ignore[call-arg]  # the arrays lead, in order
+    iters, status, mu = kn.solve(arrays, options.as_array(), ws)
     wall = time.perf_counter() - start
     if status == kn.ST_NONFINITE:
         bad = int(np.argmin(np.all(np.isfinite(X), axis=1)))
