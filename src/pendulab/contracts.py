@@ -16,12 +16,17 @@ simulator and the hardware stack can all depend on it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from .errors import ControllerError, OptionError, ShapeError
+
+if TYPE_CHECKING:
+    from ._typing import ArrayLike, FloatArray
+    from .params import ModelParams
 
 __all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state", "check_fits_plant", "Rig",
            "RigState", "RigRanges", "command_array"]
@@ -32,10 +37,19 @@ __all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state", "check_fits_
 
 @dataclass
 class CompiledPolicy:
-    """A numba-compiled form of a controller: ``fn(t, x_tuple, data) -> (u1, u2)``."""
+    """A numba-compiled form of a controller: ``fn(t, x_tuple, data) -> (u1, u2)``.
 
-    fn: object
-    data: np.ndarray
+    Attributes
+    ----------
+    fn : numba dispatcher
+        ``fn(t, x, data)`` with ``t`` in s, ``x`` the state 4-tuple ``(q1, q2, dq1, dq2)``
+        (rad, rad/s); returns the torques ``(u1, u2)`` (N m).
+    data : ndarray, shape (n,)
+        The float64 array ``fn`` reads and may update (the controller's internal state).
+    """
+
+    fn: Callable[..., tuple[float, float]]
+    data: FloatArray
 
 
 class Controller:
@@ -47,7 +61,8 @@ class Controller:
     def reset(self) -> None:
         """Forget internal state before a new run."""
 
-    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+    def __call__(self, t: float, x: FloatArray) -> FloatArray:  # pragma: no cover - abstract
+        """The torques ``u`` (2,) (N m) at time ``t`` (s) in the state ``x`` (4,)."""
         raise NotImplementedError
 
     def compiled(self) -> CompiledPolicy | None:
@@ -55,7 +70,7 @@ class Controller:
         return None
 
 
-def as_state(x, name: str = "x") -> np.ndarray:
+def as_state(x: ArrayLike, name: str = "x") -> FloatArray:
     """Return ``x`` as a float array of shape (4,), or raise :class:`ShapeError`."""
     arr = np.asarray(x, dtype=np.float64)
     if arr.shape != (4,):
@@ -63,7 +78,7 @@ def as_state(x, name: str = "x") -> np.ndarray:
     return arr
 
 
-def as_torque(u, source: str = "controller") -> np.ndarray:
+def as_torque(u: object, source: str = "controller") -> FloatArray:
     """Check a controller output: finite, shape (2,). Raises :class:`ControllerError`."""
     try:
         arr = np.asarray(u, dtype=np.float64).reshape(-1)
@@ -80,7 +95,7 @@ def as_torque(u, source: str = "controller") -> np.ndarray:
 _DRIVES = {"full": (True, True), "pendubot": (True, False), "acrobot": (False, True)}
 
 
-def check_fits_plant(controller: object, params: object | None,
+def check_fits_plant(controller: object, params: ModelParams | None,
                      target: str = "the plant") -> None:
     """Refuse a controller that is not callable or was designed for another robot.
 
@@ -89,9 +104,18 @@ def check_fits_plant(controller: object, params: object | None,
 
     Parameters
     ----------
-    controller : the controller; its ``robot`` attribute (if any) names its actuation.
-    params : the :class:`~pendulab.params.ModelParams` it will drive (None: not checked).
-    target : what ``params`` describe, for the message (``"the plant"``, ``"the rig"``).
+    controller : callable
+        The controller; its ``robot`` attribute (if any) names its actuation.
+    params : ModelParams or None
+        The model it will drive (None: not checked).
+    target : str
+        What ``params`` describe, for the message (``"the plant"``, ``"the rig"``).
+
+    Raises
+    ------
+    OptionError
+        If the controller is not callable, names an unknown robot or drives a joint that
+        ``params`` do not actuate.
     """
     if not callable(controller):
         raise OptionError(f"the controller must be callable as u = controller(t, x), "
@@ -103,7 +127,7 @@ def check_fits_plant(controller: object, params: object | None,
     if designed is None:
         raise OptionError(f"the controller {type(controller).__name__} names an unknown robot "
                           f"{robot!r}; expected one of {', '.join(_DRIVES)}")
-    plant_robot = str(params.robot)  # type: ignore[attr-defined]
+    plant_robot = str(params.robot)
     if any(d and not p for d, p in zip(designed, _DRIVES[plant_robot])):
         raise OptionError(f"the controller {type(controller).__name__} was designed for the "
                           f"{robot}, but {target} is set up as {plant_robot}; rebuild the "
@@ -126,6 +150,8 @@ class RigState:
     firmware does not report it.
     """
 
+    # (float arrays; typed np.ndarray until hardware/safety.py narrows its optional
+    # previous reading, which FloatArray's stricter operators would flag)
     x: np.ndarray
     tau: np.ndarray
     stamp: np.ndarray
@@ -137,8 +163,11 @@ class RigState:
 
 @dataclass(frozen=True)
 class RigRanges:
-    """The largest |position| (rad), |velocity| (rad/s), |torque| (N m) per joint that a rig
-    can measure or apply; ``inf`` where it has no bound. Safety limits must lie inside."""
+    """The largest |position|, |velocity|, |torque| per joint that a rig can handle.
+
+    ``position`` (rad), ``velocity`` (rad/s), ``torque`` (N m): what the rig can measure or
+    apply, ``inf`` where it has no bound. Safety limits must lie inside.
+    """
 
     position: tuple[float, float] = (np.inf, np.inf)
     velocity: tuple[float, float] = (np.inf, np.inf)
@@ -156,21 +185,37 @@ class Rig(Protocol):
     torque and disables the motors (idempotent, never raises for a silent motor).
     """
 
-    def start(self) -> RigState: ...
+    def start(self) -> RigState:
+        """Enable the motors; the first reading."""
+        ...
 
-    def read(self) -> RigState: ...
+    def read(self) -> RigState:
+        """The latest reading (no waiting)."""
+        ...
 
-    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None: ...
+    def command(self, tau: ArrayLike, kp: ArrayLike = 0.0, kd: ArrayLike = 0.0,
+                q_des: ArrayLike = 0.0, dq_des: ArrayLike = 0.0) -> None:
+        """Apply the impedance law (scalars or (2,): N m, N m/rad, N m s/rad, rad, rad/s)."""
+        ...
 
-    def stop(self) -> None: ...
+    def stop(self) -> None:
+        """Send zero torque and disable the motors (idempotent)."""
+        ...
 
-    def ranges(self) -> RigRanges: ...
+    def ranges(self) -> RigRanges:
+        """What the rig can measure or apply."""
+        ...
 
-    def describe(self) -> dict: ...
+    def describe(self) -> dict[str, Any]:
+        """Free-form facts about the rig (interface, motors, firmware), for run records."""
+        ...
 
 
-def command_array(tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> np.ndarray:
+def command_array(tau: ArrayLike, kp: ArrayLike = 0.0, kd: ArrayLike = 0.0,
+                  q_des: ArrayLike = 0.0, dq_des: ArrayLike = 0.0) -> FloatArray:
     """The rows ``[tau, kp, kd, q_des, dq_des]`` as a (5, 2) float array (broadcast).
+
+    Units: N m, N m/rad, N m s/rad, rad, rad/s; each a scalar or a (2,) array.
 
     Raises :class:`OptionError` for non-finite values or negative gains.
     """

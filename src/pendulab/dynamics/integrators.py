@@ -53,7 +53,8 @@ def make_rk4(f):
     """Classic RK4 step ``(pv, x, u, dt) -> x_next`` (input held over the step) for ``f``.
 
     The step is inlined into compiled callers: called as a function, it made the iLQR
-    line-search trial 1.4x slower (``benchmarks/ilqr_kernels.py``)."""
+    line-search trial 1.4x slower (``benchmarks/ilqr_kernels.py``).
+    """
 
     @register_jitable(inline="always")
     def rk4_step(pv, x, u, dt):

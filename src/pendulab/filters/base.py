@@ -9,11 +9,12 @@ compiled loop; any other filter runs in the Python filter stage (the Python loop
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
-
-import numpy as np
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from ..errors import OptionError
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
 
 __all__ = ["OnlineFilter", "is_affine", "check_filter"]
 
@@ -22,9 +23,13 @@ __all__ = ["OnlineFilter", "is_affine", "check_filter"]
 class OnlineFilter(Protocol):
     """``reset(x0)``, then ``f(x_meas (4,), u_prev (2,) N m) -> x_est (4,)``."""
 
-    def reset(self, x0) -> None: ...
+    def reset(self, x0: ArrayLike) -> None:
+        """Start from the state ``x0`` (4,) (rad, rad/s)."""
+        ...
 
-    def __call__(self, x_meas, u_prev=(0.0, 0.0)) -> np.ndarray: ...
+    def __call__(self, x_meas: ArrayLike, u_prev: ArrayLike = (0.0, 0.0)) -> FloatArray:
+        """The estimate (4,) from the measurement ``x_meas`` (4,) and last torque (2,)."""
+        ...
 
 
 def is_affine(f: OnlineFilter) -> bool:

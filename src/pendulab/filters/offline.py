@@ -7,14 +7,19 @@ control loop (use :mod:`pendulab.filters.online` there).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..errors import DataFormatError, OptionError
 
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
+
 __all__ = ["butter_sos", "zero_phase", "derivative", "edge_samples"]
 
 
-def butter_sos(cutoff: float, fs: float, order: int = 3) -> np.ndarray:
+def butter_sos(cutoff: float, fs: float, order: int = 3) -> FloatArray:
     """Second-order sections of a low-pass Butterworth filter, shape (ceil(order/2), 6).
 
     ``cutoff`` is the -3 dB frequency of one pass in Hz, ``fs`` the sampling rate in Hz.
@@ -28,7 +33,9 @@ def butter_sos(cutoff: float, fs: float, order: int = 3) -> np.ndarray:
         raise OptionError(f"filter order must be a positive integer, got {order}")
     import scipy.signal  # heavy import, only where needed
 
-    return scipy.signal.butter(int(order), cutoff, btype="low", fs=fs, output="sos")
+    sos: FloatArray = scipy.signal.butter(int(order), cutoff, btype="low", fs=fs,
+                                          output="sos")
+    return sos
 
 
 def edge_samples(cutoff: float, fs: float, periods: float = 3.0) -> int:
@@ -36,7 +43,8 @@ def edge_samples(cutoff: float, fs: float, periods: float = 3.0) -> int:
     return int(np.ceil(periods * fs / cutoff))
 
 
-def zero_phase(x, cutoff: float, fs: float, order: int = 3, axis: int = 0) -> np.ndarray:
+def zero_phase(x: ArrayLike, cutoff: float, fs: float, order: int = 3,
+               axis: int = 0) -> FloatArray:
     """Zero-phase Butterworth low-pass (forward-backward, ``sosfiltfilt``) of ``x``.
 
     The magnitude response is the square of the order-``order`` filter's (so ``-6 dB`` at
@@ -50,10 +58,11 @@ def zero_phase(x, cutoff: float, fs: float, order: int = 3, axis: int = 0) -> np
         raise DataFormatError(f"signal too short to filter: {n} samples, need more than {pad}")
     import scipy.signal
 
-    return scipy.signal.sosfiltfilt(sos, x, axis=axis)
+    out: FloatArray = scipy.signal.sosfiltfilt(sos, x, axis=axis)
+    return out
 
 
-def derivative(x, dt: float, axis: int = 0) -> np.ndarray:
+def derivative(x: ArrayLike, dt: float, axis: int = 0) -> FloatArray:
     """Time derivative of uniformly sampled ``x`` (step ``dt`` s) by central differences.
 
     Second-order accurate inside, first-order at the two ends; same shape as ``x``.

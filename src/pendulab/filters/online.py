@@ -19,6 +19,7 @@ by the same multiple of 2 pi, the output moved back), so ``q1 = -pi`` is the upr
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
@@ -27,23 +28,30 @@ from ..dynamics import linearize
 from ..dynamics.angles import UPRIGHT, turn_shift
 from ..errors import OptionError, ShapeError
 
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
+    from ..params import ModelParams
+
 __all__ = ["FilterMatrices", "LinearFilter", "LowPass", "Butterworth", "KalmanFilter",
            "NoFilter"]
 
 
 @dataclass(frozen=True)
 class FilterMatrices:
-    """Matrices of an affine filter: ``A`` (nz, nz), ``B`` (nz, 6), ``C`` (4, nz), ``D`` (4, 6),
-    offsets ``e_z`` (nz,), ``e_y`` (4,); ``center`` (4,): the angles ``q1, q2`` of the frame
-    (module docstring), ``nan`` for none; a centred filter's state is its estimate (nz 4)."""
+    """Matrices of an affine filter ``y = C z + D w + e_y``, ``z_next = A z + B w + e_z``.
 
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    e_z: np.ndarray
-    e_y: np.ndarray
-    center: np.ndarray = field(default_factory=lambda: np.full(4, np.nan))
+    ``A`` (nz, nz), ``B`` (nz, 6), ``C`` (4, nz), ``D`` (4, 6), offsets ``e_z`` (nz,),
+    ``e_y`` (4,); ``center`` (4,): the angles ``q1, q2`` (rad) of the frame (module
+    docstring), ``nan`` for none; a centred filter's state is its estimate (nz 4).
+    """
+
+    A: FloatArray
+    B: FloatArray
+    C: FloatArray
+    D: FloatArray
+    e_z: FloatArray
+    e_y: FloatArray
+    center: FloatArray = field(default_factory=lambda: np.full(4, np.nan))
 
     def __post_init__(self) -> None:
         c = np.asarray(self.center, dtype=np.float64).reshape(4)
@@ -54,9 +62,10 @@ class FilterMatrices:
 
     @property
     def nz(self) -> int:
-        return self.A.shape[0]
+        """Dimension of the filter state ``z``."""
+        return int(self.A.shape[0])
 
-    def shift(self, x_meas) -> np.ndarray:
+    def shift(self, x_meas: FloatArray) -> FloatArray:
         """The frame shift (4,) of a measurement (rad; zeros without a centre)."""
         return np.array([turn_shift(x_meas[0], self.center[0]),
                          turn_shift(x_meas[1], self.center[1]), 0.0, 0.0])
@@ -72,22 +81,25 @@ class LinearFilter:
         self._z = np.zeros(mats.nz)
 
     def matrices(self) -> FilterMatrices:
+        """The filter's affine system (what ``simulate`` compiles)."""
         return self._m
 
-    def initial_state(self, x0) -> np.ndarray:
+    def initial_state(self, x0: ArrayLike) -> FloatArray:
         """Filter state that outputs ``x0`` in steady state with zero torque, (nz,)."""
         m = self._m
         if m.nz == 0:
             return np.zeros(0)
         w = np.concatenate([np.asarray(x0, dtype=np.float64), np.zeros(2)])
         rhs = m.B @ w + m.e_z
-        z, *_ = np.linalg.lstsq(np.eye(m.nz) - m.A, rhs, rcond=None)
+        z: FloatArray = np.linalg.lstsq(np.eye(m.nz) - m.A, rhs, rcond=None)[0]
         return z
 
-    def reset(self, x0) -> None:
+    def reset(self, x0: ArrayLike) -> None:
+        """Start in the steady state of the estimate ``x0`` (4,) (rad, rad/s)."""
         self._z = self.initial_state(x0)
 
-    def __call__(self, x_meas, u_prev=(0.0, 0.0)) -> np.ndarray:
+    def __call__(self, x_meas: ArrayLike, u_prev: ArrayLike = (0.0, 0.0)) -> FloatArray:
+        """The estimate (4,) after the measurement ``x_meas`` (4,); ``u_prev`` (2,) N m."""
         m = self._m
         x, z = np.asarray(x_meas, dtype=np.float64).reshape(4), self._z
         s = m.shift(x)
@@ -104,6 +116,7 @@ class LinearFilter:
 
 
 def _passthrough() -> FilterMatrices:
+    """The identity filter's matrices (no state)."""
     return FilterMatrices(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((4, 0)),
                           np.hstack([np.eye(4), np.zeros((4, 2))]), np.zeros(0), np.zeros(4))
 
@@ -122,7 +135,7 @@ class LowPass(LinearFilter):
 
     name = "lowpass"
 
-    def __init__(self, alpha=(1.0, 1.0, 0.3, 0.3)) -> None:
+    def __init__(self, alpha: ArrayLike = (1.0, 1.0, 0.3, 0.3)) -> None:
         a = np.broadcast_to(np.asarray(alpha, dtype=np.float64), (4,)).copy()
         if np.any(a <= 0) or np.any(a > 1):
             raise OptionError(f"low-pass alpha must lie in (0, 1], got {a}")
@@ -143,7 +156,7 @@ class Butterworth(LinearFilter):
     name = "butterworth"
 
     def __init__(self, cutoff: float, dt: float, order: int = 2,
-                 components=(2, 3)) -> None:
+                 components: tuple[int, ...] = (2, 3)) -> None:
         fs = 1.0 / dt
         if not 0 < cutoff < fs / 2:
             raise OptionError(f"Butterworth cutoff must lie in (0, {fs / 2:g}) Hz for dt = {dt}, "
@@ -182,9 +195,12 @@ class KalmanFilter(LinearFilter):
 
     name = "kalman"
 
-    def __init__(self, params, dt: float, R_meas=(1e-6, 1e-6, 1e-2, 1e-2),
-                 Q_proc=(1e-8, 1e-8, 1e-4, 1e-4), x_lin=UPRIGHT) -> None:
-        Ac, Bc = linearize(params, np.asarray(x_lin, dtype=np.float64), np.zeros(2))
+    def __init__(self, params: ModelParams, dt: float,
+                 R_meas: ArrayLike = (1e-6, 1e-6, 1e-2, 1e-2),
+                 Q_proc: ArrayLike = (1e-8, 1e-8, 1e-4, 1e-4),
+                 x_lin: ArrayLike = UPRIGHT) -> None:
+        xl = np.asarray(x_lin, dtype=np.float64)
+        Ac, Bc = linearize(params, xl, np.zeros(2))
         n = 4
         M = scipy.linalg.expm(np.block([[Ac, Bc], [np.zeros((2, 6))]]) * dt)
         Ad, Bd = M[:n, :n], M[:n, n:]
@@ -195,13 +211,14 @@ class KalmanFilter(LinearFilter):
         P = scipy.linalg.solve_discrete_are(Ad.T, np.eye(n), Qn, Rn)  # prior covariance
         L = P @ np.linalg.inv(P + Rn)
         IL = np.eye(n) - L
-        c = np.asarray(x_lin, dtype=np.float64) - Ad @ np.asarray(x_lin, dtype=np.float64)
+        c = xl - Ad @ xl
         A = IL @ Ad
         B = np.hstack([L, IL @ Bd])
         e = IL @ c
         self.gain = L
-        center = np.array([x_lin[0], x_lin[1], np.nan, np.nan], dtype=np.float64)
+        center = np.array([xl[0], xl[1], np.nan, np.nan], dtype=np.float64)
         super().__init__(FilterMatrices(A, B, A.copy(), B.copy(), e, e.copy(), center))
 
-    def initial_state(self, x0) -> np.ndarray:
+    def initial_state(self, x0: ArrayLike) -> FloatArray:
+        """The estimate itself is the filter state: ``x0`` (4,)."""
         return np.asarray(x0, dtype=np.float64).copy()

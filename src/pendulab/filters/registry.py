@@ -12,11 +12,15 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from ..errors import OptionError, PendulabError
 from .base import OnlineFilter, check_filter
 from .online import Butterworth, KalmanFilter, LowPass, NoFilter
 from .ukf import UnscentedKalmanFilter
+
+if TYPE_CHECKING:
+    from ..params import ModelParams
 
 __all__ = ["FilterEntry", "register_filter", "filter_entry", "available_filters",
            "make_filter", "FILTERS"]
@@ -48,7 +52,12 @@ class FilterEntry:
         p = self._signature.parameters.get("params")
         return p is not None and p.default is p.empty
 
-    def build(self, dt: float, params, options: dict) -> OnlineFilter:
+    def build(self, dt: float, params: ModelParams | None,
+              options: dict[str, Any]) -> OnlineFilter:
+        """The filter for the step ``dt`` (s) on ``params`` with ``options``.
+
+        Raises :class:`OptionError` for undeclared or bad options, or a missing model.
+        """
         unknown = sorted(set(options) - set(self.options))
         if unknown:
             known = f"known: {', '.join(self.options)}" if self.options else "it takes none"
@@ -94,7 +103,8 @@ def available_filters() -> tuple[str, ...]:
     return tuple(_REGISTRY)
 
 
-def make_filter(name: str | None, *, dt: float, params=None, **options) -> OnlineFilter:
+def make_filter(name: str | None, *, dt: float, params: ModelParams | None = None,
+                **options: Any) -> OnlineFilter:
     """Build the registered filter ``name`` for the step ``dt`` (s) on the model ``params``.
 
     ``options`` are the filter's own (``alpha`` of ``lowpass``, ``cutoff`` and ``order`` of
@@ -105,9 +115,12 @@ def make_filter(name: str | None, *, dt: float, params=None, **options) -> Onlin
 
 
 def _butterworth(dt: float, cutoff: float | None = None, order: int = 2,
-                 components=(2, 3)) -> Butterworth:
-    """Causal Butterworth low-pass of the velocities (``cutoff`` Hz, default a tenth of the
-    sampling rate)."""
+                 components: tuple[int, ...] = (2, 3)) -> Butterworth:
+    """Causal Butterworth low-pass of the velocities.
+
+    ``cutoff`` in Hz, default a tenth of the sampling rate; ``components`` the state
+    entries filtered.
+    """
     return Butterworth(cutoff=cutoff or 0.1 / dt, dt=dt, order=order, components=components)
 
 

@@ -6,6 +6,8 @@ Not an affine system, so :func:`pendulab.sim.simulate` runs it in its Python fil
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba
 import numpy as np
 
@@ -13,11 +15,16 @@ from ..dynamics.angles import wrap_to_pi
 from ..dynamics.integrators import rk4
 from ..errors import ConvergenceError, OptionError, ShapeError
 
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
+    from ..params import ModelParams
+
 __all__ = ["UnscentedKalmanFilter"]
 
 
 @numba.njit(cache=True)
-def _propagate(pv, sigma, u1, u2, h, substeps):
+def _propagate(pv: tuple[float, ...], sigma: FloatArray, u1: float, u2: float, h: float,
+               substeps: int) -> None:
     """Advance each row of ``sigma`` (m, 4) by ``substeps`` RK4 steps of ``h`` s, in place."""
     for i in range(sigma.shape[0]):
         x = (sigma[i, 0], sigma[i, 1], sigma[i, 2], sigma[i, 3])
@@ -27,7 +34,8 @@ def _propagate(pv, sigma, u1, u2, h, substeps):
             sigma[i, j] = x[j]
 
 
-def _variances(value, name: str) -> np.ndarray:
+def _variances(value: ArrayLike, name: str) -> FloatArray:
+    """``value`` as 4 finite non-negative variances, or an error naming ``name``."""
     v = np.asarray(value, dtype=np.float64)
     if v.shape != (4,):
         raise ShapeError(f"UKF {name} must have 4 entries (variances of q1, q2, dq1, dq2), "
@@ -50,23 +58,31 @@ class UnscentedKalmanFilter:
 
     Parameters
     ----------
-    params : ModelParams of the model (its actuation is the plant's: ``u_prev`` is the
-        applied torque, zero on a passive joint).
-    dt : filter step (s), the control period.
-    R_meas : (4,) measurement noise variances of ``q1, q2`` (rad^2) and ``dq1, dq2``
-        ((rad/s)^2).
-    Q_proc : (4,) process noise variances added per step.
-    P0 : (4,) initial covariance (variances; default ``R_meas``).
-    alpha, beta, kappa : spread of the sigma points (Wan and van der Merwe); the defaults
-        give positive weights.
-    substeps : RK4 steps per filter step.
+    params : ModelParams
+        The model (its actuation is the plant's: ``u_prev`` is the applied torque, zero on
+        a passive joint).
+    dt : float
+        Filter step (s), the control period.
+    R_meas : array_like, shape (4,)
+        Measurement noise variances of ``q1, q2`` (rad^2) and ``dq1, dq2`` ((rad/s)^2).
+    Q_proc : array_like, shape (4,)
+        Process noise variances added per step.
+    P0 : array_like, shape (4,), optional
+        Initial covariance (variances; default ``R_meas``).
+    alpha, beta, kappa : float
+        Spread of the sigma points (Wan and van der Merwe); the defaults give positive
+        weights.
+    substeps : int
+        RK4 steps per filter step.
     """
 
     name = "ukf"
 
-    def __init__(self, params, dt: float, R_meas=(1e-6, 1e-6, 1e-2, 1e-2),
-                 Q_proc=(1e-8, 1e-8, 1e-4, 1e-4), P0=None, alpha: float = 1.0,
-                 beta: float = 2.0, kappa: float = 0.0, substeps: int = 1) -> None:
+    def __init__(self, params: ModelParams, dt: float,
+                 R_meas: ArrayLike = (1e-6, 1e-6, 1e-2, 1e-2),
+                 Q_proc: ArrayLike = (1e-8, 1e-8, 1e-4, 1e-4), P0: ArrayLike | None = None,
+                 alpha: float = 1.0, beta: float = 2.0, kappa: float = 0.0,
+                 substeps: int = 1) -> None:
         if not (np.isfinite(dt) and dt > 0):
             raise OptionError(f"UKF dt must be a positive time in s, got {dt}")
         if isinstance(substeps, bool) or int(substeps) != substeps or substeps < 1:
@@ -88,13 +104,14 @@ class UnscentedKalmanFilter:
         self.w_cov[0] = lam / (n + lam) + 1.0 - alpha ** 2 + beta
         self.reset(np.zeros(4))
 
-    def reset(self, x0) -> None:
+    def reset(self, x0: ArrayLike) -> None:
         """Start at ``x0`` (4,) with the covariance ``P0``."""
         self.x = np.asarray(x0, dtype=np.float64).reshape(4).copy()
         self.P = self.P0.copy()
         self._fresh = True
 
-    def _predict(self, u_prev) -> None:
+    def _predict(self, u_prev: FloatArray) -> None:
+        """Move the estimate and covariance over one step holding ``u_prev`` (2,) N m."""
         try:
             root = np.linalg.cholesky(0.5 * (self.P + self.P.T))
         except np.linalg.LinAlgError:
@@ -108,7 +125,7 @@ class UnscentedKalmanFilter:
         self.x = mean
         self.P = (dev.T * self.w_cov) @ dev + self.Q
 
-    def __call__(self, x_meas, u_prev=(0.0, 0.0)) -> np.ndarray:
+    def __call__(self, x_meas: ArrayLike, u_prev: ArrayLike = (0.0, 0.0)) -> FloatArray:
         """Estimate (4,) after the measurement ``x_meas`` (4,); ``u_prev`` (2,) N m."""
         y = np.asarray(x_meas, dtype=np.float64).reshape(4)
         if not self._fresh:

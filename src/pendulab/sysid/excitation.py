@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import minimize
@@ -27,6 +28,9 @@ from ..errors import OptionError
 from ..params import ModelParams
 from .fit import DEFAULT_FREE, parse_keys, scaled_condition, stacked_regressor
 from .reference import Reference
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
 
 __all__ = ["FourierTrajectory", "ExcitationDesign", "design_excitation", "CRITERIA",
            "relative_error_factor"]
@@ -38,7 +42,8 @@ CRITERIA = ("relative", "condition")
 MAX_HARMONICS = 50
 
 
-def _pair(value, name: str) -> np.ndarray:
+def _pair(value: ArrayLike, name: str) -> FloatArray:
+    """``value`` as one positive value per joint (2,), or an error naming ``name``."""
     arr = np.asarray(value, dtype=np.float64).reshape(-1)
     arr = np.repeat(arr, 2) if arr.size == 1 else arr
     if arr.shape != (2,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
@@ -48,13 +53,15 @@ def _pair(value, name: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class FourierTrajectory(Reference):
-    """A finite Fourier series per joint: ``a``, ``b`` (2, N) rad/s, offset ``q0`` (2,) rad,
-    ``period`` in s (see the module docstring)."""
+    """A finite Fourier series per joint (see the module docstring).
+
+    ``a``, ``b`` (2, N) rad/s, offset ``q0`` (2,) rad, ``period`` in s.
+    """
 
     period: float
-    a: np.ndarray
-    b: np.ndarray
-    q0: np.ndarray
+    a: FloatArray
+    b: FloatArray
+    q0: FloatArray
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.period) and self.period > 0):
@@ -74,43 +81,44 @@ class FourierTrajectory(Reference):
     @property
     def harmonics(self) -> int:
         """Number of harmonics N."""
-        return self.a.shape[1]
+        return int(self.a.shape[1])
 
     @property
-    def frequencies(self) -> np.ndarray:
+    def frequencies(self) -> FloatArray:
         """Frequencies of the harmonics in Hz, (N,)."""
         return np.arange(1, self.harmonics + 1) / self.period
 
-    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Positions, velocities and accelerations at times ``t`` (n,): three (n, 2) arrays."""
-        t = np.asarray(t, dtype=np.float64).reshape(-1)
+        ts = np.asarray(t, dtype=np.float64).reshape(-1)
         lw = 2.0 * np.pi / self.period * np.arange(1, self.harmonics + 1)
-        s, c = np.sin(np.outer(t, lw)), np.cos(np.outer(t, lw))
+        s, c = np.sin(np.outer(ts, lw)), np.cos(np.outer(ts, lw))
         q = self.q0 + (-c @ (self.a / lw).T + s @ (self.b / lw).T)
         dq = s @ self.a.T + c @ self.b.T
         ddq = c @ (self.a * lw).T - s @ (self.b * lw).T
         return q, dq, ddq
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready coefficients."""
         return {"period": self.period, "a": self.a.tolist(), "b": self.b.tolist(),
                 "q0": self.q0.tolist()}
 
     @classmethod
-    def from_dict(cls, data: dict) -> FourierTrajectory:
+    def from_dict(cls, data: dict[str, Any]) -> FourierTrajectory:
         """Inverse of :meth:`to_dict`."""
         return cls(float(data["period"]), data["a"], data["b"], data["q0"])
 
     @classmethod
-    def at_rest(cls, period: float, coeffs, start=(0.0, 0.0)) -> FourierTrajectory:
+    def at_rest(cls, period: float, coeffs: ArrayLike,
+                start: ArrayLike = (0.0, 0.0)) -> FourierTrajectory:
         """A trajectory that starts (and ends) at rest at ``start`` (2,) rad.
 
         ``coeffs`` (2, 2 (N - 1)) are the free coefficients ``[a_2..a_N, b_2..b_N]`` per
         joint; ``a_1``, ``b_1`` and ``q0`` follow from ``q(0) = start``, ``dq(0) = ddq(0) = 0``.
         """
-        coeffs = np.asarray(coeffs, dtype=np.float64).reshape(2, -1)
-        m = coeffs.shape[1] // 2
-        a_rest, b_rest = coeffs[:, :m], coeffs[:, m:]
+        cf = np.asarray(coeffs, dtype=np.float64).reshape(2, -1)
+        m = cf.shape[1] // 2
+        a_rest, b_rest = cf[:, :m], cf[:, m:]
         harm = np.arange(2, m + 2)
         a = np.hstack([-(a_rest * harm).sum(axis=1, keepdims=True), a_rest])
         b = np.hstack([-b_rest.sum(axis=1, keepdims=True), b_rest])
@@ -121,25 +129,28 @@ class FourierTrajectory(Reference):
 
 @dataclass
 class ExcitationDesign:
-    """Result of :func:`design_excitation`: the ``trajectory``, the scaled ``condition_number``
-    of its regressor for the ``free`` parameters, the ``limits`` and the ``peaks`` reached
-    (each ``{"q", "dq", "tau"}`` -> (2,)), and the optimiser's report."""
+    """Result of :func:`design_excitation`.
+
+    The ``trajectory``, the scaled ``condition_number`` of its regressor for the ``free``
+    parameters, the ``limits`` and the ``peaks`` reached (each ``{"q", "dq", "tau"}`` ->
+    (2,) lists, rad, rad/s, N m), and the optimiser's report.
+    """
 
     trajectory: FourierTrajectory
     condition_number: float
     free: tuple[str, ...]
     criterion: str
     objective: float
-    limits: dict
-    peaks: dict
+    limits: dict[str, list[float]]
+    peaks: dict[str, list[float]]
     success: bool
     message: str
     seed: int | None
     iterations: int = 0
     #: Objective at the start and after every SLSQP iteration.
-    history: list = field(default_factory=list, repr=False)
+    history: list[float] = field(default_factory=list, repr=False)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (with the coefficients)."""
         return {"trajectory": self.trajectory.to_dict(),
                 "condition_number": self.condition_number, "free": list(self.free),
@@ -148,7 +159,7 @@ class ExcitationDesign:
                 "message": self.message, "seed": self.seed, "iterations": self.iterations}
 
 
-def relative_error_factor(A: np.ndarray, nominal: np.ndarray) -> float:
+def relative_error_factor(A: FloatArray, nominal: FloatArray) -> float:
     """RMS over parameters of ``std_error / |nominal|`` for unit torque noise, times sqrt(rows).
 
     ``A`` (m, k) is a stacked regressor, ``nominal`` (k,) the expected values (zeros count
@@ -167,7 +178,9 @@ def relative_error_factor(A: np.ndarray, nominal: np.ndarray) -> float:
 class _Problem:
     """Objective and constraints of the excitation design on a time grid."""
 
-    def __init__(self, params, period, harmonics, free, start, limits, n_grid, criterion):
+    def __init__(self, params: ModelParams, period: float, harmonics: int,
+                 free: tuple[str, ...], start: FloatArray, limits: dict[str, FloatArray],
+                 n_grid: int, criterion: str) -> None:
         self.params, self.period, self.free, self.start = params, period, free, start
         self.limits, self.criterion = limits, criterion
         comp = dict(zip(REGRESSOR_KEYS, composed_parameters(params), strict=True))
@@ -180,28 +193,34 @@ class _Problem:
         self.Pq = np.stack([b[0] - start for b in basis], axis=-1)  # (n, 2, n_coef)
         self.Pdq = np.stack([b[1] for b in basis], axis=-1)
 
-    def traj(self, c) -> FourierTrajectory:
+    def traj(self, c: FloatArray) -> FourierTrajectory:
+        """The trajectory of the free coefficients ``c`` (n_coef,)."""
         return FourierTrajectory.at_rest(self.period, np.reshape(c, (2, -1)), self.start)
 
-    def regressor(self, c) -> np.ndarray:
+    def regressor(self, c: FloatArray) -> FloatArray:
+        """Stacked regressor of the free parameters on the design grid."""
         q, dq, ddq = self.traj(c).evaluate(self.t)
         return stacked_regressor(self.params, np.hstack([q, dq]), ddq, self.free)
 
-    def condition(self, c) -> float:
+    def condition(self, c: FloatArray) -> float:
+        """Scaled condition number of the regressor."""
         return scaled_condition(self.regressor(c))
 
-    def objective(self, c) -> float:
+    def objective(self, c: FloatArray) -> float:
+        """log10 of the design criterion."""
         A = self.regressor(c)
         if self.criterion == "condition":
             return float(np.log10(min(scaled_condition(A), 1e12)))
         return float(np.log10(relative_error_factor(A, self.nominal)))
 
-    def torque(self, c, t=None) -> np.ndarray:
+    def torque(self, c: FloatArray, t: FloatArray | None = None) -> FloatArray:
+        """Inverse-dynamics torques (n, 2) N m on ``t`` (default the design grid)."""
         q, dq, ddq = self.traj(c).evaluate(self.t if t is None else t)
         return inverse_dynamics(self.params, np.hstack([q, dq]), ddq)
 
-    def constraints(self) -> list[dict]:
-        out = []
+    def constraints(self) -> list[dict[str, Any]]:
+        """SLSQP inequality constraints: position, velocity (linear) and torque limits."""
+        out: list[dict[str, Any]] = []
         for P, key in ((self.Pq, "q"), (self.Pdq, "dq")):
             lim = self.limits[key] - (self.start if key == "q" else 0.0)
             lim_lo = self.limits[key] + (self.start if key == "q" else 0.0)
@@ -211,7 +230,7 @@ class _Problem:
                         "jac": lambda c, G=G: -G})
             out.append({"type": "ineq", "fun": lambda c, G=G, lo=lo: lo + G @ c,
                         "jac": lambda c, G=G: G})
-        def torque_room(c):
+        def torque_room(c: FloatArray) -> FloatArray:
             tau = self.torque(c)
             return np.concatenate([(self.limits["tau"] - tau).ravel(),
                                    (self.limits["tau"] + tau).ravel()])
@@ -219,17 +238,18 @@ class _Problem:
         out.append({"type": "ineq", "fun": torque_room})
         return out
 
-    def peaks(self, c, t) -> dict:
+    def peaks(self, c: FloatArray, t: FloatArray) -> dict[str, FloatArray]:
+        """Peaks of ``|q|``, ``|dq|``, ``|tau|`` (2,) on the times ``t``."""
         q, dq, _ = self.traj(c).evaluate(t)
         return {"q": np.abs(q).max(axis=0), "dq": np.abs(dq).max(axis=0),
                 "tau": np.abs(self.torque(c, t)).max(axis=0)}
 
-    def excess(self, c, t) -> float:
+    def excess(self, c: FloatArray, t: FloatArray) -> float:
         """Largest ratio peak / limit over q, dq and tau (<= 1 is feasible)."""
         pk = self.peaks(c, t)
         return max(float((pk[k] / self.limits[k]).max()) for k in ("q", "dq", "tau"))
 
-    def shrink(self, c, t, target: float = 1.0) -> np.ndarray:
+    def shrink(self, c: FloatArray, t: FloatArray, target: float = 1.0) -> FloatArray:
         """Scale ``c`` down until the peaks on ``t`` are within ``target`` of the limits."""
         for _ in range(200):
             ratio = self.excess(c, t)
@@ -241,45 +261,59 @@ class _Problem:
 
 
 def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: int = 5,
-                      q_max=(1.5, 2.0), dq_max=(6.0, 10.0), tau_max=None,
-                      free: str | Sequence[str] = DEFAULT_FREE, start=(0.0, 0.0),
+                      q_max: ArrayLike = (1.5, 2.0), dq_max: ArrayLike = (6.0, 10.0),
+                      tau_max: ArrayLike | None = None,
+                      free: str | Sequence[str] = DEFAULT_FREE,
+                      start: ArrayLike = (0.0, 0.0),
                       criterion: str = "relative", seed: int | None = 0, maxiter: int = 100,
                       n_grid: int | None = None) -> ExcitationDesign:
     """Optimise a Fourier excitation for identifying ``free`` on the model ``params``.
 
     Parameters
     ----------
-    params : nominal model (for the regressor and the inverse-dynamics torque).
-    period : period in s (lowest frequency ``1 / period`` Hz). harmonics : N >= 2.
-    q_max, dq_max, tau_max : limits of ``|q|`` (rad), ``|dq|`` (rad/s) and ``|tau|`` (N m),
-        one value or one per joint (default ``tau_max``: half the model's torque limits).
-    free : parameters whose regressor columns should be well conditioned.
-    start : rest position (2,) rad where the trajectory starts and ends.
-    seed : seed of the random initial coefficients (same seed, same trajectory).
-    maxiter : SLSQP iterations. n_grid : time samples of the period for the design
-        (default ``40 N``); the limits are re-checked on a grid four times finer.
+    params : ModelParams
+        Nominal model (for the regressor and the inverse-dynamics torque).
+    period : float
+        Period in s (lowest frequency ``1 / period`` Hz).
+    harmonics : int
+        Number of harmonics N >= 2.
+    q_max, dq_max, tau_max : float or array_like, shape (2,)
+        Limits of ``|q|`` (rad), ``|dq|`` (rad/s) and ``|tau|`` (N m), one value or one
+        per joint (default ``tau_max``: half the model's torque limits).
+    free : str or sequence of str
+        Parameters whose regressor columns should be well conditioned.
+    start : array_like, shape (2,)
+        Rest position (rad) where the trajectory starts and ends.
+    criterion : {"relative", "condition"}
+        The design criterion (:data:`CRITERIA`).
+    seed : int or None
+        Seed of the random initial coefficients (same seed, same trajectory).
+    maxiter : int
+        SLSQP iterations.
+    n_grid : int, optional
+        Time samples of the period for the design (default ``40 N``); the limits are
+        re-checked on a grid four times finer.
     """
     if not (np.isfinite(period) and period > 0):
         raise OptionError(f"period must be a positive number of seconds, got {period}")
     if int(harmonics) != harmonics or not 2 <= harmonics <= MAX_HARMONICS:
         raise OptionError(f"harmonics must be an integer >= 2 and <= {MAX_HARMONICS}, "
                           f"got {harmonics}")
-    harmonics = int(harmonics)
-    if tau_max is None:
-        tau_max = 0.5 * params.torque_limit
+    n_harm = int(harmonics)
     limits = {"q": _pair(q_max, "q_max"), "dq": _pair(dq_max, "dq_max"),
-              "tau": _pair(tau_max, "tau_max")}
-    start = np.asarray(start, dtype=np.float64).reshape(2)
-    if np.any(np.abs(start) >= limits["q"]):
-        raise OptionError(f"start {start} must lie inside q_max {limits['q']}")
-    free = parse_keys(free, "free parameters")
-    if not free:
+              "tau": _pair(0.5 * params.torque_limit if tau_max is None else tau_max,
+                           "tau_max")}
+    rest = np.asarray(start, dtype=np.float64).reshape(2)
+    if np.any(np.abs(rest) >= limits["q"]):
+        raise OptionError(f"start {rest} must lie inside q_max {limits['q']}")
+    names = parse_keys(free, "free parameters")
+    if not names:
         raise OptionError("no free parameters to excite")
-    n_grid = 40 * harmonics if n_grid is None else int(n_grid)
+    n_t = 40 * n_harm if n_grid is None else int(n_grid)
     if criterion not in CRITERIA:
         raise OptionError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
-    problem = _Problem(params, float(period), harmonics, free, start, limits, n_grid, criterion)
-    fine = np.arange(4 * n_grid) * period / (4 * n_grid)
+    problem = _Problem(params, float(period), n_harm, names, rest, limits, n_t, criterion)
+    fine = np.arange(4 * n_t) * period / (4 * n_t)
 
     rng = np.random.default_rng(seed)
     c0 = rng.standard_normal(problem.n_coef)
@@ -294,7 +328,7 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
     c = problem.shrink(c, fine)
     traj = problem.traj(c)
     return ExcitationDesign(
-        trajectory=traj, condition_number=problem.condition(c), free=free,
+        trajectory=traj, condition_number=problem.condition(c), free=names,
         criterion=criterion, objective=problem.objective(c),
         limits={k: v.tolist() for k, v in limits.items()},
         peaks={k: v.tolist() for k, v in problem.peaks(c, fine).items()},

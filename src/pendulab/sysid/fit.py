@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import lsq_linear
@@ -21,6 +22,11 @@ from ..filters.offline import edge_samples, zero_phase
 from ..params import ModelParams
 from .preprocess import SysIdData
 from .report import SysIdResult, identified_params
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from .._typing import ArrayLike, FloatArray
 
 __all__ = ["fit", "evaluate", "DEFAULT_FREE", "parse_keys", "scaled_condition",
            "stacked_regressor"]
@@ -36,29 +42,28 @@ _SINGULAR = 1e9
 
 def parse_keys(keys: str | Sequence[str], what: str = "parameters") -> tuple[str, ...]:
     """Validate names of composed parameters (a sequence, or a comma/space separated str)."""
-    if isinstance(keys, str):
-        keys = keys.replace(",", " ").split()
-    keys = tuple(keys)
-    unknown = [k for k in keys if k not in _INDEX]
+    names = tuple(keys.replace(",", " ").split() if isinstance(keys, str) else keys)
+    unknown = [k for k in names if k not in _INDEX]
     if unknown:
         raise OptionError(f"unknown {what} {unknown}; the composed parameters are "
                           f"{', '.join(REGRESSOR_KEYS)}")
-    if len(set(keys)) != len(keys):
-        raise OptionError(f"{what} listed twice: {list(keys)}")
-    return tuple(k for k in REGRESSOR_KEYS if k in keys)
+    if len(set(names)) != len(names):
+        raise OptionError(f"{what} listed twice: {list(names)}")
+    return tuple(k for k in REGRESSOR_KEYS if k in names)
 
 
-def stacked_regressor(params: ModelParams, x, ddq, keys: Sequence[str] = REGRESSOR_KEYS
-                      ) -> np.ndarray:
+def stacked_regressor(params: ModelParams, x: ArrayLike, ddq: ArrayLike,
+                      keys: Sequence[str] = REGRESSOR_KEYS) -> FloatArray:
     """Columns ``keys`` of the regressor stacked over samples, (2 n, len(keys)).
 
+    ``x`` (n, 4) are the states (rad, rad/s), ``ddq`` (n, 2) the accelerations (rad/s^2).
     Rows alternate between the joints: ``[sample 0 joint 1, sample 0 joint 2, ...]``.
     """
     idx = [_INDEX[k] for k in parse_keys(keys)]
     return regressor(params, x, ddq)[..., idx].reshape(-1, len(idx))
 
 
-def scaled_condition(A: np.ndarray) -> float:
+def scaled_condition(A: FloatArray) -> float:
     """Condition number of ``A`` (m, k) with its columns scaled to unit norm (inf if singular)."""
     norms = np.linalg.norm(A, axis=0)
     if np.any(norms == 0):
@@ -67,27 +72,33 @@ def scaled_condition(A: np.ndarray) -> float:
     return float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
 
 
-def _structure(base: ModelParams, free_idx, p_fixed) -> np.ndarray:
-    """Indices of the entries of ``[Y_free | Y p_fixed]`` (flattened (2, k + 1)) that are not
-    identically zero (e.g. joint 2's row of ``m1r1``), from random probe states."""
+def _structure(base: ModelParams, free_idx: list[int], p_fixed: FloatArray
+               ) -> NDArray[np.intp]:
+    """Indices of the entries of ``[Y_free | Y p_fixed]`` that are not identically zero.
+
+    The entries are those of the flattened (2, k + 1) array (e.g. joint 2's row of ``m1r1``
+    is zero), found from random probe states.
+    """
     rng = np.random.default_rng(0)
     Y = regressor(base, rng.uniform(-3, 3, (16, 4)), rng.uniform(-3, 3, (16, 2)))
     Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None]], axis=-1)
     return np.flatnonzero(np.any(Z.reshape(16, -1) != 0.0, axis=0))
 
 
-def _smooth(Z: np.ndarray, used: np.ndarray, cutoff: float, fs: float, order: int
-            ) -> np.ndarray:
-    """Zero-phase filter ``Z`` (m, ...) along time; only the flat columns ``used`` (the rest
-    are zero)."""
+def _smooth(Z: FloatArray, used: NDArray[np.intp], cutoff: float, fs: float, order: int
+            ) -> FloatArray:
+    """Zero-phase filter ``Z`` (m, ...) along time (``cutoff`` Hz at ``fs`` Hz).
+
+    Only the flat columns ``used`` are filtered (the rest are zero).
+    """
     flat = Z.reshape(Z.shape[0], -1)
     out = np.zeros_like(flat)
     out[:, used] = zero_phase(flat[:, used], cutoff, fs, order)
     return out.reshape(Z.shape)
 
 
-def _columns(data: SysIdData, base: ModelParams, free_idx, p_fixed, chunk: int, smooth: bool
-             ) -> Iterator[tuple[slice, np.ndarray, np.ndarray]]:
+def _columns(data: SysIdData, base: ModelParams, free_idx: list[int], p_fixed: FloatArray,
+             chunk: int, smooth: bool) -> Iterator[tuple[slice, FloatArray, FloatArray]]:
     """Yield ``(slice, A (m, 2, k), y (m, 2))`` over the samples, ``chunk`` at a time.
 
     ``A`` holds the regressor columns of the free parameters, ``y = Y p_fixed`` the torque
@@ -106,7 +117,7 @@ def _columns(data: SysIdData, base: ModelParams, free_idx, p_fixed, chunk: int, 
             lo, hi = max(a, start - margin), min(b, end + margin)
             Y = regressor(base, data.x[lo:hi], data.ddq[lo:hi])
             Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None]], axis=-1)
-            if smooth:
+            if used is not None:  # smooth
                 Z = _smooth(Z, used, settings["cutoff"], data.fs, settings["order"])
             Z = Z[start - lo:end - lo]
             yield slice(start, end), Z[..., :-1], Z[..., -1]
@@ -116,29 +127,32 @@ def _columns(data: SysIdData, base: ModelParams, free_idx, p_fixed, chunk: int, 
 class _Compressed:
     """The LS problem ``min |A p - b|`` as ``min |R p - c|^2 + rho^2`` (R (k, k) triangular)."""
 
-    R: np.ndarray
-    c: np.ndarray
+    R: FloatArray
+    c: FloatArray
     rho: float
 
 
-def _compress(data, base, free_idx, p_fixed, chunk, smooth) -> _Compressed:
+def _compress(data: SysIdData, base: ModelParams, free_idx: list[int], p_fixed: FloatArray,
+              chunk: int, smooth: bool) -> _Compressed:
     """Incremental QR of ``[A | b]`` over the chunks (Q is never formed)."""
     k = len(free_idx)
-    R = np.zeros((0, k + 1))
+    R: FloatArray = np.zeros((0, k + 1))
     for sl, A, y in _columns(data, base, free_idx, p_fixed, chunk, smooth):
         b = (data.tau[sl] - y).reshape(-1, 1)
-        R = np.linalg.qr(np.vstack([R, np.hstack([A.reshape(-1, k), b])]), mode="r")
+        R = np.linalg.qr(np.vstack([R, np.hstack([A.reshape(-1, k), b])]),
+                         mode="r")  # type: ignore[assignment]  # mode "r": the R factor only
     R = np.vstack([R, np.zeros((max(0, k + 1 - R.shape[0]), k + 1))])
     return _Compressed(R[:k, :k], R[:k, k], float(abs(R[k, k])))
 
 
-def _check_identifiable(Rs: np.ndarray, free: tuple[str, ...]) -> float:
+def _check_identifiable(Rs: FloatArray, free: tuple[str, ...]) -> float:
     """Scaled condition number; raise :class:`OptionError` naming a null-space combination."""
     _, sv, vt = np.linalg.svd(Rs)
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     if cond > _SINGULAR:
         null = vt[-1] / np.abs(vt[-1]).max()
-        involved = [f"{free[i]} ({null[i]:+.2f})" for i in np.flatnonzero(np.abs(null) > 0.05)]
+        involved = [f"{free[i]} ({null[i]:+.2f})"
+                    for i in np.flatnonzero(np.abs(null) > 0.05).tolist()]
         hint = ""
         if {"m1r1", "m2", "I1"} <= set(free):
             hint = ("; m2 cannot be separated from m1r1 and I1 (its column is l1^2 I1 + l1 m1r1):"
@@ -150,7 +164,7 @@ def _check_identifiable(Rs: np.ndarray, free: tuple[str, ...]) -> float:
     return cond
 
 
-def _block_ids(data: SysIdData, block: float) -> np.ndarray:
+def _block_ids(data: SysIdData, block: float) -> NDArray[np.intp]:
     """Consecutive block index (n,) of ``block`` s, never spanning two recordings."""
     n = len(data)
     first = np.r_[0, np.flatnonzero(np.diff(data.segment)) + 1]
@@ -159,36 +173,39 @@ def _block_ids(data: SysIdData, block: float) -> np.ndarray:
     return np.cumsum(pos % length == 0) - 1
 
 
-def _setup(base, free, fixed, bounds):
+def _setup(base: ModelParams, free: str | Sequence[str],
+           fixed: Mapping[str, float | None] | None,
+           bounds: Mapping[str, tuple[float, float]] | None
+           ) -> tuple[tuple[str, ...], list[int], FloatArray, FloatArray, FloatArray]:
     """Validate the choice of parameters: ``(free, free_idx, p_fixed, lower, upper)``.
 
     ``p_fixed`` (10,) holds the fixed values (the base's, overridden by ``fixed``) and
     zeros at the free parameters; ``lower``, ``upper`` (k,) are the bounds of the free ones.
     """
-    free = parse_keys(free, "free parameters")
-    if not free:
+    names = parse_keys(free, "free parameters")
+    if not names:
         raise OptionError("no free parameters to fit")
-    fixed, bounds = dict(fixed or {}), dict(bounds or {})
-    overlap = sorted(set(parse_keys(list(fixed), "fixed parameters")) & set(free))
+    fixed_values, box = dict(fixed or {}), dict(bounds or {})
+    overlap = sorted(set(parse_keys(list(fixed_values), "fixed parameters")) & set(names))
     if overlap:
         raise OptionError(f"parameters {overlap} are both free and fixed")
-    stray = sorted(set(parse_keys(list(bounds), "bounded parameters")) - set(free))
+    stray = sorted(set(parse_keys(list(box), "bounded parameters")) - set(names))
     if stray:
         raise OptionError(f"bounds given for parameters {stray} that are not free")
     p_fixed = composed_parameters(base)
-    for key, value in fixed.items():
+    for key, value in fixed_values.items():
         if value is not None:  # None: the base's value
             if not np.isfinite(value):
                 raise OptionError(f"fixed parameter {key} must be a finite number, got {value}")
             p_fixed[_INDEX[key]] = float(value)
-    free_idx = [_INDEX[k] for k in free]
+    free_idx = [_INDEX[k] for k in names]
     p_fixed[free_idx] = 0.0
-    lo, hi = (np.array([bounds.get(k, (0.0, np.inf))[i] for k in free], dtype=np.float64)
+    lo, hi = (np.array([box.get(k, (0.0, np.inf))[i] for k in names], dtype=np.float64)
               for i in (0, 1))
     if np.any(lo >= hi):
         raise OptionError(f"lower bounds {lo.tolist()} must be below the upper bounds "
                           f"{hi.tolist()}")
-    return free, free_idx, p_fixed, lo, hi
+    return names, free_idx, p_fixed, lo, hi
 
 
 def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_FREE, *,
@@ -199,40 +216,53 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
 
     Parameters
     ----------
-    data : output of :func:`~pendulab.sysid.preprocess`.
-    base : model providing ``l1, l2, g, gr`` and the values of the fixed parameters.
-    free : names out of :data:`~pendulab.dynamics.REGRESSOR_KEYS` (default
+    data : SysIdData
+        Output of :func:`~pendulab.sysid.preprocess`.
+    base : ModelParams
+        Model providing ``l1, l2, g, gr`` and the values of the fixed parameters.
+    free : str or sequence of str
+        Names out of :data:`~pendulab.dynamics.REGRESSOR_KEYS` (default
         :data:`DEFAULT_FREE`).
-    fixed : values overriding the base model's for fixed parameters, e.g. ``{"m2": 0.6}``
+    fixed : mapping, optional
+        Values overriding the base model's for fixed parameters, e.g. ``{"m2": 0.6}``
         (``None`` keeps the base's value but still marks the parameter fixed).
-    bounds : ``{name: (lower, upper)}`` for free parameters (default ``(0, inf)``: masses,
+    bounds : mapping, optional
+        ``{name: (lower, upper)}`` for free parameters (default ``(0, inf)``: masses,
         inertias and friction of a physical model are non-negative).
-    block : length in s of the blocks of the cluster-robust standard errors (residuals of
+    block : float
+        Length in s of the blocks of the cluster-robust standard errors (residuals of
         filtered data are correlated over time); 0 treats samples as independent (with
         the 2 x 2 residual covariance of the joints).
-    filter_regressor : pass the regressor through the torques' zero-phase filter, so that
+    filter_regressor : bool
+        Pass the regressor through the torques' zero-phase filter, so that
         ``filtered tau = filtered Y p`` holds also for the non-smooth Coulomb columns
         (without it, the smeared torque steps at velocity reversals bias ``cf``).
-    chunk : samples per chunk of the stacked regressor (memory vs. speed).
+    chunk : int
+        Samples per chunk of the stacked regressor (memory vs. speed).
+
+    Returns
+    -------
+    SysIdResult
+        The identified values, their standard errors and the fit statistics.
     """
-    free, free_idx, p_fixed, lo, hi = _setup(base, free, fixed, bounds)
+    names, free_idx, p_fixed, lo, hi = _setup(base, free, fixed, bounds)
     if not (np.isfinite(block) and block >= 0):
         raise OptionError(f"block must be a non-negative number of seconds (0: independent "
                           f"samples), got {block}")
-    if len(data) * 2 <= len(free):
-        raise OptionError(f"{len(data)} samples cannot determine {len(free)} parameters")
+    if len(data) * 2 <= len(names):
+        raise OptionError(f"{len(data)} samples cannot determine {len(names)} parameters")
     if filter_regressor and not {"cutoff", "order"} <= set(data.settings):
         raise OptionError("filter_regressor needs the torque filter's 'cutoff' and 'order' in "
                           "data.settings (preprocess() records them); give them or pass "
                           "filter_regressor=False")
     comp = _compress(data, base, free_idx, p_fixed, chunk, filter_regressor)
     scale = np.linalg.norm(comp.R, axis=0)
-    silent = [free[i] for i in np.flatnonzero(scale == 0)]
+    silent = [names[i] for i in np.flatnonzero(scale == 0).tolist()]
     if silent:
         raise OptionError(f"parameters {silent} do not enter these data (their regressor "
                           "columns are zero, e.g. a joint never moves); fix them")
     Rs = comp.R / scale
-    cond = _check_identifiable(Rs, free)
+    cond = _check_identifiable(Rs, names)
     sol = lsq_linear(Rs, comp.c, bounds=(lo * scale, hi * scale), method="bvls")
     p = p_fixed.copy()
     p[free_idx] = sol.x / scale
@@ -241,21 +271,21 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
                             filter_regressor)
     H_inv = np.linalg.inv(Rs.T @ Rs)
     cov = H_inv @ (stats.pop("meat") / np.outer(scale, scale)) @ H_inv / np.outer(scale, scale)
-    std = dict(zip(free, np.sqrt(np.clip(np.diag(cov), 0.0, None)), strict=True))
+    std = dict(zip(names, np.sqrt(np.clip(np.diag(cov), 0.0, None)), strict=True))
     values = dict(zip(REGRESSOR_KEYS, p, strict=True))
-    at_bounds = [free[i] for i in np.flatnonzero(sol.active_mask)]
-    warnings = []
+    at_bounds = [names[i] for i in np.flatnonzero(sol.active_mask).tolist()]
+    warnings: list[str] = []
     if at_bounds:
         warnings.append(f"parameters {at_bounds} ended at their bounds; their standard "
                         "errors are not meaningful")
     try:
-        model, invalid = identified_params(base, values, free), None
+        model, invalid = identified_params(base, values, names), None
     except ParameterError as exc:
         model, invalid = None, str(exc)
         warnings.append(f"{exc}; no parameter file can be written")
     return SysIdResult(
         params=model, invalid_model=invalid, base=base.name or "base", l1=base.l1,
-        free=free, fixed={k: values[k] for k in REGRESSOR_KEYS if k not in free},
+        free=names, fixed={k: values[k] for k in REGRESSOR_KEYS if k not in names},
         values=values, std_error=std, covariance=cov, condition_number=cond,
         n_samples=len(data), duration=data.duration, torque=data.torque,
         sources=list(data.names), preprocessing=dict(data.settings), block=block,
@@ -263,7 +293,7 @@ def fit(data: SysIdData, base: ModelParams, free: str | Sequence[str] = DEFAULT_
 
 
 def evaluate(data: SysIdData, params: ModelParams, *, filter_regressor: bool = True,
-             chunk: int = 1 << 15) -> dict[str, np.ndarray]:
+             chunk: int = 1 << 15) -> dict[str, FloatArray]:
     """How well the model ``params`` explains ``data``, without fitting.
 
     Returns ``{"rmse": (2,), "rmse_raw": (2,), "r2": (2,), "tau_pred": (n, 2)}`` (N m),
@@ -274,8 +304,13 @@ def evaluate(data: SysIdData, params: ModelParams, *, filter_regressor: bool = T
     return {k: stats[k] for k in ("rmse", "rmse_raw", "r2", "tau_pred")}
 
 
-def _residual_stats(data, base, p_free, p_fixed, free_idx, block, chunk, smooth) -> dict:
-    """RMSE, R^2, predictions and the 'meat' of the sandwich covariance (in parameter units)."""
+def _residual_stats(data: SysIdData, base: ModelParams, p_free: FloatArray,
+                    p_fixed: FloatArray, free_idx: list[int], block: float, chunk: int,
+                    smooth: bool) -> dict[str, Any]:
+    """RMSE, R^2, predictions and the 'meat' of the sandwich covariance (in parameter units).
+
+    Arrays (2,) per joint (N m), ``tau_pred`` (n, 2) N m; ``meat`` (k, k).
+    """
     k = len(free_idx)
     pred = np.empty_like(data.tau)
     ids = _block_ids(data, block) if block > 0 else None
@@ -284,7 +319,7 @@ def _residual_stats(data, base, p_free, p_fixed, free_idx, block, chunk, smooth)
     for sl, A, y in _columns(data, base, free_idx, p_fixed, chunk, smooth):
         pred[sl] = A @ p_free + y
         r = data.tau[sl] - pred[sl]
-        if scores is not None:
+        if scores is not None and ids is not None:
             g = np.einsum("nik,ni->nk", A, r)
             for j in range(k):
                 scores[:, j] += np.bincount(ids[sl], weights=g[:, j], minlength=len(scores))

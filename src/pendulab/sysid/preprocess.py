@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from ..errors import DataFormatError, OptionError
 from ..filters.offline import derivative, edge_samples, zero_phase
 from ..limits import MAX_SAMPLES, check_size
 from .recording import Recording
+
+if TYPE_CHECKING:
+    from .._typing import FloatArray
 
 __all__ = ["SysIdData", "preprocess", "resample"]
 
@@ -34,19 +38,19 @@ class SysIdData:
     the sampling rate in Hz and ``settings`` the preprocessing options.
     """
 
-    time: np.ndarray
-    x: np.ndarray
-    ddq: np.ndarray
-    tau: np.ndarray
-    tau_raw: np.ndarray
+    time: FloatArray
+    x: FloatArray
+    ddq: FloatArray
+    tau: FloatArray
+    tau_raw: FloatArray
     segment: np.ndarray
     fs: float
     names: tuple[str, ...] = ()
     torque: str = "measured"
-    settings: dict = field(default_factory=dict)
+    settings: dict[str, Any] = field(default_factory=dict)
 
     def __len__(self) -> int:
-        return self.time.size
+        return int(self.time.size)
 
     @property
     def duration(self) -> float:
@@ -54,7 +58,8 @@ class SysIdData:
         return len(self) / self.fs
 
 
-def resample(rec: Recording, fs: float, max_gap: float) -> tuple[np.ndarray, ...]:
+def resample(rec: Recording, fs: float, max_gap: float
+             ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Linear interpolation of ``rec`` onto a uniform grid at ``fs`` Hz.
 
     Returns ``(time (m,), q (m, 2), dq (m, 2), tau (m, 2))``. Raises
@@ -68,23 +73,25 @@ def resample(rec: Recording, fs: float, max_gap: float) -> tuple[np.ndarray, ...
             f"(longest allowed: {max_gap:.4g} s); split the recording there or raise max_gap")
     n = int(np.floor(rec.duration * fs + 1e-9)) + 1
     grid = rec.time[0] + np.arange(n) / fs
-    interp = lambda a: np.column_stack([np.interp(grid, rec.time, a[:, j])  # noqa: E731
-                                        for j in range(a.shape[1])])
+    def interp(a: FloatArray) -> FloatArray:
+        return np.column_stack([np.interp(grid, rec.time, a[:, j]) for j in range(a.shape[1])])
+
     return grid, interp(rec.q), interp(rec.dq), interp(rec.tau)
 
 
-def _check_finite(rec: Recording, arrays) -> None:
+def _check_finite(rec: Recording, arrays: Sequence[FloatArray]) -> None:
     """Refuse a recording whose filtered signals overflow (e.g. a velocity of 1e300)."""
     if all(np.all(np.isfinite(a)) and np.max(np.abs(a), initial=0.0) < 1e100 for a in arrays):
         return
     peaks = {name: float(np.max(np.abs(a))) for name, a in
              (("position", rec.q), ("velocity", rec.dq), ("torque", rec.tau))}
-    name = max(peaks, key=peaks.get)
+    name = max(peaks, key=lambda k: peaks[k])
     raise DataFormatError(f"{rec.name}: the filtered signals overflow (not finite or beyond "
                           f"1e100); the largest {name} is {peaks[name]:.3g}: check the recording")
 
 
 def _median_rate(recordings: Sequence[Recording]) -> float:
+    """Sampling rate (Hz) of the median time step of all recordings."""
     steps = np.concatenate([np.diff(r.time) for r in recordings])
     return float(1.0 / np.median(steps))
 
@@ -96,15 +103,27 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
 
     Parameters
     ----------
-    recordings : one :class:`Recording` or several (all of the same torque source).
-    cutoff : zero-phase Butterworth cutoff in Hz for positions, velocities and torques.
+    recordings : Recording or sequence of Recording
+        One recording or several (all of the same torque source).
+    cutoff : float
+        Zero-phase Butterworth cutoff in Hz for positions, velocities and torques.
         Choose it well above the motion's frequencies but low enough to remove the
         velocity noise that differentiation amplifies (6 Hz suits 0.1-2 Hz excitation).
-    acc_cutoff : cutoff in Hz for the accelerations (default ``cutoff``).
-    order : Butterworth order of one pass (SPEC: 3).
-    fs : uniform sampling rate in Hz (default: 1 / median time step of the recordings).
-    trim : seconds dropped at both ends of each recording (default: 3 / min cutoff).
-    max_gap : longest allowed time step in s (default: 5 median time steps).
+    acc_cutoff : float, optional
+        Cutoff in Hz for the accelerations (default ``cutoff``).
+    order : int
+        Butterworth order of one pass (SPEC: 3).
+    fs : float, optional
+        Uniform sampling rate in Hz (default: 1 / median time step of the recordings).
+    trim : float, optional
+        Seconds dropped at both ends of each recording (default: 3 / min cutoff).
+    max_gap : float, optional
+        Longest allowed time step in s (default: 5 median time steps).
+
+    Returns
+    -------
+    SysIdData
+        The concatenated samples and the settings used.
     """
     recs = [recordings] if isinstance(recordings, Recording) else list(recordings)
     if not recs:
@@ -116,31 +135,32 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
     if len(torques) > 1:
         raise OptionError(f"recordings mix torque sources {sorted(torques)}; use one")
     median_fs = _median_rate(recs)
-    fs = median_fs if fs is None else float(fs)
-    acc_cutoff = cutoff if acc_cutoff is None else float(acc_cutoff)
-    for name, value in (("fs", fs), ("cutoff", cutoff), ("acc_cutoff", acc_cutoff)):
+    rate = median_fs if fs is None else float(fs)
+    acc_cut = cutoff if acc_cutoff is None else float(acc_cutoff)
+    for name, value in (("fs", rate), ("cutoff", cutoff), ("acc_cutoff", acc_cut)):
         if not (np.isfinite(value) and value > 0):
             raise OptionError(f"{name} must be a positive frequency (Hz), got {value}")
     total = sum(r.duration for r in recs)
-    check_size(total * fs, MAX_SAMPLES, "samples", f"fs = {fs:g} Hz over {total:.3g} s of data")
-    max_gap = 5.0 / median_fs if max_gap is None else float(max_gap)
+    check_size(total * rate, MAX_SAMPLES, "samples",
+               f"fs = {rate:g} Hz over {total:.3g} s of data")
+    gap = 5.0 / median_fs if max_gap is None else float(max_gap)
     if trim is None:
-        n_edge = edge_samples(min(cutoff, acc_cutoff), fs)
+        n_edge = edge_samples(min(cutoff, acc_cut), rate)
     elif not (np.isfinite(trim) and trim >= 0):
         raise OptionError(f"trim must be non-negative, got {trim} s")
     else:
-        n_edge = int(round(trim * fs))
-    dt = 1.0 / fs
+        n_edge = int(round(trim * rate))
+    dt = 1.0 / rate
     parts = []
     for index, rec in enumerate(recs):
-        t, q, dq, tau = resample(rec, fs, max_gap)
+        t, q, dq, tau = resample(rec, rate, gap)
         if t.size <= 2 * n_edge + 2:
             raise DataFormatError(
-                f"{rec.name}: {rec.duration:.3g} s is too short; {n_edge / fs:.3g} s are "
+                f"{rec.name}: {rec.duration:.3g} s is too short; {n_edge / rate:.3g} s are "
                 "trimmed at each end for the filter start-up")
         try:
-            qf, dqf, tauf = (zero_phase(a, cutoff, fs, order) for a in (q, dq, tau))
-            ddq = zero_phase(derivative(dqf, dt), acc_cutoff, fs, order)
+            qf, dqf, tauf = (zero_phase(a, cutoff, rate, order) for a in (q, dq, tau))
+            ddq = zero_phase(derivative(dqf, dt), acc_cut, rate, order)
         except DataFormatError as exc:
             raise DataFormatError(f"{rec.name}: {exc}") from None
         _check_finite(rec, (qf, dqf, tauf, ddq))
@@ -148,7 +168,7 @@ def preprocess(recordings: Recording | Sequence[Recording], *, cutoff: float = D
         parts.append((t[keep], np.hstack([qf, dqf])[keep], ddq[keep], tauf[keep], tau[keep],
                       np.full(t[keep].size, index)))
     time, x, ddq, tau, tau_raw, segment = (np.concatenate(p) for p in zip(*parts, strict=True))
-    settings = {"cutoff": cutoff, "acc_cutoff": acc_cutoff, "order": order, "fs": fs,
-                "trim": n_edge / fs, "max_gap": max_gap}
-    return SysIdData(time, x, ddq, tau, tau_raw, segment, fs, tuple(r.name for r in recs),
+    settings = {"cutoff": cutoff, "acc_cutoff": acc_cut, "order": order, "fs": rate,
+                "trim": n_edge / rate, "max_gap": gap}
+    return SysIdData(time, x, ddq, tau, tau_raw, segment, rate, tuple(r.name for r in recs),
                      recs[0].torque, settings)

@@ -13,11 +13,15 @@ import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import DataFormatError, OptionError
 from ..io import check_time, pick_group, read_csv, write_csv
+
+if TYPE_CHECKING:
+    from .._typing import FloatArray, PathLike
 
 __all__ = ["Recording", "TORQUE_SOURCES", "load_recording", "load_recordings"]
 
@@ -28,17 +32,18 @@ _STATE_SOURCES = {"pos": ("pos_meas", "pos"), "vel": ("vel_meas", "vel")}
 
 @dataclass(frozen=True)
 class Recording:
-    """One recorded run: ``time`` (n,) s, ``q`` (n, 2) rad, ``dq`` (n, 2) rad/s, ``tau``
-    (n, 2) N m; ``name`` says where it came from, ``torque`` which torque it holds.
+    """One recorded run of both joints.
 
+    ``time`` (n,) s, ``q`` (n, 2) rad, ``dq`` (n, 2) rad/s, ``tau`` (n, 2) N m (array-like
+    on construction); ``name`` says where it came from, ``torque`` which torque it holds.
     Validated on construction: finite values, matching lengths, strictly increasing time
     (raises :class:`~pendulab.errors.DataFormatError`).
     """
 
-    time: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    tau: np.ndarray
+    time: FloatArray
+    q: FloatArray
+    dq: FloatArray
+    tau: FloatArray
     name: str = "recording"
     torque: str = "measured"
 
@@ -63,21 +68,21 @@ class Recording:
         check_time(time, self.name)
 
     def __len__(self) -> int:
-        return self.time.size
+        return int(self.time.size)
 
     @property
     def duration(self) -> float:
         """Length of the run in s."""
         return float(self.time[-1] - self.time[0])
 
-    def to_csv(self, path: str | os.PathLike) -> Path:
+    def to_csv(self, path: PathLike) -> Path:
         """Write ``time, pos_meas*, vel_meas*`` and ``tau_meas*`` or ``tau_con*``."""
         tau_group = "tau_meas" if self.torque == "measured" else "tau_con"
         return write_csv(path, {"time": self.time, "x_meas": np.hstack([self.q, self.dq]),
                                 tau_group: self.tau})
 
 
-def load_recording(path: str | os.PathLike, torque: str = "measured") -> Recording:
+def load_recording(path: PathLike, torque: str = "measured") -> Recording:
     """Read one recording CSV; ``torque`` is ``"measured"`` or ``"commanded"``.
 
     Raises :class:`DataFormatError` for missing files or columns, non-numeric or non-finite
@@ -97,20 +102,18 @@ def load_recording(path: str | os.PathLike, torque: str = "measured") -> Recordi
     return Recording(columns["time"], q, dq, tau, name=Path(path).name, torque=torque)
 
 
-def load_recordings(paths: str | os.PathLike | Iterable[str | os.PathLike],
+def load_recordings(paths: PathLike | Iterable[PathLike],
                     torque: str = "measured") -> list[Recording]:
     """Read one or many recording CSVs (see :func:`load_recording`)."""
-    if isinstance(paths, (str, os.PathLike)):
-        paths = [paths]
-    paths = list(paths)
+    files: list[PathLike] = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
     seen: dict[Path, str] = {}
-    for p in paths:
+    for p in files:
         key = Path(p).resolve()
         if key in seen:
             raise OptionError(f"{p}: the same recording is given twice ({seen[key]}); its "
                               "samples would count double")
         seen[key] = str(p)
-    recordings = [load_recording(p, torque) for p in paths]
+    recordings = [load_recording(p, torque) for p in files]
     if not recordings:
         raise OptionError("no recordings given")
     return recordings

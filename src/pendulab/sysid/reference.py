@@ -8,10 +8,10 @@ model) and trajectory CSV files (SPEC.md 11).
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,40 +21,50 @@ from ..io import write_csv
 from ..limits import MAX_SAMPLES, check_size
 from ..params import ModelParams
 
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray, PathLike
+
 __all__ = ["Reference", "VelocitySteps"]
 
 
 class Reference:
     """Base of analytic reference motions; subclasses define ``duration`` and ``evaluate``."""
 
-    #: Natural length of the motion in s (one period for periodic ones).
-    duration: float
-
-    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
-        """Positions (rad), velocities (rad/s), accelerations (rad/s^2) at ``t`` (n,)."""
+    @property
+    def duration(self) -> float:  # pragma: no cover - abstract
+        """Natural length of the motion in s (one period for periodic ones)."""
         raise NotImplementedError
 
-    def state(self, t) -> np.ndarray:
+    def evaluate(self, t: ArrayLike
+                 ) -> tuple[FloatArray, FloatArray, FloatArray]:  # pragma: no cover - abstract
+        """Positions (rad), velocities (rad/s), accelerations (rad/s^2) at ``t`` (n,).
+
+        Each is an (n, 2) array.
+        """
+        raise NotImplementedError
+
+    def state(self, t: ArrayLike) -> FloatArray:
         """Desired states ``[q, dq]`` at ``t``, (n, 4)."""
         q, dq, _ = self.evaluate(t)
         return np.hstack([q, dq])
 
-    def sample(self, params: ModelParams, dt: float, duration: float | None = None) -> dict:
+    def sample(self, params: ModelParams, dt: float,
+               duration: float | None = None) -> dict[str, FloatArray]:
         """Trajectory columns ``time, x, acc, u`` (SPEC.md 11 groups) every ``dt`` s.
 
         ``u`` is the inverse-dynamics torque of ``params`` (the feed-forward of a tracking
         run); ``duration`` defaults to :attr:`duration`.
         """
-        duration = self.duration if duration is None else float(duration)
-        if not (dt > 0 and duration > 0):
-            raise OptionError(f"dt and duration must be positive, got {dt}, {duration}")
-        check_size(duration / dt, MAX_SAMPLES, "samples", f"{duration:g} s at dt {dt:g} s")
-        t = np.arange(int(np.floor(duration / dt + 1e-9)) + 1) * dt
+        length = self.duration if duration is None else float(duration)
+        if not (dt > 0 and length > 0):
+            raise OptionError(f"dt and duration must be positive, got {dt}, {length}")
+        check_size(length / dt, MAX_SAMPLES, "samples", f"{length:g} s at dt {dt:g} s")
+        t = np.arange(int(np.floor(length / dt + 1e-9)) + 1, dtype=np.float64) * dt
         q, dq, ddq = self.evaluate(t)
         x = np.hstack([q, dq])
         return {"time": t, "x": x, "acc": ddq, "u": inverse_dynamics(params, x, ddq)}
 
-    def to_csv(self, path: str | os.PathLike, params: ModelParams, dt: float,
+    def to_csv(self, path: PathLike, params: ModelParams, dt: float,
                duration: float | None = None) -> Path:
         """Write a trajectory CSV (``time, pos*, vel*, tau*, acc*``); see :meth:`sample`."""
         return write_csv(path, self.sample(params, dt, duration))
@@ -86,11 +96,16 @@ class VelocitySteps(Reference):
 
     @property
     def duration(self) -> float:
+        """Length in s: a ramp and a hold per speed, and the final ramp."""
         return len(self.speeds) * (self.ramp + self.hold) + self.ramp
 
-    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Positions (rad), velocities (rad/s), accelerations (rad/s^2) at ``t`` (n,).
+
+        Each is an (n, 2) array; times outside ``[0, duration]`` are clamped.
+        """
         t = np.clip(np.asarray(t, dtype=np.float64).reshape(-1), 0.0, self.duration)
-        levels = np.array((0.0,) + self.speeds + (0.0,))
+        levels = np.array((0.0, *self.speeds, 0.0))
         period = self.ramp + self.hold
         # phase i: ramp from levels[i] to levels[i + 1], then hold levels[i + 1]
         i = np.minimum((t // period).astype(int), len(self.speeds))

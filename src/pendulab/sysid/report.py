@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,6 +12,11 @@ from ..dynamics import REGRESSOR_KEYS, composed_parameters
 from ..errors import ParameterError
 from ..io.results import write_json
 from ..params import ModelParams
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from .._typing import FloatArray, PathLike
 
 __all__ = ["SysIdResult", "identified_params"]
 
@@ -48,7 +53,8 @@ class SysIdResult:
     fit used, ``rmse_raw`` against the unfiltered torque (noise included), ``r2`` (2,) the
     coefficient of determination. ``condition_number`` is that of the stacked regressor of
     the free parameters with unit-norm columns. The arrays ``time``, ``segment``, ``tau``
-    and ``tau_pred`` ((n,), (n,), (n, 2), (n, 2)) are kept for plots, not written to JSON.
+    and ``tau_pred`` ((n,), (n,), (n, 2), (n, 2); empty unless given) are kept for plots,
+    not written to JSON.
     """
 
     params: ModelParams | None
@@ -58,24 +64,25 @@ class SysIdResult:
     fixed: dict[str, float]
     values: dict[str, float]
     std_error: dict[str, float]
-    covariance: np.ndarray
+    covariance: FloatArray
     condition_number: float
-    rmse: np.ndarray
-    rmse_raw: np.ndarray
-    r2: np.ndarray
+    rmse: FloatArray
+    rmse_raw: FloatArray
+    r2: FloatArray
     n_samples: int
     duration: float
     torque: str
     sources: list[str]
-    preprocessing: dict
+    preprocessing: dict[str, Any]
     block: float
     at_bounds: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     invalid_model: str | None = None
-    time: np.ndarray = field(default=None, repr=False)
-    segment: np.ndarray = field(default=None, repr=False)
-    tau: np.ndarray = field(default=None, repr=False)
-    tau_pred: np.ndarray = field(default=None, repr=False)
+    time: FloatArray = field(default_factory=lambda: np.zeros(0), repr=False)
+    segment: NDArray[np.int_] = field(default_factory=lambda: np.zeros(0, dtype=int),
+                                      repr=False)
+    tau: FloatArray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
+    tau_pred: FloatArray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
 
     @property
     def relative_std_error(self) -> dict[str, float]:
@@ -104,7 +111,7 @@ class SysIdResult:
                     "difference": (v - ref[k]) / ref[k] if ref[k] else float("nan")}
                 for k, v in own.items()}
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no per-sample arrays)."""
         rel = self.relative_std_error
         return {
@@ -124,11 +131,11 @@ class SysIdResult:
             "warnings": self.warnings, "invalid_model": self.invalid_model,
         }
 
-    def to_json(self, path: str | os.PathLike) -> Path:
+    def to_json(self, path: PathLike) -> Path:
         """Write :meth:`to_dict` as JSON."""
         return write_json(path, self.to_dict())
 
-    def to_yaml(self, path: str | os.PathLike) -> Path:
+    def to_yaml(self, path: PathLike) -> Path:
         """Write the identified model as a parameter YAML (``pendulab.params.load`` reads it).
 
         Raises :class:`ParameterError` when the values are not a valid model (e.g. a mass

@@ -9,6 +9,7 @@ resolution as data from the rig.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,10 +21,14 @@ from ..params import ModelParams
 from .recording import Recording
 from .reference import Reference
 
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray, SeedLike
+
 __all__ = ["Quantisation", "AK80_6_V2", "quantize", "synthetic_recording"]
 
 
-def quantize(x, low: float, high: float, bits: int, clamp: bool = True) -> np.ndarray:
+def quantize(x: ArrayLike, low: float, high: float, bits: int,
+             clamp: bool = True) -> FloatArray:
     """Encode ``x`` on ``bits`` bits over ``[low, high]`` and decode it (SPEC.md 10).
 
     Vectorised :func:`~pendulab.hardware.codec.float_to_uint` then ``uint_to_float``:
@@ -35,10 +40,10 @@ def quantize(x, low: float, high: float, bits: int, clamp: bool = True) -> np.nd
         raise OptionError(f"quantisation needs low < high and bits >= 1, got "
                           f"({low}, {high}), {bits}")
     levels = (1 << int(bits)) - 1
-    x = np.asarray(x, dtype=np.float64)
+    v = np.asarray(x, dtype=np.float64)
     if clamp:
-        x = np.clip(x, low, high)
-    code = np.floor((x - low) * levels / (high - low))
+        v = np.clip(v, low, high)
+    code = np.floor((v - low) * levels / (high - low))
     return code * (high - low) / levels + low
 
 
@@ -58,7 +63,8 @@ class Quantisation:
         fw = get_firmware(firmware)
         return cls(fw.position, fw.velocity, fw.torque)
 
-    def apply(self, q, dq, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def apply(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike
+              ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Quantised copies of positions (rad), velocities (rad/s) and torques (N m).
 
         Velocities and torques are clamped to their ranges. Positions are not: the drive's
@@ -78,10 +84,13 @@ AK80_6_V2 = Quantisation.from_firmware("AK80-6-V2")
 def synthetic_recording(params: ModelParams, trajectory: Reference, duration: float,
                         fs: float, *, vel_noise: float = 0.05, tau_noise: float = 0.05,
                         pos_noise: float = 0.0, quantisation: Quantisation | None = AK80_6_V2,
-                        seed=None, name: str = "synthetic") -> Recording:
-    """A recording of ``params`` moving exactly along ``trajectory`` for ``duration`` s at
-    ``fs`` Hz: the torque is the inverse dynamics; Gaussian noise (standard deviations in
-    rad, rad/s, N m) and then ``quantisation`` are applied to what is recorded.
+                        seed: SeedLike | np.random.Generator = None,
+                        name: str = "synthetic") -> Recording:
+    """A recording of ``params`` moving exactly along ``trajectory``.
+
+    The run lasts ``duration`` s, sampled at ``fs`` Hz; the torque is the inverse dynamics.
+    Gaussian noise (standard deviations ``pos_noise``, ``vel_noise``, ``tau_noise`` in rad,
+    rad/s, N m) and then ``quantisation`` are applied to what is recorded.
 
     ``seed`` (int, SeedSequence or Generator) makes the noise reproducible.
     """

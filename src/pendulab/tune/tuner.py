@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import math
-import os
 import time
+from collections.abc import Callable, Mapping
 from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import cma
 import numpy as np
@@ -38,6 +39,11 @@ from ..parallel import executor_scope
 from ..params import ModelParams
 from ..sim import GaussianPulses, SimEffects, SimulationError, simulate
 
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray, PathLike
+    from ..contracts import Controller
+    from ..sim import SimResult
+
 __all__ = ["cmaes", "TuneResult", "SimulationLoss", "ParameterSpace", "SPACES", "LOSSES",
            "tune_controller", "swingup_loss"]
 
@@ -50,11 +56,15 @@ FAILED = 10.0
 # --- the optimiser ------------------------------------------------------------------------
 @dataclass
 class TuneResult:
-    """Outcome of a CMA-ES run. ``z``: search-space vectors; ``values``: named parameters."""
+    """Outcome of a CMA-ES run.
 
-    z_best: np.ndarray
+    ``z_best``, ``z0`` (n,): search-space vectors; ``history``: the best loss after each
+    generation; ``values``: the best named parameters; ``wall_time`` in s.
+    """
+
+    z_best: FloatArray
     loss_best: float
-    z0: np.ndarray
+    z0: FloatArray
     loss0: float
     evaluations: int
     generations: int
@@ -63,16 +73,18 @@ class TuneResult:
     names: tuple[str, ...] = ()
     values: dict[str, float] = field(default_factory=dict)
     wall_time: float = 0.0
-    meta: dict = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
 
-    def to_json(self, path: str | os.PathLike) -> Path:
+    def to_json(self, path: PathLike) -> Path:
         """Write the result as JSON."""
         return write_json(path, asdict(self))
 
 
-def cmaes(loss, z0, sigma0: float = 0.5, *, budget: int = 100, popsize: int | None = None,
-          bounds=None, workers: int = 1, seed: int = 0, executor: cf.Executor | None = None,
-          progress: bool = True, description: str = "CMA-ES") -> TuneResult:
+def cmaes(loss: Callable[[FloatArray], float], z0: ArrayLike, sigma0: float = 0.5, *,
+          budget: int = 100, popsize: int | None = None,
+          bounds: tuple[ArrayLike, ArrayLike] | None = None, workers: int = 1, seed: int = 0,
+          executor: cf.Executor | None = None, progress: bool = True,
+          description: str = "CMA-ES") -> TuneResult:
     """Minimise ``loss(z)`` from ``z0`` (n,) with step size ``sigma0``.
 
     ``budget``: number of loss evaluations (besides the one of ``z0``); ``popsize``: CMA-ES
@@ -80,7 +92,7 @@ def cmaes(loss, z0, sigma0: float = 0.5, *, budget: int = 100, popsize: int | No
     ``workers``: processes (1 evaluates in this process); ``executor``: any Executor
     instead (e.g. a dask client's); ``seed``: int, the same seed gives the same result.
     """
-    z0 = np.asarray(z0, dtype=np.float64).reshape(-1)
+    z_start = np.asarray(z0, dtype=np.float64).reshape(-1)
     if budget < 1 or workers < 1:
         raise OptionError(f"budget and workers must be >= 1, got {budget} and {workers}")
     check_size(budget, MAX_RUNS, "simulations", f"budget {budget}")
@@ -90,17 +102,18 @@ def cmaes(loss, z0, sigma0: float = 0.5, *, budget: int = 100, popsize: int | No
     if not (np.isfinite(sigma0) and sigma0 > 0):
         raise OptionError(f"sigma0 must be positive, got {sigma0}")
     rng = np.random.default_rng(seed)
-    opts = {"seed": math.nan, "randn": lambda lam, n: rng.standard_normal((lam, n)),
+    opts: dict[str, Any] = {"seed": math.nan, "randn": lambda lam, n: rng.standard_normal((lam, n)),
             "maxfevals": budget, "verbose": -9, "tolfun": 0.0, "tolx": 1e-12}
     if popsize is not None:
         opts["popsize"] = int(popsize)
     if bounds is not None:
-        opts["bounds"] = [list(np.broadcast_to(b, z0.shape)) for b in bounds]
-    es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
+        opts["bounds"] = [list(np.broadcast_to(b, z_start.shape)) for b in bounds]
+    es = cma.CMAEvolutionStrategy(z_start, sigma0, opts)
     start = time.perf_counter()
     with nullcontext(executor) if executor is not None else executor_scope(workers) as pool:
-        loss0 = float(loss(z0))
-        best_z, best, history, n_eval = z0.copy(), loss0, [], 0
+        loss0 = float(loss(z_start))
+        best_z, best, n_eval = z_start.copy(), loss0, 0
+        history: list[float] = []
         bar = _progress(budget, description, progress)
         while n_eval < budget:
             n = min(es.popsize, budget - n_eval)
@@ -118,26 +131,30 @@ def cmaes(loss, z0, sigma0: float = 0.5, *, budget: int = 100, popsize: int | No
             if len(zs) < es.popsize or es.stop():
                 break
         bar.close()
-    return TuneResult(z_best=best_z, loss_best=best, z0=z0, loss0=loss0, evaluations=n_eval,
+    return TuneResult(z_best=best_z, loss_best=best, z0=z_start, loss0=loss0, evaluations=n_eval,
                       generations=len(history), seed=int(seed), history=history,
                       wall_time=time.perf_counter() - start,
                       meta={"sigma0": sigma0, "popsize": es.popsize, "workers": workers})
 
 
-def _progress(total: int, description: str, enabled: bool):
+def _progress(total: int, description: str, enabled: bool) -> Any:
+    """A tqdm progress bar over ``total`` simulations (disabled unless ``enabled``)."""
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc=description, unit="sim", disable=not enabled, leave=False)
 
 
 # --- losses and parameter spaces ----------------------------------------------------------
-def swingup_loss(result, kind: str = "swingup", eps=EPS, goal=UPRIGHT) -> float:
+def swingup_loss(result: SimResult, kind: str = "swingup", eps: ArrayLike = EPS,
+                 goal: ArrayLike = UPRIGHT) -> float:
     """Score one run (a :class:`pendulab.sim.SimResult`), lower is better.
 
     - ``closest``: ``min_t |e(t) / eps|`` (below 1 means the goal was reached);
     - ``final``: mean of ``|e / eps|`` over the last second;
     - ``swingup``: the time from which the state stays within eps, over the run length
       (in [0, 1)), or ``1 + log(1 + final)`` when it does not stay up.
+
+    ``eps`` (4,) are the tolerances (rad, rad/s), ``goal`` (4,) the target state.
     """
     e = np.linalg.norm(state_error(result.x, goal) / np.asarray(eps), axis=1)
     if kind == "closest":
@@ -151,7 +168,7 @@ def swingup_loss(result, kind: str = "swingup", eps=EPS, goal=UPRIGHT) -> float:
     t_up = result.stays_from(eps, goal)
     if t_up is None:
         return 1.0 + math.log1p(final)
-    return (t_up - result.t[0]) / (result.t[-1] - result.t[0])
+    return float((t_up - result.t[0]) / (result.t[-1] - result.t[0]))
 
 
 #: Names of the run scores of :func:`swingup_loss`.
@@ -166,7 +183,7 @@ class ParameterSpace:
     defaults: tuple[float, ...]
     bounds: tuple[float, float] = (-4.0, 3.0)
 
-    def encode(self, values: dict) -> np.ndarray:
+    def encode(self, values: Mapping[str, float]) -> FloatArray:
         """``log10`` of the named values (n,)."""
         v = np.array([float(values[k]) for k in self.names])
         if not np.all(np.isfinite(v) & (v > 0)):
@@ -174,7 +191,7 @@ class ParameterSpace:
                               "must be positive finite numbers to tune")
         return np.log10(v)
 
-    def decode(self, z) -> dict[str, float]:
+    def decode(self, z: ArrayLike) -> dict[str, float]:
         """Named values of the search vector ``z``."""
         return {k: float(10.0 ** zi) for k, zi in zip(self.names, np.asarray(z), strict=True)}
 
@@ -186,7 +203,9 @@ SPACES = {
 }
 
 
-def _build(family: str, params: ModelParams, values: dict, fixed: dict):
+def _build(family: str, params: ModelParams, values: dict[str, float],
+           fixed: dict[str, Any]) -> Controller:
+    """The ``family``'s controller with the named ``values`` and the ``fixed`` options."""
     if family == "pfl":
         return pfl_with_lqr(params, values["kp"], values["kd"], values["ke"], values["cut"],
                             **fixed)
@@ -208,8 +227,8 @@ class SimulationLoss:
     family: str
     plant: ModelParams
     design: ModelParams | None = None
-    fixed: dict = field(default_factory=dict)
-    x0: tuple = PFL_START
+    fixed: dict[str, Any] = field(default_factory=dict)
+    x0: tuple[float, ...] = PFL_START
     t_final: float = 20.0
     dt: float = 0.002
     kind: str = "swingup"
@@ -233,7 +252,8 @@ class SimulationLoss:
         """The family's parameter space."""
         return SPACES[self.family]
 
-    def _effects(self) -> list:
+    def _effects(self) -> list[SimEffects]:
+        """The run effects: the nominal run, then the seeded perturbed runs."""
         effects = [SimEffects()]
         seeds = np.random.SeedSequence(self.seed).spawn(self.perturbations)
         for s in seeds:
@@ -242,7 +262,8 @@ class SimulationLoss:
             effects.append(SimEffects(perturbation=pulses))
         return effects
 
-    def __call__(self, z) -> float:
+    def __call__(self, z: ArrayLike) -> float:
+        """The mean run score of the parameters ``z`` (``FAILED`` for a failed build)."""
         try:
             controller = _build(self.family, self.design or self.plant, self.space.decode(z),
                                 self.fixed)
@@ -259,9 +280,9 @@ class SimulationLoss:
         return float(np.mean(scores))
 
 
-def tune_controller(loss: SimulationLoss, start: dict | None = None, *, sigma0: float = 0.3,
-                    budget: int = 100, popsize: int | None = None, workers: int = 1,
-                    seed: int = 0, executor: cf.Executor | None = None,
+def tune_controller(loss: SimulationLoss, start: Mapping[str, float] | None = None, *,
+                    sigma0: float = 0.3, budget: int = 100, popsize: int | None = None,
+                    workers: int = 1, seed: int = 0, executor: cf.Executor | None = None,
                     progress: bool = True) -> TuneResult:
     """Tune ``loss.family``'s parameters from ``start`` (default the space's defaults).
 
@@ -269,15 +290,15 @@ def tune_controller(loss: SimulationLoss, start: dict | None = None, *, sigma0: 
     ``values`` are the best named parameters.
     """
     space = loss.space
-    start = dict(zip(space.names, space.defaults, strict=True)) | (start or {})
-    result = cmaes(loss, space.encode(start), sigma0, budget=budget, popsize=popsize,
+    first = dict(zip(space.names, space.defaults, strict=True)) | dict(start or {})
+    result = cmaes(loss, space.encode(first), sigma0, budget=budget, popsize=popsize,
                    bounds=space.bounds, workers=workers, seed=seed, executor=executor,
                    progress=progress, description=f"tune {loss.family}")
     result.names = space.names
     result.values = space.decode(result.z_best)
     result.meta |= {"family": loss.family, "plant": loss.plant.name, "robot": loss.plant.robot,
                     "loss": loss.kind, "perturbations": loss.perturbations,
-                    "start": start, "x0": list(loss.x0), "t_final": loss.t_final,
+                    "start": first, "x0": list(loss.x0), "t_final": loss.t_final,
                     "dt": loss.dt, "fixed": loss.fixed}
     return result
 
