@@ -126,6 +126,10 @@ def step_jacobian(pv, x, u, dt, F):
 
 # The helpers below take whole arrays plus row indices rather than row views: in numba every
 # view is a reference-counted object, and creating them per knot cost a third of the time.
+# For the same reason they take the arrays themselves, not the Problem tuple: each read of an
+# array field of a tuple takes a new reference, and reading them per knot made the rollout
+# with cost about 2x and a line-search trial 1.1-2.5x slower (benchmarks/ilqr_kernels.py);
+# the kernels unpack the tuples once per call.
 
 
 @numba.njit(cache=True, inline="always")
@@ -159,42 +163,40 @@ def _quad4(W, ph, f, e):
 
 
 @numba.njit(cache=True, inline="always")
-def _state_cost(pr, X, i, ph, f):
+def _state_cost(pv, X, i, Xref, Wx, ph, f, We, e_ref):
     """``e^T W e + w (E - Eref)^2`` of knot ``i`` (weights ``[ph, f]``, f: 0 stage, 1 final)."""
-    c = _quad4(pr.Wx, ph, f, _error(X, i, pr.Xref))
-    w_e = pr.We[ph, f]
+    c = _quad4(Wx, ph, f, _error(X, i, Xref))
+    w_e = We[ph, f]
     if w_e != 0.0:
-        de = eq.energy(pr.pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - pr.Eref
+        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
         c += w_e * de * de
     return c
 
 
 @numba.njit(cache=True, inline="always")
-def _input_cost(pr, U, i, ph):
+def _input_cost(U, Uref, i, Wu, ph):
     """``du^T Wu[ph] du`` of knot ``i``, ``du = U[i] - Uref[i]``."""
-    Uref, Wu = pr.Uref, pr.Wu
     d1 = U[i, 0] - Uref[i, 0]
     d2 = U[i, 1] - Uref[i, 1]
     return Wu[ph, 0, 0] * d1 * d1 + 2.0 * Wu[ph, 0, 1] * d1 * d2 + Wu[ph, 1, 1] * d2 * d2
 
 
 @numba.njit(cache=True, inline="always")
-def _state_derivs(pr, X, i, ph, f, c, gx, Hxx):
+def _state_derivs(pv, X, i, Xref, Wx, ph, f, We, e_ref, c, gx, Hxx):
     """Add the derivatives of knot ``i``'s state cost to ``gx[:4]``, ``Hxx[:4, :4]``.
 
     They are ``c d/dx`` and ``c d2/dx2`` (Gauss-Newton).
     """
-    pv, Wx = pr.pv, pr.Wx
-    e = _error(X, i, pr.Xref)
+    e = _error(X, i, Xref)
     for a in range(4):
         s = 0.0
         for b in range(4):
             s += Wx[ph, f, a, b] * e[b]
             Hxx[a, b] += 2.0 * c * Wx[ph, f, a, b]
         gx[a] += 2.0 * c * s
-    w_e = pr.We[ph, f]
+    w_e = We[ph, f]
     if w_e != 0.0:
-        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - pr.Eref
+        de = eq.energy(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3]) - e_ref
         ex = energy_gradient(pv, X[i, 0], X[i, 1], X[i, 2], X[i, 3])
         for a in range(4):
             gx[a] += 2.0 * c * w_e * de * ex[a]
@@ -214,10 +216,10 @@ def _clip(v, lo, hi):
 
 
 @numba.njit(cache=True, inline="always")
-def _final(pr, X):
+def _final(pv, X, Xref, Wx, We, Eref, n_track):
     """Final cost of the rollout ``X`` (N+1, 4)."""
     N = X.shape[0] - 1
-    return _state_cost(pr, X, N, 0 if N < pr.n_track else 1, 1)
+    return _state_cost(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref)
 
 
 @numba.njit(cache=True)
@@ -227,7 +229,7 @@ def rollout(pr, U, X, F=None):
     Returns the cost. With ``F`` (N, 4, 6), also write the step Jacobians (as
     :func:`linearize` would after the rollout, from the same RK4 stages).
     """
-    pv, x0, dt, n_track, lo, hi = pr.pv, pr.x0, pr.dt, pr.n_track, pr.lo, pr.hi
+    pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi = pr
     for j in range(4):
         X[0, j] = x0[j]
     J = 0.0
@@ -235,14 +237,14 @@ def rollout(pr, U, X, F=None):
         for j in range(2):
             U[i, j] = _clip(U[i, j], lo[j], hi[j])
         ph = 0 if i < n_track else 1
-        c = _state_cost(pr, X, i, ph, 0)
-        c += _input_cost(pr, U, i, ph)
+        c = _state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref)
+        c += _input_cost(U, Uref, i, Wu, ph)
         x, u = (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1])
         xn = rk4(pv, x, u, dt) if F is None else rk4_jacobian(pv, x, u, dt, F, i)
         for j in range(4):
             X[i + 1, j] = xn[j]
         J += c
-    return pr.scale * J + _final(pr, X)
+    return scale * J + _final(pv, X, Xref, Wx, We, Eref, n_track)
 
 
 @numba.njit(cache=True)
@@ -256,7 +258,7 @@ def forward_pass(pr, ws, alpha, J_cap=np.inf):
     hold a partial rollout). Partial sums of nonnegative terms only grow, also in floating
     point, so the pass is abandoned exactly when its full cost would be ``>= J_cap``.
     """
-    pv, dt, n_track, scale, lo, hi = pr.pv, pr.dt, pr.n_track, pr.scale, pr.lo, pr.hi
+    pv, _, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi = pr
     X, U, K, k, Xn, Un = ws.X, ws.U, ws.K, ws.k, ws.Xn, ws.Un
     for j in range(4):
         Xn[0, j] = X[0, j]
@@ -268,15 +270,15 @@ def forward_pass(pr, ws, alpha, J_cap=np.inf):
                 v += K[i, r, j] * (Xn[i, j] - X[i, j])
             Un[i, r] = _clip(v, lo[r], hi[r])
         ph = 0 if i < n_track else 1
-        c = _state_cost(pr, Xn, i, ph, 0)
-        c += _input_cost(pr, Un, i, ph)
+        c = _state_cost(pv, Xn, i, Xref, Wx, ph, 0, We, Eref)
+        c += _input_cost(Un, Uref, i, Wu, ph)
         xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1]), dt)
         for j in range(4):
             Xn[i + 1, j] = xn[j]
         J += c
         if scale * J >= J_cap:
             return np.inf
-    J = scale * J + _final(pr, Xn)
+    J = scale * J + _final(pv, Xn, Xref, Wx, We, Eref, n_track)
     return J if np.isfinite(J) else np.inf
 
 
@@ -399,7 +401,7 @@ def _backward(pr, ws, mu, ins, act0, act1):
     unrolled loops. ``Qz``, ``Qzz``, ``H``, ... use reduced indices: states 0-3, then
     ``ins``.
     """
-    Uref, Wu, n_track, scale, lo, hi = pr.Uref, pr.Wu, pr.n_track, pr.scale, pr.lo, pr.hi
+    pv, _, _, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi = pr
     X, U, F, K, k = ws.X, ws.U, ws.F, ws.K, ws.k
     m = len(ins)
     nz = 4 + m
@@ -418,7 +420,7 @@ def _backward(pr, ws, mu, ins, act0, act1):
     act = np.empty(2, dtype=np.bool_)
     act[0] = act0
     act[1] = act1
-    _state_derivs(pr, X, N, 0 if N < n_track else 1, 1, 1.0, Vx, Vxx)
+    _state_derivs(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref, 1.0, Vx, Vxx)
     dv1 = 0.0
     dv2 = 0.0
     for i in range(N - 1, -1, -1):
@@ -443,7 +445,7 @@ def _backward(pr, ws, mu, ins, act0, act1):
                 Qzz[a, b] = s
                 Qzz[b, a] = s
         # stage cost (its state part goes into Qz[:4], Qzz[:4, :4])
-        _state_derivs(pr, X, i, ph, 0, scale, Qz, Qzz)
+        _state_derivs(pv, X, i, Xref, Wx, ph, 0, We, Eref, scale, Qz, Qzz)
         for a in range(m):
             ia = ins[a]
             Qz[4 + a] += 2.0 * scale * (Wu[ph, ia, 0] * (U[i, 0] - Uref[i, 0])
@@ -605,13 +607,13 @@ def cost_gradient(pr, X, U, F, G):
 
     ``F`` are the step Jacobians of :func:`linearize`; the energy term's gradient is exact.
     """
-    Uref, Wu, n_track, scale = pr.Uref, pr.Wu, pr.n_track, pr.scale
+    pv, _, _, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, _, _ = pr
     N = X.shape[0] - 1
     lam = np.zeros(4)
     nxt = np.zeros(4)
     gx = np.zeros(4)
     Hxx = np.zeros((4, 4))
-    _state_derivs(pr, X, N, 0 if N < n_track else 1, 1, 1.0, lam, Hxx)
+    _state_derivs(pv, X, N, Xref, Wx, 0 if N < n_track else 1, 1, We, Eref, 1.0, lam, Hxx)
     for i in range(N - 1, -1, -1):
         ph = 0 if i < n_track else 1
         for a in range(2):
@@ -621,7 +623,7 @@ def cost_gradient(pr, X, U, F, G):
                 s += F[i, r, 4 + a] * lam[r]
             G[i, a] = s
         gx[:] = 0.0
-        _state_derivs(pr, X, i, ph, 0, scale, gx, Hxx)
+        _state_derivs(pv, X, i, Xref, Wx, ph, 0, We, Eref, scale, gx, Hxx)
         for c in range(4):
             s = gx[c]
             for r in range(4):
