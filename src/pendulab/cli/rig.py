@@ -26,9 +26,11 @@ from ..hardware import (
     SafetyLimits,
     check_motor_pair,
     emulated_rig,
+    get_firmware,
     run,
 )
 from ..hardware.codec import error_name
+from ..hardware.safety import RIG_VELOCITY_LIMIT
 from ..io import staged
 from .common import (
     add_controller_options,
@@ -115,8 +117,12 @@ def _add_safety_options(parser) -> None:
     g.add_argument("--position-limit", type=float, nargs=2, default=list(d.position),
                    metavar=("Q1", "Q2"),
                    help="max |q| per joint (rad; within the motors' position range)")
-    g.add_argument("--velocity-limit", type=float, nargs=2, default=list(d.velocity),
-                   metavar=("V1", "V2"), help="max |dq| per joint (rad/s)")
+    g.add_argument("--velocity-limit", type=float, nargs=2, default=None,
+                   metavar=("V1", "V2"), help=f"max |dq| per joint (rad/s, default "
+                   f"{RIG_VELOCITY_LIMIT:g}, or 90%% of a firmware's smaller velocity range)")
+    g.add_argument("--preflight-margin", type=float, default=d.preflight_margin,
+                   help="room (fraction) the controller's nominal trajectory must leave to "
+                   "every limit before the motors are enabled (default %(default)s)")
     g.add_argument("--strict-torque", action="store_true",
                    help="stop on a torque command beyond the limit instead of clipping it")
     g.add_argument("--watchdog", type=float, default=None,
@@ -127,6 +133,14 @@ def _add_safety_options(parser) -> None:
                    help="max consecutive late cycles (default %(default)s)")
     g.add_argument("--brake-time", type=float, default=1.0, help="damping brake (s)")
     g.add_argument("--brake-kd", type=float, default=1.0, help="brake damping (N m s/rad)")
+
+
+def _velocity_limit(args) -> list[float]:
+    """``--velocity-limit``, or the default within the firmware's velocity range."""
+    if args.velocity_limit is not None:
+        return args.velocity_limit
+    span = get_firmware(args.firmware).velocity[1]
+    return [min(RIG_VELOCITY_LIMIT, 0.9 * span)] * 2
 
 
 def _motors(args) -> tuple[MotorConfig, MotorConfig]:
@@ -164,8 +178,8 @@ def _run(args) -> int:
     ctrl_options = controller_options(args.controller_options)
     controller = controller_record(args.controller).build(design, **ctrl_options)
     limits = SafetyLimits.for_params(
-        plant, position=args.position_limit, velocity=args.velocity_limit,
-        clip_torque=not args.strict_torque,
+        plant, position=args.position_limit, velocity=_velocity_limit(args),
+        clip_torque=not args.strict_torque, preflight_margin=args.preflight_margin,
         watchdog=((VIRTUAL_WATCHDOG if args.interface == "virtual" else SafetyLimits.watchdog)
                   if args.watchdog is None else args.watchdog),
         max_overruns=args.max_overruns)

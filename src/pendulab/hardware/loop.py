@@ -31,7 +31,7 @@ from ..params import ModelParams
 from .realtime import realtime_context, wait_until
 from .recorder import Recorder, timing_stats
 from .result import RunResult
-from .safety import SafetyLimits, SafetyMonitor
+from .safety import SafetyLimits, SafetyMonitor, nominal_of
 
 __all__ = ["LoopOptions", "run", "MIN_RATE", "MAX_RATE"]
 
@@ -137,7 +137,8 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     """Run ``controller`` on ``rig`` under ``limits``; always brake and disable at the end.
 
     Bad configuration (controller for another robot than ``params``, limits beyond the
-    rig's ranges, a controller failing a trial call at the hanging rest) raises
+    rig's ranges, a nominal trajectory that leaves the limits with their pre-flight
+    margin, a controller failing a trial call at the hanging rest) raises
     :class:`OptionError` before the motors are enabled. Stops by
     safety, controller, signals and pendulab errors are returned in the
     :class:`RunResult`; any other exception is re-raised after the brake, the disable and
@@ -149,6 +150,7 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
     """
     check_fits_plant(controller, params, "the rig")
     limits.check_ranges(rig.ranges())
+    preflight = limits.check_nominal(nominal_of(controller), rig.ranges())
     _warm_up(controller)
     monitor = SafetyMonitor(limits)
     period = options.period
@@ -190,6 +192,7 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
             "rig": rig.describe(), "limits": limits.to_dict(),
             "options": dataclasses.asdict(options), "realtime": granted,
             "torque_clipped_cycles": monitor.clipped, "brake_error": brake_error,
+            "preflight": preflight,
             **(metadata or {})}
     result = RunResult(reason, message, recording, brake, timing_stats(recording, period),
                        meta, fault, disabled)

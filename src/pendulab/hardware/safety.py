@@ -16,7 +16,14 @@ from ..contracts import RigRanges, RigState
 from ..errors import OptionError, SafetyError
 from .codec import error_name
 
-__all__ = ["SafetyLimits", "SafetyMonitor"]
+__all__ = ["SafetyLimits", "SafetyMonitor", "nominal_of", "RIG_VELOCITY_LIMIT", "AK80_6_SPEED"]
+
+#: The AK80-6's maximum output speed at 24 V (rad/s, SPEC.md 10): no velocity limit above it.
+AK80_6_SPEED = 38.2
+#: Default velocity limit of ``pendulab rig run`` (rad/s): room for the shipped swing-ups'
+#: nominals (the pendubot's elbow reaches about 26 rad/s) with the pre-flight margin, below
+#: :data:`AK80_6_SPEED`.
+RIG_VELOCITY_LIMIT = 30.0
 
 
 def _pair(value, name: str, allow_inf: bool = False) -> tuple[float, float]:
@@ -42,7 +49,8 @@ class SafetyLimits:
     torque may exceed ``torque`` (``None``: not checked). ``watchdog`` (s) is the longest
     time without a fresh reply from a motor; ``jump`` (rad) the tolerance of the position
     change between readings over ``velocity * dt``; ``max_overruns`` the longest run of
-    consecutive late cycles.
+    consecutive late cycles. ``preflight_margin`` (fraction) is the room the controller's
+    nominal must leave to every limit before the motors are enabled (:meth:`check_nominal`).
     """
 
     position: tuple[float, float] = (2 * math.pi, 2 * math.pi)
@@ -53,6 +61,7 @@ class SafetyLimits:
     watchdog: float = 0.05
     jump: float = 0.2
     max_overruns: int = 20
+    preflight_margin: float = 0.1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", _pair(self.position, "position", allow_inf=True))
@@ -65,6 +74,9 @@ class SafetyLimits:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise OptionError(f"safety limit {name} must be positive, got {value}")
+        if not (math.isfinite(self.preflight_margin) and 0 <= self.preflight_margin <= 1):
+            raise OptionError(f"preflight_margin must be a fraction in [0, 1], got "
+                              f"{self.preflight_margin}")
         if int(self.max_overruns) != self.max_overruns or self.max_overruns < 1:
             raise OptionError(f"max_overruns must be a positive integer, got {self.max_overruns}")
 
@@ -107,9 +119,73 @@ class SafetyLimits:
                         f"+-{theirs:g} {unit}, where readings saturate, so the check could "
                         f"never trip; lower it below the range")
 
+    def check_nominal(self, nominal, ranges: RigRanges) -> dict:
+        """Pre-flight check of a controller's nominal against these limits and ``ranges``.
+
+        ``nominal`` is ``(X (n, 4), U (n, 2))`` (rad, rad/s, N m) or ``None`` (nothing to
+        check). Every peak times ``1 + preflight_margin`` must lie within the safety limit
+        and the motor's range: else :class:`OptionError`, one line naming the joint, the
+        quantity, the limit and the option that changes it. Returns the peaks (a report).
+        """
+        if nominal is None:
+            return {"nominal": False}
+        X, U = (np.asarray(a, dtype=np.float64) for a in nominal)
+        scale = 1.0 + self.preflight_margin
+        peaks = {"position": np.max(np.abs(X[:, :2]), axis=0),
+                 "velocity": np.max(np.abs(X[:, 2:]), axis=0),
+                 "torque": np.max(np.abs(U), axis=0)}
+        flags = {"position": "--position-limit", "velocity": "--velocity-limit",
+                 "torque": "--torque-limit"}
+        units = {"position": "rad", "velocity": "rad/s", "torque": "N m"}
+        for name, peak in peaks.items():
+            for j in range(2):
+                need = peak[j] * scale
+                mine, theirs = getattr(self, name)[j], getattr(ranges, name)[j]
+                if need <= min(mine, theirs):
+                    continue
+                unit = units[name]
+                what = (f"pre-flight: the controller's nominal reaches {peak[j]:.3g} {unit} "
+                        f"on joint {j + 1} ({name}; {need:.3g} {unit} with the "
+                        f"{self.preflight_margin:.0%} margin)")
+                if need > theirs:
+                    raise OptionError(f"{what}, beyond the motor's range +-{theirs:g} {unit}; "
+                                      "this controller cannot run on these motors (check "
+                                      "--firmware), nothing was enabled")
+                raise OptionError(f"{what}, beyond the {name} limit {mine:g} {unit}; raise "
+                                  f"{flags[name]} (the motor's range is +-{theirs:g} {unit}) "
+                                  "or lower --preflight-margin; nothing was enabled")
+        return {"nominal": True, "margin": self.preflight_margin,
+                **{k: v.tolist() for k, v in peaks.items()}}
+
     def to_dict(self) -> dict:
         """The limits as a JSON-ready mapping."""
         return dataclasses.asdict(self)
+
+
+def nominal_of(controller) -> tuple[np.ndarray, np.ndarray] | None:
+    """The nominal ``(X (n, 4), U (n, 2))`` that ``controller`` tracks, or ``None``.
+
+    A controller's ``nominal`` attribute (an object with ``X`` and ``U``, such as
+    :class:`~pendulab.control.combinators.Nominal`), else the first found among its parts
+    (``primary``, ``fallback``, ``controller``: switching, filtered, wrapped controllers).
+    """
+    stack, seen = [controller], set()
+    while stack:
+        part = stack.pop(0)
+        if part is None or id(part) in seen:
+            continue
+        seen.add(id(part))
+        try:
+            nom = getattr(part, "nominal", None)
+            X, U = getattr(nom, "X", None), getattr(nom, "U", None)
+            if isinstance(X, np.ndarray) and isinstance(U, np.ndarray) \
+                    and X.ndim == 2 and X.shape[1:] == (4,) and U.shape == (X.shape[0], 2):
+                return X, U
+            stack.extend(getattr(part, name, None)
+                         for name in ("primary", "fallback", "controller"))
+        except Exception:  # noqa: BLE001 - a plug-in's odd attribute: no nominal
+            continue
+    return None
 
 
 class SafetyMonitor:
