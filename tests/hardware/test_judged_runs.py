@@ -39,13 +39,13 @@ def test_a_balanced_run_is_judged_a_success(plant, limits, fast_options, tmp_pat
     assert again["score_v2"] == pytest.approx(v.score_v2) and again["success"]
 
 
-def test_a_completed_run_that_falls_is_ok_but_no_success(plant, limits, fast_options):
+def test_a_completed_run_that_falls_is_no_success_and_not_ok(plant, limits, fast_options):
     rig = SimulatedRig(plant, FALLING, dt=0.002)
     options = dataclasses.replace(fast_options, t_final=1.0)
     result = run(rig, ZeroTorque(), limits, options, params=plant,
                  judge=rig_judge(plant, options.t_final))
     v = result.verdict
-    assert result.ok and result.stop_reason == "completed"
+    assert result.completed_safely and not result.ok and result.stop_reason == "completed"
     assert not v.success and v.reached and v.completed
     assert np.max(np.abs(v.final_error[:2])) > 0.1
     assert v.criteria["success"] and v.score_v2 > 0.9  # still "up" by the height rule
@@ -87,6 +87,7 @@ def test_rig_run_command_prints_and_writes_the_verdict(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "completed: t_final reached\n  judged: no success: " in out
     summary = json.loads((tmp_path / "result.json").read_text())
-    assert summary["ok"] is True and summary["success"] is False
+    assert summary["ok"] is False and summary["completed_safely"] is True  # off the upright
+    assert summary["success"] is False
     assert summary["normalisers"] == "real" and summary["t_planned"] == 1.0
     assert set(summary["community"]) == {"success", "swingup_time", "score_v1", "score_v2"}

@@ -17,6 +17,7 @@ from ..benchmark.judge import rig_judge
 from ..control import Filtered
 from ..control.registry import controller_record
 from ..dynamics.angles import HANGING
+from ..errors import OptionError
 from ..hardware import (
     DEFAULT_FIRMWARE,
     FIRMWARES,
@@ -30,6 +31,7 @@ from ..hardware import (
     run,
 )
 from ..hardware.codec import error_name
+from ..hardware.imperfect import ImperfectRig
 from ..hardware.safety import RIG_VELOCITY_LIMIT
 from ..io import staged
 from .common import (
@@ -47,6 +49,10 @@ from .common import (
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
 #: Default watchdog (s) with the emulator: a stall of the shared process is not a silent motor.
 VIRTUAL_WATCHDOG = 0.25
+#: Wait for the enable replies with the emulator (s): its thread shares a loaded machine.
+VIRTUAL_ENABLE_TIMEOUT = 1.0
+#: Default of --max-overruns with the emulator (a loaded machine makes cycles late).
+VIRTUAL_OVERRUNS = 1000
 
 
 def register(sub) -> None:
@@ -67,6 +73,7 @@ def register(sub) -> None:
     add_filter_options(run_p, help="online filter of the readings before the controller, at "
                        "the control rate (the recording keeps the raw readings)")
     _add_connection_options(run_p)
+    _add_virtual_options(run_p)
     _add_safety_options(run_p)
     g = run_p.add_argument_group("real time")
     g.add_argument("--realtime-priority", type=int, default=None,
@@ -111,6 +118,52 @@ def _add_connection_options(parser) -> None:
     g.add_argument("--seed", type=seed, default=0, help="emulator only: seed of its noise")
 
 
+#: The virtual rig's imperfections by default, as measured on the real rig (docs/hardware.md,
+#: "The virtual rig"): velocity noise 0.05 rad/s, torque noise 0.05 N m, torque response
+#: 0.8, loop delay 6 ms (plus the loop's own cycle).
+VIRTUAL_EFFECTS = {"noise_pos": 0.0, "noise_vel": 0.05, "noise_tau": 0.05, "delay": 0.006,
+                   "delay_mode": "posvel", "torque_response": 0.8}
+
+
+def _add_virtual_options(parser) -> None:
+    g = parser.add_argument_group("virtual rig (--interface virtual only; the effects of "
+                                  "simulate, per control cycle)")
+    g.add_argument("--noise-pos", type=float, default=None,
+                   help=f"position noise std (rad, default {VIRTUAL_EFFECTS['noise_pos']:g})")
+    g.add_argument("--noise-vel", type=float, default=None,
+                   help=f"velocity noise std (rad/s, default {VIRTUAL_EFFECTS['noise_vel']:g})")
+    g.add_argument("--noise-tau", type=float, default=None,
+                   help=f"torque noise std (N m, default {VIRTUAL_EFFECTS['noise_tau']:g})")
+    g.add_argument("--delay", type=float, default=None,
+                   help=f"measurement delay (s, whole cycles; default "
+                   f"{VIRTUAL_EFFECTS['delay']:g})")
+    g.add_argument("--delay-mode", choices=["posvel", "vel"], default=None,
+                   help="delay the full state (posvel, default) or the velocities only")
+    g.add_argument("--torque-response", type=float, default=None,
+                   help=f"k_resp (1 = ideal, default {VIRTUAL_EFFECTS['torque_response']:g})")
+    g.add_argument("--ideal", action="store_true",
+                   help="an ideal virtual rig: no noise, delay or torque lag (options given "
+                   "still apply); the quantised frames of the emulator remain")
+
+
+def _virtual_effects(args):
+    """The ``SimEffects`` of the virtual rig, or ``None`` (real interface, ideal and no option)."""
+    from ..sim import SimEffects
+
+    given = {k: getattr(args, k) for k in VIRTUAL_EFFECTS if getattr(args, k) is not None}
+    if args.interface != "virtual":
+        if given or args.ideal:
+            flags = ", ".join("--" + k.replace("_", "-") for k in given) or "--ideal"
+            raise OptionError(f"{flags}: the virtual rig's effects need --interface virtual")
+        return None
+    base = {k: (0.0 if k != "torque_response" else 1.0) for k in VIRTUAL_EFFECTS} | \
+        {"delay_mode": "posvel"} if args.ideal else dict(VIRTUAL_EFFECTS)
+    v = base | given
+    return SimEffects(meas_noise=[v["noise_pos"]] * 2 + [v["noise_vel"]] * 2,
+                      torque_noise=v["noise_tau"], delay=v["delay"], delay_mode=v["delay_mode"],
+                      torque_response=v["torque_response"])
+
+
 def _add_safety_options(parser) -> None:
     d = SafetyLimits()
     g = parser.add_argument_group("safety")
@@ -129,8 +182,10 @@ def _add_safety_options(parser) -> None:
                    help=f"max time without a reply (s, default {d.watchdog:g}; "
                    f"{VIRTUAL_WATCHDOG:g} on the virtual interface, whose emulator shares "
                    "the machine with the loop)")
-    g.add_argument("--max-overruns", type=int, default=d.max_overruns,
-                   help="max consecutive late cycles (default %(default)s)")
+    g.add_argument("--max-overruns", type=int, default=None,
+                   help=f"max consecutive late cycles (default {d.max_overruns}; "
+                   f"{VIRTUAL_OVERRUNS} on the virtual interface, whose emulator integrates on "
+                   "the wall clock: a late cycle there is a longer step, not a hazard)")
     g.add_argument("--brake-time", type=float, default=1.0, help="damping brake (s)")
     g.add_argument("--brake-kd", type=float, default=1.0, help="brake damping (N m s/rad)")
 
@@ -150,8 +205,9 @@ def _motors(args) -> tuple[MotorConfig, MotorConfig]:
 
 
 @contextlib.contextmanager
-def _open_rig(args, plant, rate: float | None = None):
-    """Yield ``(rig, emulator or None)``; the motors are checked before anything opens."""
+def _open_rig(args, plant, rate: float | None = None, effects=None):
+    """Yield ``(rig, emulator or None)``; the motors are checked before anything opens.
+    ``effects`` (virtual interface): the imperfections the rig is seen through."""
     motors = _motors(args)
     period = 1.0 / rate if rate else 0.01
     options = {"reply_timeout": (min(0.003, 0.9 * period) if args.reply_timeout is None
@@ -160,9 +216,13 @@ def _open_rig(args, plant, rate: float | None = None):
     if args.interface == "virtual":
         emulator = {"latency": args.emulator_latency, "seed": args.seed,
                     "zero_silence": min(args.zero_silence, 1.0)}
+        options["enable_timeout"] = VIRTUAL_ENABLE_TIMEOUT
         with emulated_rig(plant, motors, x0=args.x0, channel=args.channel, emulator=emulator,
-                          **options) as pair:
-            yield pair
+                          **options) as (rig, emu):
+            if effects is not None:
+                rig = ImperfectRig(rig, effects, period, plant.selection, plant.torque_limit,
+                                   seed=args.seed)
+            yield rig, emu
         return
     rig = CanRig.open(args.interface, args.channel, motors, bitrate=args.bitrate, **options)
     try:
@@ -182,17 +242,23 @@ def _run(args) -> int:
         clip_torque=not args.strict_torque, preflight_margin=args.preflight_margin,
         watchdog=((VIRTUAL_WATCHDOG if args.interface == "virtual" else SafetyLimits.watchdog)
                   if args.watchdog is None else args.watchdog),
-        max_overruns=args.max_overruns)
+        max_overruns=((VIRTUAL_OVERRUNS if args.interface == "virtual" else
+                       SafetyLimits.max_overruns) if args.max_overruns is None
+                      else args.max_overruns))
     options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
                           brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
     # the filter's step is the control period: built once the rate is known to be valid
     filt, filter_options = filter_from_args(args, 1.0 / options.rate, design)
+    effects = _virtual_effects(args)
     if args.filter != "none":
         controller = Filtered(controller, filt)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options,
             "filter": args.filter, "filter_options": filter_options,
-            "x0_emulator": args.x0 if args.interface == "virtual" else None}
+            "x0_emulator": args.x0 if args.interface == "virtual" else None,
+            "virtual_effects": None if effects is None else {
+                k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                for k, v in effects.to_dict().items()}}
 
     def announce() -> None:
         print(f"running {args.controller} at {args.rate:g} Hz for {args.t_final:g} s; "
@@ -200,7 +266,7 @@ def _run(args) -> int:
 
     # a run's recording is evidence: kept even if something fails after it was written
     with staged(args.out, keep_on_error=True) as out:
-        with _open_rig(args, plant, args.rate) as (rig, emulator):
+        with _open_rig(args, plant, args.rate, effects) as (rig, emulator):
             result = run(rig, controller, limits, options, params=plant, metadata=meta,
                          out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final))
         if not args.no_plot and result.recording.n > 1:
@@ -220,7 +286,7 @@ def _run(args) -> int:
     if args.realtime_priority is not None or args.cpu is not None:
         granted = result.metadata["realtime"]
         print(f"  real time: SCHED_FIFO {granted['sched_fifo']}, pinned {granted['cpu']}")
-    if result.ok:
+    if result.completed_safely:  # exit 0: completed safely; result.json's "ok" also asks success
         return 0
     return _EXIT.get(result.stop_reason, 1)
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..contracts import RigRanges, RigState, command_array
 from ..errors import DataFormatError, OptionError, SafetyError, require
-from .codec import DISABLE, ENABLE, SET_ZERO, decode_reply, encode_command
+from .codec import DISABLE, ENABLE, SET_ZERO, decode_reply, encode_command, half_quanta
 from .motor import MASTER_ID, MotorConfig, TurnCounter, check_motor_pair
 
 __all__ = ["CanRig", "open_bus"]
@@ -51,12 +51,18 @@ class CanRig:
     ``enable_timeout`` (s) that for the enable/disable replies. ``set_zero`` makes
     :meth:`start` declare the current pose the joint zero (the drives are silent for
     ``zero_silence`` s after it). Replies are accepted from CAN id ``reply_id`` (the host's
-    id; ``None`` accepts any id that is not a motor's).
+    id; ``None`` accepts any id that is not a motor's). ``centre_readings`` reads each reply
+    field at the centre of its quantum: the drives truncate (SPEC.md 10), so the plain
+    inverse reads up to one quantum low, half a quantum on average (-0.019 rad/s at rest on
+    V2), a bias the high velocity gains of a balancing LQR turn into torque (about 1.3 N m
+    on the acrobot: it balanced 0.2 and 0.5 rad off the upright); ``False`` reads the plain
+    inverse.
     """
 
     def __init__(self, bus, motors: Sequence[MotorConfig], *, reply_timeout: float = 0.003,
                  enable_timeout: float = 0.1, set_zero: bool = False, zero_silence: float = 1.5,
-                 reply_id: int | None = MASTER_ID, owns_bus: bool = False) -> None:
+                 reply_id: int | None = MASTER_ID, owns_bus: bool = False,
+                 centre_readings: bool = True) -> None:
         self._can = require("can", "hardware", "the CAN motor driver")
         self.motors = check_motor_pair(motors)
         for name, value in (("reply_timeout", reply_timeout), ("enable_timeout", enable_timeout),
@@ -73,6 +79,9 @@ class CanRig:
         self._owns_bus = owns_bus
         self._index = {m.motor_id: j for j, m in enumerate(self.motors)}
         self._turns = [TurnCounter.for_firmware(m.firmware) for m in self.motors]
+        self.centre_readings = bool(centre_readings)
+        self._half = [half_quanta(m.firmware) if centre_readings else (0.0, 0.0, 0.0)
+                      for m in self.motors]
         self._x = np.zeros(4)
         self._tau = np.zeros(2)
         self._temperature = np.full(2, np.nan)
@@ -182,7 +191,7 @@ class CanRig:
             "motors": [{"motor_id": m.motor_id, "firmware": m.firmware.name,
                         "direction": m.direction, "zero_offset": m.zero_offset,
                         "sign": m.sign} for m in self.motors],
-            "reply_timeout": self.reply_timeout,
+            "reply_timeout": self.reply_timeout, "centre_readings": self.centre_readings,
             "counts": self.counts,
             "disable_confirmed": list(self.disable_confirmed),
         }
@@ -302,8 +311,9 @@ class CanRig:
         except DataFormatError:
             self.counts["ignored"] += 1
             return None
-        position = self._turns[j].update(reply.position)
-        q, dq, tau = motor.to_joint(position, reply.velocity, reply.torque)
+        hp, hv, ht = self._half[j]
+        position = self._turns[j].update(reply.position) + hp
+        q, dq, tau = motor.to_joint(position, reply.velocity + hv, reply.torque + ht)
         self._x[j], self._x[2 + j], self._tau[j] = q, dq, tau
         self._temperature[j] = np.nan if reply.temperature is None else reply.temperature
         self._error[j] = reply.error

@@ -21,7 +21,7 @@ __all__ = [
     "POSITION_BITS", "FIELD_BITS", "ENABLE", "DISABLE", "SET_ZERO", "SPECIAL_FRAMES",
     "ERROR_CODES", "MotorCommand", "MotorReply", "float_to_uint", "uint_to_float",
     "wrap_to_uint", "quantum", "position_period", "encode_command", "decode_command",
-    "encode_reply", "decode_reply", "special_kind", "error_name",
+    "encode_reply", "decode_reply", "special_kind", "error_name", "half_quanta",
 ]
 
 POSITION_BITS = 16
@@ -65,6 +65,14 @@ class MotorReply:
 def quantum(low: float, high: float, bits: int) -> float:
     """The value of one integer step of a field."""
     return (high - low) / ((1 << bits) - 1)
+
+
+def half_quanta(firmware: Firmware) -> tuple[float, float, float]:
+    """Half a quantum of the reply's position, velocity and torque fields (rad, rad/s, N m):
+    added to a decoded reply, it gives the centre of the interval the truncation left."""
+    return (0.5 * quantum(*firmware.position, POSITION_BITS),
+            0.5 * quantum(*firmware.velocity, FIELD_BITS),
+            0.5 * quantum(*firmware.torque, FIELD_BITS))
 
 
 def float_to_uint(x: float, low: float, high: float, bits: int) -> int:

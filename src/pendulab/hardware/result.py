@@ -37,8 +37,9 @@ class RunResult:
     stopped (cycle, time, message) unless it completed; ``disabled`` whether the motors'
     stop (zero torque, disable) went through. ``verdict`` is the task's judgement of the
     run, if one was asked for (an object with ``to_dict()``, e.g. a
-    :class:`~pendulab.benchmark.judge.Judgement`); ``ok`` says only that the run completed
-    safely, not that the task succeeded.
+    :class:`~pendulab.benchmark.judge.Judgement`); ``completed_safely`` says that the run
+    completed and the motors stopped, ``ok`` that it also did the task when it was judged
+    (a run that ends off the upright is not ``ok``).
     """
 
     stop_reason: str
@@ -52,14 +53,21 @@ class RunResult:
     verdict: Any = None
 
     @property
-    def ok(self) -> bool:
-        """True if the run completed and the motors were stopped."""
+    def completed_safely(self) -> bool:
+        """True if the run completed and the motors were stopped (whatever the verdict)."""
         return self.stop_reason == "completed" and self.disabled
+
+    @property
+    def ok(self) -> bool:
+        """``completed_safely`` and, if the run was judged, a success."""
+        return self.completed_safely and (self.verdict is None
+                                   or bool(getattr(self.verdict, "success", False)))
 
     def summary(self) -> dict:
         """The JSON-ready content of ``result.json`` (the verdict's fields at the top level)."""
         judged = {} if self.verdict is None else self.verdict.to_dict()
-        return {**judged, "ok": self.ok, "stop_reason": self.stop_reason, "message": self.message,
+        return {**judged, "ok": self.ok, "completed_safely": self.completed_safely,
+                "stop_reason": self.stop_reason, "message": self.message,
                 "fault": self.fault, "disabled": self.disabled,
                 "cycles": self.recording.n, "brake_cycles": self.brake.n,
                 "clock": {"control_t0": self.recording.t0, "brake_t0": self.brake.t0},

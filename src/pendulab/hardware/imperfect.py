@@ -1,0 +1,116 @@
+"""A rig seen through the effects of a simulation: the virtual rig's imperfections.
+
+:class:`ImperfectRig` wraps any :class:`~pendulab.contracts.Rig` (the emulated CAN rig of
+``pendulab rig run --interface virtual``, or the lockstep :class:`SimulatedRig`) and applies
+the effects of ``pendulab.sim.SimEffects`` with the same definitions as one simulation step
+(SPEC.md 3), one control cycle being one step: the controller reads
+``x(t - delay) + noise`` (the delay rounded down to whole cycles; the full state, ``posvel``,
+or only the velocities, ``vel``), and the motors receive
+``u = clip(u_prev + k_resp (u_cmd - u_prev) + torque noise)`` times the actuation, ``u_prev``
+being the previously applied torque. The effects object is duck-typed (any object with the
+fields of ``SimEffects``): this package does not import the simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import replace
+
+import numpy as np
+
+from ..contracts import RigRanges, RigState
+from ..errors import OptionError
+
+__all__ = ["ImperfectRig"]
+
+
+class ImperfectRig:
+    """``rig`` with the measurement and actuator effects ``effects`` (see the module doc).
+
+    ``period`` (s) is the control period (a cycle is a step); ``selection`` (2,) the
+    actuation (1 active, 0 passive) and ``torque_limit`` (2,) N m the clip after the
+    torque noise; ``seed`` seeds the noise. Perturbations and process noise belong to the
+    plant, not the rig: they are refused.
+    """
+
+    def __init__(self, rig, effects, period: float, selection, torque_limit, seed: int = 0):
+        if getattr(effects, "perturbation", None) is not None or np.any(
+                getattr(effects, "process_noise", 0.0)):
+            raise OptionError("the virtual rig's effects cannot hold perturbations or process "
+                              "noise (they act on the plant, not on the readings or commands)")
+        if not (math.isfinite(period) and period > 0):
+            raise OptionError(f"period must be positive, got {period}")
+        self.rig = rig
+        self.effects = effects
+        self.period = float(period)
+        self.meas_noise = np.asarray(effects.meas_noise, dtype=np.float64).reshape(4)
+        self.torque_noise = np.asarray(effects.torque_noise, dtype=np.float64).reshape(2)
+        self.k_resp = float(effects.torque_response)
+        self.vel_only = effects.delay_mode == "vel"
+        self.delay_cycles = int(math.floor(effects.delay / self.period + 1e-9))
+        self.selection = np.asarray(selection, dtype=np.float64).reshape(2)
+        self.torque_limit = np.asarray(torque_limit, dtype=np.float64).reshape(2)
+        self.seed = seed
+        self._rng = np.random.default_rng(seed)
+        self._history: deque = deque(maxlen=self.delay_cycles + 1)
+        self._u_prev = np.zeros(2)
+
+    # the Rig protocol --------------------------------------------------------------------
+    def start(self) -> RigState:
+        """Start the inner rig; the first reading (no history yet: no delay)."""
+        self._history.clear()
+        self._u_prev = np.zeros(2)
+        return self._measure(self.rig.start())
+
+    def read(self) -> RigState:
+        """The inner rig's latest reading, delayed and noisy."""
+        return self._measure(self.rig.read())
+
+    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None:
+        """Apply the actuator effects to the torque ``tau`` (2,), then command the rig."""
+        u = self._u_prev + self.k_resp * (np.asarray(tau, dtype=np.float64) - self._u_prev)
+        if self.torque_noise.any():
+            u = u + self.torque_noise * self._rng.standard_normal(2)
+        u = np.clip(u, -self.torque_limit, self.torque_limit) * self.selection
+        self._u_prev = u
+        self.rig.command(u, kp=kp, kd=kd, q_des=q_des, dq_des=dq_des)
+
+    def stop(self) -> None:
+        """Stop the inner rig."""
+        self.rig.stop()
+
+    def ranges(self) -> RigRanges:
+        """The inner rig's ranges."""
+        return self.rig.ranges()
+
+    @property
+    def disable_confirmed(self):
+        """The inner rig's confirmation of the disable."""
+        return getattr(self.rig, "disable_confirmed", None)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the inner rig's motors are enabled."""
+        return bool(getattr(self.rig, "enabled", False))
+
+    def describe(self) -> dict:
+        """The inner rig's metadata plus the effects."""
+        to_dict = getattr(self.effects, "to_dict", None)
+        effects = to_dict() if callable(to_dict) else {}
+        effects = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in effects.items()}
+        return {**self.rig.describe(), "effects": effects, "effects_seed": self.seed,
+                "delay_cycles": self.delay_cycles}
+
+    # --------------------------------------------------------------------------------------
+    def _measure(self, state: RigState) -> RigState:
+        self._history.append(state.x.copy())
+        old = self._history[0]  # delay_cycles readings ago (fewer at the start)
+        x = state.x.copy()
+        if self.vel_only:
+            x[2:] = old[2:]
+        else:
+            x = old.copy()
+        if self.meas_noise.any():
+            x = x + self.meas_noise * self._rng.standard_normal(4)
+        return replace(state, x=x)
