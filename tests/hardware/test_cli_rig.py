@@ -40,7 +40,7 @@ def test_rig_run_writes_the_experiment(tmp_path, capsys):
                  "timeseries.png"):
         assert (tmp_path / name).is_file(), name
     summary = json.loads((tmp_path / "result.json").read_text())
-    assert summary["ok"] and summary["metadata"]["command"] == "rig run"
+    assert summary["completed_safely"] and summary["metadata"]["command"] == "rig run"
     assert summary["metadata"]["rig"]["motors"][1]["firmware"] == "AK80-6-V2"
     assert len(read_csv(tmp_path / "experiment.csv")["time"]) == summary["cycles"]
 
@@ -50,7 +50,7 @@ def test_rig_run_filters_the_readings(tmp_path, capsys):
                        "--out", str(tmp_path)]) == 0
     assert "completed: t_final reached" in capsys.readouterr().out
     summary = json.loads((tmp_path / "result.json").read_text())
-    assert summary["ok"] and summary["metadata"]["filter"] == "kalman"
+    assert summary["completed_safely"] and summary["metadata"]["filter"] == "kalman"
     assert summary["metadata"]["controller"]["type"] == "Filtered"
     assert summary["metadata"]["controller"]["details"]["filter"] == "kalman"
 

@@ -24,7 +24,7 @@ def test_lockstep_virtual_rig_agrees_with_simulate(plant, effects):
     ctrl = LQRController(plant)
     sim = simulate(plant, ctrl, NEAR_TOP, 0.6, 0.002, effects=effects)
     rig = ImperfectRig(SimulatedRig(plant, NEAR_TOP, dt=0.002), effects, 0.002,
-                       plant.selection, plant.torque_limit)
+                       plant.torque_limit)
     res = run(rig, ctrl, SafetyLimits.for_params(plant, **RELAXED),
               LoopOptions(rate=500, t_final=0.6, brake_time=0.0, pace=False), params=plant)
     x_rig = res.recording.columns()["x"]  # what the controller read: delayed like sim.x_meas
@@ -39,7 +39,7 @@ def test_noise_is_seeded_and_the_passive_joint_gets_no_torque(plant):
 
     def reads(seed):
         inner = SimulatedRig(plant, NEAR_TOP, dt=0.002)
-        rig = ImperfectRig(inner, effects, 0.002, plant.selection, plant.torque_limit, seed)
+        rig = ImperfectRig(inner, effects, 0.002, plant.torque_limit, seed)
         rig.start()
         out = []
         for _ in range(400):

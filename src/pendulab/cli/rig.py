@@ -37,7 +37,9 @@ from ..io import staged
 from .common import (
     add_controller_options,
     add_filter_options,
+    add_friction_options,
     add_model_options,
+    compensation_from_args,
     controller_options,
     filter_from_args,
     floats,
@@ -72,6 +74,7 @@ def register(sub) -> None:
     run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
     add_filter_options(run_p, help="online filter of the readings before the controller, at "
                        "the control rate (the recording keeps the raw readings)")
+    add_friction_options(run_p)
     _add_connection_options(run_p)
     _add_virtual_options(run_p)
     _add_safety_options(run_p)
@@ -205,9 +208,10 @@ def _motors(args) -> tuple[MotorConfig, MotorConfig]:
 
 
 @contextlib.contextmanager
-def _open_rig(args, plant, rate: float | None = None, effects=None):
+def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit=None):
     """Yield ``(rig, emulator or None)``; the motors are checked before anything opens.
-    ``effects`` (virtual interface): the imperfections the rig is seen through."""
+    ``effects`` (virtual interface): the imperfections the rig is seen through, with the
+    motors' ``torque_limit`` (2,) (default the plant's)."""
     motors = _motors(args)
     period = 1.0 / rate if rate else 0.01
     options = {"reply_timeout": (min(0.003, 0.9 * period) if args.reply_timeout is None
@@ -220,8 +224,8 @@ def _open_rig(args, plant, rate: float | None = None, effects=None):
         with emulated_rig(plant, motors, x0=args.x0, channel=args.channel, emulator=emulator,
                           **options) as (rig, emu):
             if effects is not None:
-                rig = ImperfectRig(rig, effects, period, plant.selection, plant.torque_limit,
-                                   seed=args.seed)
+                limit = plant.torque_limit if torque_limit is None else torque_limit
+                rig = ImperfectRig(rig, effects, period, limit, seed=args.seed)
             yield rig, emu
         return
     rig = CanRig.open(args.interface, args.channel, motors, bitrate=args.bitrate, **options)
@@ -234,11 +238,14 @@ def _open_rig(args, plant, rate: float | None = None, effects=None):
 
 
 def _run(args) -> int:
-    plant, design = load_models(args)
+    plant, model = load_models(args)
+    design, comp = compensation_from_args(args, model)
     ctrl_options = controller_options(args.controller_options)
     controller = controller_record(args.controller).build(design, **ctrl_options)
+    # a compensated passive joint's motor may give its compensation, no more
     limits = SafetyLimits.for_params(
-        plant, position=args.position_limit, velocity=_velocity_limit(args),
+        plant, torque=comp.motor_limits(plant.torque_limit), position=args.position_limit,
+        velocity=_velocity_limit(args),
         clip_torque=not args.strict_torque, preflight_margin=args.preflight_margin,
         watchdog=((VIRTUAL_WATCHDOG if args.interface == "virtual" else SafetyLimits.watchdog)
                   if args.watchdog is None else args.watchdog),
@@ -255,6 +262,7 @@ def _run(args) -> int:
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options,
             "filter": args.filter, "filter_options": filter_options,
+            "designed_on": design.name, "friction_comp": comp.to_dict(),
             "x0_emulator": args.x0 if args.interface == "virtual" else None,
             "virtual_effects": None if effects is None else {
                 k: (v.tolist() if isinstance(v, np.ndarray) else v)
@@ -266,9 +274,11 @@ def _run(args) -> int:
 
     # a run's recording is evidence: kept even if something fails after it was written
     with staged(args.out, keep_on_error=True) as out:
-        with _open_rig(args, plant, args.rate, effects) as (rig, emulator):
+        with _open_rig(args, plant, args.rate, effects,
+                       limits.torque) as (rig, emulator):
             result = run(rig, controller, limits, options, params=plant, metadata=meta,
-                         out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final))
+                         out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final),
+                         friction_comp=comp)
         if not args.no_plot and result.recording.n > 1:
             _plot(result, out.file("timeseries.png"),
                   f"{args.controller} on the {plant.robot} ({args.interface})")

@@ -28,13 +28,14 @@ __all__ = ["ImperfectRig"]
 class ImperfectRig:
     """``rig`` with the measurement and actuator effects ``effects`` (see the module doc).
 
-    ``period`` (s) is the control period (a cycle is a step); ``selection`` (2,) the
-    actuation (1 active, 0 passive) and ``torque_limit`` (2,) N m the clip after the
-    torque noise; ``seed`` seeds the noise. Perturbations and process noise belong to the
+    ``period`` (s) is the control period (a cycle is a step); ``torque_limit`` (2,) N m
+    the motors' clip after the torque noise (0: a passive joint's motor, which gets no
+    torque; a friction-compensated passive motor has its small bound); ``seed`` seeds the
+    noise. Perturbations and process noise belong to the
     plant, not the rig: they are refused.
     """
 
-    def __init__(self, rig, effects, period: float, selection, torque_limit, seed: int = 0):
+    def __init__(self, rig, effects, period: float, torque_limit, seed: int = 0):
         if getattr(effects, "perturbation", None) is not None or np.any(
                 getattr(effects, "process_noise", 0.0)):
             raise OptionError("the virtual rig's effects cannot hold perturbations or process "
@@ -49,8 +50,9 @@ class ImperfectRig:
         self.k_resp = float(effects.torque_response)
         self.vel_only = effects.delay_mode == "vel"
         self.delay_cycles = int(math.floor(effects.delay / self.period + 1e-9))
-        self.selection = np.asarray(selection, dtype=np.float64).reshape(2)
-        self.torque_limit = np.asarray(torque_limit, dtype=np.float64).reshape(2)
+        self.torque_limit = np.broadcast_to(np.asarray(torque_limit, dtype=np.float64),
+                                            (2,)).copy()
+        self.selection = (self.torque_limit > 0).astype(np.float64)
         self.seed = seed
         self._rng = np.random.default_rng(seed)
         self._history: deque = deque(maxlen=self.delay_cycles + 1)
