@@ -33,7 +33,8 @@ from ..hardware import (
 from ..hardware.codec import error_name
 from ..hardware.imperfect import ImperfectRig
 from ..hardware.safety import RIG_VELOCITY_LIMIT
-from ..io import staged
+from ..benchmark.recordings import load_scored_run
+from ..io import staged, write_json
 from .common import (
     add_controller_options,
     add_filter_options,
@@ -83,6 +84,9 @@ def register(sub) -> None:
                    help="SCHED_FIFO priority 1..99 (tried; needs CAP_SYS_NICE)")
     g.add_argument("--cpu", type=int, default=None, help="pin the loop to this CPU")
     run_p.add_argument("--no-plot", action="store_true", help="skip timeseries.png")
+    run_p.add_argument("--compare", default=None, metavar="FILE",
+                       help="a recording (SPEC.md 11 layout, e.g. a real run) to compare with: "
+                       "prints both runs' figures and writes sim_vs_real.png")
     run_p.add_argument("--out", required=True, help="output directory")
     run_p.set_defaults(func=_run)
 
@@ -257,6 +261,7 @@ def _run(args) -> int:
     # the filter's step is the control period: built once the rate is known to be valid
     filt, filter_options = filter_from_args(args, 1.0 / options.rate, design)
     effects = _virtual_effects(args)
+    reference = None if args.compare is None else load_scored_run(args.compare)  # checked now
     if args.filter != "none":
         controller = Filtered(controller, filt)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
@@ -284,6 +289,10 @@ def _run(args) -> int:
                   f"{args.controller} on the {plant.robot} ({args.interface})")
         else:
             out.discard("timeseries.png")
+        comparison = None
+        if reference is not None and result.recording.n > 1:
+            comparison = _compare(result, reference, plant, args, out.file("sim_vs_real.png"))
+            write_json(out.file("comparison.json"), comparison)
     stats = result.stats
     print(f"{result.stop_reason}: {result.message}")
     print(f"  judged: {result.verdict.describe()}" if result.verdict is not None else
@@ -293,12 +302,63 @@ def _run(args) -> int:
           f"max {_ms(stats['jitter']['max'])}, overruns {stats['overruns']}")
     print(f"  motors {'disabled' if result.disabled else 'NOT CONFIRMED DISABLED'}; "
           f"files in {out.path}")
+    if comparison is not None:
+        run_f, ref_f = comparison["run"], comparison["recording"]
+        print(f"  compared with {args.compare}:")
+        for key, label, fmt in _COMPARED:
+            print(f"    {label:<28} {_fmt(run_f[key], fmt):>8} (recording {_fmt(ref_f[key], fmt)})")
     if args.realtime_priority is not None or args.cpu is not None:
         granted = result.metadata["realtime"]
         print(f"  real time: SCHED_FIFO {granted['sched_fifo']}, pinned {granted['cpu']}")
     if result.completed_safely:  # exit 0: completed safely; result.json's "ok" also asks success
         return 0
     return _EXIT.get(result.stop_reason, 1)
+
+
+#: Figures of a run compared with a recording: key, label, format.
+_COMPARED = (("swingup_time", "swing-up time (s)", ".2f"),
+             ("score_v2", "v2 score (community, real)", ".3f"),
+             ("final_error_last_2s", "mean |q - goal| last 2 s", ".3f"),
+             ("torque_std_balancing", "torque std balancing (N m)", ".3f"))
+
+
+def run_figures(t, x, u, plant, t_planned: float) -> dict:
+    """Swing-up time and v2 score (the community's rule, real normalisers), the mean
+    wrapped angle error over the last 2 s (rad, the larger joint) and the commanded
+    torque's standard deviation while balancing (from 1 s after the swing-up; N m)."""
+    from ..benchmark.judge import judge_run
+    from ..dynamics.angles import UPRIGHT, state_error
+
+    v = judge_run(t, x, u, plant, t_planned=t_planned, normalisers="real")
+    swing = v.community["swingup_time"] if v.community["success"] else None
+    late = t >= t[-1] - 2.0
+    err = np.abs(state_error(x[late], UPRIGHT)[:, :2]).mean(axis=0)
+    bal = t >= (swing + 1.0 if swing is not None else np.inf)
+    active = [j for j in range(2) if plant.selection[j]]
+    std = float(np.max(np.std(u[bal][:, active], axis=0))) if bal.sum() > 1 else None
+    return {"swingup_time": swing, "score_v2": v.community["score_v2"],
+            "final_error_last_2s": float(err.max()), "torque_std_balancing": std}
+
+
+def _compare(result, reference, plant, args, path) -> dict:
+    """Figures of the run and of the recording ``reference`` = (t, x, u, columns), and
+    ``sim_vs_real.png`` (viz is optional here: a failure only warns)."""
+    cols = result.recording.columns()
+    t_ref, x_ref, u_ref, _ = reference
+    out = {"file": str(args.compare),
+           "run": run_figures(cols["time"], cols["x"], cols["tau_con"], plant, args.t_final),
+           "recording": run_figures(t_ref, x_ref, u_ref, plant, args.t_final)}
+    try:
+        from ..viz import plot_runs_overlay
+
+        plot_runs_overlay([(args.interface, cols["time"], cols["x"], cols["tau_con"]),
+                           ("recording", t_ref, x_ref, u_ref)],
+                          title=f"{args.controller} on the {plant.robot}: {args.interface} run "
+                          f"vs {args.compare}", path=path)
+    except Exception as exc:  # noqa: BLE001 - the run's data is already on disk
+        print(f"pendulab: warning: no sim_vs_real.png ({type(exc).__name__}: {exc})",
+              file=sys.stderr)
+    return out
 
 
 def _plot(result, path, title: str) -> None:

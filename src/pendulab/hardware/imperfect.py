@@ -49,13 +49,15 @@ class ImperfectRig:
         self.torque_noise = np.asarray(effects.torque_noise, dtype=np.float64).reshape(2)
         self.k_resp = float(effects.torque_response)
         self.vel_only = effects.delay_mode == "vel"
-        self.delay_cycles = int(math.floor(effects.delay / self.period + 1e-9))
+        self.delay = float(effects.delay)
+        self.delay_cycles = int(math.floor(self.delay / self.period + 1e-9))
         self.torque_limit = np.broadcast_to(np.asarray(torque_limit, dtype=np.float64),
                                             (2,)).copy()
         self.selection = (self.torque_limit > 0).astype(np.float64)
         self.seed = seed
         self._rng = np.random.default_rng(seed)
-        self._history: deque = deque(maxlen=self.delay_cycles + 1)
+        # readings by arrival: enough for the delay even when cycles come late
+        self._history: deque = deque(maxlen=4 * self.delay_cycles + 8)
         self._u_prev = np.zeros(2)
 
     # the Rig protocol --------------------------------------------------------------------
@@ -106,13 +108,21 @@ class ImperfectRig:
 
     # --------------------------------------------------------------------------------------
     def _measure(self, state: RigState) -> RigState:
-        self._history.append(state.x.copy())
-        old = self._history[0]  # delay_cycles readings ago (fewer at the start)
+        """The oldest reading not older than ``delay`` (by the readings' stamps, so a late
+        cycle does not lengthen the delay; whole cycles on a lockstep rig, rounded down as
+        in simulate), with the noise; its stamps go with it, so the loop's jump check
+        compares readings with their own times."""
+        if not self._history or np.max(state.stamp) > np.max(self._history[-1].stamp):
+            self._history.append(state)
+        target = float(np.max(state.stamp)) - self.delay - 1e-9
+        old = next((s for s in self._history if np.max(s.stamp) >= target), state)
         x = state.x.copy()
         if self.vel_only:
-            x[2:] = old[2:]
+            x[2:] = old.x[2:]
         else:
-            x = old.copy()
+            x = old.x.copy()
         if self.meas_noise.any():
             x = x + self.meas_noise * self._rng.standard_normal(4)
-        return replace(state, x=x)
+        if self.vel_only:
+            return replace(state, x=x)
+        return replace(state, x=x, stamp=old.stamp.copy(), sampled=old.sampled.copy())
