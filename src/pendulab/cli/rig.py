@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import params as P
 from ..benchmark.judge import rig_judge
+from ..benchmark.recordings import load_scored_run
 from ..control import Filtered
 from ..control.registry import controller_record
 from ..dynamics.angles import HANGING
@@ -33,7 +34,6 @@ from ..hardware import (
 from ..hardware.codec import error_name
 from ..hardware.imperfect import ImperfectRig
 from ..hardware.safety import RIG_VELOCITY_LIMIT
-from ..benchmark.recordings import load_scored_run
 from ..io import staged, write_json
 from .common import (
     add_controller_options,
@@ -132,6 +132,10 @@ VIRTUAL_EFFECTS = {"noise_pos": 0.0, "noise_vel": 0.05, "noise_tau": 0.05, "dela
                    "delay_mode": "posvel", "torque_response": 0.8}
 
 
+#: The longest measurement delay of the virtual rig (s).
+MAX_VIRTUAL_DELAY = 1.0
+
+
 def _add_virtual_options(parser) -> None:
     g = parser.add_argument_group("virtual rig (--interface virtual only; the effects of "
                                   "simulate, per control cycle)")
@@ -166,6 +170,9 @@ def _virtual_effects(args):
     base = {k: (0.0 if k != "torque_response" else 1.0) for k in VIRTUAL_EFFECTS} | \
         {"delay_mode": "posvel"} if args.ideal else dict(VIRTUAL_EFFECTS)
     v = base | given
+    if v["delay"] is not None and v["delay"] > MAX_VIRTUAL_DELAY:
+        raise OptionError(f"--delay must be at most {MAX_VIRTUAL_DELAY:g} s on the virtual rig, "
+                          f"got {v['delay']:g}")
     return SimEffects(meas_noise=[v["noise_pos"]] * 2 + [v["noise_vel"]] * 2,
                       torque_noise=v["noise_tau"], delay=v["delay"], delay_mode=v["delay_mode"],
                       torque_response=v["torque_response"])

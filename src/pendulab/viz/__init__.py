@@ -8,5 +8,5 @@ from .sysid import plot_friction, plot_torque_fit, plot_torque_scatter
 from .timeseries import plot_result, plot_timeseries
 
 __all__ = ["animate", "ffmpeg_available", "plot_category_scores", "plot_friction",
-           "plot_relative_costs", "plot_result", "plot_runs_overlay", "plot_roa_slices", "plot_timeseries",
-           "plot_torque_fit", "plot_torque_scatter", "plot_volume_map"]
+           "plot_relative_costs", "plot_result", "plot_runs_overlay", "plot_roa_slices",
+           "plot_timeseries", "plot_torque_fit", "plot_torque_scatter", "plot_volume_map"]
