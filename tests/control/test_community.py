@@ -58,6 +58,14 @@ def test_entry_swings_up_on_the_ideal_model(robot):
     plant = P.load("design_C.1/model_1.1", robot=robot, torque_limit=6.0)
     ctrl = record.build(plant)
     res = simulate(plant, ctrl, np.zeros(4), record.timing.t_final, record.timing.dt)
-    assert ctrl.switch_time is not None and ctrl.switch_time < 6.0
+    assert ctrl.controller.switch_time is not None and ctrl.controller.switch_time < 6.0
     assert np.all(np.abs(state_error(res.final_state, UPRIGHT)) < 1e-3)
     assert np.max(np.abs(res.u)) <= 6.0
+
+
+def test_entry_sees_the_velocities_of_their_real_run_through_its_low_pass():
+    plant = P.load("design_C.1/model_1.1", robot="acrobot", torque_limit=6.0)
+    ctrl = make_controller("tvlqr-community", plant)
+    np.testing.assert_array_equal(ctrl.filter.alpha, [1.0, 1.0, 0.2, 0.2])
+    plain = make_controller("tvlqr-community", plant, velocity_filter=False)
+    assert type(plain).__name__ == "SwitchingController"

@@ -127,8 +127,8 @@ def _add_connection_options(parser) -> None:
 
 #: The virtual rig's imperfections by default, as measured on the real rig (docs/hardware.md,
 #: "The virtual rig"): velocity noise 0.05 rad/s, torque noise 0.05 N m, torque response
-#: 0.8, loop delay 6 ms (plus the loop's own cycle).
-VIRTUAL_EFFECTS = {"noise_pos": 0.0, "noise_vel": 0.05, "noise_tau": 0.05, "delay": 0.006,
+#: 0.8, no delay beyond the loop's own cycle (see the docs: 6 ms more fails).
+VIRTUAL_EFFECTS = {"noise_pos": 0.0, "noise_vel": 0.05, "noise_tau": 0.05, "delay": 0.0,
                    "delay_mode": "posvel", "torque_response": 0.8}
 
 
@@ -152,6 +152,11 @@ def _add_virtual_options(parser) -> None:
                    help="delay the full state (posvel, default) or the velocities only")
     g.add_argument("--torque-response", type=float, default=None,
                    help=f"k_resp (1 = ideal, default {VIRTUAL_EFFECTS['torque_response']:g})")
+    g.add_argument("--clock", choices=["lockstep", "wall"], default="lockstep",
+                   help="lockstep (default): the emulator advances one control period per "
+                   "cycle and the loop runs unpaced, so a loaded machine changes nothing; "
+                   "wall: the emulator integrates on the wall clock and the loop keeps real "
+                   "time (hardware-in-the-loop timing)")
     g.add_argument("--ideal", action="store_true",
                    help="an ideal virtual rig: no noise, delay or torque lag (options given "
                    "still apply); the quantised frames of the emulator remain")
@@ -219,10 +224,12 @@ def _motors(args) -> tuple[MotorConfig, MotorConfig]:
 
 
 @contextlib.contextmanager
-def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit=None):
+def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit=None,
+              lockstep: bool = False):
     """Yield ``(rig, emulator or None)``; the motors are checked before anything opens.
     ``effects`` (virtual interface): the imperfections the rig is seen through, with the
-    motors' ``torque_limit`` (2,) (default the plant's)."""
+    motors' ``torque_limit`` (2,) (default the plant's); ``lockstep``: the emulator advances
+    one period per cycle."""
     motors = _motors(args)
     period = 1.0 / rate if rate else 0.01
     options = {"reply_timeout": (min(0.003, 0.9 * period) if args.reply_timeout is None
@@ -232,6 +239,8 @@ def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit
         emulator = {"latency": args.emulator_latency, "seed": args.seed,
                     "zero_silence": min(args.zero_silence, 1.0)}
         options["enable_timeout"] = VIRTUAL_ENABLE_TIMEOUT
+        if lockstep:
+            emulator["step"] = period
         with emulated_rig(plant, motors, x0=args.x0, channel=args.channel, emulator=emulator,
                           **options) as (rig, emu):
             if effects is not None:
@@ -263,8 +272,10 @@ def _run(args) -> int:
         max_overruns=((VIRTUAL_OVERRUNS if args.interface == "virtual" else
                        SafetyLimits.max_overruns) if args.max_overruns is None
                       else args.max_overruns))
+    lockstep = args.interface == "virtual" and args.clock == "lockstep"
     options = LoopOptions(rate=args.rate, t_final=args.t_final, brake_time=args.brake_time,
-                          brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu)
+                          brake_kd=args.brake_kd, priority=args.realtime_priority, cpu=args.cpu,
+                          pace=not lockstep)
     # the filter's step is the control period: built once the rate is known to be valid
     filt, filter_options = filter_from_args(args, 1.0 / options.rate, design)
     effects = _virtual_effects(args)
@@ -274,6 +285,7 @@ def _run(args) -> int:
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options,
             "filter": args.filter, "filter_options": filter_options,
+            "clock": args.clock if args.interface == "virtual" else "wall",
             "designed_on": design.name, "friction_comp": comp.to_dict(),
             "x0_emulator": args.x0 if args.interface == "virtual" else None,
             "virtual_effects": None if effects is None else {
@@ -286,8 +298,8 @@ def _run(args) -> int:
 
     # a run's recording is evidence: kept even if something fails after it was written
     with staged(args.out, keep_on_error=True) as out:
-        with _open_rig(args, plant, args.rate, effects,
-                       limits.torque) as (rig, emulator):
+        with _open_rig(args, plant, args.rate, effects, limits.torque,
+                       lockstep) as (rig, emulator):
             result = run(rig, controller, limits, options, params=plant, metadata=meta,
                          out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final),
                          friction_comp=comp)

@@ -11,7 +11,8 @@ community designs), with the robot and the torque limits of the model it is give
 must be the same rig (same masses, lengths and inertias).
 
 Registered here: ``tvlqr-community`` (TVLQR along the trajectory, handing over once, for
-good, to LQR inside the entry's box ``handover_eps``).
+good, to LQR inside the entry's box ``handover_eps``, behind the low-pass of their real run,
+``velocity_filter``).
 """
 
 from __future__ import annotations
@@ -25,11 +26,12 @@ import numpy as np
 
 from ..dynamics.angles import UPRIGHT
 from ..errors import OptionError
+from ..filters import LowPass
 from ..params import ModelParams
 from ..params.io import from_dict
 from ..params.yaml_format import parse_yaml
 from ..trajopt import Trajectory
-from .combinators import StateInBox, SwitchingController, load_preset
+from .combinators import Filtered, StateInBox, SwitchingController, load_preset
 from .lqr import LQRController
 from .registry import ControllerRecord, RunSettings, register_record
 
@@ -122,7 +124,8 @@ def community_entry(file: str, robot: str) -> tuple[dict, CommunityTrajectory]:
 
 
 def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf=None,
-                     handover_eps=None, lqr_Q=None, lqr_R=None, torque_limit=None):
+                     handover_eps=None, lqr_Q=None, lqr_R=None, velocity_filter=None,
+                     torque_limit=None):
     """The community's TVLQR entry: their trajectory, TVLQR weights and handover box."""
     from .tvlqr import TVLQRController
 
@@ -145,7 +148,17 @@ def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf
     tv = TVLQRController(design, traj, Q=Qm, R=preset["R"] if R is None else R, Qf=qf,
                          torque_limit=torque_limit)
     eps = preset["handover_eps"] if handover_eps is None else handover_eps
-    return SwitchingController(tv, lqr, StateInBox(UPRIGHT, eps), latch=True)
+    ctrl = SwitchingController(tv, lqr, StateInBox(UPRIGHT, eps), latch=True)
+    return with_velocity_filter(ctrl, preset.get("velocity_filter")
+                                if velocity_filter is None else velocity_filter)
+
+
+def with_velocity_filter(controller, alpha):
+    """``controller`` behind the low-pass ``alpha`` (4,) (per control step), or unchanged
+    for ``False``/``None`` (an entry's ``velocity_filter``)."""
+    if alpha is None or alpha is False:
+        return controller
+    return Filtered(controller, LowPass(alpha))
 
 
 register_record(ControllerRecord(

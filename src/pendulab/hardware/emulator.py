@@ -100,6 +100,10 @@ class MotorEmulator:
     ``zero_silence`` (s) the silent period after set-zero; ``velocity_noise`` (rad/s) and
     ``torque_noise`` (N m) standard deviations of the replies; ``faults`` a sequence of
     :class:`Fault` drawn with ``seed``. ``events`` lists the :class:`DriveEvent` received.
+    ``step`` (s) runs the pendulum in lockstep instead of on the wall clock: each command
+    frame to the first drive advances it by ``step`` under the drives' previous commands
+    (a reply is then the state at its command's arrival, as on the wall clock), so a
+    loaded machine changes nothing (run the loop unpaced, ``LoopOptions(pace=False)``).
     """
 
     def __init__(self, bus, params: ModelParams, motors: Sequence[MotorConfig], *,
@@ -107,7 +111,7 @@ class MotorEmulator:
                  integrator: str = "rk4", zero_silence: float = 1.0,
                  velocity_noise: float = 0.0, torque_noise: float = 0.0,
                  temperature: float = 30.0, faults: Sequence[Fault] = (), seed: int = 0,
-                 reply_id: int = MASTER_ID) -> None:
+                 reply_id: int = MASTER_ID, step: float | None = None) -> None:
         self._can = require("can", "hardware", "the motor emulator")
         for name, value in (("latency", latency), ("zero_silence", zero_silence),
                             ("velocity_noise", velocity_noise), ("torque_noise", torque_noise)):
@@ -115,6 +119,9 @@ class MotorEmulator:
                 raise OptionError(f"{name} must be >= 0, got {value}")
         if not dt_sim > 0:
             raise OptionError(f"dt_sim must be positive, got {dt_sim}")
+        if step is not None and not (math.isfinite(step) and step > 0):
+            raise OptionError(f"step must be a positive time in s, got {step}")
+        self.step = step
         self.bus = bus
         self.params = params
         self._drives = [_Drive(m) for m in check_motor_pair(motors)]
@@ -214,6 +221,9 @@ class MotorEmulator:
             if kind is not None:
                 self._special(j, kind, now)
             elif len(msg.data) == 8:
+                if self.step is not None and j == 0:
+                    self._applied = advance_drives(self._method, self._pv, self._x, self._law,
+                                                   self.step, self.dt_sim)
                 c = decode_command(drive.config.firmware, msg.data)
                 if (c.kp, c.kd) != drive.command[2:4]:
                     self.events.append(DriveEvent(now, drive.config.motor_id, "gains", c.kp,
@@ -254,7 +264,11 @@ class MotorEmulator:
                                             self._law[5, j])
 
     def _advance(self, now: float) -> None:
-        """Integrate the pendulum from the last event to ``now`` (caller holds the lock)."""
+        """Integrate the pendulum from the last event to ``now`` (caller holds the lock;
+        in lockstep the pendulum moves only by :meth:`_step`)."""
+        if self.step is not None:
+            self._t_sim = now
+            return
         if self._t_sim is not None and now > self._t_sim:
             self._applied = advance_drives(self._method, self._pv, self._x, self._law,
                                            now - self._t_sim, self.dt_sim)
