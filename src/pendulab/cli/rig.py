@@ -118,8 +118,9 @@ def _add_connection_options(parser) -> None:
                    help="wait after set-zero (s, default %(default)s)")
     g.add_argument("--reply-timeout", type=float, default=None,
                    help="wait for the replies of a cycle (s, default min(3 ms, 0.9 period))")
-    g.add_argument("--x0", type=floats(4), default=list(HANGING),
-                   help="emulator only: initial state 'q1 q2 dq1 dq2' (default hanging)")
+    g.add_argument("--x0", type=floats(4), default=None,
+                   help="emulator only: initial state 'q1 q2 dq1 dq2' (default: rig run, the "
+                   "controller's start state, e.g. [0.1, 0, 0, 0] for pfl; rig check, hanging)")
     g.add_argument("--emulator-latency", type=float, default=1e-4,
                    help="emulator only: reply latency (s)")
     g.add_argument("--seed", type=seed, default=0, help="emulator only: seed of its noise")
@@ -241,7 +242,8 @@ def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit
         options["enable_timeout"] = VIRTUAL_ENABLE_TIMEOUT
         if lockstep:
             emulator["step"] = period
-        with emulated_rig(plant, motors, x0=args.x0, channel=args.channel, emulator=emulator,
+        x0 = list(HANGING) if args.x0 is None else args.x0
+        with emulated_rig(plant, motors, x0=x0, channel=args.channel, emulator=emulator,
                           **options) as (rig, emu):
             if effects is not None:
                 limit = plant.torque_limit if torque_limit is None else torque_limit
@@ -261,7 +263,10 @@ def _run(args) -> int:
     plant, model = load_models(args)
     design, comp = compensation_from_args(args, model)
     ctrl_options = controller_options(args.controller_options)
-    controller = controller_record(args.controller).build(design, **ctrl_options)
+    record = controller_record(args.controller)
+    controller = record.build(design, **ctrl_options)
+    if args.x0 is None:  # the emulator starts where the controller's runs start
+        args.x0 = list(record.x0)
     # a compensated passive joint's motor may give its compensation, no more
     limits = SafetyLimits.for_params(
         plant, torque=comp.motor_limits(plant.torque_limit), position=args.position_limit,
