@@ -261,9 +261,9 @@ def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit
 
 def _run(args) -> int:
     plant, model = load_models(args)
-    design, comp = compensation_from_args(args, model)
-    ctrl_options = controller_options(args.controller_options)
     record = controller_record(args.controller)
+    design, comp = compensation_from_args(args, model, record)
+    ctrl_options = controller_options(args.controller_options)
     controller = record.build(design, **ctrl_options)
     if args.x0 is None:  # the emulator starts where the controller's runs start
         args.x0 = list(record.x0)
