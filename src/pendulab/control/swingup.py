@@ -26,13 +26,15 @@ from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr, paper_problem
 from .combinators import CostToGoBelow, SwitchingController
+from .community import with_velocity_filter
 from .ilqr_mpc import MPC_OPTIONS
 from .lqr import LQRController
 from .pfl import PFL_START, pfl_preset, pfl_with_lqr
 from .registry import ControllerRecord, RunSettings, make_controller, register_record
 
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
-           "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR", "PFL_OPTIONS"]
+           "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR", "PFL_OPTIONS",
+           "with_balance_filter"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -112,25 +114,46 @@ def _check_robot(params: ModelParams) -> None:
                           f"not {params.robot!r}")
 
 
+def with_balance_filter(switch: SwitchingController, balance_filter) -> SwitchingController:
+    """``switch`` whose fallback (the balancing LQR) sees its velocities through the
+    low-pass ``y <- (1 - a) y + a x`` (per control step) of ``balance_filter`` ``a`` in
+    (0, 1] (positions unfiltered), started at the handover; unchanged for ``None``. The
+    swing-up part and the handover condition keep the readings."""
+    if balance_filter is None:
+        return switch
+    try:
+        a = np.asarray(balance_filter, dtype=np.float64)
+    except (TypeError, ValueError):
+        a = np.full(2, np.nan)
+    if a.shape != () or not 0.0 < float(a) <= 1.0:
+        raise OptionError(f"balance_filter must be one number in (0, 1] (the low-pass of the "
+                          f"balancing LQR's velocities), got {balance_filter!r}")
+    filtered = with_velocity_filter(switch.fallback, (1.0, 1.0, float(a), float(a)))
+    return SwitchingController(switch.primary, filtered, switch.condition, switch.latch)
+
+
 def _tvlqr(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, Q=None, R=None, Qf=None,
-           torque_limit=None):
+           torque_limit=None, balance_filter=None):
     from .tvlqr import tvlqr_with_lqr
 
     _check_robot(params)
     traj = _trajectory(params, trajectory)
     weights = {k: v for k, v in (("Q", Q), ("R", R), ("Qf", Qf)) if v is not None}
-    return tvlqr_with_lqr(params, traj, lqr=_handover_lqr(params), cut=cut,
-                          torque_limit=torque_limit, **weights)
+    return with_balance_filter(tvlqr_with_lqr(params, traj, lqr=_handover_lqr(params), cut=cut,
+                                              torque_limit=torque_limit, **weights),
+                               balance_filter)
 
 
-def _riccati(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, torque_limit=None):
+def _riccati(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, torque_limit=None,
+             balance_filter=None):
     from .riccati import RiccatiController
 
     _check_robot(params)
     traj = _trajectory(params, trajectory)
     lqr = _handover_lqr(params)
     ctrl = RiccatiController(params, traj, torque_limit=torque_limit)
-    return SwitchingController(ctrl, lqr, CostToGoBelow(lqr, cut))
+    return with_balance_filter(SwitchingController(ctrl, lqr, CostToGoBelow(lqr, cut)),
+                               balance_filter)
 
 
 def _mpc(params: ModelParams, trajectory=None, **overrides):
