@@ -11,7 +11,8 @@ community designs), with the robot and the torque limits of the model it is give
 must be the same rig (same masses, lengths and inertias).
 
 Registered here, each handing over once, for good, to LQR inside the entry's box
-``handover_eps``: ``tvlqr-community`` (TVLQR along the trajectory),
+``handover_eps``: ``tvlqr-community`` (TVLQR along the trajectory, behind the low-pass of
+their real run, ``velocity_filter``),
 ``ilqr-riccati-community`` (the trajectory replayed with its own feed-forward and gains,
 ``u = u_d + k + K (x - x_d)``) and ``ilqr-mpc-community`` (iLQR-MPC tracking the trajectory
 fitted by piecewise cubics, :func:`piecewise_fit`).
@@ -28,11 +29,12 @@ import numpy as np
 
 from ..dynamics.angles import UPRIGHT
 from ..errors import OptionError
+from ..filters import LowPass
 from ..params import ModelParams
 from ..params.io import from_dict
 from ..params.yaml_format import parse_yaml
 from ..trajopt import Trajectory
-from .combinators import StateInBox, SwitchingController, load_preset
+from .combinators import Filtered, StateInBox, SwitchingController, load_preset
 from .lqr import LQRController
 from .registry import ControllerRecord, RunSettings, register_record
 
@@ -176,7 +178,8 @@ def _handover(preset: dict, primary, lqr, handover_eps) -> SwitchingController:
 
 
 def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf=None,
-                     handover_eps=None, lqr_Q=None, lqr_R=None, torque_limit=None):
+                     handover_eps=None, lqr_Q=None, lqr_R=None, velocity_filter=None,
+                     torque_limit=None):
     """The community's TVLQR entry: their trajectory, TVLQR weights and handover box."""
     from .tvlqr import TVLQRController
 
@@ -187,7 +190,17 @@ def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf
     qf = community_qf(preset["Qf"] if Qf is None else Qf, Qm, lqr, float(traj.dt))
     tv = TVLQRController(design, traj, Q=Qm, R=preset["R"] if R is None else R, Qf=qf,
                          torque_limit=torque_limit)
-    return _handover(preset, tv, lqr, handover_eps)
+    return with_velocity_filter(_handover(preset, tv, lqr, handover_eps),
+                                preset.get("velocity_filter") if velocity_filter is None
+                                else velocity_filter)
+
+
+def with_velocity_filter(controller, alpha):
+    """``controller`` behind the low-pass ``alpha`` (4,) (per control step), or unchanged
+    for ``False``/``None`` (an entry's ``velocity_filter``)."""
+    if alpha is None or alpha is False:
+        return controller
+    return Filtered(controller, LowPass(alpha))
 
 
 def _riccati_community(params: ModelParams, trajectory=None, *, handover_eps=None, lqr_Q=None,
