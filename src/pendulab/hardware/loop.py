@@ -267,7 +267,7 @@ def _control(rig: Rig, controller, monitor: SafetyMonitor, rec: Recorder,
             raise ControllerError(f"the controller raised {type(exc).__name__}: {exc}") from exc
         u = as_torque(u)
         rec.tau_con[k] = u
-        if comp is not None:
+        if comp is not None and drive is not None:  # given together
             dq = _seen_velocity(controller, state.x)
             fric = np.array(compensation_torque(comp, float(dq[0]), float(dq[1])))
             rec.tau_fric[k] = fric
