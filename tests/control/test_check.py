@@ -21,7 +21,10 @@ def acrobot():
 
 @pytest.mark.parametrize("name", registered_names())
 def test_every_builtin_controller_passes(name, acrobot):
-    report = check_controller(name, acrobot)
+    # tvlqr-community tracks the community's trajectory, made for the rig's model only
+    model = P.load("design_C.1/model_1.1", robot="acrobot") if name == "tvlqr-community" \
+        else acrobot
+    report = check_controller(name, model)
     assert report.ok, str(report)
     names = [c.name for c in report.checks]
     assert names == ["build", "robot", "reset", "call", "shape", "finite", "passive joint",
