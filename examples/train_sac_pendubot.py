@@ -28,8 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pendulab import params as P
-from pendulab.benchmark.performance import PerformanceTask, run_performance
+from pendulab.benchmark.performance import design_model, load_performance_protocol, run_performance
 from pendulab.errors import require
 
 OBSERVATION = "realaigym-sincos"
@@ -72,10 +71,10 @@ def score(model: object) -> dict:
     """The v2 (and v1) score of the policy on the leaderboard's 10 s pendubot swing-up."""
     from pendulab.gym import PolicyController
 
-    task = PerformanceTask()
-    design = P.load(task.model, robot="pendubot", variant=1, torque_limit=task.torque_limit)
+    protocol = load_performance_protocol("v2")
+    design = design_model("pendubot", protocol)
     controller = PolicyController(model, design, observation=OBSERVATION, action="normalized")
-    entry = run_performance(controller, "pendubot", task, seed=0)
+    entry = run_performance(controller, "pendubot", protocol, seed=0)
     entry.pop("result")
     return entry
 
