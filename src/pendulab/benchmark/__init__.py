@@ -1,5 +1,9 @@
-"""Robustness benchmarks (the paper's protocol, leaderboard v1/v2) and performance protocols
-and scores (leaderboard v1/v2/v3, the community's and pendulab's strict variants)."""
+"""Robustness benchmarks, performance protocols and their scores.
+
+The robustness benchmarks follow the paper's protocol and leaderboard v1/v2; the
+performance protocols and scores are those of leaderboard v1/v2/v3, in the community's and
+pendulab's strict variants.
+"""
 
 from .criteria import CriterionKind, RunContext, available_kinds, get_kind, register_kind
 from .performance import (

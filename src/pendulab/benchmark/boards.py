@@ -27,8 +27,24 @@ PERFORMANCE_COLUMNS = ("swingup_time", "energy", "max_torque", "integrated_torqu
 
 @dataclass(frozen=True)
 class Board:
-    """One leaderboard: ``name``, ``kind`` (one of :data:`KINDS`), ``protocol`` (what the
-    kind's runner takes) and a one-line ``title``."""
+    """One leaderboard.
+
+    Parameters
+    ----------
+    name : str
+        The board's name (``sim-v2``, ...).
+    kind : str
+        How an entry is run: one of :data:`KINDS`.
+    protocol : str
+        What the kind's runner takes (a score, a robustness protocol, ...).
+    title : str
+        A one-line description.
+
+    Raises
+    ------
+    OptionError
+        If ``kind`` is unknown.
+    """
 
     name: str
     kind: str
@@ -62,8 +78,13 @@ REAL_BOARD = Board("real-v2", "recordings", "v2",
 
 
 def check_boards(names: list[str]) -> list[Board]:
-    """The boards of ``names`` in order, each once; an unknown name is an
-    :class:`OptionError` naming the known ones."""
+    """The boards of ``names`` in order, each once.
+
+    Raises
+    ------
+    OptionError
+        For an unknown name, naming the known ones.
+    """
     unknown = [n for n in names if n not in BOARDS]
     if unknown:
         raise OptionError(f"unknown board{'s' if len(unknown) > 1 else ''} "

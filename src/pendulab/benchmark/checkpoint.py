@@ -17,7 +17,7 @@ import json
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO, TypeVar
+from typing import IO, Any, TypeVar
 
 from ..errors import DataFormatError, OptionError
 
@@ -28,29 +28,33 @@ T = TypeVar("T")
 _RECOVER = "rerun with --fresh (keeps a backup) or another --out"
 
 
-def _jsonable(value):
+def _jsonable(value: Any) -> Any:
     return value.tolist() if hasattr(value, "tolist") else str(value)
 
 
-def _canonical(identity: dict) -> dict:
+def _canonical(identity: dict[str, Any]) -> dict[str, Any]:
     """The identity as it reads back from JSON (tuples as lists, arrays as lists)."""
-    return json.loads(json.dumps(identity, default=_jsonable))
+    out: dict[str, Any] = json.loads(json.dumps(identity, default=_jsonable))
+    return out
 
 
-def identity_key(identity: dict) -> str:
+def identity_key(identity: dict[str, Any]) -> str:
     """A 16-hex-digit hash of an identity's values."""
     text = json.dumps(_canonical(identity), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _show(value, width: int = 40) -> str:
+def _show(value: Any, width: int = 40) -> str:
     text = value if isinstance(value, str) else json.dumps(value)
     return text if len(text) <= width else text[:width - 3] + "..."
 
 
-def describe_changes(old: dict, new: dict) -> str:
-    """``the model changed (I2 0.05 -> 0.06) and the seed changed (0 -> 1)``: what differs
-    between two identities (for a mapping, the entries that differ)."""
+def describe_changes(old: dict[str, Any], new: dict[str, Any]) -> str:
+    """What differs between two identities, as a phrase.
+
+    For example ``the model changed (I2 0.05 -> 0.06) and the seed changed (0 -> 1)``; for a
+    mapping, the entries that differ.
+    """
     parts = []
     for name in list(new) + [k for k in old if k not in new]:
         a, b = old.get(name), new.get(name)
@@ -72,12 +76,16 @@ class Checkpoint:
 
     Parameters
     ----------
-    path : the JSONL file (``OUT/tasks.jsonl``).
-    identity : the values that determine the results (JSON-able mapping, labels as keys).
-    what : the kind of run, the header's first key and the word in messages.
+    path : str or os.PathLike
+        The JSONL file (``OUT/tasks.jsonl``).
+    identity : dict
+        The values that determine the results (JSON-able mapping, labels as keys).
+    what : str
+        The kind of run, the header's first key and the word in messages.
     """
 
-    def __init__(self, path: str | os.PathLike, identity: dict, what: str = "benchmark"):
+    def __init__(self, path: str | os.PathLike[str], identity: dict[str, Any],
+                 what: str = "benchmark") -> None:
         self.path = Path(path)
         self.identity = _canonical(identity)
         self.key = identity_key(identity)
@@ -92,7 +100,7 @@ class Checkpoint:
         return DataFormatError(f"{self._where(line)} {problem}: the checkpoint is damaged; "
                                f"{_RECOVER}")
 
-    def _record(self, raw: bytes, line: int) -> dict:
+    def _record(self, raw: bytes, line: int) -> dict[str, Any]:
         try:
             value = json.loads(raw.decode())
         except UnicodeDecodeError:
@@ -103,7 +111,7 @@ class Checkpoint:
             raise self._bad(line, f"is {_show(value, 20)}, not a record")
         return value
 
-    def _check_header(self, header: dict) -> None:
+    def _check_header(self, header: dict[str, Any]) -> None:
         if self.what not in header:
             raise self._bad(1, f"is not the header of a {self.what} checkpoint")
         if header[self.what] == self.key:
@@ -131,18 +139,29 @@ class Checkpoint:
             raise self._bad(len(lines) + 1, "is not a record")
         return lines
 
-    def read(self, parse: Callable[[dict], T]) -> tuple[list[T], list[dict]]:
+    def read(self, parse: Callable[[dict[str, Any]], T]
+             ) -> tuple[list[T], list[dict[str, Any]]]:
         """``(task records, session records)``, each task record through ``parse``.
 
-        ``parse`` raises ``TypeError``, ``ValueError`` or ``KeyError`` for a record that is
-        not one of this run's tasks. Raises :class:`OptionError` for another run's checkpoint
-        and :class:`DataFormatError` for a damaged one (both naming the way out).
+        Parameters
+        ----------
+        parse : callable
+            Builds a task from its record; raises ``TypeError``, ``ValueError`` or
+            ``KeyError`` for a record that is not one of this run's tasks.
+
+        Raises
+        ------
+        OptionError
+            For another run's checkpoint (naming what changed and the way out).
+        DataFormatError
+            For a damaged one (naming the line and the way out).
         """
         lines = self._lines()
         if not lines:
             return [], []
         self._check_header(self._record(lines[0], 1))
-        tasks, sessions = [], []
+        tasks: list[T] = []
+        sessions: list[dict[str, Any]] = []
         for n, raw in enumerate(lines[1:], start=2):
             record = self._record(raw, n)
             if self.what in record or "identity" in record:
@@ -166,9 +185,11 @@ class Checkpoint:
             raise OptionError(f"{self.path}: cannot keep it as {self.path.name}.bak "
                               f"({exc.strerror}); move it away yourself") from None
 
-    def append(self, records: list[dict]) -> None:
-        """Append records (flushed to disk); the first call writes the header if the file has
-        none and cuts off a torn last line."""
+    def append(self, records: list[dict[str, Any]]) -> None:
+        """Append records, flushed to disk.
+
+        The first call writes the header if the file has none and cuts off a torn last line.
+        """
         if self._file is None:
             self._file = self._open()
         file = self._file
@@ -192,6 +213,7 @@ class Checkpoint:
         return f
 
     def close(self) -> None:
+        """Close the file (a later :meth:`append` opens it again)."""
         if self._file is not None:
             self._file.close()
             self._file = None

@@ -11,7 +11,7 @@ from __future__ import annotations
 import inspect
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,6 +20,7 @@ from ..params import FILE_KEYS, ModelParams
 from ..sim.perturbation import GaussianPulses
 
 if TYPE_CHECKING:
+    from .._typing import FloatArray
     from .protocol import Criterion, Protocol
 
 __all__ = ["CriterionKind", "RunContext", "register_kind", "get_kind", "available_kinds"]
@@ -31,10 +32,14 @@ class RunContext:
 
     Parameters
     ----------
-    protocol : the protocol of the benchmark.
-    nominal : the nominal model (the controller's design model).
-    rng : the task's own generator for random profiles (perturbations).
-    t_final : run length (s).
+    protocol : Protocol
+        The protocol of the benchmark.
+    nominal : ModelParams
+        The nominal model (the controller's design model).
+    rng : numpy.random.Generator
+        The task's own generator for random profiles (perturbations).
+    t_final : float
+        Run length (s).
     """
 
     protocol: Protocol
@@ -89,7 +94,7 @@ class CriterionKind:
         return crit.values if self.sweeps_values else (float("nan"),)
 
     def apply(self, crit: Criterion, value: float,
-              ctx: RunContext) -> tuple[ModelParams, dict]:
+              ctx: RunContext) -> tuple[ModelParams, dict[str, Any]]:
         """``(plant, effect options of SimEffects)`` of one run at ``value``."""
         raise NotImplementedError
 
@@ -133,7 +138,8 @@ class _Model(CriterionKind):
             raise OptionError(f"criterion {crit.name!r}: quantity {crit.quantity!r} is not a "
                               f"model parameter; known: {', '.join(FILE_KEYS)}")
 
-    def apply(self, crit, value, ctx):
+    def apply(self, crit: Criterion, value: float,
+              ctx: RunContext) -> tuple[ModelParams, dict[str, Any]]:
         base = getattr(ctx.nominal, crit.quantity)
         return ctx.nominal.replace(**{crit.quantity: base * value if crit.relative
                                       else value}), {}
@@ -147,20 +153,22 @@ class _Effect(CriterionKind):
         self.name, self.help, self.effect = name, help, effect
         self.lower, self.lower_inclusive = lower, lower_inclusive
 
-    def effect_value(self, value: float, nominal: ModelParams):
+    def effect_value(self, value: float, nominal: ModelParams) -> Any:
+        """The effect option's value for the sweep value ``value``."""
         return value
 
-    def apply(self, crit, value, ctx):
+    def apply(self, crit: Criterion, value: float,
+              ctx: RunContext) -> tuple[ModelParams, dict[str, Any]]:
         return ctx.nominal, {self.effect: self.effect_value(value, ctx.nominal)}
 
 
 class _VelocityNoise(_Effect):
-    def effect_value(self, value, nominal):
+    def effect_value(self, value: float, nominal: ModelParams) -> list[float]:
         return [0.0, 0.0, value, value]
 
 
 class _TorqueNoise(_Effect):
-    def effect_value(self, value, nominal):
+    def effect_value(self, value: float, nominal: ModelParams) -> FloatArray:
         return nominal.selection * value
 
 
@@ -183,7 +191,8 @@ class _Perturbation(CriterionKind):
             raise OptionError(f"protocol {protocol.name}: bad perturbation options "
                               f"{protocol.perturbation}: {exc}") from None
 
-    def apply(self, crit, value, ctx):
+    def apply(self, crit: Criterion, value: float,
+              ctx: RunContext) -> tuple[ModelParams, dict[str, Any]]:
         pulses = GaussianPulses.random(ctx.rng, ctx.t_final, **ctx.protocol.perturbation)
         if ctx.protocol.perturbed_joints == "actuated":  # through B: never the passive joint
             pulses = pulses.through(ctx.nominal.selection)

@@ -18,15 +18,22 @@ community's leaderboard code computes for the same run.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..params import ModelParams
 from ..sim.result import DEFAULT_EPS
 from .scores import V2_NORMALISERS, is_up, performance_criteria, score_v1, score_v2, score_v3
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
+    from ..hardware.result import RunResult
 
 __all__ = ["Judgement", "judge_run", "rig_judge", "community_swingup", "V3_MIN_DURATION",
            "COMPLETE_FRACTION"]
@@ -41,10 +48,38 @@ COMPLETE_FRACTION = 0.99
 class Judgement:
     """The verdict, criteria and scores of one run (times in s from the run's start).
 
-    ``success`` is pendulab's strict rule, ``community`` holds the community scorer's
-    ``success``, ``swingup_time``, ``score_v1`` and ``score_v2`` (see the module docstring).
-    ``criteria`` is :class:`~pendulab.benchmark.scores.Criteria` as a dict, or None for a
-    run of fewer than two samples. ``normalisers`` names the v2 normalisers used.
+    Attributes
+    ----------
+    robot : str
+        The robot (``acrobot``, ``pendubot``).
+    t_planned, duration : float
+        The planned and the actual length of the run (s).
+    completed : bool
+        The run lasted at least :data:`COMPLETE_FRACTION` of its planned length.
+    eps : list of float, length 4
+        Tolerance of the strict verdict (rad, rad/s).
+    success : bool
+        Pendulab's strict rule (see the module docstring).
+    reached : bool
+        The state came within ``eps`` of the upright at some sample.
+    balanced_from : float or None
+        Start (s) of the final stretch within ``eps``, None if the run ends outside.
+    final_error : list of float or None
+        Wrapped error of the last state from the upright (4,); None if too short to judge.
+    swingup_time : float or None
+        The swing-up time (s) of :class:`~pendulab.benchmark.scores.Criteria`.
+    criteria : dict or None
+        :class:`~pendulab.benchmark.scores.Criteria` as a dict, or None for a run of fewer
+        than two samples.
+    score_v1, score_v2 : float
+        The leaderboard scores (SPEC.md 9).
+    normalisers : str
+        The v2 normalisers used.
+    score_v3 : float or None
+        Uptime over the planned length, for runs of at least :data:`V3_MIN_DURATION`.
+    community : dict
+        The community scorer's ``success``, ``swingup_time``, ``score_v1`` and
+        ``score_v2``.
     """
 
     robot: str
@@ -57,19 +92,22 @@ class Judgement:
     balanced_from: float | None
     final_error: list[float] | None
     swingup_time: float | None
-    criteria: dict | None
+    criteria: dict[str, Any] | None
     score_v1: float
     score_v2: float
     normalisers: str
     score_v3: float | None
-    community: dict
+    community: dict[str, Any]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a JSON-able dict."""
         return asdict(self)
 
     def describe(self, community: bool = True) -> str:
-        """One line: the strict verdict, why, the swing-up time and the scores (and the
-        community rule's verdict and v2 score, if ``community``)."""
+        """One line: the strict verdict, why, the swing-up time and the scores.
+
+        With ``community``, the line also gives the community rule's verdict and v2 score.
+        """
         if self.success:
             head = (f"success: within eps {self.eps} of the upright from "
                     f"{self.balanced_from:.2f} s to the end")
@@ -93,14 +131,14 @@ class Judgement:
         return f"{line}; the community's rule: {comm}, v2 {self.community['score_v2']:.3f}"
 
 
-def community_swingup(t: np.ndarray, up: np.ndarray) -> tuple[float, bool]:
-    """The community scorer's swing-up time and success, from times ``t`` (n,) and "up"
-    flags ``up`` (n,).
+def community_swingup(t: npt.NDArray[np.float64], up: ArrayLike) -> tuple[float, bool]:
+    """The community scorer's swing-up time (s) and success.
 
-    Their scan walks back from the second-to-last sample to the second one while the
-    samples are up (the last sample itself is not examined); the swing-up time is the
-    recording's own clock at the earliest such sample (``t[n - 1]`` if none is up), and the
-    run is a success when that time is before ``t[-1]``.
+    From times ``t`` (n,) (s) and "up" flags ``up`` (n,). Their scan walks back from the
+    second-to-last sample to the second one while the samples are up (the last sample
+    itself is not examined); the swing-up time is the recording's own clock at the earliest
+    such sample (``t[n - 1]`` if none is up), and the run is a success when that time is
+    before ``t[-1]``.
     """
     inner = np.asarray(up, dtype=bool)[1:-1][::-1]  # samples n-2 ... 1
     run = inner.size if inner.all() else int(np.argmin(inner))
@@ -108,7 +146,7 @@ def community_swingup(t: np.ndarray, up: np.ndarray) -> tuple[float, bool]:
     return float(t[index]), bool(t[index] < t[-1])
 
 
-def _final_segment_start(mask: np.ndarray) -> int | None:
+def _final_segment_start(mask: npt.NDArray[np.bool_]) -> int | None:
     """Index where the final contiguous True segment of ``mask`` starts, None if it ends False."""
     if not mask[-1]:
         return None
@@ -116,7 +154,8 @@ def _final_segment_start(mask: np.ndarray) -> int | None:
     return 0 if off.size == 0 else int(off[-1] + 1)
 
 
-def judge_run(t, x, u, params: ModelParams, t_planned: float | None = None, eps=DEFAULT_EPS,
+def judge_run(t: ArrayLike, x: ArrayLike, u: ArrayLike, params: ModelParams,
+              t_planned: float | None = None, eps: ArrayLike = DEFAULT_EPS,
               normalisers: str = "simulation") -> Judgement:
     """Judge one run.
 
@@ -140,6 +179,11 @@ def judge_run(t, x, u, params: ModelParams, t_planned: float | None = None, eps=
     Returns
     -------
     Judgement
+
+    Raises
+    ------
+    OptionError
+        For unknown normalisers, a bad ``eps`` or a negative planned length.
     """
     if normalisers not in V2_NORMALISERS:
         raise OptionError(f"unknown normalisers {normalisers!r}; use 'simulation' or 'real'")
@@ -184,14 +228,18 @@ def judge_run(t, x, u, params: ModelParams, t_planned: float | None = None, eps=
     )
 
 
-def rig_judge(params: ModelParams, t_planned: float, eps=DEFAULT_EPS,
-              normalisers: str = "real"):
-    """The ``judge`` of :func:`pendulab.hardware.run`: a rig run judged from its recording
-    (time, the readings as the measured state, the controller's torque ``tau_con``), the
-    same columns ``pendulab score --recording`` takes from its ``experiment.csv``."""
+def rig_judge(params: ModelParams, t_planned: float, eps: ArrayLike = DEFAULT_EPS,
+              normalisers: str = "real") -> Callable[[RunResult], Judgement]:
+    """The ``judge`` of :func:`pendulab.hardware.run`: a rig run judged from its recording.
 
-    def judge(result) -> Judgement:
-        cols = result.recording.columns()
+    The judge reads the time, the readings as the measured state and the controller's
+    torque ``tau_con``: the same columns ``pendulab score --recording`` takes from its
+    ``experiment.csv``. The arguments are those of :func:`judge_run`.
+    """
+
+    def judge(result: RunResult) -> Judgement:
+        # only the optional tau_fric column may be None
+        cols = cast("dict[str, FloatArray]", result.recording.columns())
         return judge_run(cols["time"], cols["x"], cols["tau_con"], params, t_planned=t_planned,
                          eps=eps, normalisers=normalisers)
 

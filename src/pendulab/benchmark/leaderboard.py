@@ -17,8 +17,8 @@ import re
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from tqdm.auto import tqdm
 
 from .. import __version__
@@ -44,6 +44,9 @@ from .result import BenchmarkResult
 from .study import prepare_nominals, run_study, study_specs
 from .tasks import _source_digest
 
+if TYPE_CHECKING:
+    from .._typing import ControllerLike, FloatArray
+
 __all__ = ["LeaderboardSpec", "BoardTable", "EntryData", "Leaderboard", "run_leaderboard",
            "board_columns", "recording_entries", "entry_slug", "ROBOTS", "simulated_run"]
 
@@ -55,11 +58,13 @@ UPTIME_COLUMNS = ("uptime", "energy", "max_torque", "torque_cost", "torque_smoot
 REAL_COLUMNS = ("average", "successes", "runs", *PERFORMANCE_COLUMNS)
 
 
-def simulated_run(ctrl, robot: str, protocol: str, seed: int
-                  ) -> tuple[float, dict, SimResult, str | None]:
-    """The single run of a performance or uptime board under the performance protocol
-    ``protocol`` (``v1``, ``v2``, ``v3`` or a pendulab variant): ``(score, criteria, run,
-    failed)``; a run that ended early is scored on its part, ``failed`` says why."""
+def simulated_run(ctrl: ControllerLike, robot: str, protocol: str, seed: int
+                  ) -> tuple[float, dict[str, Any], SimResult, str | None]:
+    """The single run of a performance or uptime board: ``(score, criteria, run, failed)``.
+
+    ``protocol`` is the performance protocol (``v1``, ``v2``, ``v3`` or a pendulab
+    variant); a run that ended early is scored on its part, ``failed`` says why.
+    """
     spec = load_performance_protocol(protocol)
     run = run_v3 if spec.score == "v3" else run_performance
     out = run(ctrl, robot, protocol=spec, seed=seed)
@@ -67,17 +72,33 @@ def simulated_run(ctrl, robot: str, protocol: str, seed: int
 
 
 def entry_slug(controller: str, robot: str) -> str:
-    """File-name stem of an entry: ``controller_robot`` (a plug-in ``dir/f.py:make`` as
-    ``f.py_make``)."""
+    """File-name stem of an entry: ``controller_robot``.
+
+    A plug-in ``dir/f.py:make`` is named ``f.py_make``.
+    """
     name = controller.replace("\\", "/").rsplit("/", 1)[-1]
     return f"{re.sub(r'[^A-Za-z0-9._-]', '_', name)}_{robot}"
 
 
 @dataclass(frozen=True)
 class LeaderboardSpec:
-    """What to run: ``boards`` (names of :data:`.boards.BOARDS`), ``robots``,
-    ``controllers`` (names, presets, plug-in specs), ``recordings`` (a folder, or None),
-    ``criteria`` (the columns shown; None: all) and the root ``seed``."""
+    """What to run.
+
+    Parameters
+    ----------
+    boards : tuple of str
+        Names of :data:`.boards.BOARDS`.
+    robots : tuple of str
+        ``acrobot`` and/or ``pendubot``.
+    controllers : tuple of str
+        Names, presets, plug-in specs.
+    recordings : str, optional
+        A folder of recorded runs (the real-hardware board).
+    criteria : tuple of str, optional
+        The columns shown (None: all).
+    seed : int
+        The root seed.
+    """
 
     boards: tuple[str, ...] = ()
     robots: tuple[str, ...] = ROBOTS
@@ -91,8 +112,10 @@ class LeaderboardSpec:
             object.__setattr__(self, key, tuple(dict.fromkeys(getattr(self, key))))
 
     def check(self) -> list[Board]:
-        """Refuse unknown boards, robots, controllers and criteria (before any run); returns
-        the boards."""
+        """The boards, after refusing unknown boards, robots, controllers and criteria.
+
+        Runs before any simulation, so a bad spec fails at once (:class:`OptionError`).
+        """
         boards = check_boards(list(self.boards))
         bad = [r for r in self.robots if r not in ROBOTS]
         if bad or not self.robots:
@@ -126,8 +149,11 @@ class LeaderboardSpec:
 
 
 def board_columns(board: Board) -> tuple[str, ...]:
-    """The criteria columns of a board (robustness: its categories, then the criteria that
-    are not a category of their own)."""
+    """The criteria columns of a board.
+
+    For a robustness board: its categories, then the criteria that are not a category of
+    their own.
+    """
     if board.kind == "performance":
         return ("success", *PERFORMANCE_COLUMNS)
     if board.kind == "uptime":
@@ -141,16 +167,20 @@ def board_columns(board: Board) -> tuple[str, ...]:
 
 @dataclass
 class BoardTable:
-    """One board for one robot: ``rows`` ranked by score (``rank``, ``entry``, ``slug``,
-    ``score``, ``values`` by column)."""
+    """One board for one robot.
+
+    ``rows`` are ranked by score, each with ``rank``, ``entry``, ``slug``, ``score`` and
+    ``values`` (by column).
+    """
 
     board: Board
     robot: str
     columns: tuple[str, ...]
-    rows: list[dict] = field(default_factory=list)
+    rows: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def title(self) -> str:
+        """``board robot``."""
         return f"{self.board.name} {self.robot}"
 
     def rank(self) -> None:
@@ -160,7 +190,8 @@ class BoardTable:
             same = i and row["score"] == self.rows[i - 1]["score"]
             row["rank"] = self.rows[i - 1]["rank"] if same else i + 1
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The table as JSON-able data."""
         return {"board": self.board.name, "kind": self.board.kind,
                 "protocol": self.board.protocol, "title": self.board.title,
                 "robot": self.robot, "columns": list(self.columns), "rows": self.rows}
@@ -168,21 +199,25 @@ class BoardTable:
 
 @dataclass
 class EntryData:
-    """What an entry's page shows: its scores and criteria per board, its robustness
-    results (for the figures) and one run (``t`` (n,), ``x`` (n, 4), ``u`` (n, 2)) with
-    its ``params`` (for the animation)."""
+    """What an entry's page shows.
+
+    Its scores and criteria per board, its robustness results (for the figures) and one
+    run (``t`` (n,) s, ``x`` (n, 4), ``u`` (n, 2) N m) with its ``params`` (for the
+    animation).
+    """
 
     name: str
     robot: str
     slug: str
     source: str  # "simulation" or "recordings"
-    boards: dict[str, dict] = field(default_factory=dict)  # board -> score, values
+    boards: dict[str, dict[str, Any]] = field(default_factory=dict)  # board -> score, values
     robustness: dict[str, BenchmarkResult] = field(default_factory=dict)
-    run: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    run: tuple[FloatArray, FloatArray, FloatArray] | None = None
     run_label: str = ""
     params: P.ModelParams | None = None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The entry as JSON-able data (without the run and the robustness results)."""
         return {"name": self.name, "robot": self.robot, "slug": self.slug,
                 "source": self.source, "boards": self.boards, "run": self.run_label or None}
 
@@ -193,9 +228,10 @@ class Leaderboard:
 
     tables: list[BoardTable]
     entries: dict[str, EntryData]
-    info: dict
+    info: dict[str, Any]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The whole leaderboard as JSON-able data."""
         return {"command": "leaderboard", "software_version": __version__, **self.info,
                 "boards": [t.to_dict() for t in self.tables],
                 "entries": {k: e.to_dict() for k, e in self.entries.items()}}
@@ -213,7 +249,7 @@ class _Job:
     def folder(self) -> str:
         return f"{self.board.name}/{entry_slug(self.controller, self.robot)}"
 
-    def identity(self) -> dict:
+    def identity(self) -> dict[str, Any]:
         return {"board": self.board.name, "kind": self.board.kind,
                 "protocol": self.board.protocol,
                 "task": load_performance_protocol(self.board.protocol).to_dict(),
@@ -225,10 +261,13 @@ class _Job:
                 "software version": __version__}
 
 
-def run_job(job: _Job) -> tuple[dict, SimResult | None]:
-    """Run one entry on a single-run board (any process): ``(record, run)``; a run that
-    ended early is scored on its part (the community's rule) with ``error`` saying why; one
-    that fails before any step (:class:`SimulationError`) scores 0 and has no run."""
+def run_job(job: _Job) -> tuple[dict[str, Any], SimResult | None]:
+    """Run one entry on a single-run board (in any process): ``(record, run)``.
+
+    A run that ended early is scored on its part (the community's rule) with ``error``
+    saying why; one that fails before any step (:class:`SimulationError`) scores 0 and has
+    no run.
+    """
     start = time.perf_counter()
     ctrl = task_controller(job.controller, job.robot, protocol=job.board.protocol)
     try:
@@ -241,13 +280,13 @@ def run_job(job: _Job) -> tuple[dict, SimResult | None]:
             "wall_time": time.perf_counter() - start}, res
 
 
-def _parse(row: dict) -> dict:
+def _parse(row: dict[str, Any]) -> dict[str, Any]:
     if set(row) != {"index", "score", "criteria", "error", "wall_time"} or row["index"] != 0:
         raise ValueError(f"fields {sorted(row)}")
     return row
 
 
-def _read_job(runs: Path, job: _Job) -> tuple[dict, SimResult | None] | None:
+def _read_job(runs: Path, job: _Job) -> tuple[dict[str, Any], SimResult | None] | None:
     """The checkpointed result of ``job`` (None if it has not run)."""
     folder = runs / job.folder
     ckpt = Checkpoint(folder / "tasks.jsonl", job.identity(), what="leaderboard run")
@@ -260,7 +299,7 @@ def _read_job(runs: Path, job: _Job) -> tuple[dict, SimResult | None] | None:
     return rows[-1], (SimResult.from_csv(csv) if rows[-1]["error"] is None else None)
 
 
-def _save_job(runs: Path, job: _Job, record: dict, res: SimResult | None) -> None:
+def _save_job(runs: Path, job: _Job, record: dict[str, Any], res: SimResult | None) -> None:
     folder = runs / job.folder
     folder.mkdir(parents=True, exist_ok=True)
     if res is not None:  # the trajectory first: a record means its trajectory is there
@@ -274,8 +313,8 @@ def _save_job(runs: Path, job: _Job, record: dict, res: SimResult | None) -> Non
 
 
 def _run_jobs(jobs: list[_Job], runs: Path, executor: cf.Executor, progress: bool
-              ) -> dict[_Job, tuple[dict, SimResult | None]]:
-    done = {}
+              ) -> dict[_Job, tuple[dict[str, Any], SimResult | None]]:
+    done: dict[_Job, tuple[dict[str, Any], SimResult | None]] = {}
     for job in jobs:
         found = _read_job(runs, job)
         if found is not None:
@@ -285,7 +324,7 @@ def _run_jobs(jobs: list[_Job], runs: Path, executor: cf.Executor, progress: boo
         task_controller(name, robot)  # a controller that cannot be built fails before any run
     bar = tqdm(total=len(jobs), initial=len(done), disable=not progress, unit="run",
                desc="single-run boards")
-    futures: dict[cf.Future, _Job] = {}
+    futures: dict[cf.Future[tuple[dict[str, Any], SimResult | None]], _Job] = {}
     try:
         for job in pending:
             futures[executor.submit(run_job, job)] = job
@@ -303,16 +342,20 @@ def _run_jobs(jobs: list[_Job], runs: Path, executor: cf.Executor, progress: boo
 
 
 # --- recordings --------------------------------------------------------------------------------
-def recording_entries(folder: str | os.PathLike) -> dict[str, list[str | os.PathLike]]:
-    """The entries of a recordings folder: each sub-folder holding ``*.csv`` runs is one
-    entry (named by the sub-folder); CSV files directly in ``folder`` are one entry named
-    by ``folder``. Raises :class:`OptionError` for a missing folder or one without runs."""
+def recording_entries(folder: str | os.PathLike[str]
+                      ) -> dict[str, list[str | os.PathLike[str]]]:
+    """The entries of a recordings folder: their recorded runs by entry name.
+
+    Each sub-folder holding ``*.csv`` runs is one entry (named by the sub-folder); CSV files
+    directly in ``folder`` are one entry named by ``folder``. Raises :class:`OptionError`
+    for a missing folder or one without runs.
+    """
     if str(folder) == "":
         raise OptionError("--recordings must name a directory, got an empty path")
     root = Path(folder)
     if not root.is_dir():
         raise OptionError(f"--recordings {root}: not a directory")
-    entries: dict[str, list[str | os.PathLike]] = {}
+    entries: dict[str, list[str | os.PathLike[str]]] = {}
     own = sorted(root.glob("*.csv"))
     if own:
         entries[root.resolve().name] = list(own)
@@ -326,7 +369,7 @@ def recording_entries(folder: str | os.PathLike) -> dict[str, list[str | os.Path
 
 
 def _recordings(folder: str, params: str = "design_C.1/model_1.0"
-                ) -> list[tuple[str, dict]]:
+                ) -> list[tuple[str, dict[str, Any]]]:
     out = []
     for name, paths in recording_entries(folder).items():
         board = score_recordings(paths, protocol=REAL_BOARD.protocol, params=params,
@@ -340,11 +383,13 @@ def _recordings(folder: str, params: str = "design_C.1/model_1.0"
 
 
 # --- the whole leaderboard -----------------------------------------------------------------
-def run_leaderboard(spec: LeaderboardSpec, out: str | os.PathLike,
+def run_leaderboard(spec: LeaderboardSpec, out: str | os.PathLike[str],
                     executor: cf.Executor | None = None, progress: bool = True
                     ) -> Leaderboard:
-    """Run (or resume, from ``out/runs``) every entry through every board and build the
-    tables. ``out`` is locked while it runs; a SIGTERM is handled like Ctrl-C."""
+    """Run (or resume, from ``out/runs``) every entry through every board; build the tables.
+
+    ``out`` is locked while it runs; a SIGTERM is handled like Ctrl-C.
+    """
     boards = spec.check()
     out = Path(out)
     executor = executor or SerialExecutor()
@@ -377,8 +422,10 @@ def _entry(entries: dict[str, EntryData], name: str, robot: str, source: str) ->
     return entries[slug]
 
 
-def _assemble(boards: list[Board], spec: LeaderboardSpec, done: dict, studies: dict,
-              recorded: list[tuple[str, dict]]) -> Leaderboard:
+def _assemble(boards: list[Board], spec: LeaderboardSpec,
+              done: dict[_Job, tuple[dict[str, Any], SimResult | None]],
+              studies: dict[Board, list[BenchmarkResult]],
+              recorded: list[tuple[str, dict[str, Any]]]) -> Leaderboard:
     entries: dict[str, EntryData] = {}
     tables = []
     for board in boards:
@@ -390,7 +437,7 @@ def _assemble(boards: list[Board], spec: LeaderboardSpec, done: dict, studies: d
                     res = next(r for r in studies[board] if r.info["controller"] == name
                                and r.info["robot"] == robot)
                     crit = res.criteria()
-                    values = {**res.category_scores(),
+                    values: dict[str, Any] = {**res.category_scores(),
                               **{c: crit[c].score for c in table.columns if c in crit
                                  and c not in res.protocol.categories}}
                     score = res.score
@@ -418,9 +465,10 @@ def _assemble(boards: list[Board], spec: LeaderboardSpec, done: dict, studies: d
         entry = _entry(entries, name, robot, "recordings")
         best = next(r for r in rec["runs"] if r["file"] == rec["best"]["file"])
         judged = best["judgement"]
-        crit = {**(judged["criteria"] or {}), "swingup_time": judged["community"]["swingup_time"]}
+        best_crit = {**(judged["criteria"] or {}),
+                     "swingup_time": judged["community"]["swingup_time"]}
         values = {"average": rec["average"], "successes": rec["successes"],
-                  "runs": rec["count"], **{c: crit.get(c) for c in PERFORMANCE_COLUMNS}}
+                  "runs": rec["count"], **{c: best_crit.get(c) for c in PERFORMANCE_COLUMNS}}
         table.rows.append({"entry": name, "slug": entry.slug, "score": rec["best"]["score"],
                            "values": values})
         entry.boards[REAL_BOARD.name] = {"score": rec["best"]["score"], "values": values,

@@ -16,6 +16,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import IO
 
 from ..errors import OptionError
 
@@ -39,12 +40,13 @@ def _command() -> str:
 
 
 @contextmanager
-def folder_lock(folder: str | os.PathLike) -> Iterator[None]:
+def folder_lock(folder: str | os.PathLike[str]) -> Iterator[None]:
     """Hold the folder's lock for the block, or raise :class:`OptionError` naming the holder.
 
     Parameters
     ----------
-    folder : the run's output directory (``--out``), created if needed.
+    folder : str or os.PathLike
+        The run's output directory (``--out``), created if needed.
     """
     key = str(Path(folder).resolve())
     me = threading.get_ident()
@@ -73,9 +75,12 @@ def folder_lock(folder: str | os.PathLike) -> Iterator[None]:
         _release(f)
 
 
-def _open_locked(folder: Path):
-    """The lock file, opened and locked; a file the holder removed while we took it (its
-    release) is not the lock any more: take the new one."""
+def _open_locked(folder: Path) -> IO[str]:
+    """The lock file, opened and locked.
+
+    A file the holder removed while we took it (its release) is not the lock any more: take
+    the new one.
+    """
     path = (folder / LOCK_FILE).absolute()
     for _ in range(100):
         f = _try_lock(folder, path)
@@ -92,14 +97,14 @@ def _open_locked(folder: Path):
     return f
 
 
-def _stat(path: Path):
+def _stat(path: Path) -> os.stat_result | None:
     try:
         return os.stat(path)
     except FileNotFoundError:
         return None
 
 
-def _try_lock(folder: Path, path: Path):
+def _try_lock(folder: Path, path: Path) -> IO[str]:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         f = path.open("a+")
@@ -119,7 +124,7 @@ def _try_lock(folder: Path, path: Path):
     return f
 
 
-def _release(f) -> None:
+def _release(f: IO[str]) -> None:
     """Remove the lock file (while still holding it, see :func:`_open_locked`), unlock."""
     try:
         os.unlink(f.name)

@@ -18,8 +18,10 @@ the resets. Shipped (:data:`PERFORMANCE_PROTOCOLS`):
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -41,6 +43,9 @@ from .scores import (
     score_v3,
 )
 from .spec import VersionedSpec
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, ControllerLike, FloatArray, SeedLike
 
 __all__ = ["PerformanceProtocol", "PERFORMANCE_PROTOCOLS", "get_performance_protocol",
            "load_performance_protocol", "leaderboard_plant", "run_performance", "run_v3",
@@ -66,18 +71,44 @@ class PerformanceProtocol(VersionedSpec):
 
     Parameters
     ----------
-    name : its name (part of the version).
-    score : ``v1``, ``v2`` (10 s swing-up) or ``v3`` (uptime with random resets).
-    success_rule : one of :data:`PERFORMANCE_SUCCESS_RULES`.
-    model, variant : the plant (``design_C.1/model_1.0`` variant 1 = ``model_1.1``).
-    t_final, dt : run length and step (s). integrator : as :func:`~pendulab.sim.simulate`.
-    torque_limit : the active joint's limit (N m).
-    passive_limit : the plant's limit on the passive joint (N m) while the tested controller
-        runs; 0 makes the passive joint unactuated (the community's B).
-    signals : one of :data:`SIGNALS`. normalisers : v2 normalisers (``simulation``/``real``).
-    resets, reset_length : v3: number and length (s) of the resets.
-    reset_controller, reset_gains : one of :data:`RESET_CONTROLLERS` and its gains.
-    reset_limit : the plant's limit on both joints during a reset (N m).
+    name : str
+        Its name (part of the version).
+    score : {"v1", "v2", "v3"}
+        ``v1``, ``v2`` (10 s swing-up) or ``v3`` (uptime with random resets).
+    success_rule : str
+        One of :data:`PERFORMANCE_SUCCESS_RULES`.
+    model : str
+        The plant's model (``design_C.1/model_1.0``).
+    variant : int
+        Its variant (1: ``model_1.1``).
+    t_final, dt : float
+        Run length and step (s).
+    integrator : str
+        As :func:`~pendulab.sim.simulate`.
+    torque_limit : float
+        The active joint's limit (N m).
+    passive_limit : float
+        The plant's limit on the passive joint (N m) while the tested controller runs; 0
+        makes the passive joint unactuated (the community's B).
+    signals : str
+        One of :data:`SIGNALS`.
+    normalisers : str
+        The v2 normalisers (``simulation`` or ``real``).
+    resets : int
+        v3: the number of resets.
+    reset_length : float
+        v3: the length of a reset (s).
+    reset_controller : str
+        One of :data:`RESET_CONTROLLERS`.
+    reset_gains : tuple of float
+        Its gains: ``(kp, ki, kd)`` or ``(kp, kd)``.
+    reset_limit : float
+        The plant's limit on both joints during a reset (N m).
+
+    Raises
+    ------
+    OptionError
+        For an unknown name of an option or a value out of range.
     """
 
     name: str
@@ -131,7 +162,7 @@ def _parity(score: str) -> PerformanceProtocol:
 
 
 def _strict(score: str) -> PerformanceProtocol:
-    common = {"passive_limit": 0.5, "signals": "true", "success_rule": "strict"}
+    common: dict[str, Any] = {"passive_limit": 0.5, "signals": "true", "success_rule": "strict"}
     if score == "v3":
         return PerformanceProtocol("v3-pd", "v3", t_final=60.0, resets=15, reset_controller="pd",
                                    reset_gains=(40.0, 4.0), **common)
@@ -150,8 +181,9 @@ def get_performance_protocol(name: str) -> PerformanceProtocol:
     return PERFORMANCE_PROTOCOLS[name]
 
 
-def load_performance_protocol(name_or_path) -> PerformanceProtocol:
-    """A shipped performance protocol by name, or the one of a YAML file."""
+def load_performance_protocol(name_or_path: str | os.PathLike[str] | PerformanceProtocol
+                              ) -> PerformanceProtocol:
+    """A shipped performance protocol by name, or the one of a YAML file (or ``protocol``)."""
     if isinstance(name_or_path, PerformanceProtocol):
         return name_or_path
     text = os.fspath(name_or_path)
@@ -169,18 +201,22 @@ def design_model(robot: str, protocol: PerformanceProtocol) -> P.ModelParams:
                   torque_limit=protocol.torque_limit)
 
 
-def task_controller(name: str, robot: str, options: dict | None = None,
-                    protocol: PerformanceProtocol | str = "v2"):
-    """The controller ``name`` (a registered name, preset or plug-in spec) built with
-    ``options`` for the :func:`design_model` of ``protocol``."""
+def task_controller(name: str, robot: str, options: dict[str, Any] | None = None,
+                    protocol: PerformanceProtocol | str = "v2") -> ControllerLike:
+    """The controller ``name`` built for the :func:`design_model` of ``protocol``.
+
+    ``name`` is a registered name, preset or plug-in spec, built with ``options``.
+    """
     design = design_model(robot, load_performance_protocol(protocol))
     return controller_record(name).build(design, **(options or {}))
 
 
 def leaderboard_plant(robot: str, protocol: PerformanceProtocol) -> P.ModelParams:
-    """The simulated plant while the tested controller runs: the robot itself when
-    ``passive_limit`` is 0 (B inferred from the zero limit), else both motors present with
-    the passive one limited to ``passive_limit``."""
+    """The simulated plant while the tested controller runs.
+
+    The robot itself when ``passive_limit`` is 0 (B inferred from the zero limit), else both
+    motors present with the passive one limited to ``passive_limit``.
+    """
     nominal = design_model(robot, protocol)
     if protocol.passive_limit == 0:
         return nominal
@@ -189,12 +225,16 @@ def leaderboard_plant(robot: str, protocol: PerformanceProtocol) -> P.ModelParam
     return nominal.replace(actuation="full", tl1=limits[0], tl2=limits[1])
 
 
-def judge_performance(t, x, u, l1: float, l2: float, protocol: PerformanceProtocol,
-                      t_planned: float | None = None) -> Criteria:
-    """The criteria of a run (``t`` (n,) s, ``x`` (n, 4), ``u`` (n, 2) N m) with the
-    success and swing-up time of ``protocol.success_rule`` (the community's: the run ends
-    up, any length, and their uptime, each up sample counting for the step before it;
-    strict: SPEC.md 9, the planned length ``t_planned`` run)."""
+def judge_performance(t: ArrayLike, x: ArrayLike, u: ArrayLike, l1: float, l2: float,
+                      protocol: PerformanceProtocol, t_planned: float | None = None
+                      ) -> Criteria:
+    """The criteria of a run under ``protocol.success_rule``.
+
+    The run is ``t`` (n,) (s), ``x`` (n, 4) (rad, rad/s) and ``u`` (n, 2) (N m), on links of
+    lengths ``l1``, ``l2`` (m). The community's rule: the run ends up, any length, and their
+    uptime, each up sample counting for the step before it; strict: SPEC.md 9, with the
+    planned length ``t_planned`` (s) run.
+    """
     crit = performance_criteria(t, x, u, l1, l2, t_planned)
     if protocol.success_rule == "strict":
         return crit
@@ -207,11 +247,11 @@ def judge_performance(t, x, u, l1: float, l2: float, protocol: PerformanceProtoc
                    uptime=uptime)
 
 
-def _signals(res: SimResult, protocol: PerformanceProtocol) -> tuple[np.ndarray, np.ndarray]:
+def _signals(res: SimResult, protocol: PerformanceProtocol) -> tuple[FloatArray, FloatArray]:
     return (res.x_meas, res.u_con) if protocol.signals == "measured" else (res.x, res.u)
 
 
-def _simulate_or_partial(*args, **kwargs) -> tuple[SimResult, str | None]:
+def _simulate_or_partial(*args: Any, **kwargs: Any) -> tuple[SimResult, str | None]:
     """The run, or its part up to a failure (divergence, a raising controller) and why."""
     try:
         return simulate(*args, **kwargs), None
@@ -221,10 +261,18 @@ def _simulate_or_partial(*args, **kwargs) -> tuple[SimResult, str | None]:
         return exc.partial, str(exc)
 
 
-def run_performance(controller, robot: str, protocol: PerformanceProtocol | str = "v2",
-                    seed=None) -> dict:
-    """The swing-up from the hanging rest: criteria, v1 and v2 scores, ``score`` (the
-    protocol's), the run (``result``) and ``failed`` (why a run ended early, or None)."""
+def run_performance(controller: ControllerLike, robot: str,
+                    protocol: PerformanceProtocol | str = "v2",
+                    seed: SeedLike | np.random.Generator = None) -> dict[str, Any]:
+    """The swing-up from the hanging rest under a v1/v2 performance protocol.
+
+    Returns
+    -------
+    dict
+        ``criteria`` (a dict), ``score_v1``, ``score_v2``, ``score`` (the protocol's),
+        ``protocol`` (its version), ``failed`` (why the run ended early, or None) and the
+        run ``result`` (:class:`~pendulab.sim.SimResult`).
+    """
     protocol = load_performance_protocol(protocol)
     if protocol.score == "v3":
         raise OptionError(f"protocol {protocol.name} is a v3 task: use run_v3")
@@ -239,24 +287,28 @@ def run_performance(controller, robot: str, protocol: PerformanceProtocol | str 
 
 
 class ResetPID(Controller):
-    """The community's v3 reset: PID on both joints to ``target`` (2,) rad, plus gravity
-    compensation of ``params``, at the fixed step ``dt`` (s).
+    """The community's v3 reset: PID on both joints to ``target`` (2,) rad.
 
-    With ``e_k = wrap(target - q_k)``: ``P = kp e_k``, ``I = ki dt sum_{i<=k} e_i``,
-    ``D = kd (e_k - e_{k-1}) / dt`` from the third call on (0 before); the PID part is
-    clipped to ``limit`` (N m), then ``-G(q)`` is added and the sum clipped again.
+    Plus gravity compensation of ``params``, at the fixed step ``dt`` (s), with ``gains``
+    ``(kp, ki, kd)``. With ``e_k = wrap(target - q_k)``: ``P = kp e_k``,
+    ``I = ki dt sum_{i<=k} e_i``, ``D = kd (e_k - e_{k-1}) / dt`` from the third call on (0
+    before); the PID part is clipped to ``limit`` (N m), then ``-G(q)`` is added and the sum
+    clipped again.
     """
 
-    def __init__(self, target, gains, params: P.ModelParams, dt: float, limit: float) -> None:
+    def __init__(self, target: ArrayLike, gains: Sequence[float], params: P.ModelParams,
+                 dt: float, limit: float) -> None:
         self.target = np.asarray(target, dtype=np.float64)
         self.kp, self.ki, self.kd = (float(g) for g in gains)
         self.params, self.dt, self.limit = params, float(dt), float(limit)
         self.reset()
 
     def reset(self) -> None:
-        self._errors: list[np.ndarray] = []
+        """Forget the error history (the integral and the derivative start again)."""
+        self._errors: list[FloatArray] = []
 
-    def __call__(self, t, x):
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The torques (2,) (N m) in the state ``x`` (4,) (rad, rad/s); ``t`` is unused."""
         x = as_state(x)
         e = wrap_to_pi(self.target - x[:2])
         self._errors.append(e)
@@ -270,23 +322,28 @@ class ResetPID(Controller):
 class _ResetPD(Controller):
     """PD on both joints towards a target (wrapped position errors), pendulab's v3 reset."""
 
-    def __init__(self, target, kp: float, kd: float, limit: float) -> None:
+    def __init__(self, target: ArrayLike, kp: float, kd: float, limit: float) -> None:
         self.target, self.kp, self.kd, self.limit = np.asarray(target), kp, kd, limit
 
-    def __call__(self, t, x):
+    def __call__(self, t: float, x: FloatArray) -> FloatArray:
         e = wrap_to_pi(x[:2] - self.target)
         return np.clip(-self.kp * e - self.kd * x[2:], -self.limit, self.limit)
 
 
-def _reset_controller(protocol: PerformanceProtocol, target, plant: P.ModelParams):
+def _reset_controller(protocol: PerformanceProtocol, target: ArrayLike, plant: P.ModelParams
+                      ) -> Controller:
     if protocol.reset_controller == "pd":
-        return _ResetPD(target, *protocol.reset_gains, protocol.reset_limit)
+        kp, kd = protocol.reset_gains  # two gains (checked by the protocol)
+        return _ResetPD(target, kp, kd, protocol.reset_limit)
     return ResetPID(target, protocol.reset_gains, plant, protocol.dt, protocol.reset_limit)
 
 
-def _reset_times(rng: np.random.Generator, t_final: float, n: int, length: float) -> np.ndarray:
-    """``n`` reset start times (s) on a grid of ``length``, none in the first slot, each
-    followed by at least one slot of the controller (no two resets back to back)."""
+def _reset_times(rng: np.random.Generator, t_final: float, n: int, length: float) -> FloatArray:
+    """``n`` reset start times (s) on a grid of ``length`` (s).
+
+    None is in the first slot, and each is followed by at least one slot of the controller
+    (no two resets back to back).
+    """
     slots = int(np.floor(t_final / length + 1e-9))  # whole slots in the run
     spare = slots - 1 - 2 * n  # slots left after the first and a reset plus a gap each
     if spare < 0:
@@ -295,11 +352,20 @@ def _reset_times(rng: np.random.Generator, t_final: float, n: int, length: float
     return (picks + np.arange(n) + 1) * length
 
 
-def run_v3(controller, robot: str, seed: int = 0, protocol: PerformanceProtocol | str = "v3",
-           t_final: float | None = None, n_resets: int | None = None) -> dict:
-    """The v3 run: segments of the controller and of the reset controller (random targets,
-    angles in [-pi, pi), zero velocity, seeded); uptime score. ``t_final`` and ``n_resets``
-    override the protocol's (for short tests)."""
+def run_v3(controller: ControllerLike, robot: str, seed: int = 0,
+           protocol: PerformanceProtocol | str = "v3", t_final: float | None = None,
+           n_resets: int | None = None) -> dict[str, Any]:
+    """The v3 run: segments of the controller and of the reset controller; uptime score.
+
+    The resets go to random targets (angles in [-pi, pi), zero velocity, seeded by
+    ``seed``). ``t_final`` (s) and ``n_resets`` override the protocol's (for short tests).
+
+    Returns
+    -------
+    dict
+        ``criteria`` (a dict), ``score_v3``, ``score`` (the same), ``protocol`` (its
+        version), ``reset_times`` (s) and the run ``result`` (:class:`~pendulab.sim.SimResult`).
+    """
     protocol = load_performance_protocol(protocol)
     if protocol.score != "v3":
         raise OptionError(f"protocol {protocol.name} is not a v3 task")
@@ -314,7 +380,8 @@ def run_v3(controller, robot: str, seed: int = 0, protocol: PerformanceProtocol 
     for s in starts:
         bounds += [s, s + protocol.reset_length]
     bounds.append(t_final)
-    x, pieces, t0 = np.zeros(4), [], 0.0
+    x, t0 = np.zeros(4), 0.0
+    pieces: list[SimResult] = []
     if hasattr(controller, "reset"):
         controller.reset()
     dt = protocol.dt
@@ -324,15 +391,18 @@ def run_v3(controller, robot: str, seed: int = 0, protocol: PerformanceProtocol 
             continue
         if i % 2 == 1:  # a reset
             target = rng.uniform(-np.pi, np.pi, 2)
-            ctrl, p = _reset_controller(protocol, target, reset_plant), reset_plant
+            ctrl: ControllerLike = _reset_controller(protocol, target, reset_plant)
+            p = reset_plant
         else:
             ctrl, p = controller, plant
         seg = simulate(p, ctrl, x, length, dt, integrator=protocol.integrator, t0=t0,
                        reset_controller=False, seed=rng)
         pieces.append(seg if i == len(bounds) - 2 else _drop_last(seg))
         x, t0 = seg.x[-1], seg.t[-1]
-    run = SimResult(*(np.concatenate([getattr(s, k) for s in pieces]) for k in
-                      ("t", "x", "u", "u_con", "u_pert", "x_meas", "x_est")),
+    t_all, x_all, u_all, u_con, u_pert, x_meas, x_est = (
+        np.concatenate([getattr(s, k) for s in pieces])
+        for k in ("t", "x", "u", "u_con", "u_pert", "x_meas", "x_est"))
+    run = SimResult(t_all, x_all, u_all, u_con, u_pert, x_meas, x_est,
                     meta={"resets": starts.tolist(), "seed": seed})
     xs, us = _signals(run, protocol)
     crit = judge_performance(run.t, xs, us, plant.l1, plant.l2, protocol, t_final)

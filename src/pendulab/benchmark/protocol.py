@@ -48,16 +48,33 @@ _MODEL = (("m1r1", "r1", True, 0.75, 1.25), ("m2r2", "r2", True, 0.75, 1.25),
 class Criterion:
     """One robustness sweep.
 
-    kind : a registered criterion kind (:func:`.criteria.available_kinds`): ``model`` (vary
+    Parameters
+    ----------
+    name, category : str
+        The criterion's name and the category it counts for.
+    kind : str
+        A registered criterion kind (:func:`.criteria.available_kinds`): ``model`` (vary
         ``quantity`` of the plant, ``relative`` to nominal or absolute), ``meas_noise_vel``
-        (std on dq), ``torque_noise`` (std on the active joint), ``torque_response``
-        (k_resp), ``delay`` (s, full state) or ``perturbation`` (``repetitions`` random
-        pulse profiles, no values).
-    variants : registered filter names applied per value (``none``, ``lowpass``, ...);
-        scores pool them.
+        (std on dq, rad/s), ``torque_noise`` (std on the active joint, N m),
+        ``torque_response`` (k_resp), ``delay`` (s, full state) or ``perturbation``
+        (``repetitions`` random pulse profiles, no values).
+    values : tuple of float
+        The swept values (in the kind's unit).
+    quantity : str
+        The model parameter of kind ``model``.
+    relative : bool
+        Kind ``model``: values are factors of the nominal value, else absolute.
+    repetitions : int
+        Runs per value (and variant).
+    variants : tuple of str
+        Registered filter names applied per value (``none``, ``lowpass``, ...); scores
+        pool them.
 
-    Raises :class:`OptionError` for an unknown kind or variant, or a criterion its kind
-    cannot run (missing values, a quantity that is no model parameter, ...).
+    Raises
+    ------
+    OptionError
+        For an unknown kind or variant, or a criterion its kind cannot run (missing values,
+        a quantity that is no model parameter, ...).
     """
 
     name: str
@@ -99,6 +116,7 @@ class Criterion:
 
     @property
     def n_runs(self) -> int:
+        """The number of its tasks: values x repetitions x variants."""
         return len(self.sweep) * self.repetitions * len(self.variants)
 
 
@@ -154,6 +172,7 @@ class Protocol(VersionedSpec):
 
     @property
     def categories(self) -> tuple[str, ...]:
+        """The criteria's categories, each once, in order."""
         seen: list[str] = []
         for c in self.criteria:
             if c.category not in seen:
@@ -162,11 +181,14 @@ class Protocol(VersionedSpec):
 
     @property
     def n_runs(self) -> int:
+        """The number of tasks of all criteria (without the nominal run)."""
         return sum(c.n_runs for c in self.criteria)
 
     def settings_for(self, controller: str) -> RunSettings:
-        """Run length and step of the controller ``controller`` (a name or plug-in spec):
-        the protocol's own, or (``run=None``) the timing of the controller's record."""
+        """Run length and step of the controller ``controller`` (a name or plug-in spec).
+
+        The protocol's own, or (``run=None``) the timing of the controller's record.
+        """
         if self.run is not None:
             return self.run
         return controller_record(controller).timing
@@ -193,9 +215,12 @@ def _paper() -> Protocol:
 
 
 def _leaderboard(version: int, perturbed_joints: str = "actuated") -> Protocol:
-    """The leaderboards' robustness protocols; ``v2`` perturbs through the actuation matrix
-    as the community's simulator does, ``v2-push`` (``perturbed_joints="both"``) is
-    pendulab's variant: the pulses act on both joints (SPEC.md 3), as a push with a stick."""
+    """The leaderboards' robustness protocols ``v1``, ``v2`` and ``v2-push``.
+
+    ``v2`` perturbs through the actuation matrix as the community's simulator does,
+    ``v2-push`` (``perturbed_joints="both"``) is pendulab's variant: the pulses act on both
+    joints (SPEC.md 3), as a push with a stick.
+    """
     crit = _model_criteria() + (
         Criterion("velocity_noise", "velocity_noise", "meas_noise_vel", _lin(0.0, 0.5),
                   repetitions=10),
@@ -225,7 +250,7 @@ def get_protocol(name: str) -> Protocol:
     return PROTOCOLS[name]
 
 
-def load_protocol(name_or_path: str | os.PathLike | Protocol) -> Protocol:
+def load_protocol(name_or_path: str | os.PathLike[str] | Protocol) -> Protocol:
     """A shipped protocol by name, or the protocol of a YAML file (``.yml``/``.yaml``)."""
     if isinstance(name_or_path, Protocol):
         return name_or_path

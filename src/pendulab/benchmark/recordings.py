@@ -10,7 +10,9 @@ the ``average`` of the community's scores over an entry's runs.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +20,9 @@ from .. import params as P
 from ..errors import OptionError
 from ..io import check_time, pick_group, read_csv
 from .judge import judge_run
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
 
 __all__ = ["score_recordings", "load_scored_run", "infer_robot", "PROTOCOLS",
            "PASSIVE_ALLOWANCE", "SCORED_COLUMNS"]
@@ -32,9 +37,10 @@ PROTOCOLS = {"v1": "score_v1", "v2": "score_v2"}
 PASSIVE_ALLOWANCE = 0.5
 
 
-def infer_robot(u: np.ndarray, source: str = "recording") -> tuple[str, str]:
+def infer_robot(u: ArrayLike, source: str = "recording") -> tuple[str, str]:
     """The robot whose active joint is the one commanding more than the passive allowance.
 
+    ``u`` (n, 2) are the commanded torques (N m); ``source`` names them in messages.
     Returns ``(robot, reason)``; raises :class:`OptionError` when both or neither joint
     exceed :data:`PASSIVE_ALLOWANCE` (then the robot must be given).
     """
@@ -51,8 +57,9 @@ def infer_robot(u: np.ndarray, source: str = "recording") -> tuple[str, str]:
                    f"{2 - j} at most {peak[1 - j]:.2f} N m")
 
 
-def load_scored_run(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-    """Read one recording: ``t`` (n,) s, ``x`` (n, 4), ``u`` (n, 2) and the column prefixes used.
+def load_scored_run(path: str | os.PathLike[str]
+                    ) -> tuple[FloatArray, FloatArray, FloatArray, dict[str, str]]:
+    """Read one recording: ``t`` (n,) s, ``x`` (n, 4), ``u`` (n, 2) N m, the prefixes used.
 
     Raises :class:`~pendulab.errors.DataFormatError` (one line naming the file) for an
     unreadable, binary or empty file, missing columns, non-finite values, fewer than two
@@ -67,9 +74,9 @@ def load_scored_run(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np
     return t, x, picked["commanded torque"][0], {k: v[1] for k, v in picked.items()}
 
 
-def score_recordings(paths: list[str | os.PathLike], protocol: str = "v2",
+def score_recordings(paths: Sequence[str | os.PathLike[str]], protocol: str = "v2",
                      robot: str | None = None, params: str = "design_C.1/model_1.0",
-                     t_planned: float = 10.0, normalisers: str = "real") -> dict:
+                     t_planned: float = 10.0, normalisers: str = "real") -> dict[str, Any]:
     """Judge recordings and summarise them as a real-hardware board.
 
     Parameters
@@ -98,7 +105,7 @@ def score_recordings(paths: list[str | os.PathLike], protocol: str = "v2",
         raise OptionError(f"unknown protocol {protocol!r}; use one of {sorted(PROTOCOLS)}")
     if not paths:
         raise OptionError("no recordings given")
-    runs = []
+    runs: list[dict[str, Any]] = []
     for path in paths:
         t, x, u, used = load_scored_run(path)
         name, reason = robot, "given"

@@ -10,8 +10,15 @@ from .result import BenchmarkResult, success_table, table_csv, table_markdown
 __all__ = ["write_benchmark_outputs", "write_tables"]
 
 
-def write_tables(results: list[BenchmarkResult], out: OutputFolder, stem: str = "table") -> dict:
-    """``table.csv`` and ``table.md``: success counts per criterion plus totals."""
+def write_tables(results: list[BenchmarkResult], out: OutputFolder, stem: str = "table"
+                 ) -> dict[str, str]:
+    """Write ``table.csv`` and ``table.md``: success counts per criterion plus totals.
+
+    Returns
+    -------
+    dict
+        The files' final paths, by ``table_csv`` and ``table_md``.
+    """
     header, rows = success_table(results)
     out.file(f"{stem}.csv").write_text(table_csv(header, rows))
     out.file(f"{stem}.md").write_text(table_markdown(header, rows))
@@ -19,10 +26,17 @@ def write_tables(results: list[BenchmarkResult], out: OutputFolder, stem: str = 
             "table_md": out.final(out.file(f"{stem}.md"))}
 
 
-def write_benchmark_outputs(result: BenchmarkResult, out: str | os.PathLike,
-                            figures: bool = True) -> dict:
-    """``result.json``, the tables and (optionally) the figures of one benchmark, replacing
-    those of an earlier run together (see :func:`pendulab.io.staged`)."""
+def write_benchmark_outputs(result: BenchmarkResult, out: str | os.PathLike[str],
+                            figures: bool = True) -> dict[str, str]:
+    """Write ``result.json``, the tables and (optionally) the figures of one benchmark.
+
+    They replace those of an earlier run together (see :func:`pendulab.io.staged`).
+
+    Returns
+    -------
+    dict
+        The files' final paths by name (``result``, ``table_csv``, ...).
+    """
     with staged(out) as folder:
         files = {"result": folder.final(result.to_json(folder.file("result.json")))}
         files |= write_tables([result], folder)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +23,12 @@ __all__ = ["BenchmarkResult", "CriterionSummary", "success_table", "table_markdo
 
 @dataclass
 class CriterionSummary:
-    """Per value (and variant): success counts and mean costs; the criterion's score."""
+    """One criterion's outcome: per value (and variant) success counts and mean costs.
+
+    ``level_success`` says whether a value counts as a success (all its runs, or more than
+    the protocol's ``noise_majority`` of them for repeated values); ``relative_cost`` is the
+    mean cost over the nominal run's cost; ``score`` is ``count / total``.
+    """
 
     name: str
     category: str
@@ -41,7 +48,10 @@ def _summarise(crit: Criterion, rows: list[TaskResult], majority: float,
                nominal_cost: float | None) -> CriterionSummary:
     per_run = not get_kind(crit.kind).sweeps_values  # random profiles count run by run
     values = list(crit.sweep)
-    succ, level, cost, rel = {}, {}, {}, {}
+    succ: dict[str, list[int]] = {}
+    level: dict[str, list[bool]] = {}
+    cost: dict[str, list[float | None]] = {}
+    rel: dict[str, list[float | None]] = {}
     for variant in crit.variants:
         succ[variant], level[variant], cost[variant], rel[variant] = [], [], [], []
         for vi in range(len(values)):
@@ -60,7 +70,7 @@ def _summarise(crit: Criterion, rows: list[TaskResult], majority: float,
         count = sum(succ[v][0] for v in crit.variants)
         total = crit.repetitions * len(crit.variants)
     else:
-        count = sum(sum(level[v]) for v in crit.variants)
+        count = sum(sum(map(int, level[v])) for v in crit.variants)
         total = len(values) * len(crit.variants)
     return CriterionSummary(crit.name, crit.category, values, list(crit.variants), succ,
                             crit.repetitions, level, cost, rel, count, total,
@@ -69,17 +79,29 @@ def _summarise(crit: Criterion, rows: list[TaskResult], majority: float,
 
 @dataclass
 class BenchmarkResult:
-    """All tasks of one benchmark with their aggregation."""
+    """All tasks of one benchmark with their aggregation.
+
+    Parameters
+    ----------
+    protocol : Protocol
+        The robustness protocol run.
+    info : dict
+        Robot, model, controller, seed, version, timings.
+    tasks : list of TaskResult
+        The finished tasks, by index.
+    """
 
     protocol: Protocol
-    info: dict  # robot, model, controller, seed, version, timings
+    info: dict[str, Any]  # robot, model, controller, seed, version, timings
     tasks: list[TaskResult] = field(default_factory=list)
 
     @property
     def nominal(self) -> TaskResult | None:
+        """The nominal (unperturbed) run's result, if it ran."""
         return next((t for t in self.tasks if t.criterion == "nominal"), None)
 
     def criteria(self) -> dict[str, CriterionSummary]:
+        """The summary of each criterion, by name."""
         nominal = self.nominal
         nominal_cost = nominal.cost if nominal is not None else None
         return {c.name: _summarise(c, [t for t in self.tasks if t.criterion == c.name],
@@ -87,6 +109,7 @@ class BenchmarkResult:
                 for c in self.protocol.criteria}
 
     def category_scores(self) -> dict[str, float]:
+        """Per category, the successes of its criteria over their totals."""
         crit = self.criteria()
         out = {}
         for cat in self.protocol.categories:
@@ -100,7 +123,8 @@ class BenchmarkResult:
         cats = self.category_scores()
         return float(np.mean(list(cats.values()))) if cats else 0.0
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: protocol, info, summaries, scores and every task."""
         crit = self.criteria()
         return {
             "protocol": self.protocol.name, "protocol_version": self.protocol.version,
@@ -116,11 +140,19 @@ class BenchmarkResult:
             "tasks": [t.to_dict() for t in self.tasks],
         }
 
-    def to_json(self, path: str | os.PathLike) -> Path:
+    def to_json(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`to_dict` as JSON to ``path`` and return the path."""
         return write_json(path, self.to_dict())
 
     @classmethod
-    def from_json(cls, path: str | os.PathLike) -> BenchmarkResult:
+    def from_json(cls, path: str | os.PathLike[str]) -> BenchmarkResult:
+        """Read a result written by :meth:`to_json`.
+
+        Raises
+        ------
+        DataFormatError
+            If its protocol cannot be rebuilt with the version it was run with.
+        """
         data = read_json(path)
         if "protocol_spec" in data:
             try:
@@ -136,13 +168,15 @@ class BenchmarkResult:
         fields_ = ("robot", "model", "controller", "controller_options", "seed", "wall_time",
                    "workers", "wall_time_total", "sessions", "task_time", "complete")
         info = {k: data[k] for k in fields_ if k in data}
-        tasks = [TaskResult(**{k: (float("nan") if (k == "value" and v is None) else v)
-                               for k, v in t.items()}) for t in data["tasks"]]
+        rows: list[dict[str, Any]] = [
+            {k: (float("nan") if (k == "value" and v is None) else v) for k, v in t.items()}
+            for t in data["tasks"]]
+        tasks = [TaskResult(**row) for row in rows]
         return cls(protocol, info, tasks)
 
 
-def success_table(results: list[BenchmarkResult]) -> tuple[list[str], list[list]]:
-    """Rows ``controller x criterion counts, total`` (plus score) for several benchmarks."""
+def success_table(results: list[BenchmarkResult]) -> tuple[list[str], list[list[Any]]]:
+    """``(header, rows)``: per benchmark, its criteria's success counts, total and score."""
     if not results:
         return [], []
     names = [c.name for c in results[0].protocol.criteria]
@@ -157,11 +191,13 @@ def success_table(results: list[BenchmarkResult]) -> tuple[list[str], list[list]
     return header, rows
 
 
-def table_markdown(header, rows) -> str:
+def table_markdown(header: Sequence[Any], rows: Sequence[Sequence[Any]]) -> str:
+    """The table as Markdown text."""
     lines = ["| " + " | ".join(map(str, header)) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(map(str, row)) + " |" for row in rows]
     return "\n".join(lines) + "\n"
 
 
-def table_csv(header, rows) -> str:
+def table_csv(header: Sequence[Any], rows: Sequence[Sequence[Any]]) -> str:
+    """The table as CSV text (no quoting: the cells are names and numbers)."""
     return "\n".join(",".join(map(str, r)) for r in [header, *rows]) + "\n"

@@ -17,6 +17,7 @@ import os
 import time
 from dataclasses import fields
 from pathlib import Path
+from typing import Any, TypeVar
 
 from tqdm.auto import tqdm
 
@@ -31,6 +32,8 @@ __all__ = ["run_benchmark", "load_checkpoint"]
 
 CHECKPOINT = "tasks.jsonl"
 
+T = TypeVar("T")
+
 _FIELDS = tuple(f.name for f in fields(TaskResult))
 
 
@@ -38,7 +41,7 @@ def _run_chunk(spec: BenchmarkSpec, tasks: list[Task]) -> list[TaskResult]:
     return [run_task(spec, t) for t in tasks]
 
 
-def _task_result(row: dict, tasks: list[Task]) -> TaskResult:
+def _task_result(row: dict[str, Any], tasks: list[Task]) -> TaskResult:
     """The task record ``row`` of a checkpoint as a result of one of ``tasks``."""
     missing = [k for k in _FIELDS if k not in row]
     unknown = [k for k in row if k not in _FIELDS]
@@ -53,39 +56,46 @@ def _task_result(row: dict, tasks: list[Task]) -> TaskResult:
                         row["repetition"]) != (task.criterion, task.value_index, task.variant,
                                                task.repetition):
         raise ValueError(f"task {index!r} is not a task of this protocol")
-    return TaskResult(**dict(row, value=math.nan if row["value"] is None else row["value"]))
+    fields_: dict[str, Any] = dict(row, value=math.nan if row["value"] is None else row["value"])
+    return TaskResult(**fields_)
 
 
-def _row(result: TaskResult) -> dict:
+def _row(result: TaskResult) -> dict[str, Any]:
     return {k: (None if isinstance(v, float) and v != v else v)
             for k, v in result.to_dict().items()}
 
 
-def _checkpoint(out: str | os.PathLike, spec: BenchmarkSpec) -> Checkpoint:
+def _checkpoint(out: str | os.PathLike[str], spec: BenchmarkSpec) -> Checkpoint:
     return Checkpoint(Path(out) / CHECKPOINT, spec.identity())
 
 
-def _read(ckpt: Checkpoint, tasks: list[Task]) -> tuple[dict[int, TaskResult], list[dict]]:
+def _read(ckpt: Checkpoint, tasks: list[Task]
+          ) -> tuple[dict[int, TaskResult], list[dict[str, Any]]]:
     rows, sessions = ckpt.read(lambda row: _task_result(row, tasks))
     return {r.index: r for r in rows}, sessions
 
 
-def load_checkpoint(path: str | os.PathLike, spec: BenchmarkSpec) -> dict[int, TaskResult]:
-    """Finished tasks of the benchmark ``spec`` in the checkpoint file ``path`` (empty if
-    none); refuses another benchmark's checkpoint or a damaged one."""
+def load_checkpoint(path: str | os.PathLike[str], spec: BenchmarkSpec
+                    ) -> dict[int, TaskResult]:
+    """Finished tasks of the benchmark ``spec`` in the checkpoint file ``path``, by index.
+
+    Empty if there is none; refuses another benchmark's checkpoint or a damaged one
+    (:class:`OptionError`, :class:`DataFormatError`).
+    """
     ckpt = Checkpoint(path, spec.identity())
     return _read(ckpt, make_tasks(spec.protocol))[0]
 
 
-def make_chunks(tasks: list, workers: int, chunk_size: int | None = None,
-                max_size: int = 25) -> list[list]:
+def make_chunks(tasks: list[T], workers: int, chunk_size: int | None = None,
+                max_size: int = 25) -> list[list[T]]:
     """Split ``tasks`` (in order) into the chunks sent to workers.
 
     With ``chunk_size``, chunks of that size. Otherwise guided: each chunk takes a quarter
     of the remaining tasks per worker, at most ``max_size``, so chunks shrink to single
     tasks towards the end and no worker idles long while the last chunk runs.
     """
-    chunks, i = [], 0
+    chunks: list[list[T]] = []
+    i = 0
     while i < len(tasks):
         size = chunk_size or max(1, min(max_size, (len(tasks) - i) // (4 * max(1, workers))))
         chunks.append(tasks[i:i + size])
@@ -93,7 +103,7 @@ def make_chunks(tasks: list, workers: int, chunk_size: int | None = None,
     return chunks
 
 
-def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike | None = None,
+def run_benchmark(spec: BenchmarkSpec, out: str | os.PathLike[str] | None = None,
                   executor: cf.Executor | None = None, *, chunk_size: int | None = None,
                   progress: bool = True, fresh: bool = False,
                   max_tasks: int | None = None) -> BenchmarkResult:
@@ -120,7 +130,7 @@ def _run(spec: BenchmarkSpec, ckpt: Checkpoint | None, executor: cf.Executor | N
     executor = executor or SerialExecutor()
     tasks = make_tasks(spec.protocol)
     done: dict[int, TaskResult] = {}
-    sessions: list[dict] = []
+    sessions: list[dict[str, Any]] = []
     if ckpt is not None and not fresh:
         done, sessions = _read(ckpt, tasks)
     pending = [t for t in tasks if t.index not in done]
@@ -139,7 +149,7 @@ def _run(spec: BenchmarkSpec, ckpt: Checkpoint | None, executor: cf.Executor | N
     # checkpointed before the next runs (and Ctrl-C stops the run). Pools take them all.
     window = 1 if isinstance(executor, SerialExecutor) else max(1, len(chunks))
     todo = iter(chunks)
-    running: set = set()
+    running: set[cf.Future[list[TaskResult]]] = set()
     n_new = 0
     try:
         for chunk in itertools.islice(todo, window):
@@ -154,9 +164,9 @@ def _run(spec: BenchmarkSpec, ckpt: Checkpoint | None, executor: cf.Executor | N
                 if ckpt is not None:
                     ckpt.append([_row(r) for r in results])
                 bar.update(len(results))
-                chunk = next(todo, None)
-                if chunk is not None:
-                    running.add(executor.submit(_run_chunk, spec, chunk))
+                following = next(todo, None)
+                if following is not None:
+                    running.add(executor.submit(_run_chunk, spec, following))
     finally:
         for fut in running:
             fut.cancel()

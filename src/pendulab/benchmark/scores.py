@@ -7,12 +7,18 @@ time steps may be non-uniform (real recordings): each sample ``k < n - 1`` count
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import OptionError, ShapeError
 from ..sim.result import run_success
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
 
 __all__ = ["Criteria", "performance_criteria", "score_v1", "score_v2", "score_v3", "is_up",
            "V1_WEIGHTS", "V2_NORMALISERS"]
@@ -32,7 +38,31 @@ V2_NORMALISERS = {
 
 @dataclass(frozen=True)
 class Criteria:
-    """The performance criteria of one run (units: s, J, N m, N m s, N^2 m^2 s, rad^2/s)."""
+    """The performance criteria of one run (SPEC.md 9).
+
+    Attributes
+    ----------
+    success : bool
+        Up at the end, for more than the last sample, and the planned length run.
+    swingup_time : float or None
+        Start of the final up segment (s from the run's start); None if the run ends down.
+    energy : float
+        ``sum_k |(q_k+1 - q_k) u_k|`` over both joints (J).
+    max_torque : float
+        ``max |u|`` (N m).
+    integrated_torque : float
+        ``sum_k |u_k| dt_k`` over both joints (N m s).
+    torque_cost : float
+        ``sum_k |u_k|^2 dt_k`` (N^2 m^2 s).
+    torque_smoothness : float
+        Sum over the joints of the std of the torque steps (N m).
+    velocity_cost : float
+        ``sum_k |dq_k|^2 dt_k`` of the joint velocities (rad^2/s).
+    uptime : float
+        Time spent up (s).
+    duration : float
+        Length of the run (s).
+    """
 
     success: bool
     swingup_time: float | None
@@ -45,11 +75,13 @@ class Criteria:
     uptime: float
     duration: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The criteria as a dict."""
         return asdict(self)
 
 
-def _check(t, x, u):
+def _check(t: ArrayLike, x: ArrayLike, u: ArrayLike
+           ) -> tuple[FloatArray, FloatArray, FloatArray]:
     t = np.asarray(t, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
     u = np.asarray(u, dtype=np.float64)
@@ -62,16 +94,39 @@ def _check(t, x, u):
     return t, x, u
 
 
-def is_up(x, l1: float, l2: float, fraction: float = 0.9) -> np.ndarray:
-    """End-effector height ``-l1 cos q1 - l2 cos(q1 + q2)`` above ``fraction (l1 + l2)``."""
+def is_up(x: ArrayLike, l1: float, l2: float, fraction: float = 0.9) -> npt.NDArray[np.bool_]:
+    """Whether the end-effector height is above ``fraction (l1 + l2)``.
+
+    The height is ``-l1 cos q1 - l2 cos(q1 + q2)`` for states ``x`` (..., 4) (rad) and link
+    lengths ``l1``, ``l2`` (m); the result has shape (...,).
+    """
     x = np.asarray(x)
     h = -l1 * np.cos(x[..., 0]) - l2 * np.cos(x[..., 0] + x[..., 1])
     return h > fraction * (l1 + l2)
 
 
-def performance_criteria(t, x, u, l1: float, l2: float, t_planned: float | None = None
-                         ) -> Criteria:
-    """Criteria of SPEC.md 9 for a run; ``t_planned`` is the planned length (default: the run's)."""
+def performance_criteria(t: ArrayLike, x: ArrayLike, u: ArrayLike, l1: float, l2: float,
+                         t_planned: float | None = None) -> Criteria:
+    """The criteria of SPEC.md 9 for a run.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Times (s), strictly increasing, n >= 2.
+    x : array_like, shape (n, 4)
+        States (rad, rad/s).
+    u : array_like, shape (n, 2)
+        Torques (N m).
+    l1, l2 : float
+        Link lengths (m) of the "up" height rule.
+    t_planned : float, optional
+        The planned length (s); default the run's.
+
+    Raises
+    ------
+    ShapeError
+        If the shapes disagree or ``t`` does not increase strictly.
+    """
     t, x, u = _check(t, x, u)
     dt = np.diff(t)
     up = is_up(x, l1, l2)
@@ -84,7 +139,7 @@ def performance_criteria(t, x, u, l1: float, l2: float, t_planned: float | None 
         swingup = float(t[start] - t[0])
     # up at the end (the final rule on the height test), for more than the last sample, and
     # the run was not cut short
-    success = (run_success(up, "final") and swingup < duration
+    success = (run_success(up, "final") and swingup is not None and swingup < duration
                and duration >= 0.99 * planned - 1e-9)
     dq_step = np.diff(x[:, :2], axis=0)
     uk = u[:-1]
@@ -102,11 +157,11 @@ def performance_criteria(t, x, u, l1: float, l2: float, t_planned: float | None 
     )
 
 
-def _values(c: Criteria | dict) -> dict:
+def _values(c: Criteria | Mapping[str, Any]) -> dict[str, Any]:
     return c.to_dict() if isinstance(c, Criteria) else dict(c)
 
 
-def score_v1(criteria: Criteria | dict) -> float:
+def score_v1(criteria: Criteria | Mapping[str, Any]) -> float:
     """``S = success (1 - sum_i w_i c_i / n_i)`` with :data:`V1_WEIGHTS`."""
     c = _values(criteria)
     if not c.get("success", True) or c.get("swingup_time") is None:
@@ -114,7 +169,8 @@ def score_v1(criteria: Criteria | dict) -> float:
     return float(1.0 - sum(w * c[k] / n for k, (w, n) in V1_WEIGHTS.items()))
 
 
-def score_v2(criteria: Criteria | dict, normalisers: str | dict = "simulation") -> float:
+def score_v2(criteria: Criteria | Mapping[str, Any],
+             normalisers: str | Mapping[str, float] = "simulation") -> float:
     """``S = success (1 - 1/5 sum_i tanh(pi c_i / n_i))`` over the five v2 criteria."""
     c = _values(criteria)
     if isinstance(normalisers, str):

@@ -1,8 +1,8 @@
-"""The leaderboard's outputs: ``leaderboard.md``, ``leaderboard.csv``, ``result.json`` and a
-static HTML site (``index.html`` with one sortable table per board, ``entry_<slug>.html`` per
-entry with its criteria, robustness figures, time series and animation).
+"""The leaderboard's outputs: ``leaderboard.md``, ``leaderboard.csv``, ``result.json``, a site.
 
-The site is one flat folder of files that opens from disk: the CSS and the sorting script
+The static HTML site has ``index.html`` with one sortable table per board and
+``entry_<slug>.html`` per entry with its criteria, robustness figures, time series and
+animation. The site is one flat folder of files that opens from disk: the CSS and the sorting script
 are inline, images are relative links, nothing is fetched from elsewhere.
 """
 
@@ -12,6 +12,7 @@ import concurrent.futures as cf
 import html
 import math
 from pathlib import Path
+from typing import Any
 
 from .. import __version__
 from ..io import OutputFolder, write_json
@@ -69,9 +70,12 @@ _ASCENDING = {"rank", "entry", "swingup_time", "energy", "max_torque", "integrat
               "torque_cost", "torque_smoothness", "velocity_cost"}
 
 
-def format_value(value) -> str:
-    """A cell's text: ``yes``/``no``, integers as they are, numbers to 3 decimals (4
-    significant digits when smaller), ``-`` for none."""
+def format_value(value: Any) -> str:
+    """A cell's text.
+
+    ``yes``/``no`` for booleans, integers as they are, numbers to 3 decimals (4 significant
+    digits below 0.1), ``-`` for none.
+    """
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
     if isinstance(value, bool):
@@ -83,7 +87,7 @@ def format_value(value) -> str:
     return str(value)
 
 
-def _sort_value(value) -> str:
+def _sort_value(value: Any) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return ""
     if isinstance(value, bool):
@@ -91,7 +95,7 @@ def _sort_value(value) -> str:
     return html.escape(str(value), quote=True)
 
 
-def _cell(value, cls: str = "", content: str | None = None) -> str:
+def _cell(value: Any, cls: str = "", content: str | None = None) -> str:
     attr = f' class="{cls}"' if cls else ""
     text = html.escape(format_value(value)) if content is None else content
     return f'<td{attr} data-value="{_sort_value(value)}">{text}</td>'
@@ -149,12 +153,14 @@ def _csv(board: Leaderboard) -> str:
 
 
 def _entry_figures(entry: EntryData, stage: Path, animation: bool) -> dict[str, str]:
-    """Draw an entry's figures into the folder ``stage`` (any process); returns the file
-    names by what they show."""
+    """Draw an entry's figures into the folder ``stage`` (in any process).
+
+    Returns the file names by what they show.
+    """
     # lazy: matplotlib loads only when figures are drawn
     from ..viz import animate, plot_category_scores, plot_relative_costs, plot_timeseries
 
-    files = {}
+    files: dict[str, str] = {}
     for name, res in entry.robustness.items():
         files[f"categories {name}"] = f"{entry.slug}_{name}_categories.png"
         plot_category_scores([res], stage / files[f"categories {name}"])
@@ -202,10 +208,12 @@ def _entry_html(entry: EntryData, files: dict[str, str]) -> str:
 def write_leaderboard(board: Leaderboard, folder: OutputFolder, figures: bool = True,
                       animation: bool = True, executor: cf.Executor | None = None
                       ) -> dict[str, str]:
-    """Write the tables, ``result.json`` and the site into ``folder``; returns the main
-    files' final paths. ``figures=False`` leaves out every image (``animation=False`` only
-    the animations). ``executor`` (local processes: they write into ``folder``) draws the
-    entries' figures in parallel."""
+    """Write the tables, ``result.json`` and the site into ``folder``.
+
+    ``figures=False`` leaves out every image (``animation=False`` only the animations).
+    ``executor`` (local processes: they write into ``folder``) draws the entries' figures in
+    parallel. Returns the main files' final paths by name.
+    """
     folder.file("leaderboard.md").write_text(_markdown(board))
     folder.file("leaderboard.csv").write_text(_csv(board))
     executor = executor or SerialExecutor()

@@ -15,9 +15,9 @@ import json
 import os
 import types
 import typing
-from dataclasses import MISSING, asdict, fields, is_dataclass, replace
+from dataclasses import MISSING, Field, asdict, fields, is_dataclass, replace
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import yaml
 
@@ -26,6 +26,8 @@ from ..params.yaml_format import parse_yaml
 
 __all__ = ["VersionedSpec", "build_from_data"]
 
+S = TypeVar("S", bound="VersionedSpec")
+
 
 class VersionedSpec:
     """Mixin of a frozen dataclass with a ``name`` field: data round trips and a version."""
@@ -33,25 +35,31 @@ class VersionedSpec:
     #: Fields written by :meth:`to_dict` only when they differ from their default.
     LATE_FIELDS: ClassVar[tuple[str, ...]] = ()
 
-    def to_dict(self) -> dict:
-        data = asdict(self)  # type: ignore[call-overload]
+    def to_dict(self) -> dict[str, Any]:
+        """The specification as plain data (the late fields only when not default)."""
+        data: dict[str, Any] = asdict(self)  # type: ignore[call-overload]
         for f in fields(self):  # type: ignore[arg-type]
             if f.name in self.LATE_FIELDS and data[f.name] == _default(f):
                 del data[f.name]
         return data
 
     @classmethod
-    def from_dict(cls, data: dict, source: str = "protocol"):
-        """The specification of :meth:`to_dict` (also after a JSON or YAML round trip: lists
-        become the tuples they were, so the version is the same).
+    def from_dict(cls: type[S], data: dict[str, Any], source: str = "protocol") -> S:
+        """The specification of :meth:`to_dict`.
 
-        Raises :class:`OptionError` naming the key (``source: criteria[2].kind: ...``) for
-        unknown or missing keys, wrong types and values the specification refuses.
+        Also after a JSON or YAML round trip: lists become the tuples they were, so the
+        version is the same. ``source`` names the data in messages.
+
+        Raises
+        ------
+        OptionError
+            Naming the key (``source: criteria[2].kind: ...``) for unknown or missing keys,
+            wrong types and values the specification refuses.
         """
         return build_from_data(cls, data, source)
 
     @classmethod
-    def from_yaml(cls, path: str | os.PathLike):
+    def from_yaml(cls: type[S], path: str | os.PathLike[str]) -> S:
         """The specification of a YAML file in the :meth:`to_dict` layout."""
         path = Path(path)
         try:
@@ -60,9 +68,11 @@ class VersionedSpec:
             raise OptionError(f"cannot read protocol file {path}: {exc.strerror}") from None
         return cls.from_dict(parse_yaml(data, str(path)), str(path))
 
-    def to_yaml(self, path: str | os.PathLike | None = None) -> str:
-        """The specification as YAML text (written to ``path`` if given); :meth:`from_yaml`
-        reads it back with the same version."""
+    def to_yaml(self, path: str | os.PathLike[str] | None = None) -> str:
+        """The specification as YAML text, written to ``path`` if given.
+
+        :meth:`from_yaml` reads it back with the same version.
+        """
         text = yaml.safe_dump(json.loads(json.dumps(self.to_dict())), sort_keys=False,
                               default_flow_style=None, width=100)
         if path is not None:
@@ -75,18 +85,24 @@ class VersionedSpec:
         text = json.dumps(self.to_dict(), sort_keys=True, default=float)
         return f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:12]}"  # type: ignore[attr-defined]
 
-    def with_changes(self, **changes):
+    def with_changes(self: S, **changes: Any) -> S:
+        """A copy with the fields ``changes`` replaced (and checked again)."""
         return replace(self, **changes)  # type: ignore[type-var]
 
 
-def _default(f):
+def _default(f: Field[Any]) -> Any:
     return f.default_factory() if f.default_factory is not MISSING else f.default
 
 
 # --- building the dataclasses from plain data (JSON, YAML), by their field types ---------
-def build_from_data(cls, data, source: str, path: str = ""):
-    """``cls(**data)`` with each value converted to its field's type; unknown, missing and
-    ill-typed keys raise :class:`OptionError` naming them (``source: path: ...``)."""
+def build_from_data(cls: Any, data: Any, source: str, path: str = "") -> Any:
+    """``cls(**data)`` for a dataclass ``cls``, each value converted to its field's type.
+
+    Raises
+    ------
+    OptionError
+        For unknown, missing and ill-typed keys, naming them (``source: path: ...``).
+    """
     where = f"{source}: {path}" if path else source
     if not isinstance(data, dict):
         raise OptionError(f"{where}: expected a mapping, got {type(data).__name__}")
@@ -107,9 +123,11 @@ def build_from_data(cls, data, source: str, path: str = ""):
         raise OptionError(f"{where}: {exc}") from None
 
 
-def _convert(value, hint, source: str, path: str):
-    """``value`` as the type ``hint`` (float, int, bool, str, dict, tuples, optionals,
-    dataclasses), or an :class:`OptionError` naming ``path``."""
+def _convert(value: Any, hint: Any, source: str, path: str) -> Any:
+    """``value`` as the type ``hint``, or an :class:`OptionError` naming ``path``.
+
+    The types: float, int, bool, str, dict, tuples, optionals and dataclasses.
+    """
     origin, args = typing.get_origin(hint), typing.get_args(hint)
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:

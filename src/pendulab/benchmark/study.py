@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import re
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from .. import __version__
 from ..control.registry import controller_record
@@ -24,11 +26,16 @@ ROBOTS = ("acrobot", "pendubot")
 MODELS = ("M1", "M2")
 
 
-def study_specs(protocol: str | Protocol = "paper", controllers=SWINGUP_CONTROLLERS,
-                robots=ROBOTS, models=MODELS, seed: int = 0) -> list[BenchmarkSpec]:
-    """The benchmarks of the study, in a fixed order (``protocol``: a shipped name, a YAML
-    file or a :class:`Protocol`). A protocol with a fixed nominal model (the leaderboards')
-    runs each robot and controller once, whatever ``models`` says."""
+def study_specs(protocol: str | Protocol = "paper",
+                controllers: Sequence[str] = SWINGUP_CONTROLLERS,
+                robots: Sequence[str] = ROBOTS, models: Sequence[str] = MODELS,
+                seed: int = 0) -> list[BenchmarkSpec]:
+    """The benchmarks of the study, in a fixed order.
+
+    ``protocol`` is a shipped name, a YAML file or a :class:`Protocol`. A protocol with a
+    fixed nominal model (the leaderboards') runs each robot and controller once, whatever
+    ``models`` says.
+    """
     proto = load_protocol(protocol)
     specs = []
     for model in (models if proto.model is None else models[:1]):
@@ -47,18 +54,25 @@ def prepare_nominals(specs: list[BenchmarkSpec]) -> None:
 
 
 def benchmark_folder(spec: BenchmarkSpec) -> str:
-    """The folder of a benchmark in a study: ``controller_robot_model`` (the nominal model
-    the protocol uses, ``/`` as ``_``; a plug-in ``dir/file.py:make`` as ``file.py_make``)."""
+    """The folder of a benchmark in a study: ``controller_robot_model``.
+
+    The model is the nominal model the protocol uses, ``/`` as ``_``; a plug-in
+    ``dir/file.py:make`` is named ``file.py_make``.
+    """
     model = (spec.protocol.model or spec.model).replace("/", "_")
     name = spec.controller.name.replace("\\", "/").rsplit("/", 1)[-1]  # a plug-in file's name
     return f"{re.sub(r'[^A-Za-z0-9._-]', '_', name)}_{spec.robot}_{model}"
 
 
-def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=None,
-              progress: bool = True, figures: bool = True) -> list[BenchmarkResult]:
-    """Run every benchmark (each resumable in its own folder), then write the combined
-    table, ``result.json`` (one summary per benchmark) and the figures. ``out`` is locked
-    for the whole study; a SIGTERM is handled like Ctrl-C."""
+def run_study(out: str | Path, executor: cf.Executor | None = None, *,
+              specs: list[BenchmarkSpec] | None = None, progress: bool = True,
+              figures: bool = True) -> list[BenchmarkResult]:
+    """Run every benchmark (each resumable in its own folder), then write the summaries.
+
+    They are the combined table, ``result.json`` (one summary per benchmark) and the
+    figures. ``specs`` defaults to :func:`study_specs`. ``out`` is locked for the whole
+    study; a SIGTERM is handled like Ctrl-C.
+    """
     out = Path(out)
     specs = specs if specs is not None else study_specs()
     with sigterm_as_interrupt(), folder_lock(out):
@@ -68,7 +82,8 @@ def run_study(out: str | Path, executor: cf.Executor | None = None, *, specs=Non
 def _run_study(out: Path, executor: cf.Executor | None, specs: list[BenchmarkSpec],
                progress: bool, figures: bool) -> list[BenchmarkResult]:
     prepare_nominals(specs)
-    results, summaries = [], []
+    results: list[BenchmarkResult] = []
+    summaries: list[dict[str, Any]] = []
     for spec in specs:
         sub = out / benchmark_folder(spec)
         sub.mkdir(parents=True, exist_ok=True)

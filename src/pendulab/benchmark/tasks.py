@@ -15,6 +15,7 @@ import json
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,33 +29,70 @@ from .checkpoint import identity_key
 from .criteria import RunContext, get_kind
 from .protocol import Criterion, Protocol
 
+if TYPE_CHECKING:
+    from .._typing import ControllerLike, FloatArray
+    from ..sim import SimResult
+
 __all__ = ["ControllerSpec", "BenchmarkSpec", "Task", "TaskResult", "make_tasks", "run_task",
            "benchmark_controller", "run_cost"]
 
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A controller by name or plug-in spec (each worker resolves it) with JSON-able
-    options; ``family`` names the record whose timing it runs with (default its own)."""
+    """A controller by name or plug-in spec (each worker resolves it).
+
+    Parameters
+    ----------
+    name : str
+        A registered name, preset or plug-in spec (``path/file.py:factory``).
+    options : dict
+        JSON-able options of its factory.
+    family : str, optional
+        The record whose timing it runs with (default its own).
+    x0 : tuple of 4 float
+        The start state (rad, rad/s).
+    """
 
     name: str
-    options: dict = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
     family: str | None = None
     x0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
 
     @property
     def timing_family(self) -> str:
+        """The record whose timing it runs with."""
         return self.family or self.name
 
     def key(self) -> str:
+        """The spec as canonical JSON (a cache key)."""
         return json.dumps(asdict(self), sort_keys=True, default=str)
 
 
 @dataclass(frozen=True)
 class BenchmarkSpec:
-    """One benchmark: a protocol, a robot, a nominal model name, a controller, a root seed
-    (a non-negative integer). ``nominal``, when set, is the nominal model as loaded (the
-    runner pins it, so a parameter file edited during a run changes nothing)."""
+    """One benchmark: a protocol, a robot, a nominal model name, a controller, a root seed.
+
+    Parameters
+    ----------
+    protocol : Protocol
+        The robustness protocol.
+    robot : str
+        ``acrobot`` or ``pendubot``.
+    model : str
+        The nominal model's name (unless the protocol fixes one).
+    controller : ControllerSpec
+        The tested controller.
+    seed : int
+        The root seed, a non-negative integer.
+    nominal : ModelParams, optional
+        The nominal model as loaded (the runner pins it, so a parameter file edited during
+        a run changes nothing).
+
+    Raises
+    ------
+    OptionError
+        If the seed is not a non-negative integer.
+    """
 
     protocol: Protocol
     robot: str
@@ -69,6 +107,7 @@ class BenchmarkSpec:
             raise OptionError(f"the seed must be a non-negative integer, got {seed!r}")
 
     def nominal_params(self) -> P.ModelParams:
+        """The nominal model: the pinned one, else loaded from its name."""
         if self.nominal is not None:
             return self.nominal
         name = self.protocol.model or self.model
@@ -76,12 +115,15 @@ class BenchmarkSpec:
                       torque_limit=self.protocol.torque_limit)
 
     def pinned(self) -> BenchmarkSpec:
-        """This benchmark with its nominal model loaded once (see ``nominal``)."""
+        """The benchmark with its nominal model loaded once (see ``nominal``)."""
         return self if self.nominal is not None else replace(self, nominal=self.nominal_params())
 
-    def identity(self) -> dict:
-        """The values that determine the benchmark's results, by label (a checkpoint's
-        header): the nominal model's parameters as loaded, not its name or path."""
+    def identity(self) -> dict[str, Any]:
+        """The values that determine the benchmark's results, by label.
+
+        This is a checkpoint's header: the nominal model's parameters as loaded, not its
+        name or path.
+        """
         c = self.controller
         return {"protocol": self.protocol.version, "robot": self.robot,
                 "model": self.nominal_params().to_dict(), "controller": c.name,
@@ -126,7 +168,8 @@ class TaskResult(Task):
     error: str | None
     wall_time: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a dict."""
         return asdict(self)
 
 
@@ -143,8 +186,11 @@ def make_tasks(protocol: Protocol) -> list[Task]:
 
 def variant_filter(protocol: Protocol, variant: str, dt: float,
                    nominal: P.ModelParams) -> OnlineFilter:
-    """The filter of a criterion variant (a registered filter name) for the step ``dt`` on
-    the nominal model; ``lowpass`` takes the protocol's ``lowpass_alpha``."""
+    """The filter of a criterion variant (a registered filter name).
+
+    Built for the step ``dt`` (s) on the nominal model; ``lowpass`` takes the protocol's
+    ``lowpass_alpha``.
+    """
     options = {"alpha": protocol.lowpass_alpha} if variant == "lowpass" else {}
     return make_filter(variant, dt=dt, params=nominal, **options)
 
@@ -157,21 +203,28 @@ def _plant_and_effects(crit: Criterion | None, task: Task,
     return plant, SimEffects(**effects)
 
 
-def run_cost(result, protocol: Protocol, error: np.ndarray | None = None) -> float:
-    """``J = mean_t e^T Q e + mean_t u^T R u + e_N^T Qf e_N`` with wrapped errors to the goal
-    (``error`` (N+1, 4): the run's errors, if already computed)."""
+def run_cost(result: SimResult, protocol: Protocol, error: FloatArray | None = None) -> float:
+    """The cost ``J = mean_t e^T Q e + mean_t u^T R u + e_N^T Qf e_N`` of a run.
+
+    ``e`` are the wrapped errors to the goal: ``error`` (N+1, 4) if already computed, else
+    ``result.error()``; ``Q``, ``R``, ``Qf`` are the protocol's (diagonal) cost weights.
+    """
     e = result.error() if error is None else error
     Q, Qf = np.asarray(protocol.cost_Q), np.asarray(protocol.cost_Qf)
     return float(np.mean((e ** 2) @ Q) + protocol.cost_R * np.mean(np.sum(result.u ** 2, axis=1))
                  + (e[-1] ** 2) @ Qf)
 
 
-_CONTROLLERS: dict[tuple, object] = {}  # (controller key, nominal name, robot, values)
+_CONTROLLERS: dict[tuple[Any, ...], ControllerLike] = {}  # (controller key, nominal, robot, values)
 
 
-def benchmark_controller(spec: BenchmarkSpec, nominal: P.ModelParams | None = None):
-    """The controller of a benchmark on its nominal model, built once per process (reset
-    before each run). Raises what building it raises (unknown name, bad options, ...)."""
+def benchmark_controller(spec: BenchmarkSpec, nominal: P.ModelParams | None = None
+                         ) -> ControllerLike:
+    """The controller of a benchmark on its nominal model, built once per process.
+
+    It is reset before each run. Raises what building it raises (unknown name, bad
+    options, ...).
+    """
     nominal = spec.nominal_params() if nominal is None else nominal
     key = (spec.controller.key(), nominal.name, nominal.robot, tuple(nominal.as_array()))
     if key not in _CONTROLLERS:
@@ -181,10 +234,12 @@ def benchmark_controller(spec: BenchmarkSpec, nominal: P.ModelParams | None = No
 
 
 def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
-    """Run one task (any process); a failing simulation (:class:`SimulationError`: it
-    diverged, the controller raised) is a failed task, not an error. Configuration errors
-    raise: a controller that cannot be built (:func:`benchmark_controller`), options the
-    simulation or a criterion kind refuses."""
+    """Run one task (in any process).
+
+    A failing simulation (:class:`SimulationError`: it diverged, the controller raised) is a
+    failed task, not an error. Configuration errors raise: a controller that cannot be built
+    (:func:`benchmark_controller`), options the simulation or a criterion kind refuses.
+    """
     start = time.perf_counter()
     protocol = spec.protocol
     settings = protocol.settings_for(spec.controller.timing_family)
@@ -193,7 +248,9 @@ def run_task(spec: BenchmarkSpec, task: Task) -> TaskResult:
         next(c for c in protocol.criteria if c.name == task.criterion)
     seed = np.random.SeedSequence(spec.seed, spawn_key=(task.index,))
     rng_pert, rng_sim = (np.random.default_rng(s) for s in seed.spawn(2))
-    error, reached, final, success, cost = None, False, False, False, None
+    error: str | None = None
+    cost: float | None = None
+    reached = final = success = False
     ctrl = benchmark_controller(spec, nominal)
     plant, effects = _plant_and_effects(crit, task, RunContext(protocol, nominal, rng_pert,
                                                                settings.t_final))

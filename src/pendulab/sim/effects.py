@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import OptionError
 from .perturbation import GaussianPulses
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
 
 __all__ = ["SimEffects", "DELAY_MODES"]
 
@@ -15,7 +19,7 @@ __all__ = ["SimEffects", "DELAY_MODES"]
 DELAY_MODES = ("posvel", "vel")
 
 
-def _vector(value, n: int, name: str) -> np.ndarray:
+def _vector(value: ArrayLike, n: int, name: str) -> FloatArray:
     arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy() \
         if np.ndim(value) <= 1 and np.size(value) in (1, n) else None
     if arr is None:
@@ -29,22 +33,36 @@ def _vector(value, n: int, name: str) -> np.ndarray:
 class SimEffects:
     """The non-ideal parts of a simulated run; the default is an ideal run.
 
-    meas_noise : (4,) std of Gaussian measurement noise on ``[q1, q2, dq1, dq2]``.
-    delay : measurement delay in s (rounded down to whole simulation steps).
-    delay_mode : ``posvel`` (full state delayed) or ``vel`` (velocities only).
-    torque_response : ``k_resp`` of ``u = u_prev + k_resp (u_des - u_prev)`` (1 = ideal).
-    torque_noise : (2,) std of additive Gaussian torque noise (N m), before clipping.
-    perturbation : external torque pulses added after clipping.
-    process_noise : (4,) std of Gaussian noise added to the state after each step.
+    Parameters
+    ----------
+    meas_noise : array_like, shape (4,) or scalar
+        Std of Gaussian measurement noise on ``[q1, q2, dq1, dq2]`` (rad, rad/s).
+    delay : float
+        Measurement delay (s), rounded down to whole simulation steps.
+    delay_mode : {"posvel", "vel"}
+        ``posvel`` delays the full state, ``vel`` only the velocities.
+    torque_response : float
+        ``k_resp`` of ``u = u_prev + k_resp (u_des - u_prev)`` (1 = ideal).
+    torque_noise : array_like, shape (2,) or scalar
+        Std of additive Gaussian torque noise (N m), before clipping.
+    perturbation : GaussianPulses or None
+        External torque pulses added after clipping.
+    process_noise : array_like, shape (4,) or scalar
+        Std of Gaussian noise added to the state after each step (rad, rad/s).
+
+    Raises
+    ------
+    OptionError
+        If a noise level is negative or not finite, or another field is out of range.
     """
 
-    meas_noise: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    meas_noise: FloatArray = field(default_factory=lambda: np.zeros(4))
     delay: float = 0.0
     delay_mode: str = "posvel"
     torque_response: float = 1.0
-    torque_noise: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    torque_noise: FloatArray = field(default_factory=lambda: np.zeros(2))
     perturbation: GaussianPulses | None = None
-    process_noise: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    process_noise: FloatArray = field(default_factory=lambda: np.zeros(4))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "meas_noise", _vector(self.meas_noise, 4, "meas_noise"))
@@ -60,7 +78,7 @@ class SimEffects:
             raise OptionError("perturbation must be a GaussianPulses profile")
 
     @classmethod
-    def from_options(cls, **options) -> SimEffects:
+    def from_options(cls, **options: Any) -> SimEffects:
         """Build from keyword options, rejecting unknown names (typos are errors)."""
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(options) - names)
@@ -68,9 +86,10 @@ class SimEffects:
             raise OptionError(f"unknown simulation options {unknown}; known: {sorted(names)}")
         return cls(**options)
 
-    def to_dict(self) -> dict:
-        """JSON-friendly description."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "perturbation"}
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-friendly description (the perturbation as a dict of ``joint, t0, s, a``)."""
+        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)
+                               if f.name != "perturbation"}
         p = self.perturbation
         out["perturbation"] = None if p is None else {
             "joint": p.joint, "t0": p.t0, "s": p.s, "a": p.a}

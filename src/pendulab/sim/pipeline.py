@@ -39,10 +39,11 @@ def _sense(k, X, delay_steps, vel_only, meas_noise, Xm):
 
 @register_jitable
 def _filter(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe):
-    """Affine filter: ``Xe[k] = C z + D w + e_y``, ``z <- A z + B w + e_z``, ``w = [xm, u_prev]``,
-    in the frame of the centre ``Fc`` (see :mod:`pendulab.filters.online`).
+    """Affine filter step: ``Xe[k] = C z + D w + e_y``, ``z <- A z + B w + e_z``.
 
-    ``z`` has length ``2 nz``: the state, then a work area (no allocation per step).
+    ``w = [xm, u_prev]``, in the frame of the centre ``Fc`` (see
+    :mod:`pendulab.filters.online`). ``z`` has length ``2 nz``: the state, then a work area
+    (no allocation per step).
     """
     nz = z.shape[0] // 2  # z holds the filter state and a work area of the same size
     w0, w1, w2, w3 = Xm[k, 0], Xm[k, 1], Xm[k, 2], Xm[k, 3]
@@ -135,9 +136,9 @@ def sense_and_filter(k, X, delay_steps, vel_only, meas_noise, Xm,
 @numba.njit(cache=True)
 def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel, comp,
                         X, Xm, Xe, Ucon, Ufric, U, pert, proc_noise, pv, method, dt):
-    """Actuate ``u_des`` (plus the friction compensation at the estimated velocity
-    ``Xe[k]``) at step ``k`` and integrate ``n_hold`` steps holding it.
+    """Actuate ``u_des`` (2,) at step ``k`` and integrate ``n_hold`` steps holding it.
 
+    The friction compensation, if any, is evaluated at the estimated velocity ``Xe[k]``.
     Returns the index of the last state written, or ``-(index)`` - 1 on divergence.
     """
     n = X.shape[0] - 1

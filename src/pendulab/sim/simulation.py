@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time as _time
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -10,12 +11,15 @@ from ..contracts import as_state, as_torque, check_fits_plant
 from ..dynamics.compensation import NO_COMPENSATION, FrictionCompensation
 from ..dynamics.integrators import method_id
 from ..errors import OptionError, PendulabError
-from ..filters import NoFilter, OnlineFilter, check_filter, is_affine
+from ..filters import LinearFilter, NoFilter, OnlineFilter, check_filter, is_affine
 from ..limits import MAX_SAMPLES, check_size
 from ..params import ModelParams
 from .effects import SimEffects
 from .pipeline import actuate_and_advance, run_compiled, sense_and_filter
 from .result import SimResult
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, ControllerLike, SeedLike
 
 __all__ = ["simulate", "SimulationError", "make_rng", "whole_steps"]
 
@@ -28,7 +32,7 @@ class SimulationError(PendulabError, RuntimeError):
         self.partial = partial
 
 
-def make_rng(seed) -> np.random.Generator:
+def make_rng(seed: SeedLike | np.random.Generator) -> np.random.Generator:
     """A Generator from an int, a SeedSequence, a Generator (used as is) or None."""
     if isinstance(seed, np.random.Generator):
         return seed
@@ -58,38 +62,65 @@ def _check_options(t_final: float, dt: float, control_dt: float | None) -> tuple
     return n_steps, max(1, min(whole_steps(control_dt, dt, "the control period"), n_steps + 1))
 
 
-def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
+def simulate(params: ModelParams, controller: ControllerLike,
+             x0: ArrayLike, t_final: float, dt: float, *,
              integrator: str = "rk4", control_dt: float | None = None,
              effects: SimEffects | None = None, filter: OnlineFilter | None = None,
-             seed=None, compiled: bool | None = None, t0: float = 0.0,
-             reset_controller: bool = True,
+             seed: SeedLike | np.random.Generator = None, compiled: bool | None = None,
+             t0: float = 0.0, reset_controller: bool = True,
              friction_comp: FrictionCompensation = NO_COMPENSATION,
-             **effect_options) -> SimResult:
+             **effect_options: Any) -> SimResult:
     """Simulate the closed loop of ``controller`` on the plant ``params``.
 
     Parameters
     ----------
-    params : the plant (its actuation selects the driven joints, its limits clip torques).
-    controller : ``reset()`` + ``__call__(t, x) -> u`` (2,); one with a compiled form
-        (:meth:`Controller.compiled`) runs entirely compiled unless ``compiled=False``.
-    x0 : (4,) initial state. t_final, dt : run length and integration step (s).
-    integrator : ``rk4`` (default), ``euler`` or ``midpoint``.
-    control_dt : control period (s), a whole multiple of ``dt`` (default ``dt``).
-    effects : :class:`SimEffects`, or its fields as keyword options
+    params : ModelParams
+        The plant (its actuation selects the driven joints, its limits clip torques).
+    controller : callable
+        ``controller(t, x) -> u`` (2,) (N m), with an optional ``reset()``; one with a
+        compiled form (:meth:`Controller.compiled`) runs entirely compiled unless
+        ``compiled=False``.
+    x0 : array_like, shape (4,)
+        Initial state (rad, rad/s).
+    t_final, dt : float
+        Run length and integration step (s).
+    integrator : str
+        ``rk4`` (default), ``euler`` or ``midpoint``.
+    control_dt : float, optional
+        Control period (s), a whole multiple of ``dt`` (default ``dt``).
+    effects : SimEffects, optional
+        The realistic effects, or its fields as keyword options ``**effect_options``
         (``meas_noise=[0, 0, 0.05, 0.05]``, ``delay=0.01``, ...).
-    filter : online filter between measurement and controller: an affine one
-        (``matrices()``) runs in the compiled stage, any other (``reset(x0)`` +
-        ``f(x_meas, u_prev) -> x_est``, e.g. the UKF) in the Python loop's filter stage.
-    seed : int, SeedSequence or Generator for all noise; the same seed gives the same run.
-    t0 : start time (s). reset_controller : call ``controller.reset()`` first (default);
-        False continues a controller across chained runs.
-    friction_comp : the motors' friction compensation
-        (:class:`~pendulab.dynamics.compensation.FrictionCompensation`, default none), at
-        the estimated velocity of each control step, added to the controller's torque;
-        recorded in :attr:`SimResult.u_fric` (``tau_fric``) when enabled.
+    filter : OnlineFilter, optional
+        Online filter between measurement and controller: an affine one (``matrices()``)
+        runs in the compiled stage, any other (``reset(x0)`` + ``f(x_meas, u_prev) ->
+        x_est``, e.g. the UKF) in the Python loop's filter stage.
+    seed : int, SeedSequence, Generator or None
+        Seed of all noise; the same seed gives the same run.
+    compiled : bool, optional
+        True requires the compiled loop, False forbids it, None uses it when possible.
+    t0 : float
+        Start time (s).
+    reset_controller : bool
+        Call ``controller.reset()`` first (default); False continues a controller across
+        chained runs.
+    friction_comp : FrictionCompensation
+        The motors' friction compensation (default none), at the estimated velocity of
+        each control step, added to the controller's torque; recorded in
+        :attr:`SimResult.u_fric` (``tau_fric``) when enabled.
 
-    Raises :class:`SimulationError` (with ``.partial``) when the controller or the filter
-    raises, the controller returns a non-finite torque, or the state diverges.
+    Returns
+    -------
+    SimResult
+        The run, ``round(t_final / dt) + 1`` samples.
+
+    Raises
+    ------
+    OptionError
+        If an option is invalid (or ``compiled=True`` cannot be honoured).
+    SimulationError
+        With ``.partial``, when the controller or the filter raises, the controller
+        returns a non-finite torque, or the state diverges.
     """
     if effects is None:
         effects = SimEffects.from_options(**effect_options)
@@ -110,7 +141,8 @@ def simulate(params: ModelParams, controller, x0, t_final: float, dt: float, *,
     filt = check_filter(filter) if filter is not None else NoFilter()
     filter_name = getattr(filt, "name", type(filt).__name__)
     py_filter = not is_affine(filt)  # the Python filter stage: the compiled one passes through
-    stage = NoFilter() if py_filter else filt
+    # an affine filter has matrices() and initial_state(), as LinearFilter
+    stage = NoFilter() if py_filter else cast(LinearFilter, filt)
     fm = stage.matrices()
 
     rng = make_rng(seed)
