@@ -14,6 +14,10 @@ import signal
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from types import FrameType
 
 __all__ = ["Terminated", "sigterm_as_interrupt", "interrupts_held", "EXIT_TERMINATED"]
 
@@ -34,7 +38,7 @@ class _Handler:
     def __init__(self) -> None:
         self.fired = False
 
-    def __call__(self, signum, frame) -> None:
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
         if not self.fired:
             self.fired = True
             raise Terminated(f"terminated by {signal.Signals(signum).name}")

@@ -1,0 +1,1 @@
+"""The ``pendulab`` command line: one module per command (see :mod:`.main`)."""

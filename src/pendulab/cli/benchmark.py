@@ -1,7 +1,12 @@
-"""``pendulab benchmark`` (one robustness benchmark) and ``pendulab score`` (leaderboard entry,
-or recorded runs: :mod:`.score_recordings`)."""
+"""``pendulab benchmark``, ``pendulab score`` and ``pendulab study``.
+
+``benchmark`` runs one robustness benchmark, ``score`` a leaderboard entry or recorded runs
+(:mod:`.score_recordings`), ``study`` the paper's full robustness study.
+"""
 
 from __future__ import annotations
+
+import argparse
 
 from .. import params as P
 from ..benchmark import PROTOCOLS, BenchmarkSpec, ControllerSpec, load_protocol, run_benchmark
@@ -19,14 +24,15 @@ from ..control.swingup import SWINGUP_CONTROLLERS
 from ..errors import OptionError
 from ..io import staged, write_json
 from ..parallel import executor_scope
-from .common import add_controller_options, controller_options, floats, seed
+from .common import Subparsers, add_controller_options, controller_options, floats, seed
 from .score_recordings import RECORDING_OPTIONS, add_recording_options, run_recordings
 
 _PROTOCOL_HELP = (f"robustness protocol: {', '.join(PROTOCOLS)} or a YAML file in the layout of "
                   "Protocol.to_yaml (default %(default)s)")
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``benchmark``, ``score`` and ``study`` parsers to ``sub``."""
     b = sub.add_parser("benchmark", help="robustness benchmark of one controller",
                        description="Run the paper's (or a leaderboard's) robustness protocol: "
                        "every simulation is an independent seeded task, checkpointed in --out.")
@@ -69,7 +75,8 @@ def register(sub) -> None:
     register_study(sub)
 
 
-def run_benchmark_command(args) -> int:
+def run_benchmark_command(args: argparse.Namespace) -> int:
+    """Run ``pendulab benchmark``: the benchmark, its outputs, a one-line summary; exit code."""
     protocol = load_protocol(args.protocol)
     if protocol.model and args.params is not None:
         raise OptionError(f"--params does not apply to --protocol {args.protocol}: its "
@@ -97,7 +104,8 @@ def run_benchmark_command(args) -> int:
     return 0
 
 
-def run_score_command(args) -> int:
+def run_score_command(args: argparse.Namespace) -> int:
+    """Run ``pendulab score``: a simulated leaderboard task or recorded runs; exit code."""
     if args.recording is not None:
         return run_recordings(args)
     for name in RECORDING_OPTIONS:
@@ -129,7 +137,8 @@ def run_score_command(args) -> int:
     return 0
 
 
-def register_study(sub) -> None:
+def register_study(sub: Subparsers) -> None:
+    """Add the ``study`` parser to ``sub``."""
     s = sub.add_parser("study", help="the paper's full robustness study (20 benchmarks)",
                        description="5 controllers x 2 robots x 2 models under the paper's "
                        "protocol; each benchmark resumes from its checkpoint in --out.")
@@ -146,7 +155,8 @@ def register_study(sub) -> None:
     s.set_defaults(func=run_study_command)
 
 
-def run_study_command(args) -> int:
+def run_study_command(args: argparse.Namespace) -> int:
+    """Run ``pendulab study`` and print its success table; exit code."""
     from ..benchmark.result import success_table, table_markdown
     from ..benchmark.study import run_study, study_specs
 

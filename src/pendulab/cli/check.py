@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import argparse
+
 from .. import params as P
 from ..control.check import check_controller
-from .common import controller_options, seed
+from .common import Subparsers, controller_options, seed
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``check-controller`` parser to ``sub``."""
     parser = sub.add_parser(
         "check-controller", help="check a controller (or a plug-in) against the contract",
         description="Build the controller for the design model and check reset(), output "
@@ -27,7 +30,8 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``pendulab check-controller``: print the report; exit 1 if a check failed."""
     params = P.load(args.params, robot=args.robot)
     report = check_controller(args.controller, params,
                               options=controller_options(args.controller_options),

@@ -1,9 +1,14 @@
-"""Options shared by several commands and writing of the standard result files."""
+"""Options shared by several commands and writing of the standard result files.
+
+``args`` is always the ``argparse.Namespace`` of the command's parser.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Literal, TypeAlias
 
 import numpy as np
 
@@ -11,14 +16,27 @@ from ..errors import OptionError, PendulabError
 from ..filters import OnlineFilter, available_filters, make_filter
 from ..io.outputs import OutputFolder
 
-__all__ = ["add_controller_options", "add_model_options", "add_effect_options",
-           "add_filter_options", "add_friction_options", "compensation_from_args",
-           "controller_options", "effects_from_args", "filter_from_args",
-           "floats", "load_models", "mapping_option", "seed", "write_run_outputs"]
+if TYPE_CHECKING:
+    from .._typing import ArrayLike
+    from ..control.registry import ControllerRecord
+    from ..dynamics.compensation import FrictionCompensation
+    from ..params import ModelParams
+    from ..sim import SimEffects, SimResult
+
+__all__ = ["Subparsers", "ArgumentTarget", "add_controller_options", "add_model_options",
+           "add_effect_options", "add_filter_options", "add_friction_options",
+           "compensation_from_args", "controller_options", "effects_from_args",
+           "filter_from_args", "floats", "load_models", "mapping_option", "seed",
+           "write_run_outputs"]
+
+#: What a command's ``register(sub)`` receives: the ``pendulab`` parser's sub-commands.
+Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
+#: Where options are added: a parser or one of its argument groups.
+ArgumentTarget: TypeAlias = "argparse.ArgumentParser | argparse._ArgumentGroup"
 
 
 def seed(text: str) -> int:
-    """argparse type of every ``--seed``: a non-negative integer (numpy's seeds)."""
+    """The argparse type of every ``--seed``: a non-negative integer (numpy's seeds)."""
     try:
         value = int(text)
     except ValueError:
@@ -28,8 +46,8 @@ def seed(text: str) -> int:
     return value
 
 
-def floats(n: int | None = None):
-    """argparse type: comma- or space-separated numbers, optionally exactly ``n`` of them."""
+def floats(n: int | None = None) -> Callable[[str], list[float]]:
+    """An argparse type: comma- or space-separated numbers, optionally exactly ``n`` of them."""
 
     def parse(text: str) -> list[float]:
         try:
@@ -47,8 +65,11 @@ def floats(n: int | None = None):
 
 def add_controller_options(parser: argparse.ArgumentParser, default: str | None = "lqr",
                            required: bool | None = None) -> None:
-    """``--controller`` (a registered name or a plug-in spec; required without a default,
-    unless ``required=False``) and ``--controller-options`` (JSON)."""
+    """Add ``--controller`` and ``--controller-options`` (JSON).
+
+    ``--controller`` is a registered name or a plug-in spec, required without a default
+    unless ``required=False``.
+    """
     from ..control.registry import available_controllers
 
     required = default is None if required is None else required
@@ -61,7 +82,7 @@ def add_controller_options(parser: argparse.ArgumentParser, default: str | None 
                         "'{\"cut\": 2.0}' (unknown keys are refused)")
 
 
-def controller_options(text: str | None) -> dict:
+def controller_options(text: str | None) -> dict[str, Any]:
     """The JSON object of ``--controller-options`` (``{}`` if not given)."""
     if not text:
         return {}
@@ -77,6 +98,10 @@ def controller_options(text: str | None) -> dict:
 def add_model_options(parser: argparse.ArgumentParser, default_params: str = "M2",
                       default_robot: str = "acrobot",
                       torque_limit_default: str = "the set's") -> None:
+    """Add ``--params``, ``--robot``, ``--torque-limit`` and ``--controller-params``.
+
+    ``torque_limit_default`` is the text the help gives for the default torque limit.
+    """
     parser.add_argument("--params", default=default_params,
                         help="plant parameter set or YAML path (default %(default)s)")
     parser.add_argument("--robot", default=default_robot,
@@ -88,9 +113,14 @@ def add_model_options(parser: argparse.ArgumentParser, default_params: str = "M2
                         help="design model of the controller (default: the plant)")
 
 
-def load_models(args, torque_limit="args"):
-    """The plant (``--params``) and the controller's model (``--controller-params``, default
-    the plant), for ``--robot`` and the torque limit (default ``--torque-limit``)."""
+def load_models(args: argparse.Namespace, torque_limit: float | Literal["args"] | None = "args"
+                ) -> tuple[ModelParams, ModelParams]:
+    """``(plant, model)``: the plant and the controller's design model.
+
+    The plant is ``--params``, the model ``--controller-params`` (default the plant), both
+    for ``--robot`` and the torque limit (N m; ``"args"``, the default, takes
+    ``--torque-limit``).
+    """
     from .. import params as P
 
     limit = args.torque_limit if torque_limit == "args" else torque_limit
@@ -103,6 +133,7 @@ def load_models(args, torque_limit="args"):
 
 
 def add_effect_options(parser: argparse.ArgumentParser) -> None:
+    """Add the realistic effects (noise, delay, torque response), the filter and ``--seed``."""
     g = parser.add_argument_group("realistic effects")
     g.add_argument("--noise-pos", type=float, default=0.0, help="position noise std (rad)")
     g.add_argument("--noise-vel", type=float, default=0.0, help="velocity noise std (rad/s)")
@@ -114,9 +145,12 @@ def add_effect_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=seed, default=0, help="seed of all randomness")
 
 
-def add_friction_options(parser) -> None:
-    """``--friction-comp MODE`` and ``--friction-comp-limit N_M`` (the motors' friction
-    compensation from the controller's model, :mod:`pendulab.dynamics.compensation`)."""
+def add_friction_options(parser: ArgumentTarget) -> None:
+    """Add ``--friction-comp MODE`` and ``--friction-comp-limit N_M``.
+
+    They set the motors' friction compensation from the controller's model
+    (:mod:`pendulab.dynamics.compensation`).
+    """
     from ..dynamics.compensation import COMPENSATION_MODES, PASSIVE_LIMIT
 
     g = parser.add_argument_group("friction compensation")
@@ -129,11 +163,15 @@ def add_friction_options(parser) -> None:
                    help="bound of a passive joint's compensation (N m, default %(default)s)")
 
 
-def compensation_from_args(args, design, record=None):
-    """``(model, compensation)``: the :func:`~pendulab.dynamics.compensation.plan_compensation`
-    of the controller's model ``design`` under ``--friction-comp`` and its limit; ``auto``
-    takes the controller's own choice (:attr:`ControllerRecord.friction_comp` of ``record``,
-    if given) where it names one."""
+def compensation_from_args(args: argparse.Namespace, design: ModelParams,
+                           record: ControllerRecord | None = None
+                           ) -> tuple[ModelParams, FrictionCompensation]:
+    """``(model, compensation)`` of the controller's model ``design`` under the options.
+
+    This is the :func:`~pendulab.dynamics.compensation.plan_compensation` of
+    ``--friction-comp`` and its limit; ``auto`` takes the controller's own choice
+    (:attr:`ControllerRecord.friction_comp` of ``record``, if given) where it names one.
+    """
     from ..dynamics.compensation import plan_compensation
 
     mode = args.friction_comp
@@ -146,8 +184,9 @@ def compensation_from_args(args, design, record=None):
     return plan_compensation(design, mode, limit)
 
 
-def add_filter_options(parser, help: str = "online filter before the controller") -> None:
-    """``--filter NAME`` (a registered filter) and ``--filter-options MAPPING``."""
+def add_filter_options(parser: ArgumentTarget,
+                       help: str = "online filter before the controller") -> None:
+    """Add ``--filter NAME`` (a registered filter) and ``--filter-options MAPPING``."""
     parser.add_argument("--filter", choices=available_filters(), default="none", help=help)
     parser.add_argument("--filter-options", default=None, metavar="MAPPING",
                         help="options of the filter as a JSON or YAML mapping, e.g. "
@@ -155,9 +194,11 @@ def add_filter_options(parser, help: str = "online filter before the controller"
                         "'{\"R_meas\": [1e-6, 1e-6, 0.0025, 0.0025]}' (kalman, ukf)")
 
 
-def mapping_option(text: str | None, flag: str) -> dict:
-    """The mapping of a JSON or YAML option value (``{}`` for none), or an
-    :class:`OptionError` naming ``flag``."""
+def mapping_option(text: str | None, flag: str) -> dict[str, Any]:
+    """The mapping of a JSON or YAML option value (``{}`` for none).
+
+    Raises :class:`OptionError` naming ``flag`` for anything but a mapping with string keys.
+    """
     if not text:
         return {}
     try:
@@ -175,26 +216,54 @@ def mapping_option(text: str | None, flag: str) -> dict:
     return value
 
 
-def filter_from_args(args, dt: float, params) -> tuple[OnlineFilter, dict]:
-    """``(filter, options)``: the filter of ``--filter`` with the options of
-    ``--filter-options`` for the step ``dt`` (s) on the model ``params``."""
+def filter_from_args(args: argparse.Namespace, dt: float, params: ModelParams
+                     ) -> tuple[OnlineFilter, dict[str, Any]]:
+    """``(filter, options)``: the filter of ``--filter`` with ``--filter-options``.
+
+    Built for the step ``dt`` (s) on the model ``params``.
+    """
     options = mapping_option(getattr(args, "filter_options", None), "--filter-options")
     return make_filter(args.filter, dt=dt, params=params, **options), options
 
 
-def effects_from_args(args):
+def effects_from_args(args: argparse.Namespace) -> SimEffects:
     """The :class:`SimEffects` of the effect options."""
     from ..sim import SimEffects
 
-    return SimEffects(meas_noise=[args.noise_pos] * 2 + [args.noise_vel] * 2,
+    return SimEffects(meas_noise=np.array([args.noise_pos] * 2 + [args.noise_vel] * 2),
                       torque_noise=args.noise_tau, delay=args.delay,
                       delay_mode=args.delay_mode, torque_response=args.torque_response)
 
 
-def write_run_outputs(out: OutputFolder, params, result, summary: dict, *, animation: bool,
-                      title: str, x_des=None, t_des=None, u_des=None) -> dict:
-    """Write ``trajectory.csv``, ``timeseries.png``, ``animation.gif`` (optional) and
-    ``result.json``."""
+def write_run_outputs(out: OutputFolder, params: ModelParams, result: SimResult,
+                      summary: dict[str, Any], *, animation: bool, title: str,
+                      x_des: ArrayLike | None = None, t_des: ArrayLike | None = None,
+                      u_des: ArrayLike | None = None) -> dict[str, Any]:
+    """Write ``trajectory.csv``, ``timeseries.png``, ``animation.gif`` and ``result.json``.
+
+    Parameters
+    ----------
+    out : OutputFolder
+        Where the files go.
+    params : ModelParams
+        The plant (drawn in the animation).
+    result : SimResult
+        The run.
+    summary : dict
+        What ``result.json`` holds, with the files added.
+    animation : bool
+        Draw ``animation.gif`` (else an earlier one is discarded).
+    title : str
+        Title of the figures.
+    x_des, t_des, u_des : array_like, optional
+        A reference trajectory drawn with the run: states (M, 4), times (M,) s and torques
+        (M, 2) N m.
+
+    Returns
+    -------
+    dict
+        ``summary`` with ``files``, the files' final paths by name.
+    """
     from ..io import write_json
     from ..viz import animate, plot_result
 

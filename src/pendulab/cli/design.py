@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import asdict
+from typing import Any
 
 from ..design import DesignStudy, length_grid, optimize, volume_map
 from ..errors import OptionError
 from ..io import staged, write_json
+from .common import Subparsers
 from .roa import add_estimator_options, estimator_options
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``design`` parser to ``sub``."""
     parser = sub.add_parser(
         "design", help="link lengths that maximise the LQR region of attraction",
         description="For the design model of SPEC 7 (m = 0.6 kg point masses, Q = I, R = 1, "
@@ -34,18 +38,20 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``pendulab design``: maps and optima per robot, their files; exit code."""
     opts = estimator_options(args)
     runs = opts.pop("runs")
-    summary = {"command": "design", "method": args.method, "options": dict(opts, runs=asdict(runs)),
-               "Q": args.Q, "R": args.R, "seed": args.seed, "grid": args.grid,
-               "range": args.range, "box": args.box, "workers": args.workers, "robots": {}}
+    summary: dict[str, Any] = {
+        "command": "design", "method": args.method, "options": dict(opts, runs=asdict(runs)),
+        "Q": args.Q, "R": args.R, "seed": args.seed, "grid": args.grid, "range": args.range,
+        "box": args.box, "workers": args.workers, "robots": {}}
     with staged(args.out) as out:
         maps, optima = [], []
         for robot in args.robot:
             study = DesignStudy(robot, args.method, Q=tuple(args.Q), R=args.R, seed=args.seed,
                                 options=dict(opts, runs=runs))
-            entry = {}
+            entry: dict[str, Any] = {}
             if args.grid != 0:
                 grid = length_grid(args.grid, *args.range)
                 dmap = volume_map(study, grid, grid, args.workers, not args.no_progress)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import argparse
+
 from ..errors import OptionError
-from .common import seed
+from .common import Subparsers, seed
 
 _BOARD_HELP = ("boards to run: sim-v1, sim-v2, robustness-v1, robustness-v2, v3 "
                "(default sim-v2 robustness-v2 v3 with --controllers)")
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``leaderboard`` parser to ``sub``."""
     p = sub.add_parser("leaderboard", help="leaderboards of several controllers, and a site",
                        description="Run controllers through the leaderboards (each run and "
                        "benchmark resumes from its checkpoint in --out/runs), add real-hardware "
@@ -44,7 +47,8 @@ def _names(text: str | None, what: str) -> tuple[str, ...] | None:
     return names
 
 
-def run_leaderboard_command(args) -> int:
+def run_leaderboard_command(args: argparse.Namespace) -> int:
+    """Run ``pendulab leaderboard``: the boards, the site, a line per table; exit code."""
     from ..benchmark.leaderboard import LeaderboardSpec, run_leaderboard
     from ..benchmark.lock import folder_lock
     from ..benchmark.site import write_leaderboard

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
+
 from .. import params as P
+from .common import Subparsers
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``params`` parser (``show``, ``list``) to ``sub``."""
     parser = sub.add_parser("params", help="list or show parameter sets")
     cmd = parser.add_subparsers(dest="params_command", metavar="ACTION")
     cmd.required = True
@@ -19,7 +23,7 @@ def register(sub) -> None:
     lst.set_defaults(func=_list)
 
 
-def _show(args) -> int:
+def _show(args: argparse.Namespace) -> int:
     params = P.load(args.name, robot=args.robot)
     if args.yaml:
         print(P.yaml_text(params), end="")
@@ -29,7 +33,7 @@ def _show(args) -> int:
     return 0
 
 
-def _list(args) -> int:
+def _list(args: argparse.Namespace) -> int:
     for name in P.available():
         print(name)
     return 0

@@ -6,9 +6,13 @@ the loop); any other python-can interface (socketcan, pcan, ...) talks to the re
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import math
 import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -36,6 +40,7 @@ from ..hardware.imperfect import ImperfectRig
 from ..hardware.safety import RIG_VELOCITY_LIMIT
 from ..io import staged, write_json
 from .common import (
+    Subparsers,
     add_controller_options,
     add_filter_options,
     add_friction_options,
@@ -48,6 +53,12 @@ from .common import (
     seed,
 )
 
+if TYPE_CHECKING:
+    from .._typing import ArrayLike, FloatArray
+    from ..hardware.emulator import MotorEmulator
+    from ..hardware.result import RunResult
+    from ..sim import SimEffects
+
 #: Exit codes by stop reason (``completed`` is 0).
 _EXIT = {"SIGINT": 130, "SIGTERM": 143}
 #: Default watchdog (s) with the emulator: a stall of the shared process is not a silent motor.
@@ -58,7 +69,8 @@ VIRTUAL_ENABLE_TIMEOUT = 1.0
 VIRTUAL_OVERRUNS = 1000
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``rig`` parser (``run``, ``check``) to ``sub``."""
     parser = sub.add_parser("rig", help="run a controller on the rig or its emulator",
                             description="Run controllers on the two-motor rig over CAN "
                             "('--interface virtual' runs the motor emulator instead).")
@@ -97,7 +109,7 @@ def register(sub) -> None:
     check.set_defaults(func=_check)
 
 
-def _add_connection_options(parser) -> None:
+def _add_connection_options(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("motors and bus")
     g.add_argument("--interface", default="virtual",
                    help="python-can interface: virtual (emulator), socketcan, pcan, ... "
@@ -129,15 +141,15 @@ def _add_connection_options(parser) -> None:
 #: The virtual rig's imperfections by default, as measured on the real rig (docs/hardware.md,
 #: "The virtual rig"): velocity noise 0.05 rad/s, torque noise 0.05 N m, torque response
 #: 0.8, no delay beyond the loop's own cycle (see the docs: 6 ms more fails).
-VIRTUAL_EFFECTS = {"noise_pos": 0.0, "noise_vel": 0.05, "noise_tau": 0.05, "delay": 0.0,
-                   "delay_mode": "posvel", "torque_response": 0.8}
+VIRTUAL_EFFECTS: dict[str, Any] = {"noise_pos": 0.0, "noise_vel": 0.05, "noise_tau": 0.05,
+                                   "delay": 0.0, "delay_mode": "posvel", "torque_response": 0.8}
 
 
 #: The longest measurement delay of the virtual rig (s).
 MAX_VIRTUAL_DELAY = 1.0
 
 
-def _add_virtual_options(parser) -> None:
+def _add_virtual_options(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("virtual rig (--interface virtual only; the effects of "
                                   "simulate, per control cycle)")
     g.add_argument("--noise-pos", type=float, default=None,
@@ -163,7 +175,7 @@ def _add_virtual_options(parser) -> None:
                    "still apply); the quantised frames of the emulator remain")
 
 
-def _virtual_effects(args):
+def _virtual_effects(args: argparse.Namespace) -> SimEffects | None:
     """The ``SimEffects`` of the virtual rig, or ``None`` (real interface, ideal and no option)."""
     from ..sim import SimEffects
 
@@ -173,18 +185,19 @@ def _virtual_effects(args):
             flags = ", ".join("--" + k.replace("_", "-") for k in given) or "--ideal"
             raise OptionError(f"{flags}: the virtual rig's effects need --interface virtual")
         return None
-    base = {k: (0.0 if k != "torque_response" else 1.0) for k in VIRTUAL_EFFECTS} | \
+    base: dict[str, Any] = \
+        {k: (0.0 if k != "torque_response" else 1.0) for k in VIRTUAL_EFFECTS} | \
         {"delay_mode": "posvel"} if args.ideal else dict(VIRTUAL_EFFECTS)
     v = base | given
     if v["delay"] is not None and v["delay"] > MAX_VIRTUAL_DELAY:
         raise OptionError(f"--delay must be at most {MAX_VIRTUAL_DELAY:g} s on the virtual rig, "
                           f"got {v['delay']:g}")
-    return SimEffects(meas_noise=[v["noise_pos"]] * 2 + [v["noise_vel"]] * 2,
+    return SimEffects(meas_noise=np.array([v["noise_pos"]] * 2 + [v["noise_vel"]] * 2),
                       torque_noise=v["noise_tau"], delay=v["delay"], delay_mode=v["delay_mode"],
                       torque_response=v["torque_response"])
 
 
-def _add_safety_options(parser) -> None:
+def _add_safety_options(parser: argparse.ArgumentParser) -> None:
     d = SafetyLimits()
     g = parser.add_argument_group("safety")
     g.add_argument("--position-limit", type=float, nargs=2, default=list(d.position),
@@ -210,7 +223,7 @@ def _add_safety_options(parser) -> None:
     g.add_argument("--brake-kd", type=float, default=1.0, help="brake damping (N m s/rad)")
 
 
-def _velocity_limit(args) -> list[float]:
+def _velocity_limit(args: argparse.Namespace) -> list[float]:
     """``--velocity-limit``, or the default within the firmware's velocity range."""
     if args.velocity_limit is not None:
         return args.velocity_limit
@@ -218,19 +231,23 @@ def _velocity_limit(args) -> list[float]:
     return [min(RIG_VELOCITY_LIMIT, 0.9 * span)] * 2
 
 
-def _motors(args) -> tuple[MotorConfig, MotorConfig]:
-    return check_motor_pair(
+def _motors(args: argparse.Namespace) -> tuple[MotorConfig, MotorConfig]:
+    return check_motor_pair(tuple(
         MotorConfig(int(i), args.firmware, int(d), float(z))
-        for i, d, z in zip(args.motor_ids, args.direction, args.zero_offset, strict=True))
+        for i, d, z in zip(args.motor_ids, args.direction, args.zero_offset, strict=True)))
 
 
 @contextlib.contextmanager
-def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit=None,
-              lockstep: bool = False):
+def _open_rig(args: argparse.Namespace, plant: P.ModelParams, rate: float | None = None,
+              effects: SimEffects | None = None, torque_limit: ArrayLike | None = None,
+              lockstep: bool = False) -> Iterator[tuple[Any, MotorEmulator | None]]:
     """Yield ``(rig, emulator or None)``; the motors are checked before anything opens.
-    ``effects`` (virtual interface): the imperfections the rig is seen through, with the
-    motors' ``torque_limit`` (2,) (default the plant's); ``lockstep``: the emulator advances
-    one period per cycle."""
+
+    The rig is a :class:`CanRig`, or an :class:`ImperfectRig` around one (typed ``Any``:
+    ``hardware/`` is not annotated yet). ``effects`` (virtual interface): the imperfections
+    the rig is seen through, with the motors' ``torque_limit`` (2,) N m (default the
+    plant's); ``lockstep``: the emulator advances one period per cycle.
+    """
     motors = _motors(args)
     period = 1.0 / rate if rate else 0.01
     options = {"reply_timeout": (min(0.003, 0.9 * period) if args.reply_timeout is None
@@ -259,7 +276,7 @@ def _open_rig(args, plant, rate: float | None = None, effects=None, torque_limit
         rig.close()
 
 
-def _run(args) -> int:
+def _run(args: argparse.Namespace) -> int:
     plant, model = load_models(args)
     record = controller_record(args.controller)
     design, comp = compensation_from_args(args, model, record)
@@ -346,10 +363,14 @@ _COMPARED = (("swingup_time", "swing-up time (s)", ".2f"),
              ("torque_std_balancing", "torque std balancing (N m)", ".3f"))
 
 
-def run_figures(t, x, u, plant, t_planned: float) -> dict:
-    """Swing-up time and v2 score (the community's rule, real normalisers), the mean
-    wrapped angle error over the last 2 s (rad, the larger joint) and the commanded
-    torque's standard deviation while balancing (from 1 s after the swing-up; N m)."""
+def run_figures(t: FloatArray, x: FloatArray, u: FloatArray, plant: P.ModelParams,
+                t_planned: float) -> dict[str, Any]:
+    """The figures a rig run is compared by, from ``t`` (n,) s, ``x`` (n, 4), ``u`` (n, 2) N m.
+
+    They are the swing-up time (s) and v2 score (the community's rule, real normalisers),
+    the mean wrapped angle error over the last 2 s (rad, the larger joint) and the commanded
+    torque's standard deviation while balancing (from 1 s after the swing-up; N m).
+    """
     from ..benchmark.judge import judge_run
     from ..dynamics.angles import UPRIGHT, state_error
 
@@ -364,10 +385,14 @@ def run_figures(t, x, u, plant, t_planned: float) -> dict:
             "final_error_last_2s": float(err.max()), "torque_std_balancing": std}
 
 
-def _compare(result, reference, plant, args, path) -> dict:
-    """Figures of the run and of the recording ``reference`` = (t, x, u, columns), and
-    ``sim_vs_real.png`` (viz is optional here: a failure only warns)."""
-    cols = result.recording.columns()
+def _compare(result: RunResult,
+             reference: tuple[FloatArray, FloatArray, FloatArray, dict[str, str]],
+             plant: P.ModelParams, args: argparse.Namespace, path: Path) -> dict[str, Any]:
+    """Figures of the run and of the recording ``reference`` = (t, x, u, columns).
+
+    Also draws ``sim_vs_real.png`` (viz is optional here: a failure only warns).
+    """
+    cols = cast("dict[str, FloatArray]", result.recording.columns())  # tau_fric aside, no None
     t_ref, x_ref, u_ref, _ = reference
     out = {"file": str(args.compare),
            "run": run_figures(cols["time"], cols["x"], cols["tau_con"], plant, args.t_final),
@@ -385,12 +410,12 @@ def _compare(result, reference, plant, args, path) -> dict:
     return out
 
 
-def _plot(result, path, title: str) -> None:
+def _plot(result: RunResult, path: Path, title: str) -> None:
     """The time-series figure (viz is optional here: a failure only warns)."""
     try:
         from ..viz import plot_timeseries
 
-        cols = result.recording.columns()
+        cols = cast("dict[str, FloatArray]", result.recording.columns())  # no None used here
         plot_timeseries(cols["time"], cols["x"], cols["u"], u_des=cols["tau_con"],
                         title=title, path=path)
     except Exception as exc:  # noqa: BLE001 - the run's data is already on disk
@@ -398,7 +423,7 @@ def _plot(result, path, title: str) -> None:
               file=sys.stderr)
 
 
-def _check(args) -> int:
+def _check(args: argparse.Namespace) -> int:
     plant = P.load(args.params)
     with _open_rig(args, plant) as (rig, _):
         rig.start()
@@ -419,9 +444,9 @@ def _check(args) -> int:
     return 0 if ok and all(rig.disable_confirmed) else 1
 
 
-def _fmt(value, spec: str) -> str:
+def _fmt(value: float | None, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
 
-def _ms(value) -> str:
+def _ms(value: float | None) -> str:
     return "n/a" if value is None else f"{value * 1e3:.3f} ms"

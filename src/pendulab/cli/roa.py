@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import argparse
+from typing import Any
+
 from ..errors import OptionError
 from ..io import staged, write_json
 from ..roa import FORMS, METHODS, SOLVERS, RunSettings, estimate, lqr_closed_loop
-from .common import add_model_options, floats, load_models, seed
+from .common import ArgumentTarget, Subparsers, add_model_options, floats, load_models, seed
 
 #: Options of the sos method only: flag, choices, default, help.
 _SOS_OPTIONS = (("--solver", SOLVERS, "clarabel", "SDP solver"),
@@ -13,7 +16,7 @@ _SOS_OPTIONS = (("--solver", SOLVERS, "clarabel", "SDP solver"),
                 ("--multiplier-degree", (2, 4), 2, "degree of the SOS multipliers"))
 
 
-def add_estimator_options(parser) -> None:
+def add_estimator_options(parser: ArgumentTarget) -> None:
     """Options of the ROA estimators (shared with ``pendulab design``)."""
     parser.add_argument("--method", choices=METHODS, default="najafi",
                         help="ROA estimator (default %(default)s)")
@@ -34,9 +37,9 @@ def add_estimator_options(parser) -> None:
     parser.add_argument("--seed", type=seed, default=0, help="seed of the sampling (default 0)")
 
 
-def estimator_options(args) -> dict:
+def estimator_options(args: argparse.Namespace) -> dict[str, Any]:
     """Keyword options of :func:`pendulab.roa.estimate` from the parsed arguments."""
-    opts = {"n_verify": args.n_verify, "runs": RunSettings(args.t_final, args.dt)}
+    opts: dict[str, Any] = {"n_verify": args.n_verify, "runs": RunSettings(args.t_final, args.dt)}
     if args.n_samples is not None:
         if args.method == "sos":
             raise OptionError("--n-samples does not apply to --method sos")
@@ -51,7 +54,8 @@ def estimator_options(args) -> dict:
     return opts
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``roa`` parser to ``sub``."""
     parser = sub.add_parser(
         "roa", help="estimate the region of attraction of the upright LQR",
         description="Estimate the ROA {(x - x*)^T S (x - x*) <= rho} of the saturated LQR at "
@@ -64,7 +68,8 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``pendulab roa``: estimate, verify, write the files; exit code."""
     plant, design = load_models(args)
     loop = lqr_closed_loop(plant, Q=args.Q, R=args.R, design=design)
     options = estimator_options(args)

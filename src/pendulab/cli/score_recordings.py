@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 
 from ..benchmark.judge import Judgement
 from ..benchmark.recordings import PROTOCOLS, score_recordings
 from ..errors import OptionError
 from ..io import staged, write_json
+from .common import ArgumentTarget
 
 __all__ = ["RECORDING_OPTIONS", "add_recording_options", "run_recordings"]
 
@@ -15,7 +17,8 @@ __all__ = ["RECORDING_OPTIONS", "add_recording_options", "run_recordings"]
 RECORDING_OPTIONS = ("normalisers", "params", "t_final")
 
 
-def add_recording_options(parser) -> None:
+def add_recording_options(parser: ArgumentTarget) -> None:
+    """Add ``--recording FILE...`` and the options of the recording mode."""
     g = parser.add_argument_group("recorded runs")
     g.add_argument("--recording", nargs="+", default=None, metavar="FILE",
                    help="recording CSV file(s) in the community layout (time, pos_meas*, "
@@ -30,7 +33,7 @@ def add_recording_options(parser) -> None:
                    "(s, default 10)")
 
 
-def run_recordings(args) -> int:
+def run_recordings(args: argparse.Namespace) -> int:
     """Score ``args.recording``; print each file and, for several, the best and average."""
     for name in ("controller", "controller_options", "seed"):
         if getattr(args, name) is not None:

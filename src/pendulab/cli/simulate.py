@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from ..control.registry import controller_record
@@ -9,6 +11,7 @@ from ..dynamics.angles import UPRIGHT, state_error
 from ..io import staged
 from ..sim import DEFAULT_EPS, simulate
 from .common import (
+    Subparsers,
     add_controller_options,
     add_effect_options,
     add_friction_options,
@@ -23,7 +26,8 @@ from .common import (
 )
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``simulate`` parser to ``sub``."""
     parser = sub.add_parser("simulate", help="simulate a controller on the double pendulum",
                             description="Simulate one closed-loop run and write trajectory.csv, "
                             "timeseries.png, animation.gif and result.json to --out.")
@@ -43,7 +47,8 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``pendulab simulate``: the run, its files and a one-line summary; exit code."""
     plant, model = load_models(args)
     record = controller_record(args.controller)
     design, comp = compensation_from_args(args, model, record)

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 
 from .. import params as P
 from .. import sysid
 from ..errors import OptionError
 from ..io import staged, write_json
-from .common import floats, seed
+from .common import Subparsers, floats, seed
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``sysid`` parser (``excite``, ``fit``, ``friction``) to ``sub``."""
     parser = sub.add_parser("sysid", help="system identification: excite, fit, friction",
                             description="System identification of the double pendulum "
                             "(SPEC.md 6). See docs/sysid.md.")
@@ -22,7 +24,7 @@ def register(sub) -> None:
     _register_friction(cmd)
 
 
-def _register_excite(cmd) -> None:
+def _register_excite(cmd: Subparsers) -> None:
     p = cmd.add_parser("excite", help="design an excitation trajectory (and simulate its run)",
                        description="Optimise a Fourier excitation within limits and write "
                        "excitation.csv (pos/vel/acc/tau), excitation.png and result.json; "
@@ -63,7 +65,7 @@ def _parse_fixed(items: list[str] | None) -> dict[str, float | None]:
     return out
 
 
-def _register_fit(cmd) -> None:
+def _register_fit(cmd: Subparsers) -> None:
     p = cmd.add_parser("fit", help="fit composed parameters to recordings",
                        description="Preprocess recordings (community CSV layout), fit the free "
                        "composed parameters and write result.json, model.yml, torque_fit.png "
@@ -83,7 +85,7 @@ def _register_fit(cmd) -> None:
     p.set_defaults(func=_fit)
 
 
-def _register_friction(cmd) -> None:
+def _register_friction(cmd: Subparsers) -> None:
     p = cmd.add_parser("friction", help="friction from constant-velocity segments",
                        description="Identify b and cf per joint from the constant-velocity "
                        "parts of recordings; writes result.json and friction.png.")
@@ -108,13 +110,13 @@ def _add_preprocess_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--trim", type=float, default=None, help="s trimmed at each end")
 
 
-def _load_data(args):
+def _load_data(args: argparse.Namespace) -> sysid.SysIdData:
     recs = sysid.load_recordings(args.data, torque=args.torque)
     return sysid.preprocess(recs, cutoff=args.cutoff, acc_cutoff=args.acc_cutoff, fs=args.fs,
                             trim=args.trim)
 
 
-def _excite(args) -> int:
+def _excite(args: argparse.Namespace) -> int:
     from ..viz import plot_timeseries
 
     model = P.load(args.params, robot="full")
@@ -158,11 +160,12 @@ def _repeats(n: int) -> int:
     return n
 
 
-def _fit(args) -> int:
+def _fit(args: argparse.Namespace) -> int:
     from ..viz.sysid import plot_torque_fit, plot_torque_scatter
 
     base = P.load(args.base, robot="full")
     fixed = _parse_fixed(args.fixed)
+    free: Sequence[str]
     if args.free is None:
         free = [k for k in sysid.DEFAULT_FREE if k not in fixed]
     else:
@@ -192,13 +195,13 @@ def _fit(args) -> int:
     return 0
 
 
-def _friction(args) -> int:
+def _friction(args: argparse.Namespace) -> int:
     from ..viz.sysid import plot_friction
 
     base = P.load(args.base, robot="full")
     with staged(args.out) as out:
         data = _load_data(args)
-        fr = sysid.identify_friction(data, base, joints=[j - 1 for j in args.joints],
+        fr = sysid.identify_friction(data, base, joints=tuple(j - 1 for j in args.joints),
                                      min_speed=args.min_speed, max_acc=args.max_acc,
                                      min_duration=args.min_duration)
         plot_friction(fr, out.file("friction.png"))

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import yaml
 
@@ -10,17 +13,22 @@ from ..control.swingup import TRAJOPT_TORQUE_LIMIT as PFL_TORQUE_LIMIT
 from ..errors import OptionError
 from ..io import staged, write_json
 from ..tune import LOSSES, SPACES, SimulationLoss, tune_controller
-from .common import add_model_options, floats, load_models, seed
+from .common import Subparsers, add_model_options, floats, load_models, seed
+
+if TYPE_CHECKING:
+    from ..params import ModelParams
+    from ..tune import TuneResult
 
 #: Per family: the loss, and where the tuning task differs from the controller's record
 #: (start state, run length in s; the step is the record's).
-_DEFAULTS = {
+_DEFAULTS: dict[str, dict[str, Any]] = {
     "pfl": {"loss": "swingup"},
     "lqr": {"x0": (np.pi - 0.2, 0.2, 0.0, 0.0), "t_final": 5.0, "loss": "final"},
 }
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``tune`` parser to ``sub``."""
     parser = sub.add_parser(
         "tune", help="tune controller parameters with CMA-ES on a simulation loss",
         description="CMA-ES (log10 parameter space) over PFL gains and LQR cut (pfl) or LQR "
@@ -52,7 +60,7 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def _start(args, names: tuple[str, ...]) -> dict | None:
+def _start(args: argparse.Namespace, names: tuple[str, ...]) -> dict[str, float] | None:
     if args.start is not None:
         if len(args.start) != len(names):
             raise OptionError(f"--start needs {len(names)} values ({' '.join(names)}), "
@@ -69,7 +77,8 @@ def _start(args, names: tuple[str, ...]) -> dict | None:
     return None
 
 
-def _preset_entry(args, robot: str, values: dict) -> dict:
+def _preset_entry(args: argparse.Namespace, robot: str, values: dict[str, float]
+                  ) -> dict[str, Any]:
     """The tuned values in the layout of the shipped preset files (to paste into them)."""
     if args.controller == "pfl":
         entry = dict(values) | {"source": f"pendulab tune, seed {args.seed}"}
@@ -77,7 +86,8 @@ def _preset_entry(args, robot: str, values: dict) -> dict:
     return {robot: {"Q": [values[k] for k in ("q1", "q2", "q3", "q4")], "R": values["r"]}}
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``pendulab tune``: CMA-ES, ``result.json`` and ``tuned.yml``; exit code."""
     if args.t_final is not None and not args.t_final > 0:
         raise OptionError(f"--t-final must be positive, got {args.t_final}")
     limit = args.torque_limit
@@ -85,8 +95,9 @@ def run(args) -> int:
         limit = PFL_TORQUE_LIMIT
     plant, design = load_models(args, torque_limit=limit)
     record = controller_record(args.controller)
-    defaults = {"x0": record.x0, "t_final": record.timing.t_final} | _DEFAULTS[args.controller]
-    fixed = {}
+    defaults: dict[str, Any] = ({"x0": record.x0, "t_final": record.timing.t_final}
+                                | _DEFAULTS[args.controller])
+    fixed: dict[str, Any] = {}
     if args.controller == "pfl":
         from ..control.combinators import load_preset
 
@@ -112,7 +123,8 @@ def run(args) -> int:
     return 0
 
 
-def _summary(args, plant, loss: SimulationLoss, result) -> dict:
+def _summary(args: argparse.Namespace, plant: ModelParams, loss: SimulationLoss,
+             result: TuneResult) -> dict[str, Any]:
     """The ``result.json`` of a tuning run."""
     return {"command": "tune", "controller": args.controller, "params": args.params,
             "variant": args.variant, "robot": plant.robot,
