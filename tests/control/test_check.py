@@ -11,7 +11,7 @@ import pytest
 from pendulab import params as P
 from pendulab.cli.main import main
 from pendulab.control import CompiledPolicy, Controller, check_controller
-from pendulab.control.registry import registered_names
+from pendulab.control.registry import controller_record, registered_names
 
 
 @pytest.fixture(scope="module")
@@ -21,9 +21,9 @@ def acrobot():
 
 @pytest.mark.parametrize("name", registered_names())
 def test_every_builtin_controller_passes(name, acrobot):
-    # tvlqr-community tracks the community's trajectory, made for the rig's model only
-    model = P.load("design_C.1/model_1.1", robot="acrobot") if name == "tvlqr-community" \
-        else acrobot
+    # the community's entries track their trajectory, made for the rig's model only
+    made_for = controller_record(name).model
+    model = P.load(made_for, robot="acrobot") if made_for else acrobot
     report = check_controller(name, model)
     assert report.ok, str(report)
     names = [c.name for c in report.checks]

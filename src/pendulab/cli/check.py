@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from .. import params as P
 from ..control.check import check_controller
+from ..control.registry import controller_record
+from ..errors import PendulabError
 from .common import controller_options, seed
 
 
@@ -21,16 +23,25 @@ def register(sub) -> None:
     parser.add_argument("--controller-options", default=None, metavar="JSON",
                         help="the controller's options as a JSON object")
     parser.add_argument("--robot", choices=["acrobot", "pendubot", "full"], default="acrobot")
-    parser.add_argument("--params", default="M2.1",
-                        help="design model (default %(default)s)")
+    parser.add_argument("--params", default=None,
+                        help="design model (default: the model the controller is made for, "
+                        "else M2.1)")
     parser.add_argument("--seed", type=seed, default=0, help="seed of the random states")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
-    params = P.load(args.params, robot=args.robot)
+    params = P.load(args.params or default_model(args.controller), robot=args.robot)
     report = check_controller(args.controller, params,
                               options=controller_options(args.controller_options),
                               seed=args.seed)
     print(report)
     return 0 if report.ok else 1
+
+
+def default_model(controller: str) -> str:
+    """The model ``controller``'s record says it is made for, else M2.1."""
+    try:
+        return controller_record(controller).model or "M2.1"
+    except PendulabError:  # an unknown name or a broken plug-in: the check reports it
+        return "M2.1"

@@ -39,10 +39,13 @@ from .lqr import LQRController
 from .registry import ControllerRecord, RunSettings, register_record
 
 __all__ = ["CommunityTrajectory", "community_trajectory", "community_design",
-           "community_entry", "community_qf", "piecewise_fit", "COMMUNITY_TIMING", "RIG_KEYS"]
+           "community_entry", "community_qf", "piecewise_fit", "COMMUNITY_MODEL",
+           "COMMUNITY_TIMING", "RIG_KEYS"]
 
 #: The leaderboards' task: 10 s at 2 ms (LEADERBOARDS.md "Common task").
 COMMUNITY_TIMING = RunSettings(10.0, 0.002)
+#: The model the shipped trajectories were made for (their folders' design and model).
+COMMUNITY_MODEL = "design_C.1/model_1.1"
 #: Parameters that make a rig: a trajectory is only valid on a model with the same values.
 RIG_KEYS = ("m1", "m2", "l1", "l2", "r1", "r2", "I1", "I2", "g", "gr")
 
@@ -241,14 +244,17 @@ for _record in (
         ControllerRecord("tvlqr-community", _tvlqr_community,
                          "the community's TVLQR entry: their iLQR trajectory, TVLQR, then LQR "
                          "inside their box", timing=COMMUNITY_TIMING,
+                         model=COMMUNITY_MODEL,
                          presets=("tvlqr_community",)),
         ControllerRecord("ilqr-riccati-community", _riccati_community,
                          "the community's iLQR-Riccati entry: their trajectory with its own "
                          "gains, then LQR inside their box", timing=COMMUNITY_TIMING,
+                         model=COMMUNITY_MODEL,
                          presets=("ilqr_riccati_community",)),
         ControllerRecord("ilqr-mpc-community", _mpc_community,
                          "the community's iLQR-MPC entry: MPC along their fitted trajectory, "
                          "then LQR inside their box", timing=COMMUNITY_TIMING,
+                         model=COMMUNITY_MODEL,
                          options=("trajectory", "handover_eps", "lqr_Q", "lqr_R",
                                   "torque_limit", "fit_pieces", "fit_degree") + _MPC_KEYS,
                          presets=("ilqr_mpc_community",))):

@@ -70,6 +70,8 @@ class ControllerRecord:
     friction_comp : the friction compensation it runs with under ``--friction-comp auto``
         (a mode of :data:`~pendulab.dynamics.compensation.COMPENSATION_MODES`; ``auto``:
         the paper's per robot).
+    model : the parameter set it is made for (a shipped trajectory's model), the default
+        design model of ``pendulab check-controller``; ``None``: any model.
     """
 
     name: str
@@ -82,6 +84,7 @@ class ControllerRecord:
     options: tuple[str, ...] | None = None
     presets: tuple[str, ...] = ()
     friction_comp: str = "auto"
+    model: str | None = None
 
     def __post_init__(self) -> None:
         if not callable(self.factory):
