@@ -1,5 +1,6 @@
-"""Kill ``pendulab benchmark`` and ``pendulab study`` (SIGKILL, SIGTERM) while tasks run,
-resume, and get the uninterrupted results; no worker outlives its parent. (Each test starts
+"""Kill ``pendulab benchmark``, ``pendulab study`` and ``pendulab leaderboard`` (SIGKILL,
+SIGTERM) while tasks run, resume, and get the uninterrupted results; no worker outlives its
+parent. (Each test starts
 one process: loading the compiled kernels takes most of its time.)"""
 
 import dataclasses
@@ -13,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from pendulab.benchmark import load_checkpoint, run_benchmark
+from pendulab.benchmark.leaderboard import LeaderboardSpec, run_leaderboard
 from pendulab.benchmark.study import benchmark_folder, run_study
 
 from .test_runner import NEAR_TOP, spec
@@ -32,10 +34,11 @@ import pendulab.benchmark.runner as runner
 import pendulab.benchmark.study as study
 from pendulab.cli.main import main
 
-specs = [spec(), dataclasses.replace(spec(), robot="acrobot")]
-protocol.PROTOCOLS["paper"] = specs[0].protocol
-study.study_specs = lambda *a, **k: specs
-study.run_study = functools.partial(study.run_study, figures=False)
+if sys.argv[2] != "leaderboard":  # the leaderboard runs its own (community) protocol
+    specs = [spec(), dataclasses.replace(spec(), robot="acrobot")]
+    protocol.PROTOCOLS["paper"] = specs[0].protocol
+    study.study_specs = lambda *a, **k: specs
+    study.run_study = functools.partial(study.run_study, figures=False)
 delay, run_task = float(sys.argv[1]), runner.run_task
 def slow(spec_, task):
     time.sleep(delay)
@@ -127,3 +130,50 @@ def test_killed_and_resumed_gives_the_uninterrupted_result(tmp_path, uninterrupt
         assert resumed.info["sessions"] == recorded + 1
         done = load_checkpoint(folder / "tasks.jsonl", s)
         assert [(t.index, t.success, t.cost) for t in (done[i] for i in sorted(done))] == rows
+
+
+# The leaderboard's robustness board (723 runs of the LQR; the acrobot from hanging)
+BOARD = LeaderboardSpec(boards=("robustness-v2",), robots=("acrobot",), controllers=("lqr",))
+BOARD_ARGV = ["leaderboard", "--boards", "robustness-v2", "--robot", "acrobot",
+              "--controllers", "lqr", "--no-figures", "--no-animation"]
+
+
+def _rows(out: Path) -> dict[str, list[dict]]:
+    """The task records of every robustness run under ``out`` in task order, without their
+    wall times (workers finish out of order)."""
+    return {str(p.relative_to(out)): sorted(
+                ({k: v for k, v in json.loads(line).items() if k != "wall_time"}
+                 for line in p.read_text().splitlines() if line.startswith('{"index"')),
+                key=lambda row: row["index"])
+            for p in sorted((out / "runs").rglob("tasks.jsonl"))}
+
+
+@pytest.mark.parametrize("sig,workers", [(signal.SIGTERM, 1), (signal.SIGKILL, 2)])
+def test_killed_and_resumed_leaderboard_gives_the_uninterrupted_board(tmp_path, sig, workers):
+    out = tmp_path / "site"
+    proc = _run([*BOARD_ARGV, "--workers", str(workers), "--out", str(out)], delay=0.05)
+    deadline = time.monotonic() + 120
+    tasks = out / "runs" / "robustness-v2" / "lqr_acrobot_design_C.1_model_1.0" / "tasks.jsonl"
+    while _task_lines(tasks) < 10:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no runs finished in 120 s"
+        time.sleep(0.01)
+    children = psutil.Process(proc.pid).children(recursive=True)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    _, alive = psutil.wait_procs(children, timeout=10)
+    assert not alive, f"workers {[p.pid for p in alive]} outlived their parent"
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 143, err
+        assert err.strip().splitlines()[-1] == "pendulab: terminated"
+        assert "Traceback" not in err
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    assert 10 <= _task_lines(tasks) < 723
+    assert not (out / "index.html").exists()  # the site is written only by a whole run
+
+    resumed = run_leaderboard(BOARD, out, progress=False)
+    fresh = run_leaderboard(BOARD, tmp_path / "fresh", progress=False)
+    assert _rows(out) == _rows(tmp_path / "fresh")
+    assert [len(rows) for rows in _rows(out).values()] == [723]
+    assert [t.to_dict() for t in resumed.tables] == [t.to_dict() for t in fresh.tables]
