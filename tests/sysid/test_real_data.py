@@ -1,10 +1,10 @@
 """The six real sys-id recordings of the M1 rig (design_A.0, 2022-08-15), friction fixed at
 b = 0.001, cf = (0.093, 0.078) as their README says, m2 fixed at M1's value.
 
-Measured with the defaults (6 Hz cutoff, measured torque): RMSE 0.118 / 0.071 N m
+Measured with the defaults (6 Hz cutoff, measured torque): RMSE 0.117 / 0.071 N m
 (M1 itself: 0.131 / 0.070 N m on the same data); m1r1 -12.6 %, m2r2 -1.8 %, I1 -11.5 %,
 I2 -1.5 %, Ir -4.9 % from M1; the combinations joint 1 determines, m1r1 + l1 m2 and
-I1 + l1^2 m2, -6.1 % and -5.7 %.
+I1 + l1^2 m2, -6.0 % and -5.7 %.
 """
 
 import numpy as np

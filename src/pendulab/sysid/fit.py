@@ -74,14 +74,15 @@ def scaled_condition(A: FloatArray) -> float:
 
 def _structure(base: ModelParams, free_idx: list[int], p_fixed: FloatArray
                ) -> NDArray[np.intp]:
-    """Indices of the entries of ``[Y_free | Y p_fixed]`` that are not identically zero.
+    """Indices of the entries of ``[Y_free | Y p_fixed | tau]`` that are not identically zero.
 
-    The entries are those of the flattened (2, k + 1) array (e.g. joint 2's row of ``m1r1``
-    is zero), found from random probe states.
+    The entries are those of the flattened (2, k + 2) array (e.g. joint 2's row of ``m1r1``
+    is zero), found from random probe states; the torque's are always used.
     """
     rng = np.random.default_rng(0)
     Y = regressor(base, rng.uniform(-3, 3, (16, 4)), rng.uniform(-3, 3, (16, 2)))
-    Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None]], axis=-1)
+    Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None], np.ones((16, 2, 1))],
+                       axis=-1)
     return np.flatnonzero(np.any(Z.reshape(16, -1) != 0.0, axis=0))
 
 
@@ -98,13 +99,18 @@ def _smooth(Z: FloatArray, used: NDArray[np.intp], cutoff: float, fs: float, ord
 
 
 def _columns(data: SysIdData, base: ModelParams, free_idx: list[int], p_fixed: FloatArray,
-             chunk: int, smooth: bool) -> Iterator[tuple[slice, FloatArray, FloatArray]]:
-    """Yield ``(slice, A (m, 2, k), y (m, 2))`` over the samples, ``chunk`` at a time.
+             chunk: int, smooth: bool
+             ) -> Iterator[tuple[slice, FloatArray, FloatArray, FloatArray]]:
+    """Yield ``(slice, A (m, 2, k), y (m, 2), tau (m, 2))``, ``chunk`` samples at a time.
 
     ``A`` holds the regressor columns of the free parameters, ``y = Y p_fixed`` the torque
-    of the fixed ones. With ``smooth`` both are zero-phase filtered along time, within each
-    recording, with the filter the torques went through (chunks overlap by a margin, so
-    the result does not depend on ``chunk``).
+    of the fixed ones and ``tau`` the torque to fit. With ``smooth`` all three are
+    zero-phase filtered along time, within each recording, with the filter the torques
+    went through: ``tau`` is the unfiltered torque filtered again on the same window, so
+    the filter's start-up at the recording's ends acts on both sides of ``tau = Y p``
+    alike (``data.tau`` was filtered before the trim, the regressor after it; their
+    start-ups differ and bias the fit). Chunks overlap by a margin, so the result does not
+    depend on ``chunk``. Without ``smooth``, ``tau`` is ``data.tau``.
     """
     n = len(data)
     bounds = np.r_[0, np.flatnonzero(np.diff(data.segment)) + 1, n]
@@ -116,11 +122,12 @@ def _columns(data: SysIdData, base: ModelParams, free_idx: list[int], p_fixed: F
             end = min(start + chunk, b)
             lo, hi = max(a, start - margin), min(b, end + margin)
             Y = regressor(base, data.x[lo:hi], data.ddq[lo:hi])
-            Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None]], axis=-1)
-            if used is not None:  # smooth
+            tau = (data.tau if used is None else data.tau_raw)[lo:hi, :, None]
+            Z = np.concatenate([Y[..., free_idx], (Y @ p_fixed)[..., None], tau], axis=-1)
+            if used is not None:  # smooth, the torque with the regressor (one filter call)
                 Z = _smooth(Z, used, settings["cutoff"], data.fs, settings["order"])
             Z = Z[start - lo:end - lo]
-            yield slice(start, end), Z[..., :-1], Z[..., -1]
+            yield slice(start, end), Z[..., :-2], Z[..., -2], Z[..., -1]
 
 
 @dataclass
@@ -137,8 +144,8 @@ def _compress(data: SysIdData, base: ModelParams, free_idx: list[int], p_fixed: 
     """Incremental QR of ``[A | b]`` over the chunks (Q is never formed)."""
     k = len(free_idx)
     R: FloatArray = np.zeros((0, k + 1))
-    for sl, A, y in _columns(data, base, free_idx, p_fixed, chunk, smooth):
-        b = (data.tau[sl] - y).reshape(-1, 1)
+    for _, A, y, tau in _columns(data, base, free_idx, p_fixed, chunk, smooth):
+        b = (tau - y).reshape(-1, 1)
         R = np.linalg.qr(np.vstack([R, np.hstack([A.reshape(-1, k), b])]),
                          mode="r")  # type: ignore[assignment]  # mode "r": the R factor only
     R = np.vstack([R, np.zeros((max(0, k + 1 - R.shape[0]), k + 1))])
@@ -312,20 +319,20 @@ def _residual_stats(data: SysIdData, base: ModelParams, p_free: FloatArray,
     Arrays (2,) per joint (N m), ``tau_pred`` (n, 2) N m; ``meat`` (k, k).
     """
     k = len(free_idx)
-    pred = np.empty_like(data.tau)
+    pred, target = np.empty_like(data.tau), np.empty_like(data.tau)
     ids = _block_ids(data, block) if block > 0 else None
     scores = np.zeros((int(ids[-1]) + 1, k)) if ids is not None else None
     gram = np.zeros((2, 2, k, k))
-    for sl, A, y in _columns(data, base, free_idx, p_fixed, chunk, smooth):
-        pred[sl] = A @ p_free + y
-        r = data.tau[sl] - pred[sl]
+    for sl, A, y, tau in _columns(data, base, free_idx, p_fixed, chunk, smooth):
+        pred[sl], target[sl] = A @ p_free + y, tau
+        r = tau - pred[sl]
         if scores is not None and ids is not None:
             g = np.einsum("nik,ni->nk", A, r)
             for j in range(k):
                 scores[:, j] += np.bincount(ids[sl], weights=g[:, j], minlength=len(scores))
         else:
             gram += np.einsum("nik,njl->ijkl", A, A)
-    res, res_raw = data.tau - pred, data.tau_raw - pred
+    res, res_raw = target - pred, data.tau_raw - pred
     n = len(data)
     if scores is not None:
         nb = scores.shape[0]
@@ -333,9 +340,9 @@ def _residual_stats(data: SysIdData, base: ModelParams, p_free: FloatArray,
     else:
         sigma = res.T @ res / max(n - k / 2, 1)
         meat = np.einsum("ij,ijkl->kl", sigma, gram)
-    ss_tot = ((data.tau - data.tau.mean(axis=0)) ** 2).sum(axis=0)
+    ss_tot = ((target - target.mean(axis=0)) ** 2).sum(axis=0)
     return {"rmse": np.sqrt((res ** 2).mean(axis=0)),
             "rmse_raw": np.sqrt((res_raw ** 2).mean(axis=0)),
             "r2": 1.0 - (res ** 2).sum(axis=0) / np.where(ss_tot > 0, ss_tot, np.nan),
-            "time": data.time, "segment": data.segment, "tau": data.tau,
+            "time": data.time, "segment": data.segment, "tau": target,
             "tau_pred": pred, "meat": meat}
