@@ -2,8 +2,10 @@
 
 The recorded signals go through the AK80-6 "MIT mode" reply encoding of SPEC.md 10
 (``u = int((x - x_min) (2^bits - 1) / (x_max - x_min))`` after clamping, then decoded; the
-ranges come from :mod:`pendulab.hardware.firmware`), so tests and benchmarks see the same
-resolution as data from the rig.
+ranges come from :mod:`pendulab.hardware.firmware`) and are read at the centre of their
+quantum, as the host does (:class:`~pendulab.hardware.can_rig.CanRig` with
+``centre_readings``; the real recordings of ``design_A.0`` lie on the centres too), so
+tests and benchmarks see the same resolution as data from the rig.
 """
 
 from __future__ import annotations
@@ -28,13 +30,15 @@ __all__ = ["Quantisation", "AK80_6_V2", "quantize", "synthetic_recording"]
 
 
 def quantize(x: ArrayLike, low: float, high: float, bits: int,
-             clamp: bool = True) -> FloatArray:
+             clamp: bool = True, centre: bool = False) -> FloatArray:
     """Encode ``x`` on ``bits`` bits over ``[low, high]`` and decode it (SPEC.md 10).
 
     Vectorised :func:`~pendulab.hardware.codec.float_to_uint` then ``uint_to_float``:
     the encoding truncates, so the result is the grid point at or below ``x`` (quantum
     ``(high - low) / (2^bits - 1)``). ``clamp=False`` keeps values outside the range on
-    the same grid (a position counter whose turns are tracked).
+    the same grid (a position counter whose turns are tracked). ``centre`` adds half a
+    quantum, the centre of the interval the truncation left (unbiased on average, as
+    :func:`~pendulab.hardware.codec.half_quanta` reads replies).
     """
     if not (high > low and int(bits) == bits and bits >= 1):
         raise OptionError(f"quantisation needs low < high and bits >= 1, got "
@@ -44,24 +48,33 @@ def quantize(x: ArrayLike, low: float, high: float, bits: int,
     if clamp:
         v = np.clip(v, low, high)
     code = np.floor((v - low) * levels / (high - low))
-    return code * (high - low) / levels + low
+    return (code + (0.5 if centre else 0.0)) * (high - low) / levels + low
 
 
 @dataclass(frozen=True)
 class Quantisation:
-    """Ranges ``(low, high)`` and bit widths of the reported position, velocity and torque."""
+    """Ranges ``(low, high)`` and bit widths of the reported position, velocity and torque.
+
+    ``centre`` reads each value at the centre of its quantum, as the host does by default
+    (:class:`~pendulab.hardware.can_rig.CanRig` ``centre_readings``); ``False`` keeps the
+    plain inverse of the truncating encoder, half a quantum low on average (on V2 velocities
+    -0.019 rad/s, which shifts every velocity reversal and biases the identified Coulomb
+    friction by 2-5 %).
+    """
 
     position: tuple[float, float]
     velocity: tuple[float, float]
     torque: tuple[float, float]
     position_bits: int = POSITION_BITS
     field_bits: int = FIELD_BITS
+    centre: bool = True
 
     @classmethod
-    def from_firmware(cls, firmware: str | Firmware = DEFAULT_FIRMWARE) -> Quantisation:
+    def from_firmware(cls, firmware: str | Firmware = DEFAULT_FIRMWARE,
+                      centre: bool = True) -> Quantisation:
         """The reply resolution of a motor firmware (:data:`pendulab.hardware.FIRMWARES`)."""
         fw = get_firmware(firmware)
-        return cls(fw.position, fw.velocity, fw.torque)
+        return cls(fw.position, fw.velocity, fw.torque, centre=centre)
 
     def apply(self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike
               ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -71,13 +84,14 @@ class Quantisation:
         counter wraps and a recorder tracks the turns, so the result is the continuous
         angle at the reported resolution.
         """
-        return (quantize(q, *self.position, self.position_bits, clamp=False),
-                quantize(dq, *self.velocity, self.field_bits),
-                quantize(tau, *self.torque, self.field_bits))
+        return (quantize(q, *self.position, self.position_bits, clamp=False,
+                         centre=self.centre),
+                quantize(dq, *self.velocity, self.field_bits, centre=self.centre),
+                quantize(tau, *self.torque, self.field_bits, centre=self.centre))
 
 
 #: The AK80-6 with firmware V2 (SPEC.md 10): 16 bit over +-12.5 rad, 12 bit over
-#: +-76 rad/s and +-12 N m.
+#: +-76 rad/s and +-12 N m, read at the centres of the quanta.
 AK80_6_V2 = Quantisation.from_firmware("AK80-6-V2")
 
 
