@@ -43,6 +43,8 @@ def _register_excite(cmd: Subparsers) -> None:
     p.add_argument("--repeats", type=int, default=1, help="periods written to the CSV")
     p.add_argument("--dt", type=float, default=0.002, help="CSV time step (s)")
     p.add_argument("--seed", type=seed, default=0, help="seed of the initial coefficients")
+    p.add_argument("--starts", type=int, default=3,
+                   help="random starts of the optimiser, the best is kept (default 3)")
     p.add_argument("--track", action="store_true", help="simulate the tracking run")
     p.add_argument("--plant", default=None, help="simulated plant for --track (default --params)")
     p.add_argument("--noise-vel", type=float, default=0.05, help="velocity noise of --track")
@@ -126,7 +128,7 @@ def _excite(args: argparse.Namespace) -> int:
         design = sysid.design_excitation(
             model, period=args.period, harmonics=args.harmonics, q_max=args.q_max,
             dq_max=args.dq_max, tau_max=args.tau_max, free=free, criterion=args.criterion,
-            seed=args.seed)
+            seed=args.seed, starts=args.starts)
         traj = design.trajectory
         duration = _repeats(args.repeats) * traj.period
         cols = traj.sample(model, args.dt, duration)

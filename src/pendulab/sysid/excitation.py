@@ -7,11 +7,11 @@ Each joint follows (Swevers et al., 1997), with ``w = 2 pi / period`` and ``l = 
 
 The trajectory is periodic, and :func:`design_excitation` makes it start and end at rest
 (``q = start``, ``dq = ddq = 0``), so repeated periods join smoothly. The coefficients
-(SLSQP from seeded random ones) minimise a criterion of the stacked regressor on one
-period, subject to position, velocity and torque limits (torque by inverse dynamics of a
-nominal model): by default the relative standard errors the fit would give, which needs a
-well-conditioned regressor *and* large contributions of every parameter; or the bare
-scaled condition number, which is blind to amplitude.
+(the best of a few SLSQP runs from seeded random ones) minimise a criterion of the stacked
+regressor on one period, subject to position, velocity and torque limits (torque by
+inverse dynamics of a nominal model): by default the relative standard errors the fit
+would give, which needs a well-conditioned regressor *and* large contributions of every
+parameter; or the bare scaled condition number, which is blind to amplitude.
 """
 
 from __future__ import annotations
@@ -40,6 +40,8 @@ __all__ = ["FourierTrajectory", "ExcitationDesign", "design_excitation", "CRITER
 CRITERIA = ("relative", "condition")
 #: Most harmonics of an excitation (its SLSQP problem has 4 N coefficients).
 MAX_HARMONICS = 50
+#: Most random starts of one design (each is a full SLSQP run).
+MAX_STARTS = 100
 
 
 def _pair(value: ArrayLike, name: str) -> FloatArray:
@@ -147,8 +149,11 @@ class ExcitationDesign:
     message: str
     seed: int | None
     iterations: int = 0
-    #: Objective at the start and after every SLSQP iteration.
+    #: Objective of the chosen start at its start, after every SLSQP iteration and after
+    #: the final scaling into the limits (its last entry is ``objective``).
     history: list[float] = field(default_factory=list, repr=False)
+    #: Random starts the design is the best of.
+    starts: int = 1
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (with the coefficients)."""
@@ -156,7 +161,8 @@ class ExcitationDesign:
                 "condition_number": self.condition_number, "free": list(self.free),
                 "criterion": self.criterion, "objective": self.objective,
                 "limits": self.limits, "peaks": self.peaks, "success": self.success,
-                "message": self.message, "seed": self.seed, "iterations": self.iterations}
+                "message": self.message, "seed": self.seed, "iterations": self.iterations,
+                "starts": self.starts}
 
 
 def relative_error_factor(A: FloatArray, nominal: FloatArray) -> float:
@@ -266,7 +272,7 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
                       free: str | Sequence[str] = DEFAULT_FREE,
                       start: ArrayLike = (0.0, 0.0),
                       criterion: str = "relative", seed: int | None = 0, maxiter: int = 100,
-                      n_grid: int | None = None) -> ExcitationDesign:
+                      starts: int = 3, n_grid: int | None = None) -> ExcitationDesign:
     """Optimise a Fourier excitation for identifying ``free`` on the model ``params``.
 
     Parameters
@@ -289,7 +295,11 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
     seed : int or None
         Seed of the random initial coefficients (same seed, same trajectory).
     maxiter : int
-        SLSQP iterations.
+        SLSQP iterations of each start.
+    starts : int
+        Random starts (drawn one after the other from ``seed``); the design is the best
+        of them. The criterion has many local minima, so one start can end far from the
+        best (e.g. at 10^3.46 instead of 10^2.72 for M1's default design).
     n_grid : int, optional
         Time samples of the period for the design (default ``40 N``); the limits are
         re-checked on a grid four times finer.
@@ -315,17 +325,13 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
     problem = _Problem(params, float(period), n_harm, names, rest, limits, n_t, criterion)
     fine = np.arange(4 * n_t) * period / (4 * n_t)
 
+    if int(starts) != starts or not 1 <= starts <= MAX_STARTS:
+        raise OptionError(f"starts must be an integer >= 1 and <= {MAX_STARTS}, got {starts}")
     rng = np.random.default_rng(seed)
-    c0 = rng.standard_normal(problem.n_coef)
-    c0 = problem.shrink(c0, problem.t, target=0.5)
-    history = [problem.objective(c0)]
-    sol = minimize(problem.objective, c0, method="SLSQP", constraints=problem.constraints(),
-                   options={"maxiter": int(maxiter), "ftol": 1e-6},
-                   callback=lambda c: history.append(problem.objective(c)))
-    c = sol.x if np.all(np.isfinite(sol.x)) else c0
-    if problem.objective(c) > problem.objective(c0):
-        c = c0
-    c = problem.shrink(c, fine)
+    runs = [_optimise(problem, problem.shrink(rng.standard_normal(problem.n_coef), problem.t,
+                                              target=0.5), fine, int(maxiter))
+            for _ in range(int(starts))]
+    c, sol, history = min(runs, key=lambda run: run[2][-1])  # ties: the first start
     traj = problem.traj(c)
     return ExcitationDesign(
         trajectory=traj, condition_number=problem.condition(c), free=names,
@@ -333,4 +339,27 @@ def design_excitation(params: ModelParams, *, period: float = 10.0, harmonics: i
         limits={k: v.tolist() for k, v in limits.items()},
         peaks={k: v.tolist() for k, v in problem.peaks(c, fine).items()},
         success=bool(sol.success), message=str(sol.message), seed=seed,
-        iterations=int(sol.nit), history=history)
+        iterations=int(sol.nit), history=history, starts=int(starts))
+
+
+def _optimise(problem: _Problem, c0: FloatArray, fine: FloatArray, maxiter: int
+              ) -> tuple[FloatArray, Any, list[float]]:
+    """One SLSQP run from ``c0``: ``(coefficients, scipy result, objective history)``.
+
+    The gradient is by central differences: the criterion has many local minima, and
+    forward differences (error of the order of the step) ended runs early at a "positive
+    directional derivative" in a minimum that depended on the machine's floating point.
+    The result is scaled into the limits on the ``fine`` grid; the history ends with its
+    objective (never above the start's).
+    """
+    history = [problem.objective(c0)]
+    sol = minimize(problem.objective, c0, jac="3-point", method="SLSQP",
+                   constraints=problem.constraints(),
+                   options={"maxiter": maxiter, "ftol": 1e-6},
+                   callback=lambda c: history.append(problem.objective(c)))
+    c = sol.x if np.all(np.isfinite(sol.x)) else c0
+    if problem.objective(c) > problem.objective(c0):
+        c = c0
+    c = problem.shrink(c, fine)
+    history.append(problem.objective(c))
+    return c, sol, history
