@@ -27,7 +27,7 @@ def test_derivatives_are_consistent():
     np.testing.assert_allclose(np.gradient(dq, t, axis=0)[1:-1], ddq[1:-1], atol=1e-4)
 
 
-def test_design_respects_the_limits_and_is_reproducible(m1, excitation):
+def test_design_respects_the_limits_and_is_reproducible(m1, excitation, reference_design):
     traj = excitation.trajectory
     t = np.linspace(0, traj.period, 5001)
     q, dq, ddq = traj.evaluate(t)
@@ -37,11 +37,33 @@ def test_design_respects_the_limits_and_is_reproducible(m1, excitation):
     assert np.all(np.abs(dq).max(axis=0) <= np.array(lim["dq"]) * (1 + 1e-3))
     assert np.all(np.abs(tau).max(axis=0) <= np.array(lim["tau"]) * (1 + 1e-3))
     assert lim["tau"] == [3.0, 3.0]  # half of M1's 6 N m
-    # it uses the room it has (the default criterion rewards large excitation)
-    assert np.abs(q).max(axis=0)[0] > 0.7 * lim["q"][0]
-    assert excitation.history[-1] < excitation.history[0]
+    # it uses the room it has (the default criterion rewards large excitation): some
+    # limit of each joint is nearly reached
+    use = np.max([np.abs(a).max(axis=0) / np.array(lim[k]) for a, k in
+                  ((q, "q"), (dq, "dq"), (tau, "tau"))], axis=0)
+    assert np.all(use > 0.9), use
+    assert excitation.history[-1] == pytest.approx(excitation.objective)
+    assert excitation.objective < excitation.history[0] - 0.5  # improves by > 3x
+    # the stored reference is this design on another machine: the optimiser may end in
+    # another local minimum, but its best of 3 starts is as good within 0.1 decades
+    # (one forward-difference start ended at 10^3.46 against the reference's 10^2.71)
+    assert excitation.objective < reference_design["objective"] + 0.1
     assert excitation.condition_number < 10
+    again = sysid.design_excitation(m1, period=10.0, harmonics=5, seed=0)
+    np.testing.assert_array_equal(again.trajectory.a, traj.a)
+    np.testing.assert_array_equal(again.trajectory.b, traj.b)
 
+
+def test_reference_excitation_is_a_valid_design(m1, reference, reference_design):
+    # the stored coefficients of the fit tests meet the limits they were designed for
+    t = np.linspace(0, reference.period, 5001)
+    q, dq, ddq = reference.evaluate(t)
+    tau = inverse_dynamics(m1, np.hstack([q, dq]), ddq)
+    for a, k in ((q, "q"), (dq, "dq"), (tau, "tau")):
+        assert np.all(np.abs(a).max(axis=0) <= np.array(reference_design["limits"][k]) * 1.001)
+    for t_rest in (0.0, reference.period):
+        q0, dq0, ddq0 = reference.evaluate([t_rest])
+        np.testing.assert_allclose(np.hstack([q0[0], dq0[0], ddq0[0]]), 0.0, atol=1e-12)
 
 
 def test_design_is_seeded(m1):
@@ -49,7 +71,17 @@ def test_design_is_seeded(m1):
                for s in (7, 7, 8))
     np.testing.assert_array_equal(a.trajectory.a, b.trajectory.a)
     assert not np.array_equal(a.trajectory.a, c.trajectory.a)
-    assert a.seed == 7
+    assert a.seed == 7 and a.starts == 3 and a.to_dict()["starts"] == 3
+
+
+def test_more_starts_never_give_a_worse_design(m1):
+    # the starts are drawn one after the other from the seed: starts=1 is the first of 3
+    one, three = (sysid.design_excitation(m1, period=4.0, harmonics=3, seed=2, maxiter=15,
+                                          starts=n) for n in (1, 3))
+    assert three.objective <= one.objective
+    for bad in (0, 101, 1.5):
+        with pytest.raises(OptionError, match="starts must be an integer >= 1 and <= 100"):
+            sysid.design_excitation(m1, starts=bad)
 
 
 def test_condition_criterion_and_options(m1):
@@ -76,8 +108,8 @@ def test_bad_design_options(m1, kwargs, match):
         sysid.design_excitation(m1, **kwargs)
 
 
-def test_trajectory_csv_has_pos_vel_acc_tau(tmp_path, m1, excitation):
-    path = excitation.trajectory.to_csv(tmp_path / "exc.csv", m1, dt=0.01, duration=20.0)
+def test_trajectory_csv_has_pos_vel_acc_tau(tmp_path, m1, reference):
+    path = reference.to_csv(tmp_path / "exc.csv", m1, dt=0.01, duration=20.0)
     cols = read_csv(path)
     assert list(cols) == ["time", "pos1", "pos2", "vel1", "vel2", "tau1", "tau2", "acc1", "acc2"]
     assert cols["time"][-1] == pytest.approx(20.0)

@@ -10,19 +10,22 @@ from pendulab.dynamics import REGRESSOR_KEYS, composed_parameters
 from pendulab.errors import OptionError, ParameterError
 from pendulab.filters.offline import zero_phase
 
-from .conftest import FS, TAU_NOISE
+from .conftest import DURATION, FS, TAU_NOISE, VEL_NOISE
 
 WELL_EXCITED = {"m1r1", "m2r2", "I1", "I2", "cf1", "cf2"}
 
 
-def test_noise_free_data_give_the_exact_parameters(m1, excitation):
-    rec = sysid.synthetic_recording(m1, excitation.trajectory, 30.0, FS, vel_noise=0.0,
+def test_noise_free_data_give_the_exact_parameters(m1, reference):
+    rec = sysid.synthetic_recording(m1, reference, 30.0, FS, vel_noise=0.0,
                                     tau_noise=0.0, quantisation=None)
     result = sysid.fit(sysid.preprocess(rec), m1)
     true = dict(zip(REGRESSOR_KEYS, composed_parameters(m1), strict=True))
+    # exact but for the numerical derivative (the viscous b, 0.006 N m at most, the least
+    # determined at 2e-4); the filter's start-up at the recording's ends acts on torque and
+    # regressor alike (it biased b1 by -2.7 % when only the regressor had it)
     for key in result.free:
-        assert result.values[key] == pytest.approx(true[key], rel=2e-3, abs=2e-5), key
-    assert np.all(result.rmse < 5e-3)  # Coulomb friction is undefined at the rests
+        assert result.values[key] == pytest.approx(true[key], rel=1e-3), key
+    assert np.all(result.rmse < 1e-4)  # 2e-6 N m
 
 
 def test_recovers_every_well_excited_parameter_within_2_percent(synthetic_fit, m1):
@@ -52,6 +55,20 @@ def test_rmse_is_at_the_noise_floor(synthetic_fit, synthetic_data, m1):
     floor = np.std(zero_phase(TAU_NOISE * np.random.default_rng(0).standard_normal(10**5),
                               synthetic_data.settings["cutoff"], FS))
     assert np.all(result.rmse > floor) and np.all(result.rmse < 4 * floor)
+
+
+def test_truncated_readings_bias_the_coulomb_friction(m1, reference, synthetic_fit):
+    # the drives truncate: read without the half quantum, velocities are 0.019 rad/s low
+    # on average, every velocity reversal of the Coulomb columns comes late or early and
+    # cf comes out about 2 % low (4 standard errors); the centred readings are unbiased
+    plain = sysid.Quantisation.from_firmware("AK80-6-V2", centre=False)
+    rec = sysid.synthetic_recording(m1, reference, DURATION, FS, vel_noise=VEL_NOISE,
+                                    tau_noise=TAU_NOISE, quantisation=plain, seed=1)
+    truncated = sysid.fit(sysid.preprocess(rec), m1)
+    for key in ("cf1", "cf2"):
+        true = getattr(m1, key)
+        assert truncated.values[key] < true - 3 * truncated.std_error[key], key
+        assert abs(synthetic_fit.values[key] - true) < 2 * synthetic_fit.std_error[key], key
 
 
 def test_a_wrong_fixed_parameter_gives_a_worse_fit(synthetic_fit, synthetic_data, m1):

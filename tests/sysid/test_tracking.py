@@ -8,9 +8,9 @@ from pendulab.sysid.tracking import tracking_run
 
 
 @pytest.fixture(scope="module")
-def run(m1, excitation):
+def run(m1, reference):
     nominal = m1.replace(I1=1.1 * m1.I1, m2=0.9 * m1.m2)  # the feed-forward model is off
-    return tracking_run(m1, excitation.trajectory, duration=60.0, model=nominal,
+    return tracking_run(m1, reference, duration=60.0, model=nominal,
                         vel_noise=0.05, tau_noise=0.05, seed=4)
 
 
@@ -35,6 +35,6 @@ def test_fit_on_the_tracking_run(run, m1):
     assert np.all(result.rmse_raw < 0.08)
 
 
-def test_needs_full_actuation(m1, excitation):
+def test_needs_full_actuation(m1, reference):
     with pytest.raises(OptionError, match="both joints actuated"):
-        tracking_run(m1.with_robot("acrobot"), excitation.trajectory, duration=1.0)
+        tracking_run(m1.with_robot("acrobot"), reference, duration=1.0)
