@@ -10,6 +10,7 @@ from ..control.swingup import TRAJOPT_TORQUE_LIMIT as PFL_TORQUE_LIMIT
 from ..errors import OptionError
 from ..io import staged, write_json
 from ..tune import LOSSES, SPACES, SimulationLoss, tune_controller
+from ..tune.leaderboard import OBJECTIVES, TUNE_START, ScoreLoss, tune_fast_tvlqr
 from .common import add_model_options, floats, load_models, seed
 
 #: Per family: the loss, and where the tuning task differs from the controller's record
@@ -25,7 +26,15 @@ def register(sub) -> None:
         "tune", help="tune controller parameters with CMA-ES on a simulation loss",
         description="CMA-ES (log10 parameter space) over PFL gains and LQR cut (pfl) or LQR "
         "weights (lqr); writes result.json and tuned.yml to --out.")
-    parser.add_argument("--controller", choices=sorted(SPACES), default="pfl")
+    parser.add_argument("--controller", choices=sorted(SPACES) + ["fast-tvlqr"], default="pfl",
+                        help="pfl, lqr: on --loss; fast-tvlqr: its iLQR weights and horizon on "
+                        "--objective (default %(default)s)")
+    parser.add_argument("--objective", choices=sorted(OBJECTIVES), default=None,
+                        help="a leaderboard's score as the loss (fast-tvlqr; on the board's own "
+                        "plant and run, --params and --variant do not apply)")
+    parser.add_argument("--held-back", type=seed, nargs="+", default=[1, 2, 3, 4, 5],
+                        help="seeds the tuned entry is scored on afterwards, against overfitting "
+                        "(--objective; default 1 2 3 4 5)")
     add_model_options(parser, default_params="M1",
                       torque_limit_default=f"{PFL_TORQUE_LIMIT:g} for pfl, else the set's")
     parser.add_argument("--variant", type=int, choices=[0, 1, 2], default=1,
@@ -78,6 +87,14 @@ def _preset_entry(args, robot: str, values: dict) -> dict:
 
 
 def run(args) -> int:
+    if (args.controller == "fast-tvlqr") != (args.objective is not None):
+        raise OptionError("--objective tunes --controller fast-tvlqr, which needs one (e.g. "
+                          "--objective sim-v2)" if args.objective is None or
+                          args.controller == "fast-tvlqr" else
+                          f"--objective applies to --controller fast-tvlqr, not "
+                          f"{args.controller} (which tunes on --loss)")
+    if args.objective is not None:
+        return _run_objective(args)
     if args.t_final is not None and not args.t_final > 0:
         raise OptionError(f"--t-final must be positive, got {args.t_final}")
     limit = args.torque_limit
@@ -109,6 +126,41 @@ def run(args) -> int:
           f"simulations ({result.wall_time:.1f} s): "
           + ", ".join(f"{k} = {v:.6g}" for k, v in result.values.items())
           + f"; results in {out.path}/")
+    return 0
+
+
+def _run_objective(args) -> int:
+    """``--controller fast-tvlqr --objective ...``: CMA-ES on the board's score."""
+    if args.robot not in TUNE_START:
+        raise OptionError(f"fast-tvlqr is for the acrobot or the pendubot, not {args.robot!r}")
+    loss = ScoreLoss(args.robot, TUNE_START[args.robot], args.objective, (args.seed,))
+    start = None
+    if args.start is not None:
+        if len(args.start) != 6:
+            raise OptionError("--start needs 6 values for fast-tvlqr: horizon (s), then log10 "
+                              "of q, q_vel, R, qf, qf_vel")
+        start = loss.decode(args.start)
+    with staged(args.out) as out:
+        result, best, check = tune_fast_tvlqr(
+            loss, start, sigma0=args.sigma0, budget=args.budget, popsize=args.popsize,
+            workers=args.workers, seed=args.seed, held_back=tuple(args.held_back),
+            progress=not args.quiet)
+        write_json(out.file("result.json"), {
+            "command": "tune", "controller": "fast-tvlqr", "objective": args.objective,
+            "robot": args.robot, "budget": args.budget, "workers": args.workers,
+            "seed": args.seed, "score_start": -result.loss0, "score_best": -result.loss_best,
+            "best": best.to_dict(), "check": check, "evaluations": result.evaluations,
+            "generations": result.generations, "history": result.history,
+            "wall_time": result.wall_time})
+        entry = best.to_dict() | {"source": f"pendulab tune --controller fast-tvlqr "
+                                  f"--objective {args.objective} --robot {args.robot} "
+                                  f"--budget {args.budget} --seed {args.seed}"}
+        out.file("tuned.yml").write_text(yaml.safe_dump({args.robot: entry}, sort_keys=False,
+                                                        default_flow_style=None))
+    print(f"{args.objective} score {-result.loss0:.4f} -> {-result.loss_best:.4f} after "
+          f"{result.evaluations} runs ({result.wall_time:.1f} s); held-back seeds "
+          f"{' '.join(map(str, args.held_back))}: {check['held_back_mean']:.4f} (gap "
+          f"{check['gap']:+.4f}); results in {out.path}/")
     return 0
 
 

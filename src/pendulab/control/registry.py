@@ -285,4 +285,4 @@ def _import_file(source: str):
 
 
 def _load_builtins() -> None:
-    from . import builtin, community, swingup  # noqa: F401  (register on import)
+    from . import builtin, community, fast_swingup, swingup  # noqa: F401  (register on import)

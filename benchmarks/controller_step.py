@@ -1,0 +1,60 @@
+"""Compute time of one control step of leaderboard controllers, as the rig's loop calls them.
+
+Builds each controller for the simulation v2 task (design_C.1/model_1.1, 6 N m), runs the
+board's 10 s swing-up once (compiled) for its states, then calls the controller from Python,
+``controller(t, x)`` at each of the run's 5000 steps in order (the hardware loop's call,
+after ``reset()``), several passes; prints the median and p99 of the per-call time against
+the rig's budget at 500 Hz (median < 0.5 ms, p99 < 1 ms), and the run's sim-v2 score, swing-up
+time and max torque.
+
+    python benchmarks/controller_step.py [--controllers fast-tvlqr tvlqr-community]
+        [--robots acrobot pendubot] [--passes 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import _common  # noqa: F401  (pins BLAS threads)
+import numpy as np
+
+from pendulab.benchmark.performance import run_performance, task_controller
+
+
+def step_times(ctrl, t: np.ndarray, x: np.ndarray, passes: int) -> np.ndarray:
+    """Per-call times (s) of ``ctrl(t_k, x_k)`` over ``passes`` passes of the run."""
+    times = []
+    for _ in range(passes):
+        ctrl.reset()
+        for tk, xk in zip(t, x):
+            start = time.perf_counter()
+            ctrl(tk, xk)
+            times.append(time.perf_counter() - start)
+    return np.array(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--controllers", nargs="+", default=["fast-tvlqr", "tvlqr-community"])
+    parser.add_argument("--robots", nargs="+", default=["acrobot", "pendubot"])
+    parser.add_argument("--passes", type=int, default=5)
+    args = parser.parse_args()
+    print(f"{'controller':<24} {'robot':<9} {'v2':>6} {'t_up s':>7} {'max u':>6} "
+          f"{'median ms':>10} {'p99 ms':>8} {'max ms':>8}")
+    for name in args.controllers:
+        for robot in args.robots:
+            ctrl = task_controller(name, robot)
+            out = run_performance(ctrl, robot, "v2", seed=0)
+            run, crit = out["result"], out["criteria"]
+            step_times(ctrl, run.t[:200], run.x_meas[:200], 1)  # warm-up (compiles)
+            ms = step_times(ctrl, run.t, run.x_meas, args.passes) * 1e3
+            t_up = crit["swingup_time"]
+            print(f"{name:<24} {robot:<9} {out['score']:6.3f} "
+                  f"{(t_up if t_up is not None else float('nan')):7.3f} "
+                  f"{crit['max_torque']:6.2f} {np.median(ms):10.4f} "
+                  f"{np.percentile(ms, 99):8.4f} {ms.max():8.3f}")
+
+
+if __name__ == "__main__":
+    main()

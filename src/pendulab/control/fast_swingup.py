@@ -1,0 +1,162 @@
+"""``fast-tvlqr``: a short, score-shaped iLQR swing-up, stabilised by TVLQR, then LQR.
+
+The nominal is pendulab's iLQR (:func:`pendulab.trajopt.ilqr`) on the design model over a
+short horizon ``T`` (1.5 to 2 s) at the controller's own step (2 ms), with the full torque
+limit and a quadratic cost whose weights (:class:`FastSwingup`: stage ``Q``, ``R``, final
+``Qf``, diagonals) were tuned by CMA-ES on the community's simulation v2 score itself
+(:mod:`pendulab.tune.leaderboard`, ``pendulab tune --controller fast-tvlqr --objective
+sim-v2``): a short swing-up with little torque, smooth, ending where the balancing LQR
+continues it without a torque spike. TVLQR (final cost the LQR's cost-to-go ``S``) tracks
+the nominal; the handover to the LQR happens once, when the nominal has ended
+(``AfterTime(T)``), or over a short window after it, the two torques blended
+(:class:`~pendulab.control.blend.BlendedHandover`, ``blend`` s). The weights per robot are
+``presets/fast_tvlqr.yml``; the nominal is computed when the controller is built (about
+0.5 s) and cached on disk by a hash of the problem, as the paper's nominal is
+(:func:`pendulab.control.swingup.cache_dir`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics.angles import state_error
+from ..errors import ConvergenceError, OptionError
+from ..params import ModelParams
+from ..trajopt import Trajectory, ilqr
+from ..trajopt.ilqr import ILQROptions
+from ..trajopt.problem import QuadraticCost, TrajOptProblem
+from .blend import BlendedHandover
+from .combinators import AfterTime, SwitchingController, load_preset
+from .lqr import LQRController
+from .registry import ControllerRecord, RunSettings, register_record
+
+__all__ = ["FastSwingup", "fast_nominal", "fast_tvlqr", "FAST_TIMING", "FAST_ILQR"]
+
+#: The leaderboards' task: 10 s at 2 ms (the nominal is built at this step).
+FAST_TIMING = RunSettings(10.0, 0.002)
+#: iLQR settings of the nominal (converged further than the default: the end state must be
+#: close to the upright for a spike-free handover).
+FAST_ILQR = ILQROptions(max_iter=1000, rtol=1e-6)
+#: Miss of the nominal's end beyond which it is refused (rad, rad, rad/s, rad/s).
+_END_TOLERANCE = np.array([0.2, 0.2, 1.0, 1.0])
+
+
+def _diag(value, name: str) -> tuple[float, ...]:
+    v = tuple(float(x) for x in np.asarray(value, dtype=np.float64).reshape(-1))
+    if len(v) != 4 or not all(np.isfinite(x) and x >= 0 for x in v):
+        raise OptionError(f"{name} must be 4 finite numbers >= 0, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class FastSwingup:
+    """The swing-up problem of ``fast-tvlqr``: ``horizon`` T (s); the iLQR weights ``Q``
+    (4,), ``R`` (active input), ``Qf`` (4,) (diagonals; cost of
+    :class:`~pendulab.trajopt.problem.QuadraticCost`); ``lqr_Q`` (4,), ``lqr_R``: the
+    balancing LQR's; ``tvlqr_Q`` (4,), ``tvlqr_R``: the stabilising TVLQR's; ``blend``: the
+    window (s) after the nominal's end over which the TVLQR's torque is blended into the
+    LQR's (0: switch at once)."""
+
+    horizon: float
+    Q: tuple[float, ...]
+    R: float
+    Qf: tuple[float, ...]
+    lqr_Q: tuple[float, ...] = (0.97, 0.93, 0.39, 0.26)
+    lqr_R: float = 0.11
+    tvlqr_Q: tuple[float, ...] = (1.0, 1.0, 0.1, 0.1)
+    tvlqr_R: float = 1.0
+    blend: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key in ("Q", "Qf", "lqr_Q", "tvlqr_Q"):
+            object.__setattr__(self, key, _diag(getattr(self, key), key))
+        if not (np.isfinite(self.blend) and self.blend >= 0):
+            raise OptionError(f"blend must be a window >= 0 s, got {self.blend!r}")
+        object.__setattr__(self, "blend", float(self.blend))
+        for key in ("horizon", "R", "lqr_R", "tvlqr_R"):
+            value = float(getattr(self, key))
+            if not (np.isfinite(value) and value > 0):
+                raise OptionError(f"{key} must be a positive number, got {value!r}")
+            object.__setattr__(self, key, value)
+
+    @classmethod
+    def from_preset(cls, robot: str, **changes) -> FastSwingup:
+        """The shipped problem of ``robot`` (``presets/fast_tvlqr.yml``), with ``changes``
+        (``None`` values keep the preset's)."""
+        entry = load_preset("fast_tvlqr", robot)
+        entry.pop("source", None)
+        return cls(**(entry | {k: v for k, v in changes.items() if v is not None}))
+
+    def to_dict(self) -> dict:
+        return {"horizon": self.horizon, "Q": list(self.Q), "R": self.R, "Qf": list(self.Qf),
+                "lqr_Q": list(self.lqr_Q), "lqr_R": self.lqr_R, "tvlqr_Q": list(self.tvlqr_Q),
+                "tvlqr_R": self.tvlqr_R, "blend": self.blend}
+
+    def problem(self, design: ModelParams, dt: float) -> TrajOptProblem:
+        """The iLQR problem on ``design`` at step ``dt`` (``round(T / dt)`` steps)."""
+        cost = QuadraticCost.from_weights(self.Q, self.R, self.Qf, selection=design.selection)
+        return TrajOptProblem(design, cost, max(2, int(round(self.horizon / dt))), dt)
+
+    def lqr(self, design: ModelParams, torque_limit=None) -> LQRController:
+        """The balancing LQR at the upright."""
+        return LQRController(design, Q=self.lqr_Q, R=self.lqr_R, torque_limit=torque_limit)
+
+
+def fast_nominal(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
+                 cache: bool = True) -> Trajectory:
+    """The iLQR swing-up of ``swingup`` on ``design`` (cached on disk when ``cache``).
+
+    Raises :class:`~pendulab.errors.ConvergenceError` when it ends outside
+    ``(0.2, 0.2, 1, 1)`` of the upright.
+    """
+    from .swingup import _problem_key, cache_dir
+
+    problem = swingup.problem(design, dt)
+    path = cache_dir() / f"fast-{design.robot}-{_problem_key(problem)}.csv"
+    if cache and path.is_file():
+        return Trajectory.from_csv(path)
+    traj = ilqr(problem, options=FAST_ILQR)
+    if np.any(np.abs(state_error(traj.X[-1], problem.goal)) > _END_TOLERANCE):
+        raise ConvergenceError(f"fast-tvlqr: the iLQR swing-up of {design.name} "
+                               f"({design.robot}) ends at {np.round(traj.X[-1], 3)}, not at "
+                               "the upright")
+    if cache:
+        tmp = path.with_suffix(".tmp")
+        traj.to_csv(tmp)
+        tmp.replace(path)
+    return traj
+
+
+def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt, *,
+               torque_limit=None, cache: bool = True) -> SwitchingController | BlendedHandover:
+    """TVLQR (final cost the LQR's ``S``) along :func:`fast_nominal`, then, once the
+    nominal has ended, the balancing LQR (blended in over ``swingup.blend`` s)."""
+    from .tvlqr import TVLQRController
+
+    lqr = swingup.lqr(design, torque_limit)
+    nominal = fast_nominal(design, swingup, dt, cache=cache)
+    tv = TVLQRController(design, nominal, Q=swingup.tvlqr_Q, R=swingup.tvlqr_R, Qf=lqr.S,
+                         torque_limit=torque_limit)
+    if swingup.blend > 0:
+        return BlendedHandover(tv, lqr, nominal.t[-1], swingup.blend)
+    return SwitchingController(tv, lqr, AfterTime(nominal.t[-1]))
+
+
+def _factory(params: ModelParams, *, horizon=None, Q=None, R=None, Qf=None, lqr_Q=None,
+             lqr_R=None, tvlqr_Q=None, tvlqr_R=None, blend=None, torque_limit=None):
+    """fast-tvlqr for the design model ``params`` (preset of its robot, options override)."""
+    if params.robot not in ("acrobot", "pendubot"):
+        raise OptionError(f"fast-tvlqr is for the acrobot or the pendubot, not "
+                          f"{params.robot!r}")
+    swingup = FastSwingup.from_preset(params.robot, horizon=horizon, Q=Q, R=R, Qf=Qf,
+                                      lqr_Q=lqr_Q, lqr_R=lqr_R, tvlqr_Q=tvlqr_Q,
+                                      tvlqr_R=tvlqr_R, blend=blend)
+    return fast_tvlqr(params, swingup, FAST_TIMING.dt, torque_limit=torque_limit)
+
+
+register_record(ControllerRecord(
+    "fast-tvlqr", _factory,
+    "a short iLQR swing-up with weights tuned on the sim v2 score, TVLQR, then LQR",
+    timing=FAST_TIMING, presets=("fast_tvlqr",)))

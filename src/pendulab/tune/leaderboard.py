@@ -1,0 +1,172 @@
+"""Tuning against a leaderboard's score: the ``sim-v2`` objective of ``pendulab tune``.
+
+:class:`ScoreLoss` is a picklable loss ``z -> float`` for :func:`~pendulab.tune.cmaes`: it
+decodes ``z`` into a ``fast-tvlqr`` swing-up problem (:class:`~pendulab.control.fast_swingup.
+FastSwingup`; ``z = [T, log10 q_pos, log10 q_vel, log10 R, log10 qf_pos, log10 qf_vel]``:
+the horizon in s and the iLQR weights, one per kind of state entry), builds the controller
+(its iLQR nominal, TVLQR, LQR), runs the board's single swing-up
+(:func:`~pendulab.benchmark.performance.run_performance` under the board's protocol) with
+the given seed(s) and returns ``-score`` (the mean over the seeds). A run that fails gets
+``1 + |e(T) / (1, 1, 4, 4)|`` (capped at 10), ``e(T)`` the wrapped error to the upright
+when the nominal ends; a nominal that misses the upright gets 10.
+:func:`tune_fast_tvlqr` runs CMA-ES on it, then scores the best candidate on held-back
+seeds (the overfitting check).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..benchmark.performance import design_model, load_performance_protocol, run_performance
+from ..control.fast_swingup import FastSwingup, fast_tvlqr
+from ..dynamics.angles import UPRIGHT, state_error
+from ..errors import OptionError, PendulabError
+from .tuner import FAILED, TuneResult, cmaes
+
+__all__ = ["ScoreLoss", "OBJECTIVES", "TUNE_START", "tune_fast_tvlqr", "score_entry"]
+
+#: Objectives of ``pendulab tune --objective``: the board and its performance protocol.
+OBJECTIVES = {"sim-v2": "v2"}
+#: Where ``pendulab tune --controller fast-tvlqr`` starts: the best of a hand scan (horizon
+#: 1, 1.5, 2 s; R 0.3 to 10; Q 0.3 to 3; velocity weights 0.1 or 1) on the sim-v2 score,
+#: with a 0.2 s blend at the handover (kept: the search does not vary it).
+TUNE_START = {
+    "acrobot": FastSwingup(1.5, (1.0, 1.0, 1.0, 1.0), 10.0, (1000.0, 1000.0, 100.0, 100.0),
+                           blend=0.2),
+    "pendubot": FastSwingup(2.0, (1.0, 1.0, 0.1, 0.1), 3.0, (1000.0, 1000.0, 100.0, 100.0),
+                            blend=0.2),
+}
+#: Error scale of a failed run's loss (rad, rad, rad/s, rad/s).
+_MISS_SCALE = np.array([1.0, 1.0, 4.0, 4.0])
+
+
+@dataclass(frozen=True)
+class ScoreLoss:
+    """``-score`` of the ``fast-tvlqr`` problem ``z`` (see the module) on ``robot``.
+
+    ``objective``: a key of :data:`OBJECTIVES`; ``seeds``: the runs' seeds (the loss is the
+    mean); ``base``: the problem whose other settings (LQR, TVLQR weights) ``z`` keeps.
+    """
+
+    robot: str
+    base: FastSwingup
+    objective: str = "sim-v2"
+    seeds: tuple[int, ...] = (0,)
+
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise OptionError(f"unknown objective {self.objective!r}; known: "
+                              f"{', '.join(OBJECTIVES)}")
+        if self.robot not in ("acrobot", "pendubot"):
+            raise OptionError(f"the {self.objective} objective is for the acrobot or the "
+                              f"pendubot, not {self.robot!r}")
+        if not self.seeds:
+            raise OptionError("the loss needs at least one seed")
+
+    @property
+    def protocol(self):
+        """The board's performance protocol."""
+        return load_performance_protocol(OBJECTIVES[self.objective])
+
+    def encode(self, swingup: FastSwingup) -> np.ndarray:
+        """The search vector (6,) of ``swingup`` (its joints' first entries)."""
+        return np.array([swingup.horizon, np.log10(swingup.Q[0]), np.log10(swingup.Q[2]),
+                         np.log10(swingup.R), np.log10(swingup.Qf[0]),
+                         np.log10(swingup.Qf[2])])
+
+    def decode(self, z) -> FastSwingup:
+        """The problem of the search vector ``z`` (6,)."""
+        z = np.asarray(z, dtype=np.float64)
+        q, qv, r, qf, qfv = (10.0 ** z[1:]).tolist()
+        return replace(self.base, horizon=float(z[0]), Q=(q, q, qv, qv), R=r,
+                       Qf=(qf, qf, qfv, qfv))
+
+    def __call__(self, z) -> float:
+        """``-score`` of ``z`` (mean over the seeds), or the miss of a failed run."""
+        spec = self.protocol
+        try:
+            swingup = self.decode(z)
+            ctrl = fast_tvlqr(design_model(self.robot, spec), swingup, spec.dt, cache=False)
+        except PendulabError:
+            return FAILED
+        losses = []
+        for seed in self.seeds:
+            out = run_performance(ctrl, self.robot, spec, seed=seed)
+            if out["criteria"]["success"] and out["failed"] is None:
+                losses.append(-out["score"])
+                continue
+            run = out["result"]
+            i = min(int(np.searchsorted(run.t, swingup.horizon)), run.t.size - 1)
+            miss = np.linalg.norm(state_error(run.x[i], UPRIGHT) / _MISS_SCALE)
+            losses.append(1.0 + min(float(miss), FAILED - 1.0) if np.isfinite(miss)
+                          else FAILED)
+        return float(np.mean(losses))
+
+
+def score_entry(robot: str, swingup: FastSwingup, objective: str = "sim-v2",
+                seeds=(0,), cache: bool = True) -> list[dict]:
+    """The board's run of ``fast-tvlqr`` with ``swingup`` per seed.
+
+    Returns one dict per seed: ``seed``, ``score`` and the criteria.
+    """
+    spec = load_performance_protocol(OBJECTIVES[objective])
+    ctrl = fast_tvlqr(design_model(robot, spec), swingup, spec.dt, cache=cache)
+    out = []
+    for seed in seeds:
+        run = run_performance(ctrl, robot, spec, seed=seed)
+        out.append({"seed": int(seed), "score": run["score"], **run["criteria"]})
+    return out
+
+
+#: Search bounds of ``z``: horizon (s), then decades of the weights.
+_BOUNDS = (np.array([1.0, -3.0, -3.0, -2.0, 0.0, -1.0]), np.array([3.0, 2.0, 2.0, 2.0, 5.0, 4.0]))
+#: Initial step of ``z``: 0.25 s on the horizon, half a decade on the weights.
+_SIGMA_SCALE = np.array([0.5, 1.0, 1.0, 1.0, 1.0, 1.0])
+
+
+def tune_fast_tvlqr(loss: ScoreLoss, start: FastSwingup | None = None, *,
+                    sigma0: float = 0.5, budget: int = 200, popsize: int | None = None,
+                    workers: int = 1, seed: int = 0, held_back=(1, 2, 3, 4, 5),
+                    executor: cf.Executor | None = None, progress: bool = True
+                    ) -> tuple[TuneResult, FastSwingup, dict]:
+    """CMA-ES over ``z`` (see the module) from ``start`` (default ``loss.base``).
+
+    The best problem is then scored on ``loss.seeds`` and on the ``held_back`` seeds.
+    Returns ``(result, best problem, check)``, ``check`` holding both means and their gap.
+
+    ``sigma0`` is in decades of the weights (half of it in s on the horizon).
+    """
+    z0 = loss.encode(loss.base if start is None else start)
+    scale = _SIGMA_SCALE
+    result = cmaes(_Scaled(loss, scale), z0 / scale, sigma0, budget=budget,
+                   popsize=popsize, bounds=(_BOUNDS[0] / scale, _BOUNDS[1] / scale),
+                   workers=workers, seed=seed, executor=executor, progress=progress,
+                   description=f"tune fast-tvlqr {loss.robot} {loss.objective}")
+    result.z_best, result.z0 = result.z_best * scale, result.z0 * scale
+    best = loss.decode(result.z_best)
+    tuned = [r["score"] for r in score_entry(loss.robot, best, loss.objective, loss.seeds,
+                                             cache=False)]
+    held = [r["score"] for r in score_entry(loss.robot, best, loss.objective, held_back,
+                                            cache=False)]
+    check = {"tuning_seeds": list(loss.seeds), "tuning_mean": float(np.mean(tuned)),
+             "held_back_seeds": list(held_back), "held_back_mean": float(np.mean(held)),
+             "gap": float(np.mean(tuned) - np.mean(held))}
+    result.names = ("horizon", "log10_q", "log10_qv", "log10_R", "log10_qf", "log10_qfv")
+    result.values = dict(zip(result.names, map(float, result.z_best), strict=True))
+    result.meta |= {"family": "fast-tvlqr", "robot": loss.robot, "objective": loss.objective,
+                    "check": check, "best": best.to_dict()}
+    return result, best, check
+
+
+@dataclass(frozen=True)
+class _Scaled:
+    """``loss(z * scale)`` (CMA-ES searches the scaled vector; picklable)."""
+
+    loss: ScoreLoss
+    scale: np.ndarray
+
+    def __call__(self, z) -> float:
+        return self.loss(np.asarray(z) * self.scale)
