@@ -73,12 +73,13 @@ class BlendedHandover(Controller):
         return (1.0 - s) * as_torque(self.primary(t, x), type(self.primary).__name__) + s * u_f
 
     def compiled(self) -> CompiledPolicy | None:
-        parts = [getattr(p, "compiled", lambda: None)() for p in (self.primary, self.fallback)]
-        if any(p is None for p in parts):
+        first = getattr(self.primary, "compiled", lambda: None)()
+        second = getattr(self.fallback, "compiled", lambda: None)()
+        if first is None or second is None:
             return None
-        head = np.array([self.t_start, self.window, parts[0].data.size])
-        return CompiledPolicy(_blend_fn(parts[0].fn, parts[1].fn),
-                              np.concatenate([head, parts[0].data, parts[1].data]))
+        head = np.array([self.t_start, self.window, first.data.size])
+        return CompiledPolicy(_blend_fn(first.fn, second.fn),
+                              np.concatenate([head, first.data, second.data]))
 
 
 @functools.cache

@@ -16,11 +16,18 @@ seeds (the overfitting check).
 from __future__ import annotations
 
 import concurrent.futures as cf
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..benchmark.performance import design_model, load_performance_protocol, run_performance
+from .._typing import ArrayLike
+from ..benchmark.performance import (
+    PerformanceProtocol,
+    design_model,
+    load_performance_protocol,
+    run_performance,
+)
 from ..control.fast_swingup import FastSwingup, fast_tvlqr
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError, PendulabError
@@ -67,7 +74,7 @@ class ScoreLoss:
             raise OptionError("the loss needs at least one seed")
 
     @property
-    def protocol(self):
+    def protocol(self) -> PerformanceProtocol:
         """The board's performance protocol."""
         return load_performance_protocol(OBJECTIVES[self.objective])
 
@@ -77,14 +84,14 @@ class ScoreLoss:
                          np.log10(swingup.R), np.log10(swingup.Qf[0]),
                          np.log10(swingup.Qf[2])])
 
-    def decode(self, z) -> FastSwingup:
+    def decode(self, z: ArrayLike) -> FastSwingup:
         """The problem of the search vector ``z`` (6,)."""
         z = np.asarray(z, dtype=np.float64)
         q, qv, r, qf, qfv = (10.0 ** z[1:]).tolist()
         return replace(self.base, horizon=float(z[0]), Q=(q, q, qv, qv), R=r,
                        Qf=(qf, qf, qfv, qfv))
 
-    def __call__(self, z) -> float:
+    def __call__(self, z: ArrayLike) -> float:
         """``-score`` of ``z`` (mean over the seeds), or the miss of a failed run."""
         spec = self.protocol
         try:
@@ -107,7 +114,7 @@ class ScoreLoss:
 
 
 def score_entry(robot: str, swingup: FastSwingup, objective: str = "sim-v2",
-                seeds=(0,), cache: bool = True) -> list[dict]:
+                seeds: Iterable[int] = (0,), cache: bool = True) -> list[dict]:
     """The board's run of ``fast-tvlqr`` with ``swingup`` per seed.
 
     Returns one dict per seed: ``seed``, ``score`` and the criteria.
@@ -129,7 +136,8 @@ _SIGMA_SCALE = np.array([0.5, 1.0, 1.0, 1.0, 1.0, 1.0])
 
 def tune_fast_tvlqr(loss: ScoreLoss, start: FastSwingup | None = None, *,
                     sigma0: float = 0.5, budget: int = 200, popsize: int | None = None,
-                    workers: int = 1, seed: int = 0, held_back=(1, 2, 3, 4, 5),
+                    workers: int = 1, seed: int = 0,
+                    held_back: tuple[int, ...] = (1, 2, 3, 4, 5),
                     executor: cf.Executor | None = None, progress: bool = True
                     ) -> tuple[TuneResult, FastSwingup, dict]:
     """CMA-ES over ``z`` (see the module) from ``start`` (default ``loss.base``).
@@ -168,5 +176,5 @@ class _Scaled:
     loss: ScoreLoss
     scale: np.ndarray
 
-    def __call__(self, z) -> float:
+    def __call__(self, z: ArrayLike) -> float:
         return self.loss(np.asarray(z) * self.scale)
