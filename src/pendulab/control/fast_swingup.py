@@ -32,10 +32,12 @@ from .combinators import AfterTime, SwitchingController, load_preset
 from .lqr import LQRController
 from .registry import ControllerRecord, RunSettings, register_record
 
-__all__ = ["FastSwingup", "fast_nominal", "fast_tvlqr", "FAST_TIMING", "FAST_ILQR"]
+__all__ = ["FastSwingup", "fast_nominal", "fast_tvlqr", "FAST_TIMING", "FAST_ILQR", "TUNED_MODEL"]
 
 #: The leaderboards' task: 10 s at 2 ms (the nominal is built at this step).
 FAST_TIMING = RunSettings(10.0, 0.002)
+#: The model its presets were tuned on (the leaderboards' plant): check-controller's default.
+TUNED_MODEL = "design_C.1/model_1.1"
 #: iLQR settings of the nominal (converged further than the default: the end state must be
 #: close to the upright for a spike-free handover).
 FAST_ILQR = ILQROptions(max_iter=1000, rtol=1e-6)
@@ -159,4 +161,4 @@ def _factory(params: ModelParams, *, horizon=None, Q=None, R=None, Qf=None, lqr_
 register_record(ControllerRecord(
     "fast-tvlqr", _factory,
     "a short iLQR swing-up with weights tuned on the sim v2 score, TVLQR, then LQR",
-    timing=FAST_TIMING, presets=("fast_tvlqr",)))
+    timing=FAST_TIMING, presets=("fast_tvlqr",), model=TUNED_MODEL))
