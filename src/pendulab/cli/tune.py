@@ -140,6 +140,15 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _objective_command(args: argparse.Namespace) -> str:
+    """The ``pendulab tune`` command line that reproduces an objective run's result."""
+    extra = (f" --popsize {args.popsize}" if args.popsize is not None else "") + (
+        " --start " + " ".join(f"{v:g}" for v in args.start) if args.start is not None else "")
+    return (f"pendulab tune --controller fast-tvlqr --objective {args.objective} --robot "
+            f"{args.robot} --budget {args.budget} --sigma0 {args.sigma0:g}{extra} "
+            f"--seed {args.seed}")
+
+
 def _run_objective(args: argparse.Namespace) -> int:
     """``--controller fast-tvlqr --objective ...``: CMA-ES on the board's score."""
     if args.robot not in TUNE_START:
@@ -158,14 +167,13 @@ def _run_objective(args: argparse.Namespace) -> int:
             progress=not args.quiet)
         write_json(out.file("result.json"), {
             "command": "tune", "controller": "fast-tvlqr", "objective": args.objective,
-            "robot": args.robot, "budget": args.budget, "workers": args.workers,
+            "robot": args.robot, "budget": args.budget, "sigma0": args.sigma0,
+            "popsize": args.popsize, "start": args.start, "workers": args.workers,
             "seed": args.seed, "score_start": -result.loss0, "score_best": -result.loss_best,
             "best": best.to_dict(), "check": check, "evaluations": result.evaluations,
             "generations": result.generations, "history": result.history,
             "wall_time": result.wall_time})
-        entry = best.to_dict() | {"source": f"pendulab tune --controller fast-tvlqr "
-                                  f"--objective {args.objective} --robot {args.robot} "
-                                  f"--budget {args.budget} --seed {args.seed}"}
+        entry = best.to_dict() | {"source": _objective_command(args)}
         out.file("tuned.yml").write_text(yaml.safe_dump({args.robot: entry}, sort_keys=False,
                                                         default_flow_style=None))
     print(f"{args.objective} score {-result.loss0:.4f} -> {-result.loss_best:.4f} after "

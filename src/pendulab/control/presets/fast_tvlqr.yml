@@ -20,7 +20,7 @@ acrobot:
   tvlqr_R: 1.0
   blend: 0.2
   source: pendulab tune --controller fast-tvlqr --objective sim-v2 --robot acrobot
-    --budget 300 --seed 0
+    --budget 300 --sigma0 0.5 --seed 0
 pendubot:
   horizon: 2.5305472010617405
   Q: [0.4743700700145883, 0.4743700700145883, 0.24146282091392934, 0.24146282091392934]
@@ -32,4 +32,4 @@ pendubot:
   tvlqr_R: 1.0
   blend: 0.2
   source: pendulab tune --controller fast-tvlqr --objective sim-v2 --robot pendubot
-    --budget 300 --seed 0
+    --budget 300 --sigma0 0.5 --seed 0
