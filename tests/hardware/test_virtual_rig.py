@@ -87,3 +87,38 @@ def test_virtual_options_reach_the_record_and_need_the_virtual_interface(tmp_pat
                  "--out", str(tmp_path / "x")]) == 2
     assert "--noise-vel: the virtual rig's effects need --interface virtual" in \
         capsys.readouterr().err
+
+
+def _lockstep_run(plant, motors, seed, faults=()):
+    """A 1 s balance through the lockstep emulator seen through the default virtual rig's
+    noise and lag, with the emulator and the effects seeded by ``seed``."""
+    from pendulab.hardware import emulated_rig
+
+    effects = SimEffects(meas_noise=[0, 0, 0.05, 0.05], torque_noise=0.05,
+                         torque_response=0.8)
+    emulator = {"step": 0.002, "seed": seed, "faults": faults}
+    with emulated_rig(plant, motors, x0=NEAR_TOP, emulator=emulator) as (can_rig, emu):
+        rig = ImperfectRig(can_rig, effects, 0.002, plant.torque_limit, seed=seed)
+        res = run(rig, LQRController(plant), SafetyLimits.for_params(plant, **RELAXED),
+                  LoopOptions(rate=500, t_final=1.0, brake_time=0.02, pace=False),
+                  params=plant)
+    return res, emu
+
+
+def test_the_lockstep_emulator_repeats_a_seeded_run_bit_for_bit(plant, motors):
+    pytest.importorskip("can")
+    from pendulab.hardware import Fault
+
+    # dropped and late replies at seeded random: the stale readings repeat too
+    faults = (Fault("drop", start=0.2, stop=0.6, probability=0.2),
+              Fault("late", motor_id=2, start=0.3, stop=0.5, probability=0.3, value=0.004))
+    a, emu = _lockstep_run(plant, motors, 3, faults)
+    b, _ = _lockstep_run(plant, motors, 3, faults)
+    c, _ = _lockstep_run(plant, motors, 4, faults)
+    ca, cb, cc = a.recording.columns(), b.recording.columns(), c.recording.columns()
+    assert a.completed_safely and a.recording.n == 501
+    assert emu.counts["dropped"] > 10 and emu.counts["late"] > 5  # the faults did act
+    for key in ca:
+        np.testing.assert_array_equal(ca[key], cb[key], err_msg=key)
+    assert not np.array_equal(ca["x"], cc["x"])  # the seed matters
+    assert a.metadata["rig"]["counts"]["missed"] == b.metadata["rig"]["counts"]["missed"]

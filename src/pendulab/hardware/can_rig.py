@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -56,13 +56,16 @@ class CanRig:
     inverse reads up to one quantum low, half a quantum on average (-0.019 rad/s at rest on
     V2), a bias the high velocity gains of a balancing LQR turn into torque (about 1.3 N m
     on the acrobot: it balanced 0.2 and 0.5 rad off the upright); ``False`` reads the plain
-    inverse.
+    inverse. ``clock()`` (s) stamps the readings and measures their age (default
+    ``time.perf_counter``; a lockstep emulator's simulated clock); the waits for replies
+    always run on the wall clock.
     """
 
     def __init__(self, bus, motors: Sequence[MotorConfig], *, reply_timeout: float = 0.003,
                  enable_timeout: float = 0.1, set_zero: bool = False, zero_silence: float = 1.5,
                  reply_id: int | None = MASTER_ID, owns_bus: bool = False,
-                 centre_readings: bool = True) -> None:
+                 centre_readings: bool = True,
+                 clock: Callable[[], float] = time.perf_counter) -> None:
         self._can = require("can", "hardware", "the CAN motor driver")
         self.motors = check_motor_pair(motors)
         for name, value in (("reply_timeout", reply_timeout), ("enable_timeout", enable_timeout),
@@ -76,6 +79,7 @@ class CanRig:
         self.zero_silence = float(zero_silence)
         self.set_zero_on_start = bool(set_zero)
         self.reply_id = reply_id
+        self.clock = clock
         self._owns_bus = owns_bus
         self._index = {m.motor_id: j for j, m in enumerate(self.motors)}
         self._turns = [TurnCounter.for_firmware(m.firmware) for m in self.motors]
@@ -136,7 +140,7 @@ class CanRig:
                        if not np.isfinite(s)]
             raise SafetyError(f"no reading yet from motor(s) {missing}; call start() first")
         return RigState(self._x.copy(), self._tau.copy(), self._stamp.copy(),
-                        self._sampled.copy(), time.perf_counter() - self._stamp,
+                        self._sampled.copy(), self.clock() - self._stamp,
                         (self._error[0], self._error[1]), self._temperature.copy())
 
     def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None:
@@ -251,18 +255,23 @@ class CanRig:
             except can.CanError:  # e.g. a full transmit queue: no reply will come
                 self.counts["bus_errors"] += 1
                 continue
-            self._unanswered[j].append(time.perf_counter())
+            self._unanswered[j].append(self.clock())
         self.counts["exchanges"] += 1
         if timeout is None:
             return got
         deadline = time.perf_counter() + timeout
         while not all(got):
+            # a reply already waiting is taken even past the deadline (the process may have
+            # been descheduled since the sends): only the wait is bounded
             remaining = deadline - time.perf_counter()
-            if remaining <= 0:
+            msg = self.bus.recv(max(0.0, remaining))
+            if msg is None:
                 break
-            j = self._accept(self.bus.recv(remaining))
+            j = self._accept(msg)
             if j is not None:
                 got[j] = True
+            elif remaining <= 0:
+                break
         for j, (data, g) in enumerate(zip(payloads, got, strict=True)):
             if data is not None and not g:
                 self.counts["missed"][j] += 1
@@ -317,7 +326,7 @@ class CanRig:
         self._x[j], self._x[2 + j], self._tau[j] = q, dq, tau
         self._temperature[j] = np.nan if reply.temperature is None else reply.temperature
         self._error[j] = reply.error
-        self._stamp[j] = time.perf_counter()
+        self._stamp[j] = self.clock()
         self._sampled[j] = (self._unanswered[j].popleft() if self._unanswered[j]
                             else self._stamp[j])
         return j

@@ -71,7 +71,7 @@ class Fault:
 class DriveEvent:
     """A special frame (``enable``, ``disable``, ``set_zero``) or a change of gains
     (``gains``: a command whose kp or kd differs from the drive's previous one) received by
-    ``motor_id`` at ``t`` (``time.perf_counter`` s)."""
+    ``motor_id`` at ``t`` (s, the emulator's :meth:`~MotorEmulator.clock`)."""
 
     t: float
     motor_id: int
@@ -104,6 +104,12 @@ class MotorEmulator:
     frame to the first drive advances it by ``step`` under the drives' previous commands
     (a reply is then the state at its command's arrival, as on the wall clock), so a
     loaded machine changes nothing (run the loop unpaced, ``LoopOptions(pace=False)``).
+    In lockstep no thread serves the bus: :meth:`pump` handles the frames waiting on it
+    and sends the replies due before it returns (:func:`emulated_rig` calls it from each
+    frame the host sends), every time is simulated (:meth:`clock`: the faults' windows,
+    ``late`` delays, the events' times), replies are due at once (``latency`` is a wall
+    clock matter) and set-zero has no silent period. The same seed then gives the same
+    frames, bit for bit, however loaded the machine is.
     """
 
     def __init__(self, bus, params: ModelParams, motors: Sequence[MotorConfig], *,
@@ -138,7 +144,8 @@ class MotorEmulator:
         self._law = np.zeros((6, 2))  # joint-frame drive array of advance_drives
         self._applied = advance_drives(self._method, self._pv, self._x.copy(), self._law, 0.0,
                                        dt_sim)  # compiles or loads the kernel now, not mid-run
-        self._t_sim: float | None = None  # perf_counter time the state refers to
+        self._t_sim: float | None = None  # clock time the state refers to
+        self._clock = 0.0  # simulated time of a lockstep emulator (s)
         self._t_enable: float | None = None
         self._pending: list[tuple[float, int, bytes]] = []  # (due time, motor index, data)
         self._lock = threading.Lock()
@@ -148,8 +155,20 @@ class MotorEmulator:
         self.counts = {"commands": 0, "replies": 0, "dropped": 0, "late": 0, "ignored": 0}
 
     # --- life cycle ---------------------------------------------------------------------
+    @property
+    def lockstep(self) -> bool:
+        """Whether the pendulum advances by ``step`` per command (no thread, simulated time)."""
+        return self.step is not None
+
+    def clock(self) -> float:
+        """The emulator's time (s): simulated in lockstep, else ``time.perf_counter()``."""
+        return self._clock if self.lockstep else time.perf_counter()
+
     def start(self) -> MotorEmulator:
-        """Start answering frames (in a daemon thread)."""
+        """Start answering frames (in a daemon thread; in lockstep, by :meth:`pump`)."""
+        if self.lockstep:
+            self._t_sim = self._clock
+            return self
         if self._thread is None:
             self._t_sim = time.perf_counter()
             self._thread = threading.Thread(target=self._serve, name="ak80-emulator",
@@ -175,7 +194,7 @@ class MotorEmulator:
     def x(self) -> np.ndarray:
         """The true pendulum state (4,) now."""
         with self._lock:
-            self._advance(time.perf_counter())
+            self._advance(self.clock())
             return self._x.copy()
 
     def enabled(self, motor_id: int) -> bool:
@@ -197,6 +216,16 @@ class MotorEmulator:
                 self._handle(msg, now)
             self._send_due(time.perf_counter())
 
+    def pump(self) -> None:
+        """Lockstep: handle every frame waiting on the bus, in order, then send the replies
+        due (at once, on the same call: nothing waits on the wall clock)."""
+        if not self.lockstep:
+            raise OptionError("pump() serves a lockstep emulator (step=...); this one runs "
+                              "its own thread on the wall clock")
+        while (msg := self.bus.recv(0.0)) is not None:
+            self._handle(msg, self._clock)
+        self._send_due(self._clock)
+
     def _send_due(self, now: float) -> None:
         due = [p for p in self._pending if p[0] <= now]
         if not due:
@@ -213,17 +242,20 @@ class MotorEmulator:
             self.counts["ignored"] += 1
             return
         drive = self._drives[j]
+        kind = special_kind(msg.data)
+        if self.lockstep and j == 0 and kind is None and len(msg.data) == 8:
+            with self._lock:  # the pendulum moves one step per cycle, silent drive or not
+                self._applied = advance_drives(self._method, self._pv, self._x, self._law,
+                                               self.step, self.dt_sim)
+                self._clock += self.step
+            now = self._clock
         if now < drive.silent_until:
             return
         with self._lock:
             self._advance(now)
-            kind = special_kind(msg.data)
             if kind is not None:
                 self._special(j, kind, now)
             elif len(msg.data) == 8:
-                if self.step is not None and j == 0:
-                    self._applied = advance_drives(self._method, self._pv, self._x, self._law,
-                                                   self.step, self.dt_sim)
                 c = decode_command(drive.config.firmware, msg.data)
                 if (c.kp, c.kd) != drive.command[2:4]:
                     self.events.append(DriveEvent(now, drive.config.motor_id, "gains", c.kp,
@@ -234,7 +266,8 @@ class MotorEmulator:
                 self.counts["ignored"] += 1
                 return
             self._update_law(j)
-            reply_at = drive.silent_until if kind == "set_zero" else now + self.latency
+            reply_at = drive.silent_until if kind == "set_zero" else \
+                now + (0.0 if self.lockstep else self.latency)
             self._schedule(j, reply_at, now)
 
     def _special(self, j: int, kind: str, now: float) -> None:
@@ -248,7 +281,7 @@ class MotorEmulator:
             drive.enabled = False
         else:  # set_zero: the current position becomes 0
             drive.zero -= self._motor_position(j, now)
-            drive.silent_until = now + self.zero_silence
+            drive.silent_until = now + (0.0 if self.lockstep else self.zero_silence)
         drive.command = (0.0, 0.0, 0.0, 0.0, 0.0)  # every mode change starts from rest
 
     def _update_law(self, j: int) -> None:
@@ -265,7 +298,7 @@ class MotorEmulator:
 
     def _advance(self, now: float) -> None:
         """Integrate the pendulum from the last event to ``now`` (caller holds the lock;
-        in lockstep the pendulum moves only by :meth:`_step`)."""
+        in lockstep the pendulum moves only by the commands to the first drive)."""
         if self.step is not None:
             self._t_sim = now
             return
@@ -276,7 +309,7 @@ class MotorEmulator:
 
     @property
     def _now(self) -> float:
-        return self._t_sim if self._t_sim is not None else time.perf_counter()
+        return self._t_sim if self._t_sim is not None else self.clock()
 
     def _since_enable(self, now: float) -> float:
         return -math.inf if self._t_enable is None else now - self._t_enable
@@ -315,6 +348,22 @@ class MotorEmulator:
         self._pending.append((reply_at, j, data))
 
 
+class _PumpedBus:
+    """The host's end of a lockstep emulator's channel: each frame sent is handled by the
+    emulator (:meth:`MotorEmulator.pump`) before ``send`` returns, so its reply is waiting
+    when the host reads; everything else is the python-can bus ``bus``."""
+
+    def __init__(self, bus, emulator: MotorEmulator) -> None:
+        self._bus, self._emulator = bus, emulator
+
+    def send(self, msg, timeout=None) -> None:
+        self._bus.send(msg, timeout)
+        self._emulator.pump()
+
+    def __getattr__(self, name):
+        return getattr(self._bus, name)
+
+
 @contextlib.contextmanager
 def emulated_rig(params: ModelParams, motors: Sequence[MotorConfig], *, x0=HANGING,
                  channel: str | None = None, emulator: dict | None = None, **rig_options):
@@ -322,6 +371,9 @@ def emulated_rig(params: ModelParams, motors: Sequence[MotorConfig], *, x0=HANGI
     ``virtual`` channel (a fresh one unless ``channel`` is given): hardware in the loop.
 
     ``emulator`` holds :class:`MotorEmulator` options, ``rig_options`` those of the rig.
+    With ``emulator={"step": dt}`` (lockstep) the host's frames are handled as they are sent
+    (no thread, no wait on the wall clock) and the rig reads the emulator's simulated
+    clock (stamps, ages, the watchdog): the same seed gives the same run, bit for bit.
     Yields ``(rig, emulator)``; on exit disables the motors if still enabled and closes both.
     """
     can = require("can", "hardware", "the motor emulator")
@@ -330,7 +382,11 @@ def emulated_rig(params: ModelParams, motors: Sequence[MotorConfig], *, x0=HANGI
     host_bus = can.Bus(interface="virtual", channel=channel)
     try:
         emu = MotorEmulator(drive_bus, params, motors, x0=x0, **(emulator or {}))
-        rig = CanRig(host_bus, motors, **rig_options)
+        if emu.lockstep:
+            rig = CanRig(_PumpedBus(host_bus, emu), motors, **({"clock": emu.clock} |
+                                                               rig_options))
+        else:
+            rig = CanRig(host_bus, motors, **rig_options)
         with emu:
             try:
                 yield rig, emu
