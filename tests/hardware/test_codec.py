@@ -67,6 +67,26 @@ def test_command_round_trip_within_one_quantum(fw, field, bits, index, rng):
 
 @pytest.mark.parametrize("fw", FW, ids=lambda f: f.name)
 @pytest.mark.parametrize("field,bits,index", COMMAND_FIELDS)
+def test_nearest_command_encoding_is_within_half_a_quantum(fw, field, bits, index, rng):
+    low, high = getattr(fw, field)
+    q = C.quantum(low, high, bits)
+    errors = []
+    for x in list(_edge_values(low, high, bits, rng)) + list(rng.uniform(low, high, 200)):
+        frame = C.encode_command(fw, *_command_values(fw, field, x), nearest=True)
+        got = getattr(C.decode_command(fw, frame), field)
+        assert abs(got - x) <= 0.5 * q * (1 + 1e-9) + 1e-12 and low <= got <= high, (x, got)
+        errors.append(got - x)
+    assert abs(np.mean(errors)) < 0.1 * q  # no bias, unlike truncation (-q/2)
+    if field == "torque":  # small torques (a compensated passive joint's): no bias either
+        small = rng.uniform(-0.1, 0.1, 400)
+        for nearest, bias in ((True, 0.0), (False, -0.5 * q)):
+            got = [C.decode_command(fw, C.encode_command(fw, 0, 0, 0, 0, u, nearest)).torque
+                   for u in small]
+            assert np.mean(got - small) == pytest.approx(bias, abs=0.1 * q)
+
+
+@pytest.mark.parametrize("fw", FW, ids=lambda f: f.name)
+@pytest.mark.parametrize("field,bits,index", COMMAND_FIELDS)
 def test_command_clamps_out_of_range(fw, field, bits, index):
     low, high = getattr(fw, field)
     span = high - low

@@ -56,7 +56,11 @@ class CanRig:
     inverse reads up to one quantum low, half a quantum on average (-0.019 rad/s at rest on
     V2), a bias the high velocity gains of a balancing LQR turn into torque (about 1.3 N m
     on the acrobot: it balanced 0.2 and 0.5 rad off the upright); ``False`` reads the plain
-    inverse. ``clock()`` (s) stamps the readings and measures their age (default
+    inverse. ``centre_commands`` encodes each command field to the nearest quantum: a
+    truncated one is half a torque quantum low on average (-2.9 mN m), a bias on a
+    compensated passive joint that held the virtual acrobot about 0.1 rad off the upright
+    (its balance's static gain is some 30 rad per N m of shoulder torque); ``False``
+    truncates. ``clock()`` (s) stamps the readings and measures their age (default
     ``time.perf_counter``; a lockstep emulator's simulated clock); the waits for replies
     always run on the wall clock.
     """
@@ -64,7 +68,7 @@ class CanRig:
     def __init__(self, bus, motors: Sequence[MotorConfig], *, reply_timeout: float = 0.003,
                  enable_timeout: float = 0.1, set_zero: bool = False, zero_silence: float = 1.5,
                  reply_id: int | None = MASTER_ID, owns_bus: bool = False,
-                 centre_readings: bool = True,
+                 centre_readings: bool = True, centre_commands: bool = True,
                  clock: Callable[[], float] = time.perf_counter) -> None:
         self._can = require("can", "hardware", "the CAN motor driver")
         self.motors = check_motor_pair(motors)
@@ -84,6 +88,7 @@ class CanRig:
         self._index = {m.motor_id: j for j, m in enumerate(self.motors)}
         self._turns = [TurnCounter.for_firmware(m.firmware) for m in self.motors]
         self.centre_readings = bool(centre_readings)
+        self.centre_commands = bool(centre_commands)
         self._half = [half_quanta(m.firmware) if centre_readings else (0.0, 0.0, 0.0)
                       for m in self.motors]
         self._x = np.zeros(4)
@@ -149,7 +154,8 @@ class CanRig:
         frames = []
         for j, motor in enumerate(self.motors):
             p, v, t = motor.to_motor(cmd[3, j], cmd[4, j], cmd[0, j])
-            frames.append(encode_command(motor.firmware, p, v, cmd[1, j], cmd[2, j], t))
+            frames.append(encode_command(motor.firmware, p, v, cmd[1, j], cmd[2, j], t,
+                                         self.centre_commands))
         self._exchange(frames, self.reply_timeout)
 
     def stop(self) -> None:
@@ -196,6 +202,7 @@ class CanRig:
                         "direction": m.direction, "zero_offset": m.zero_offset,
                         "sign": m.sign} for m in self.motors],
             "reply_timeout": self.reply_timeout, "centre_readings": self.centre_readings,
+            "centre_commands": self.centre_commands,
             "counts": self.counts,
             "disable_confirmed": list(self.disable_confirmed),
         }

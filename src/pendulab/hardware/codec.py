@@ -75,10 +75,12 @@ def half_quanta(firmware: Firmware) -> tuple[float, float, float]:
             0.5 * quantum(*firmware.torque, FIELD_BITS))
 
 
-def float_to_uint(x: float, low: float, high: float, bits: int) -> int:
-    """Clamp ``x`` to ``[low, high]`` and encode it on ``bits`` bits (truncating)."""
+def float_to_uint(x: float, low: float, high: float, bits: int, nearest: bool = False) -> int:
+    """Clamp ``x`` to ``[low, high]`` and encode it on ``bits`` bits (truncating, as the
+    drives do; ``nearest``: to the nearest integer, as a host may)."""
     x = low if x < low else high if x > high else x
-    return int((x - low) * ((1 << bits) - 1) / (high - low))
+    u = (x - low) * ((1 << bits) - 1) / (high - low)
+    return min(int(u + 0.5), (1 << bits) - 1) if nearest else int(u)
 
 
 def uint_to_float(u: int, low: float, high: float, bits: int) -> float:
@@ -97,18 +99,22 @@ def position_period(firmware: Firmware) -> float:
 
 
 def encode_command(firmware: Firmware, position: float, velocity: float, kp: float, kd: float,
-                   torque: float) -> bytes:
+                   torque: float, nearest: bool = False) -> bytes:
     """The 8-byte command frame (values clamped to the firmware's ranges).
 
+    ``nearest`` encodes each value to the nearest quantum instead of truncating: the drive
+    decodes the integer as it is, so a truncated command is up to one quantum low, half a
+    quantum on average (-2.9 mN m of torque on V2). (Zero itself lies halfway between two
+    quanta of the symmetric ranges: it is half a quantum off either way.)
     A command that would encode as one of the special frames (every field at its maximum)
     has its kd field lowered by one quantum, so it can never be taken for enable, disable
     or set-zero.
     """
-    p = float_to_uint(position, *firmware.position, POSITION_BITS)
-    v = float_to_uint(velocity, *firmware.velocity, FIELD_BITS)
-    kp_ = float_to_uint(kp, *firmware.kp, FIELD_BITS)
-    kd_ = float_to_uint(kd, *firmware.kd, FIELD_BITS)
-    t = float_to_uint(torque, *firmware.torque, FIELD_BITS)
+    p = float_to_uint(position, *firmware.position, POSITION_BITS, nearest)
+    v = float_to_uint(velocity, *firmware.velocity, FIELD_BITS, nearest)
+    kp_ = float_to_uint(kp, *firmware.kp, FIELD_BITS, nearest)
+    kd_ = float_to_uint(kd, *firmware.kd, FIELD_BITS, nearest)
+    t = float_to_uint(torque, *firmware.torque, FIELD_BITS, nearest)
     frame = _pack_command(p, v, kp_, kd_, t)
     if frame in SPECIAL_FRAMES:
         frame = _pack_command(p, v, kp_, kd_ - 1, t)
