@@ -55,6 +55,21 @@ def test_rig_run_filters_the_readings(tmp_path, capsys):
     assert summary["metadata"]["controller"]["details"]["filter"] == "kalman"
 
 
+def test_rig_run_estimates_the_balance(tmp_path, capsys):
+    # lqr's record has no rig estimator: --estimator kalman asks for one
+    assert main(RUN + ["--t-final", "0.3", "--rate", "250", "--estimator", "kalman",
+                       "--no-plot", "--out", str(tmp_path)]) == 0
+    meta = json.loads((tmp_path / "result.json").read_text())["metadata"]
+    assert meta["estimator"] == "kalman" and meta["controller"]["type"] == "UprightEstimator"
+    details = meta["controller"]["details"]
+    assert details["dt"] == pytest.approx(0.004) and details["switch_time"] == 0.0
+    assert meta["rig_settings"] == {"estimator": "none", "options": {}}
+    capsys.readouterr()
+    assert main(RUN + ["--t-final", "0.2", "--estimator", "kalman", "--filter", "lowpass",
+                       "--out", str(tmp_path / "x")]) == 2
+    assert "--estimator kalman and --filter lowpass both filter" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("extra,match", [
     (["--motor-ids", "1", "1"], "different CAN ids, got 1 twice"),
     (["--firmware", "AK80-9"], "unknown motor firmware 'AK80-9'"),

@@ -15,8 +15,8 @@ import numpy as np
 from .. import params as P
 from ..benchmark.judge import rig_judge
 from ..benchmark.recordings import load_scored_run
-from ..control import Filtered
-from ..control.registry import controller_record
+from ..control import Filtered, UprightEstimator
+from ..control.registry import RIG_ESTIMATORS, controller_record
 from ..dynamics.angles import HANGING
 from ..errors import OptionError
 from ..hardware import (
@@ -75,6 +75,11 @@ def register(sub) -> None:
     run_p.add_argument("--t-final", type=float, default=10.0, help="run length (s)")
     add_filter_options(run_p, help="online filter of the readings before the controller, at "
                        "the control rate (the recording keeps the raw readings)")
+    run_p.add_argument("--estimator", choices=("auto",) + RIG_ESTIMATORS, default="auto",
+                       help="state estimate of the balance: kalman (a Kalman filter on the "
+                       "design model, switched in near the upright, the compensation seeing "
+                       "it too), none (the readings), auto (default: the controller's rig "
+                       "setting; none with --filter)")
     add_friction_options(run_p)
     _add_connection_options(run_p)
     _add_virtual_options(run_p)
@@ -264,7 +269,10 @@ def _run(args) -> int:
     record = controller_record(args.controller)
     design, comp = compensation_from_args(args, model, record)
     ctrl_options = controller_options(args.controller_options)
-    controller = record.build(design, **ctrl_options)
+    # the record's rig settings (never read by the simulation commands), under the user's
+    rig_options = record.rig.options_for(design.robot)
+    controller = record.build(design, **(rig_options | ctrl_options))
+    estimator = _estimator(args, record)
     if args.x0 is None:  # the emulator starts where the controller's runs start
         args.x0 = list(record.x0)
     # a compensated passive joint's motor may give its compensation, no more
@@ -287,8 +295,11 @@ def _run(args) -> int:
     reference = None if args.compare is None else load_scored_run(args.compare)  # checked now
     if args.filter != "none":
         controller = Filtered(controller, filt)
+    elif estimator == "kalman":
+        controller = UprightEstimator(controller, design, options.period)
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
-            "controller_options": ctrl_options,
+            "controller_options": ctrl_options, "rig_settings": record.rig.to_dict(),
+            "rig_options": rig_options, "estimator": estimator,
             "filter": args.filter, "filter_options": filter_options,
             "clock": args.clock if args.interface == "virtual" else "wall",
             "designed_on": design.name, "friction_comp": comp.to_dict(),
@@ -337,6 +348,17 @@ def _run(args) -> int:
     if result.completed_safely:  # exit 0: completed safely; result.json's "ok" also asks success
         return 0
     return _EXIT.get(result.stop_reason, 1)
+
+
+def _estimator(args, record) -> str:
+    """The estimator of the run: ``--estimator``, or the record's rig setting (``auto``),
+    which ``--filter`` overrides; an explicit estimator with a filter is refused."""
+    if args.estimator == "auto":
+        return "none" if args.filter != "none" else record.rig.estimator
+    if args.estimator != "none" and args.filter != "none":
+        raise OptionError(f"--estimator {args.estimator} and --filter {args.filter} both "
+                          "filter the readings: give one")
+    return args.estimator
 
 
 #: Figures of a run compared with a recording: key, label, format.

@@ -24,8 +24,10 @@ from .combinators import (
 from .ilqr_mpc import ILQRMPCController, free_mpc, mpc_preset, stabilizing_mpc
 from .lqr import LQRController, dlqr, lqr, riccati_residual
 from .pfl import PFLController, pfl_preset, pfl_with_lqr
+from .estimation import UprightEstimator
 from .registry import (
     ControllerRecord,
+    RigSettings,
     RunSettings,
     available_controllers,
     controller_record,
@@ -42,7 +44,9 @@ __all__ = [
     "CostToGoBelow", "dlqr", "FeedForward", "Filtered", "free_mpc", "FrictionCompensated",
     "GravityCompensation", "ILQRMPCController", "lqr", "LQRController", "make_controller",
     "mpc_preset", "pfl_preset", "pfl_with_lqr", "PFLController", "PointPID", "RandomExploration",
-    "register", "register_record", "riccati_residual", "RiccatiController", "RunSettings",
+    "register", "register_record", "riccati_residual", "RiccatiController", "RigSettings",
+    "RunSettings",
     "Saturated", "stabilizing_mpc", "StateInBox",
     "SwitchingController", "TrajectoryPID", "tvlqr_preset", "tvlqr_with_lqr", "TVLQRController",
+    "UprightEstimator",
 ]

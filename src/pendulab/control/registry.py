@@ -18,14 +18,15 @@ import importlib.util
 import inspect
 import sys
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from typing import Any
 from pathlib import Path
 
 from ..dynamics.compensation import COMPENSATION_MODES
 from ..errors import ControllerError, OptionError, PendulabError
 from ..params import ModelParams
 
-__all__ = ["ControllerRecord", "RunSettings", "register", "register_record", "make_controller",
+__all__ = ["ControllerRecord", "RunSettings", "RigSettings", "RIG_ESTIMATORS", "register", "register_record", "make_controller",
            "available_controllers", "controller_record", "registered_names", "ENTRY_POINT_GROUP",
            "HANGING_START", "DEFAULT_TIMING", "DEFAULT_DT"]
 
@@ -41,6 +42,39 @@ class RunSettings:
 
     t_final: float
     dt: float
+
+
+#: Estimators a record's rig settings may name (``pendulab rig run --estimator``).
+RIG_ESTIMATORS = ("none", "kalman")
+
+
+@dataclass(frozen=True)
+class RigSettings:
+    """How ``pendulab rig run`` runs a controller by default: the rig's settings, which no
+    simulation command reads (the study, the benchmarks and ``simulate`` keep theirs).
+
+    ``estimator``: ``"kalman"`` feeds the controller a Kalman estimate near the upright
+    (:class:`~pendulab.control.estimation.UprightEstimator`), ``"none"`` the readings;
+    ``options``: controller options per robot (``{"pendubot": {"lqr_Q": ...}}``), under the
+    user's ``--controller-options``.
+    """
+
+    estimator: str = "none"
+    options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.estimator not in RIG_ESTIMATORS:
+            raise OptionError(f"rig estimator must be one of {', '.join(RIG_ESTIMATORS)}, "
+                              f"got {self.estimator!r}")
+
+    def options_for(self, robot: str) -> dict[str, Any]:
+        """The controller options on the rig for ``robot`` (a copy)."""
+        return dict(self.options.get(robot, {}))
+
+    def to_dict(self) -> dict:
+        """For the run record."""
+        return {"estimator": self.estimator,
+                "options": {r: dict(o) for r, o in self.options.items()}}
 
 
 #: Run settings of a record that names none, under protocols that time by controller.
@@ -70,6 +104,7 @@ class ControllerRecord:
     friction_comp : the friction compensation it runs with under ``--friction-comp auto``
         (a mode of :data:`~pendulab.dynamics.compensation.COMPENSATION_MODES`; ``auto``:
         the paper's per robot).
+    rig : :class:`RigSettings`, its defaults on a rig (``pendulab rig run`` only).
     """
 
     name: str
@@ -82,6 +117,7 @@ class ControllerRecord:
     options: tuple[str, ...] | None = None
     presets: tuple[str, ...] = ()
     friction_comp: str = "auto"
+    rig: RigSettings = field(default_factory=RigSettings)
 
     def __post_init__(self) -> None:
         if not callable(self.factory):
@@ -94,12 +130,19 @@ class ControllerRecord:
         if self.friction_comp not in COMPENSATION_MODES:
             raise OptionError(f"controller {self.name!r}: friction_comp must be one of "
                               f"{', '.join(COMPENSATION_MODES)}, got {self.friction_comp!r}")
+        if not isinstance(self.rig, RigSettings):
+            raise OptionError(f"controller {self.name!r}: rig must be a RigSettings, got "
+                              f"{type(self.rig).__name__}")
         if not isinstance(self.timing, RunSettings):
             object.__setattr__(self, "timing", RunSettings(*self.timing))
         if self.options is None:
             object.__setattr__(self, "options", _signature_options(self.name, self.factory))
         else:
             object.__setattr__(self, "options", tuple(self.options))
+        unknown = sorted({k for o in self.rig.options.values() for k in o} - set(self.options))
+        if unknown:
+            raise OptionError(f"controller {self.name!r}: its rig settings name unknown "
+                              f"option(s) {', '.join(unknown)}")
         if not self.help:
             doc = inspect.getdoc(self.factory) or ""
             object.__setattr__(self, "help", doc.strip().splitlines()[0] if doc.strip()

@@ -30,7 +30,7 @@ from .community import with_velocity_filter
 from .ilqr_mpc import MPC_OPTIONS
 from .lqr import LQRController
 from .pfl import PFL_START, pfl_preset, pfl_with_lqr
-from .registry import ControllerRecord, RunSettings, make_controller, register_record
+from .registry import ControllerRecord, RigSettings, RunSettings, make_controller, register_record
 
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR", "PFL_OPTIONS",
@@ -95,9 +95,11 @@ def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:
     return traj
 
 
-def _handover_lqr(params: ModelParams, torque_limit=None) -> LQRController:
+def _handover_lqr(params: ModelParams, torque_limit=None, Q=None, R=None) -> LQRController:
+    """The balancing LQR: the paper's weights (:data:`HANDOVER_LQR`) unless ``Q``, ``R``."""
     w = HANDOVER_LQR[params.robot]
-    return LQRController(params, Q=w["Q"], R=w["R"], torque_limit=torque_limit)
+    return LQRController(params, Q=w["Q"] if Q is None else Q, R=w["R"] if R is None else R,
+                         torque_limit=torque_limit)
 
 
 def _trajectory(params: ModelParams, trajectory) -> Trajectory:
@@ -133,24 +135,25 @@ def with_balance_filter(switch: SwitchingController, balance_filter) -> Switchin
 
 
 def _tvlqr(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, Q=None, R=None, Qf=None,
-           torque_limit=None, balance_filter=None):
+           torque_limit=None, balance_filter=None, lqr_Q=None, lqr_R=None):
     from .tvlqr import tvlqr_with_lqr
 
     _check_robot(params)
     traj = _trajectory(params, trajectory)
     weights = {k: v for k, v in (("Q", Q), ("R", R), ("Qf", Qf)) if v is not None}
-    return with_balance_filter(tvlqr_with_lqr(params, traj, lqr=_handover_lqr(params), cut=cut,
+    lqr = _handover_lqr(params, Q=lqr_Q, R=lqr_R)
+    return with_balance_filter(tvlqr_with_lqr(params, traj, lqr=lqr, cut=cut,
                                               torque_limit=torque_limit, **weights),
                                balance_filter)
 
 
 def _riccati(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, torque_limit=None,
-             balance_filter=None):
+             balance_filter=None, lqr_Q=None, lqr_R=None):
     from .riccati import RiccatiController
 
     _check_robot(params)
     traj = _trajectory(params, trajectory)
-    lqr = _handover_lqr(params)
+    lqr = _handover_lqr(params, Q=lqr_Q, R=lqr_R)
     ctrl = RiccatiController(params, traj, torque_limit=torque_limit)
     return with_balance_filter(SwitchingController(ctrl, lqr, CostToGoBelow(lqr, cut)),
                                balance_filter)
@@ -193,22 +196,37 @@ _NOMINAL_TIMING, _MPC_TIMING, _PFL_TIMING = (RunSettings(6.0, 0.001), RunSetting
 #: feedback by the paper's pendubot compensation (the passive elbow only), breaks it there
 #: (design_C.1/model_1.0: cf1 = 0.16 N m); its motors compensate both joints.
 _PFL_COMPENSATION = "both"
+#: On a rig (``pendulab rig run``; docs/hardware.md, "The balance on the virtual rig"): a
+#: Kalman estimate near the upright, and the pendubot's balancing LQR stiffer than the
+#: paper's (whose weak q1 weight let the arm creep 0.05 rad off on the compensated elbow's
+#: friction).
+_RIG_LQR = RigSettings("kalman", {"pendubot": {"lqr_Q": (10.0, 10.0, 1.0, 1.0), "lqr_R": 1.0}})
+_RIG_ESTIMATE = RigSettings("kalman")
+#: PFL on a rig: the shipped gains swing the joints through several turns on the identified
+#: model (`swingup --params design_C.1/model_1.0`: acrobot |q1| up to 54 rad, pendubot 11
+#: and 12.5 rad), beyond the rig's +-2 pi position limit. These swing up within about
+#: 4.5 rad (the `simulate` search of docs/hardware.md, near the tuned presets: acrobot M1,
+#: pendubot M2).
+_RIG_PFL = RigSettings("kalman", {
+    "acrobot": {"kp": 0.00018, "kd": 13.91624, "ke": 17.00199, "cut": 5.08658},
+    "pendubot": {"kp": 41.72426, "kd": 3.02686, "ke": 1.12672, "cut": 57.39444}})
 for _record in (
         ControllerRecord("tvlqr", _tvlqr, "TVLQR along the iLQR swing-up, then LQR",
-                         nominal=True, timing=_NOMINAL_TIMING, presets=("tvlqr",)),
+                         nominal=True, timing=_NOMINAL_TIMING, presets=("tvlqr",), rig=_RIG_LQR),
         ControllerRecord("ilqr-riccati", _riccati,
                          "iLQR swing-up replayed with its Riccati gains, then LQR", nominal=True,
-                         timing=_NOMINAL_TIMING),
+                         timing=_NOMINAL_TIMING, rig=_RIG_LQR),
         ControllerRecord("ilqr-mpc", _mpc, "iLQR-MPC stabilising the iLQR swing-up",
                          nominal=True, timing=_MPC_TIMING, dt=0.005,
-                         options=("trajectory",) + MPC_OPTIONS, presets=("ilqr_mpc",)),
+                         options=("trajectory",) + MPC_OPTIONS, presets=("ilqr_mpc",),
+                         rig=_RIG_ESTIMATE),
         ControllerRecord("ilqr-mpc-free", _free_mpc, "free iLQR-MPC to the upright (no nominal)",
                          timing=_MPC_TIMING, dt=0.005, options=MPC_OPTIONS,
                          presets=("ilqr_mpc_free",)),
         ControllerRecord("pfl", _pfl(False),
                          "partial feedback linearisation with energy shaping, then LQR",
                          x0=PFL_START, timing=_PFL_TIMING, options=PFL_OPTIONS,
-                         presets=("pfl",), friction_comp=_PFL_COMPENSATION),
+                         presets=("pfl",), friction_comp=_PFL_COMPENSATION, rig=_RIG_PFL),
         ControllerRecord("pfl-tuned", _pfl(True),
                          "PFL with CMA-ES-tuned gains (faster swing-up), then LQR", x0=PFL_START,
                          timing=_PFL_TIMING, options=PFL_OPTIONS, presets=("pfl",),
