@@ -93,11 +93,14 @@ def test_rig_settings_are_checked_and_reported():
 
     rec = ControllerRecord("x", factory, rig=RigSettings("kalman", {"acrobot": {"lqr_Q": 1}}))
     assert rec.rig.options_for("acrobot") == {"lqr_Q": 1} and rec.rig.options_for("pendubot") == {}
-    assert rec.rig.to_dict() == {"estimator": "kalman", "options": {"acrobot": {"lqr_Q": 1}}}
+    assert rec.rig.to_dict() == {"estimator": "kalman", "options": {"acrobot": {"lqr_Q": 1}},
+                                 "estimator_options": {}}
     with pytest.raises(OptionError, match="unknown option"):
         ControllerRecord("x", factory, rig=RigSettings(options={"acrobot": {"Q": 1}}))
     with pytest.raises(OptionError, match="rig estimator"):
         RigSettings("ukf")
+    with pytest.raises(OptionError, match="unknown estimator option"):
+        RigSettings("kalman", estimator_options={"pendubot": {"q_proc": 1}})
 
 
 @pytest.mark.parametrize("name", ["tvlqr", "ilqr-riccati"])

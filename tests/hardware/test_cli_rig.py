@@ -63,7 +63,7 @@ def test_rig_run_estimates_the_balance(tmp_path, capsys):
     assert meta["estimator"] == "kalman" and meta["controller"]["type"] == "UprightEstimator"
     details = meta["controller"]["details"]
     assert details["dt"] == pytest.approx(0.004) and details["switch_time"] == 0.0
-    assert meta["rig_settings"] == {"estimator": "none", "options": {}}
+    assert meta["rig_settings"] == {"estimator": "none", "options": {}, "estimator_options": {}}
     capsys.readouterr()
     assert main(RUN + ["--t-final", "0.2", "--estimator", "kalman", "--filter", "lowpass",
                        "--out", str(tmp_path / "x")]) == 2

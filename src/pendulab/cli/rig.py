@@ -296,7 +296,8 @@ def _run(args) -> int:
     if args.filter != "none":
         controller = Filtered(controller, filt)
     elif estimator == "kalman":
-        controller = UprightEstimator(controller, design, options.period)
+        controller = UprightEstimator(controller, design, options.period,
+                                      **record.rig.estimator_options_for(design.robot))
     meta = {"command": "rig run", "interface": args.interface, "controller_name": args.controller,
             "controller_options": ctrl_options, "rig_settings": record.rig.to_dict(),
             "rig_options": rig_options, "estimator": estimator,

@@ -46,6 +46,8 @@ class RunSettings:
 
 #: Estimators a record's rig settings may name (``pendulab rig run --estimator``).
 RIG_ESTIMATORS = ("none", "kalman")
+#: The keywords of the estimator (:class:`~pendulab.control.estimation.UprightEstimator`).
+_ESTIMATOR_KEYS = ("box", "R_meas", "Q_proc")
 
 
 @dataclass(frozen=True)
@@ -56,25 +58,36 @@ class RigSettings:
     ``estimator``: ``"kalman"`` feeds the controller a Kalman estimate near the upright
     (:class:`~pendulab.control.estimation.UprightEstimator`), ``"none"`` the readings;
     ``options``: controller options per robot (``{"pendubot": {"lqr_Q": ...}}``), under the
-    user's ``--controller-options``.
+    user's ``--controller-options``; ``estimator_options``: the estimator's keywords per
+    robot (e.g. ``Q_proc`` of :class:`~pendulab.control.estimation.UprightEstimator`).
     """
 
     estimator: str = "none"
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    estimator_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.estimator not in RIG_ESTIMATORS:
             raise OptionError(f"rig estimator must be one of {', '.join(RIG_ESTIMATORS)}, "
                               f"got {self.estimator!r}")
+        bad = sorted({k for o in self.estimator_options.values() for k in o} - set(_ESTIMATOR_KEYS))
+        if bad:
+            raise OptionError(f"unknown estimator option(s) {', '.join(bad)}; known: "
+                              f"{', '.join(_ESTIMATOR_KEYS)}")
 
     def options_for(self, robot: str) -> dict[str, Any]:
         """The controller options on the rig for ``robot`` (a copy)."""
         return dict(self.options.get(robot, {}))
 
+    def estimator_options_for(self, robot: str) -> dict[str, Any]:
+        """The estimator's keywords for ``robot`` (a copy)."""
+        return dict(self.estimator_options.get(robot, {}))
+
     def to_dict(self) -> dict:
         """For the run record."""
         return {"estimator": self.estimator,
-                "options": {r: dict(o) for r, o in self.options.items()}}
+                "options": {r: dict(o) for r, o in self.options.items()},
+                "estimator_options": {r: dict(o) for r, o in self.estimator_options.items()}}
 
 
 #: Run settings of a record that names none, under protocols that time by controller.

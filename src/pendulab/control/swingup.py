@@ -197,10 +197,12 @@ _NOMINAL_TIMING, _MPC_TIMING, _PFL_TIMING = (RunSettings(6.0, 0.001), RunSetting
 #: (design_C.1/model_1.0: cf1 = 0.16 N m); its motors compensate both joints.
 _PFL_COMPENSATION = "both"
 #: On a rig (``pendulab rig run``; docs/hardware.md, "The balance on the virtual rig"): a
-#: Kalman estimate near the upright, and the pendubot's balancing LQR stiffer than the
-#: paper's (whose weak q1 weight let the arm creep 0.05 rad off on the compensated elbow's
-#: friction).
-_RIG_LQR = RigSettings("kalman", {"pendubot": {"lqr_Q": (10.0, 10.0, 1.0, 1.0), "lqr_R": 1.0}})
+#: Kalman estimate near the upright; on the pendubot a balancing LQR stiffer than the
+#: paper's and an estimate that trusts the model less (the arm crept 0.1 rad off on the
+#: compensated elbow's friction with either alone).
+_PENDUBOT_ESTIMATE = {"pendubot": {"Q_proc": (1e-8, 1e-8, 1e-4, 1e-4)}}
+_RIG_LQR = RigSettings("kalman", {"pendubot": {"lqr_Q": (10.0, 10.0, 1.0, 1.0), "lqr_R": 1.0}},
+                       _PENDUBOT_ESTIMATE)
 _RIG_ESTIMATE = RigSettings("kalman")
 #: PFL on a rig: the shipped gains swing the joints through several turns on the identified
 #: model (`swingup --params design_C.1/model_1.0`: acrobot |q1| up to 54 rad, pendubot 11
