@@ -197,21 +197,24 @@ _NOMINAL_TIMING, _MPC_TIMING, _PFL_TIMING = (RunSettings(6.0, 0.001), RunSetting
 #: (design_C.1/model_1.0: cf1 = 0.16 N m); its motors compensate both joints.
 _PFL_COMPENSATION = "both"
 #: On a rig (``pendulab rig run``; docs/hardware.md, "The balance on the virtual rig"): a
-#: Kalman estimate near the upright; on the pendubot a balancing LQR stiffer than the
-#: paper's and an estimate that trusts the model less (the arm crept 0.1 rad off on the
+#: Kalman estimate near the upright (the acrobot's trusting the model more: torque std
+#: 0.13 N m while balancing instead of 0.33); on the pendubot a balancing LQR stiffer than
+#: the paper's and an estimate that trusts the model less (the arm crept 0.1 rad off on the
 #: compensated elbow's friction with either alone).
-_PENDUBOT_ESTIMATE = {"pendubot": {"Q_proc": (1e-8, 1e-8, 1e-4, 1e-4)}}
+_RIG_Q_PROC = {"acrobot": {"Q_proc": (1e-8, 1e-8, 1e-6, 1e-6)},
+               "pendubot": {"Q_proc": (1e-8, 1e-8, 1e-4, 1e-4)}}
 _RIG_LQR = RigSettings("kalman", {"pendubot": {"lqr_Q": (10.0, 10.0, 1.0, 1.0), "lqr_R": 1.0}},
-                       _PENDUBOT_ESTIMATE)
-_RIG_ESTIMATE = RigSettings("kalman")
+                       _RIG_Q_PROC)
+_RIG_ESTIMATE = RigSettings("kalman", estimator_options=_RIG_Q_PROC)
 #: PFL on a rig: the shipped gains swing the joints through several turns on the identified
 #: model (`swingup --params design_C.1/model_1.0`: acrobot |q1| up to 54 rad, pendubot 11
-#: and 12.5 rad), beyond the rig's +-2 pi position limit. These swing up within about
-#: 4.5 rad (the `simulate` search of docs/hardware.md, near the tuned presets: acrobot M1,
+#: and 12.5 rad), beyond the rig's +-2 pi position limit. These swing up within 4.3 and
+#: 5.8 rad (the `simulate` search of docs/hardware.md, near the tuned presets: acrobot M1,
 #: pendubot M2).
 _RIG_PFL = RigSettings("kalman", {
     "acrobot": {"kp": 0.00018, "kd": 13.91624, "ke": 17.00199, "cut": 5.08658},
-    "pendubot": {"kp": 41.72426, "kd": 3.02686, "ke": 1.12672, "cut": 57.39444}})
+    "pendubot": {"kp": 104.69067, "kd": 2.30947, "ke": 5.88456, "cut": 70.37925}},
+    _RIG_Q_PROC)
 for _record in (
         ControllerRecord("tvlqr", _tvlqr, "TVLQR along the iLQR swing-up, then LQR",
                          nominal=True, timing=_NOMINAL_TIMING, presets=("tvlqr",), rig=_RIG_LQR),
