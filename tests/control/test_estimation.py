@@ -117,3 +117,25 @@ def test_the_rig_settings_leave_the_simulation_controller_alone(name, pendubot):
     np.testing.assert_array_equal(sim.fallback.K, paper.K)
     rig = rec.build(pendubot, trajectory=traj, **rec.rig.options_for("pendubot"))
     assert np.abs(rig.fallback.K).max() > 1.5 * np.abs(paper.K).max()
+
+
+@pytest.mark.parametrize("robot", ["acrobot", "pendubot"])
+def test_pfl_rig_gains_swing_up_within_the_rig_position_limits(robot):
+    """The shipped PFL gains spin the joints past +-2 pi on the identified model (why the
+    rig stopped them); the rig settings' gains swing up and balance within it."""
+    from pendulab.dynamics.compensation import FrictionCompensation
+    from pendulab.sim import simulate
+
+    plant = P.load("design_C.1/model_1.0", robot=robot)
+    design = friction_free(plant)
+    rec = controller_record("pfl")
+    comp = FrictionCompensation.for_model(plant, rec.friction_comp)
+
+    def peak_and_end(**options):
+        res = simulate(plant, rec.build(design, **options), rec.x0, 8.0, 0.002,
+                       friction_comp=comp)
+        return np.abs(res.x[:, :2]).max(), np.abs(res.error()[-1, :2]).max()
+
+    assert peak_and_end()[0] > 2 * np.pi + 1.0
+    peak, end = peak_and_end(**rec.rig.options_for(robot))
+    assert peak < 2 * np.pi - 0.4 and end < 0.05

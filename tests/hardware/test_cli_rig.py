@@ -70,6 +70,26 @@ def test_rig_run_estimates_the_balance(tmp_path, capsys):
     assert "--estimator kalman and --filter lowpass both filter" in capsys.readouterr().err
 
 
+def test_rig_run_applies_the_controller_rig_settings(tmp_path):
+    from pendulab.control.registry import controller_record
+
+    rig = controller_record("pfl").rig
+    assert main(["rig", "run", "--robot", "pendubot", "--controller", "pfl", "--t-final", "0.2",
+                 "--brake-time", "0.02", "--no-plot", "--controller-options", '{"kp": 50}',
+                 "--out", str(tmp_path)]) == 0
+    meta = json.loads((tmp_path / "result.json").read_text())["metadata"]
+    assert meta["estimator"] == "kalman" and meta["controller"]["type"] == "UprightEstimator"
+    assert meta["controller"]["details"]["Q_proc"] == list(
+        rig.estimator_options_for("pendubot")["Q_proc"])
+    assert meta["rig_options"] == rig.options_for("pendubot")  # under the user's options:
+    assert meta["controller_options"] == {"kp": 50}
+    assert main(["rig", "run", "--robot", "pendubot", "--controller", "pfl", "--t-final", "0.1",
+                 "--brake-time", "0.02", "--no-plot", "--filter", "lowpass",
+                 "--out", str(tmp_path / "f")]) == 0  # a filter replaces the estimate
+    meta = json.loads((tmp_path / "f" / "result.json").read_text())["metadata"]
+    assert meta["estimator"] == "none" and meta["controller"]["type"] == "Filtered"
+
+
 @pytest.mark.parametrize("extra,match", [
     (["--motor-ids", "1", "1"], "different CAN ids, got 1 twice"),
     (["--firmware", "AK80-9"], "unknown motor firmware 'AK80-9'"),

@@ -21,10 +21,10 @@ from .combinators import (
     SwitchingController,
     TrajectoryPID,
 )
+from .estimation import UprightEstimator
 from .ilqr_mpc import ILQRMPCController, free_mpc, mpc_preset, stabilizing_mpc
 from .lqr import LQRController, dlqr, lqr, riccati_residual
 from .pfl import PFLController, pfl_preset, pfl_with_lqr
-from .estimation import UprightEstimator
 from .registry import (
     ControllerRecord,
     RigSettings,

@@ -19,16 +19,16 @@ import inspect
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any
 from pathlib import Path
+from typing import Any
 
 from ..dynamics.compensation import COMPENSATION_MODES
 from ..errors import ControllerError, OptionError, PendulabError
 from ..params import ModelParams
 
-__all__ = ["ControllerRecord", "RunSettings", "RigSettings", "RIG_ESTIMATORS", "register", "register_record", "make_controller",
-           "available_controllers", "controller_record", "registered_names", "ENTRY_POINT_GROUP",
-           "HANGING_START", "DEFAULT_TIMING", "DEFAULT_DT"]
+__all__ = ["ControllerRecord", "RunSettings", "RigSettings", "RIG_ESTIMATORS", "register",
+           "register_record", "make_controller", "available_controllers", "controller_record",
+           "registered_names", "ENTRY_POINT_GROUP", "HANGING_START", "DEFAULT_TIMING", "DEFAULT_DT"]
 
 #: Entry-point group of plug-in controllers.
 ENTRY_POINT_GROUP = "pendulab.controllers"
