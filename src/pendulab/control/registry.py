@@ -118,6 +118,8 @@ class ControllerRecord:
         (a mode of :data:`~pendulab.dynamics.compensation.COMPENSATION_MODES`; ``auto``:
         the paper's per robot).
     rig : :class:`RigSettings`, its defaults on a rig (``pendulab rig run`` only).
+    model : the parameter set it is made for (a shipped trajectory's model), the default
+        design model of ``pendulab check-controller``; ``None``: any model.
     """
 
     name: str
@@ -131,6 +133,7 @@ class ControllerRecord:
     presets: tuple[str, ...] = ()
     friction_comp: str = "auto"
     rig: RigSettings = field(default_factory=RigSettings)
+    model: str | None = None
 
     def __post_init__(self) -> None:
         if not callable(self.factory):
