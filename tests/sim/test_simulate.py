@@ -112,6 +112,45 @@ def test_compiled_and_python_loops_fail_at_the_same_step():
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
+@numba.njit(cache=True)
+def _push_float(t, x, data):
+    return (data[0] * (x[0] - np.pi), 0.0)
+
+
+@numba.njit(cache=True)
+def _push_mixed(t, x, data):
+    return (data[0] * (x[0] - np.pi), 0)  # an int: not the first-class policy type
+
+
+class Pushing:
+    def __init__(self, fn, data):
+        self.fn, self.data = fn, data
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, x):
+        return np.array(self.fn(t, tuple(x), self.data), dtype=float)
+
+    def compiled(self):
+        return CompiledPolicy(self.fn, self.data)
+
+
+def test_policies_off_the_first_class_type_run_compiled_alike():
+    """The cached loop takes the policy as a first-class function; a policy outside its type
+    (an int torque, float32 or strided data) runs in the loop specialised on it, same run."""
+    from pendulab.sim.pipeline import _typed_loop
+
+    plant = P.load("M1", robot="pendubot")
+    gain = np.array([-2.0, 0.0])
+    runs = [simulate(plant, Pushing(fn, data), NEAR_TOP[0], 0.5, 1e-3, compiled=True)
+            for fn, data in ((_push_float, gain), (_push_mixed, gain),
+                             (_push_float, gain.astype(np.float32)), (_push_float, gain[::2]))]
+    for run in runs[1:]:
+        np.testing.assert_array_equal(run.x, runs[0].x)
+    assert _typed_loop.cache_info().currsize >= 1  # the float one ran in the cached loop
+
+
 def test_same_seed_same_run_other_seed_other_run():
     plant = P.load("M1", robot="pendubot")
     ctrl = LQRController(plant)

@@ -20,10 +20,11 @@ COMMANDS = ("params", "simulate", "swingup", "benchmark", "leaderboard", "tune",
             "roa", "design", "check")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every command registered.
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every command registered, or only the command ``only``.
 
-    Importing the commands imports numba; Ctrl-C and SIGTERM are held until it is done.
+    Importing the commands imports numba (and each command its own libraries: ``tune``
+    imports cma and scipy.stats); Ctrl-C and SIGTERM are held until it is done.
     """
     from .. import __version__
 
@@ -34,16 +35,23 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     with interrupts_held():
-        for name in COMMANDS:
+        for name in (only,) if only in COMMANDS else COMMANDS:
             importlib.import_module(f"pendulab.cli.{name}").register(sub)
     return parser
+
+
+def command_of(argv: list[str]) -> str | None:
+    """The command named in ``argv`` (its first word not an option), or ``None``."""
+    return next((word for word in argv if not word.startswith("-")), None)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (Ctrl-C while starting up, too, is one line)."""
     try:
         with sigterm_as_interrupt():
-            args = build_parser().parse_args(argv)
+            argv = sys.argv[1:] if argv is None else list(argv)
+            # only the command run is imported (``--help`` or a bad name: all of them)
+            args = build_parser(command_of(argv)).parse_args(argv)
             return int(args.func(args) or 0)
     except PendulabError as exc:
         print(f"pendulab: error: {exc}", file=sys.stderr)

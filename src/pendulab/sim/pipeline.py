@@ -14,8 +14,12 @@ and ``Ufric`` have zero length without compensation.
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
+from numba import types
+from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
 from ..dynamics.angles import turn_shift
@@ -165,8 +169,7 @@ def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel,
     return last
 
 
-@numba.njit
-def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay_steps,
+def _closed_loop(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay_steps,
                  vel_only, meas_noise, FA, FB, FC, FD, Fez, Fey, Fc, z, k_resp, tau_noise, limit,
                  sel, comp, pert, proc_noise, pv, method):
     """The whole closed loop in compiled code, for a numba ``policy(t, x, data) -> (u1, u2)``.
@@ -194,3 +197,35 @@ def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay
             return last
         k += n_ctrl
     return n
+
+
+#: The type of a compiled policy as a first-class function: ``(t, x, data) -> (u1, u2)``.
+POLICY_TYPE = types.FunctionType(types.UniTuple(types.float64, 2)(
+    types.float64, types.UniTuple(types.float64, 4), types.float64[::1]))
+
+#: The loop specialised on each policy (numba cannot cache a function taking a dispatcher).
+_generic_loop = numba.njit(_closed_loop)
+
+
+@functools.cache
+def _typed_loop(sig: tuple) -> numba.core.dispatcher.Dispatcher:
+    """The loop compiled (or loaded from the disk cache) for the argument types ``sig``."""
+    return numba.njit(sig, cache=True)(_closed_loop)
+
+
+def run_compiled(policy, pdata, *args):
+    """Run the closed loop of :func:`_closed_loop` (same arguments, same result).
+
+    The loop takes the policy as a first-class function (:data:`POLICY_TYPE`), so it is
+    compiled once per set of argument types and cached on disk, not compiled again in every
+    process for every policy; only the policy is compiled (or loaded) for its call. A
+    policy that does not fit that type (``data`` not a C-contiguous float64 vector, a
+    return value not two floats) runs in the loop specialised on it, as before.
+    """
+    if numba.typeof(pdata) == types.float64[::1]:
+        sig = (POLICY_TYPE, types.float64[::1]) + tuple(numba.typeof(a) for a in args)
+        try:
+            return _typed_loop(sig)(policy, pdata, *args)
+        except NumbaError:
+            pass  # the policy does not fit POLICY_TYPE: specialise the loop on it
+    return _generic_loop(policy, pdata, *args)
