@@ -18,7 +18,6 @@ import time
 from dataclasses import fields
 from pathlib import Path
 
-from tqdm.auto import tqdm
 
 from ..interrupts import sigterm_as_interrupt
 from ..parallel import SerialExecutor
@@ -133,6 +132,8 @@ def _run(spec: BenchmarkSpec, ckpt: Checkpoint | None, executor: cf.Executor | N
     workers = getattr(executor, "_max_workers", 1)
     chunks = make_chunks(pending, workers, chunk_size)
     start = time.perf_counter()
+    from tqdm.auto import tqdm  # asyncio and all: only where a run shows its progress
+
     bar = tqdm(total=len(tasks), initial=len(done), disable=not progress, unit="sim",
                desc=f"{spec.controller.name} {spec.robot} {spec.protocol.model or spec.model}")
     # A serial executor runs a chunk as it is submitted: submit one at a time, so each is

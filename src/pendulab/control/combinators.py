@@ -22,9 +22,10 @@ from importlib import resources
 
 import numba
 import numpy as np
+from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
-from ..contracts import CompiledPolicy, Controller, as_state, as_torque
+from ..contracts import CompiledPolicy, Controller, as_state, as_torque, policy_types
 from ..dynamics import equations as eq
 from ..dynamics import gravity_vector
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
@@ -244,25 +245,56 @@ _SW_LATCH, _SW_ON, _SW_TIME, _SW_NP, _SW_NF = range(5)
 _SW_HEAD = 5
 
 
+@register_jitable
+def _switch(t, x, data, primary, fallback, condition):
+    """The switching policy over the compiled ``primary``, ``fallback`` and ``condition``."""
+    a = _SW_HEAD
+    b = a + int(data[_SW_NP])
+    c = b + int(data[_SW_NF])
+    if not (data[_SW_LATCH] > 0.5 and data[_SW_ON] > 0.5):
+        on = condition(t, x, data[c:])
+        data[_SW_ON] = 1.0 if on else 0.0
+        if on and data[_SW_TIME] < 0.0:
+            data[_SW_TIME] = t
+    if data[_SW_ON] > 0.5:
+        return fallback(t, x, data[b:c])
+    return primary(t, x, data[a:b])
+
+
+@functools.cache
+def _typed_switch():
+    """:func:`_switch` over first-class functions (:func:`~pendulab.contracts.policy_types`):
+    compiled once for all parts and cached on disk."""
+    policy, condition = policy_types()
+    sig = policy.signature
+    return numba.njit(sig.return_type(*sig.args, policy, policy, condition),
+                      cache=True)(_switch)
+
+
 @functools.cache
 def _switch_fn(primary, fallback, condition):
-    """Compiled switching policy over three compiled functions (one compilation each)."""
+    """Compiled switching policy over three compiled functions.
+
+    A small closure over the cached :func:`_typed_switch` when the parts fit its types (the
+    process compiles only the closure); else :func:`_switch` specialised on the parts.
+    """
+    typed = _typed_switch()
 
     @numba.njit
     def switch(t, x, data):
-        a = _SW_HEAD
-        b = a + int(data[_SW_NP])
-        c = b + int(data[_SW_NF])
-        if not (data[_SW_LATCH] > 0.5 and data[_SW_ON] > 0.5):
-            on = condition(t, x, data[c:])
-            data[_SW_ON] = 1.0 if on else 0.0
-            if on and data[_SW_TIME] < 0.0:
-                data[_SW_TIME] = t
-        if data[_SW_ON] > 0.5:
-            return fallback(t, x, data[b:c])
-        return primary(t, x, data[a:b])
+        return typed(t, x, data, primary, fallback, condition)
 
-    return switch
+    try:
+        switch.compile(policy_types()[0].signature.args)
+        return switch
+    except NumbaError:
+        pass
+
+    @numba.njit
+    def specialised(t, x, data):
+        return _switch(t, x, data, primary, fallback, condition)
+
+    return specialised
 
 
 class _Condition:

@@ -22,6 +22,7 @@ from numba import types
 from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
+from ..contracts import policy_types
 from ..dynamics.angles import turn_shift
 from ..dynamics.compensation import LIMIT, ON, compensation_torque
 from ..dynamics.integrators import step_by_id
@@ -200,8 +201,7 @@ def _closed_loop(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay
 
 
 #: The type of a compiled policy as a first-class function: ``(t, x, data) -> (u1, u2)``.
-POLICY_TYPE = types.FunctionType(types.UniTuple(types.float64, 2)(
-    types.float64, types.UniTuple(types.float64, 4), types.float64[::1]))
+POLICY_TYPE = policy_types()[0]
 
 #: The loop specialised on each policy (numba cannot cache a function taking a dispatcher).
 _generic_loop = numba.njit(_closed_loop)
@@ -216,9 +216,9 @@ def _typed_loop(sig: tuple) -> numba.core.dispatcher.Dispatcher:
 def run_compiled(policy, pdata, *args):
     """Run the closed loop of :func:`_closed_loop` (same arguments, same result).
 
-    The loop takes the policy as a first-class function (:data:`POLICY_TYPE`), so it is
-    compiled once per set of argument types and cached on disk, not compiled again in every
-    process for every policy; only the policy is compiled (or loaded) for its call. A
+    The loop takes the policy as a first-class function (:data:`POLICY_TYPE`, see
+    :func:`~pendulab.contracts.policy_types`), so it is compiled once per set of argument
+    types and cached on disk, not compiled again in every process for every policy; only the policy is compiled (or loaded) for its call. A
     policy that does not fit that type (``data`` not a C-contiguous float64 vector, a
     return value not two floats) runs in the loop specialised on it, as before.
     """

@@ -1,9 +1,10 @@
 """Animation of the two links, written as GIF (Pillow) or MP4 (ffmpeg, where available).
 
 Frames come from one reused Agg canvas (:class:`~pendulab.viz.render.FrameRenderer`, blitted,
-about a millisecond each); a GIF gets one adaptive palette, computed once from a few frames
-spread over the run, and every frame is mapped onto it without dithering (fast, and no
-flicker between frames). Each frame shows both links in their own colours, the torque of
+a few milliseconds each), as Pillow images; a GIF gets one adaptive palette, computed once
+from a few frames spread over the run (drawn once, kept for the GIF), and every frame is
+mapped onto it without dithering (fast, and no flicker between frames). The default 20
+frames/s is a whole number of the GIF's centiseconds per frame (the playback keeps time). Each frame shows both links in their own colours, the torque of
 each driven joint as an arc, the reference's ghost (the nominal, when given) and a trail of
 the tip at the simulation's resolution.
 """
@@ -25,8 +26,10 @@ from ..errors import OptionError
 from ..params import ModelParams
 from .render import FrameRenderer
 
-__all__ = ["animate", "ffmpeg_available", "frame_indices"]
+__all__ = ["animate", "ffmpeg_available", "frame_indices", "DEFAULT_FPS"]
 
+#: Frames per second by default: 5 cs a frame in a GIF (25 frames/s cost a quarter more).
+DEFAULT_FPS = 20
 #: Colours in a GIF's adaptive palette (the picture has few: links, ghost, text, blends).
 PALETTE_COLORS = 64
 
@@ -44,7 +47,7 @@ def frame_indices(t: np.ndarray, fps: float, t_end: float) -> np.ndarray:
 
 def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.PathLike, *,
             u: ArrayLike | None = None, x_des: ArrayLike | None = None,
-            t_des: ArrayLike | None = None, fps: int = 25, max_seconds: float | None = None,
+            t_des: ArrayLike | None = None, fps: int = DEFAULT_FPS, max_seconds: float | None = None,
             title: str = "", tail: float = 0.5, size: int = 360) -> Path:
     """Write an animation of the pendulum for states ``x`` (n, 4) at times ``t`` (n,).
 
@@ -62,7 +65,8 @@ def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.Path
         A reference (the nominal) drawn as a grey ghost: states (m, 4) at times (m,)
         (default ``t``); held at its last state after its end.
     fps : int
-        Frames per second of the playback (one frame per ``1/fps`` of simulated time).
+        Frames per second of the playback (one frame per ``1/fps`` of simulated time;
+        default :data:`DEFAULT_FPS`).
     max_seconds : float, optional
         Animate only the first seconds.
     title : str
@@ -98,9 +102,9 @@ def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.Path
     uu = None if u is None else np.asarray(u, dtype=np.float64)
     renderer = FrameRenderer(params, (size, size), title=title, ghost=ghost is not None)
 
-    def frame(f: int) -> np.ndarray:
+    def frame(f: int) -> Image.Image:
         i = idx[f]
-        return renderer.frame(x[i], t[i], None if uu is None else uu[i],
+        return renderer.image(x[i], t[i], None if uu is None else uu[i],
                               x_ghost=None if ghost is None else ghost[f],
                               trail=tips[max(0, i - n_tail):i + 1:trail_step])
 
@@ -114,24 +118,27 @@ def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.Path
     return path
 
 
-def _palette(frames: list[np.ndarray]) -> Image.Image:
-    """One adaptive palette (P image) for frames like ``frames`` (a few (h, w, 3) samples)."""
-    mosaic = Image.fromarray(np.concatenate(frames, axis=0))
+def _palette(frames: list[Image.Image]) -> Image.Image:
+    """One adaptive palette (P image) for frames like ``frames`` (a few RGB samples)."""
+    w, h = frames[0].size
+    mosaic = Image.new("RGB", (w, h * len(frames)))
+    for k, im in enumerate(frames):
+        mosaic.paste(im, (0, k * h))
     return mosaic.quantize(colors=PALETTE_COLORS, method=Image.Quantize.MEDIANCUT,
                            dither=Image.Dither.NONE)
 
 
-def _write_gif(path: Path, frame: Callable[[int], np.ndarray], n: int, fps: float) -> None:
-    """Write ``n`` frames (``frame(i)`` -> (h, w, 3) uint8) as a looping GIF."""
-    samples = np.unique(np.linspace(0, n - 1, min(n, 8)).astype(int))
-    palette = _palette([frame(int(i)) for i in samples])
-    images = [Image.fromarray(frame(i)).quantize(palette=palette, dither=Image.Dither.NONE)
-              for i in range(n)]
+def _write_gif(path: Path, frame: Callable[[int], Image.Image], n: int, fps: float) -> None:
+    """Write ``n`` frames (``frame(i)``, an RGB image) as a looping GIF."""
+    samples = {int(i): frame(int(i)) for i in np.linspace(0, n - 1, min(n, 8)).astype(int)}
+    palette = _palette(list(samples.values()))
+    images = [(samples[i] if i in samples else frame(i)).quantize(
+        palette=palette, dither=Image.Dither.NONE) for i in range(n)]
     images[0].save(path, save_all=True, append_images=images[1:], loop=0,
                    duration=int(round(1000.0 / fps)), optimize=False)
 
 
-def _write_mp4(path: Path, frame: Callable[[int], np.ndarray], n: int, fps: float,
+def _write_mp4(path: Path, frame: Callable[[int], Image.Image], n: int, fps: float,
                size: tuple[int, int]) -> None:
     """Pipe ``n`` raw RGB frames into ffmpeg (H.264)."""
     w, h = size

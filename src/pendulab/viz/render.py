@@ -197,21 +197,32 @@ class FrameRenderer:
               x_ghost: ArrayLike | None = None, trail: ArrayLike | None = None) -> np.ndarray:
         """The frame (h, w, 3) uint8 of state ``x`` (4,) at time ``t`` with torque ``tau`` (2,).
 
-        ``x_ghost`` and ``trail`` as in :meth:`PendulumArtist.update`. The label (time,
-        torques) is drawn by Pillow onto the blitted picture: matplotlib's text layout would
-        cost more than the rest of the frame.
+        ``x_ghost`` and ``trail`` as in :meth:`PendulumArtist.update`; the picture of
+        :meth:`image` as a (writable) array.
+        """
+        return np.array(self.image(x, t, tau, x_ghost=x_ghost, trail=trail))
+
+    def image(self, x: ArrayLike, t: float | None = None, tau: ArrayLike | None = None, *,
+              x_ghost: ArrayLike | None = None, trail: ArrayLike | None = None) -> Image.Image:
+        """The frame of :meth:`frame` as a Pillow RGB image (what the GIF writer takes).
+
+        The label (time, torques) is drawn by Pillow onto the blitted picture: matplotlib's
+        text layout would cost more than the rest of the frame. Pillow also drops the
+        canvas's alpha (a copy in C; numpy's strided copy cost a third of the frame).
         """
         self.canvas.restore_region(self._background)
         label = self.artist.label
         for a in self.artist.update(x, t, tau, x_ghost=x_ghost, trail=trail):
             if a is not label:
                 self._ax.draw_artist(a)
-        image = Image.fromarray(np.asarray(self.canvas.buffer_rgba())[..., :3])
+        w, h = self.size
+        image = Image.frombuffer("RGBA", (w, h), self.canvas.buffer_rgba(), "raw", "RGBA", 0,
+                                 1).convert("RGB")
         text = label.get_text()
         if text:
             ImageDraw.Draw(image).multiline_text(self._label_xy, text, fill=(0, 0, 0),
                                                  font=self._font, spacing=2)
-        return np.array(image)  # writable, like a copied buffer
+        return image
 
     def close(self) -> None:
         """Release the figure."""
