@@ -28,7 +28,7 @@ from ..dynamics import equations as eq  # noqa: E402
 from ..dynamics.integrators import rk4  # noqa: E402
 from .mapping import action_torque, observe  # noqa: E402
 
-__all__ = ["step_batch", "step_batch_parallel", "CFG_KEYS"]
+__all__ = ["step_batch", "step_batch_parallel", "all_finite", "CFG_KEYS"]
 
 #: Layout of ``cfg``: action code, dt (s), steps per episode, R, up bonus, up height (m),
 #: observation code, max velocity (rad/s).
@@ -112,3 +112,13 @@ def step_batch_parallel(pv, X, A, skip, steps, active, limits, Q, cfg, obs, rew,
     pt = eq.param_tuple(pv)
     for i in numba.prange(X.shape[0]):
         _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up)
+
+
+@numba.njit(cache=True)
+def all_finite(a):
+    """Whether every entry of the 2-d array ``a`` is finite (no temporary array)."""
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not np.isfinite(a[i, j]):
+                return False
+    return True

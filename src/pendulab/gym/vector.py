@@ -25,7 +25,7 @@ from ..errors import OptionError, require
 from ..limits import MAX_RUNS, check_size
 from ..params import ModelParams
 from .env import SwingUpTask
-from .kernels import step_batch, step_batch_parallel
+from .kernels import all_finite, step_batch, step_batch_parallel
 
 if TYPE_CHECKING:
     import gymnasium as gym
@@ -84,6 +84,7 @@ class DoublePendulumVectorEnv(VectorEnv):
         self._trunc = np.zeros(n, dtype=np.bool_)
         self._up = np.zeros(n, dtype=np.bool_)
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._no_skip = np.zeros(n, dtype=np.bool_)  # read only: the step of no autoreset
         self._started = False
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._applied = np.zeros(n, dtype=np.bool_)
@@ -104,11 +105,20 @@ class DoublePendulumVectorEnv(VectorEnv):
 
     def _info(self) -> dict[str, Any]:
         n = self.num_envs
-        mask = np.ones(n, dtype=np.bool_)
-        return {"state": self._X.copy(), "_state": mask, "time": self._steps * self.task.dt,
-                "_time": mask.copy(), "up": self._up.copy(), "_up": mask.copy()}
+        return {"state": self._X.copy(), "_state": np.ones(n, dtype=np.bool_),
+                "time": self._steps * self.task.dt, "_time": np.ones(n, dtype=np.bool_),
+                "up": self._up, "_up": np.ones(n, dtype=np.bool_)}
 
     def _run(self, skip: np.ndarray) -> None:
+        """Step (or, where ``skip``, only observe) every copy into fresh output arrays.
+
+        The outputs are new arrays each call (``np.empty``, filled by the kernel), so that
+        :meth:`step` returns them without copying; the kernel writes every entry.
+        """
+        n = self.num_envs
+        self._obs = np.empty((n, self.mapping.obs_size), dtype=np.float32)
+        self._rew, self._trunc = np.empty(n), np.empty(n, dtype=np.bool_)
+        self._up = np.empty(n, dtype=np.bool_)
         self._kernel(self.task.pv, self._X, self._A, skip, self._steps, *self._args,
                      self._obs, self._rew, self._trunc, self._up)
 
@@ -159,32 +169,38 @@ class DoublePendulumVectorEnv(VectorEnv):
             self._autoreset[:] = False
             self._started = True
         self._run(np.ones(n, dtype=np.bool_))
-        return self._obs.copy(), self._info()
+        return self._obs, self._info()
 
     def step(self, actions: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                   np.ndarray, dict[str, Any]]:
         """Step every copy with its row of ``actions`` (n, m).
 
         Copies whose episode ended on the previous step are reset instead (``NEXT_STEP``).
+        The arrays returned are new each step (the environment keeps no reference it
+        writes to again).
         """
         if not self._started:
             raise OptionError("call reset() before step()")
         a = np.asarray(actions, dtype=np.float64)
         if a.shape != self._A.shape:
             raise OptionError(f"actions must have shape {self._A.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        if not all_finite(a):
             raise OptionError("actions must be finite")
-        self._A[:] = a
-        skip = self._autoreset.copy()
-        for i in np.flatnonzero(skip):
-            self._X[i] = self.task.start_state(self._rng(int(i)))
-            self._steps[i] = 0
+        # the kernel only reads the actions: a converted array as it is, the caller's a copy
+        self._A = a.copy() if a is actions or not a.flags.c_contiguous else a
+        skip = self._autoreset
+        if skip.any():
+            for i in np.flatnonzero(skip):
+                self._X[i] = self.task.start_state(self._rng(int(i)))
+                self._steps[i] = 0
+        else:
+            skip = self._no_skip
         self._run(skip)
         self._applied = ~skip  # the copies whose action was applied (for render())
-        terminated = np.zeros(self.num_envs, dtype=np.bool_)
-        truncated = self._trunc.copy()
-        self._autoreset = truncated | terminated
-        return self._obs.copy(), self._rew.copy(), terminated, truncated, self._info()
+        truncated = self._trunc  # a new array of this step (terminated: never, a task
+        self._autoreset = truncated.copy()  # without a failure state) -> autoreset next
+        return (self._obs, self._rew, np.zeros(self.num_envs, dtype=np.bool_), truncated,
+                self._info())
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """A frame (h, w, 3) uint8 per copy (``rgb_array``), else ``None``."""
