@@ -136,19 +136,27 @@ class Pushing:
         return CompiledPolicy(self.fn, self.data)
 
 
-def test_policies_off_the_first_class_type_run_compiled_alike():
+def test_the_cached_and_the_specialised_loops_run_alike(monkeypatch):
     """The cached loop takes the policy as a first-class function; a policy outside its type
-    (an int torque, float32 or strided data) runs in the loop specialised on it, same run."""
-    from pendulab.sim.pipeline import _typed_loop
+    (an int torque, float32 or strided data), or one past SPECIALISE_AFTER steps, runs in
+    the loop specialised on it: the same run, bit for bit."""
+    from pendulab.sim import pipeline
 
     plant = P.load("M1", robot="pendubot")
     gain = np.array([-2.0, 0.0])
-    runs = [simulate(plant, Pushing(fn, data), NEAR_TOP[0], 0.5, 1e-3, compiled=True)
-            for fn, data in ((_push_float, gain), (_push_mixed, gain),
-                             (_push_float, gain.astype(np.float32)), (_push_float, gain[::2]))]
-    for run in runs[1:]:
-        np.testing.assert_array_equal(run.x, runs[0].x)
-    assert _typed_loop.cache_info().currsize >= 1  # the float one ran in the cached loop
+
+    def run(fn, data):
+        return simulate(plant, Pushing(fn, data), NEAR_TOP[0], 0.5, 1e-3, compiled=True).x
+
+    cached = run(_push_float, gain)
+    assert pipeline._typed_loop.cache_info().currsize >= 1  # it ran in the cached loop
+    for fn, data in ((_push_mixed, gain), (_push_float, gain.astype(np.float32)),
+                     (_push_float, gain[::2])):
+        np.testing.assert_array_equal(run(fn, data), cached)
+    monkeypatch.setattr(pipeline, "SPECIALISE_AFTER", 0)
+    misses = pipeline._generic_loop.stats.cache_misses.copy()
+    np.testing.assert_array_equal(run(_push_float, gain), cached)
+    assert pipeline._generic_loop.stats.cache_misses != misses  # specialised on _push_float
 
 
 def test_same_seed_same_run_other_seed_other_run():

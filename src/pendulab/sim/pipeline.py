@@ -205,6 +205,12 @@ POLICY_TYPE = policy_types()[0]
 
 #: The loop specialised on each policy (numba cannot cache a function taking a dispatcher).
 _generic_loop = numba.njit(_closed_loop)
+#: Steps a policy runs in the cached loop of :data:`POLICY_TYPE` before the loop specialised
+#: on it is compiled: the cached loop costs no compile (seconds) but more per call (the
+#: argument types: about 0.3 ms) and per step (an indirect call: about 0.2 us), so a
+#: process that runs a policy for millions of steps (a benchmark, the study) specialises.
+SPECIALISE_AFTER = 1_000_000
+_steps_run: dict[int, int] = {}  # id(policy) -> steps it ran in the cached loop
 
 
 @functools.cache
@@ -213,19 +219,24 @@ def _typed_loop(sig: tuple) -> numba.core.dispatcher.Dispatcher:
     return numba.njit(sig, cache=True)(_closed_loop)
 
 
-def run_compiled(policy, pdata, *args):
+def run_compiled(policy, pdata, t0, dt, n_ctrl, X, *args):
     """Run the closed loop of :func:`_closed_loop` (same arguments, same result).
 
-    The loop takes the policy as a first-class function (:data:`POLICY_TYPE`, see
-    :func:`~pendulab.contracts.policy_types`), so it is compiled once per set of argument
-    types and cached on disk, not compiled again in every process for every policy; only the policy is compiled (or loaded) for its call. A
-    policy that does not fit that type (``data`` not a C-contiguous float64 vector, a
-    return value not two floats) runs in the loop specialised on it, as before.
+    The first :data:`SPECIALISE_AFTER` steps of a policy in a process run in the loop that
+    takes the policy as a first-class function (:data:`POLICY_TYPE`, see
+    :func:`~pendulab.contracts.policy_types`): compiled once per set of argument types and
+    cached on disk, so a single run (``pendulab swingup``) compiles only the policy, or
+    loads it. Later runs, and a policy that does not fit that type (``data`` not a
+    C-contiguous float64 vector, a return value not two floats), run in the loop
+    specialised on the policy (compiled in each process, the bit-identical result).
     """
-    if numba.typeof(pdata) == types.float64[::1]:
+    args = (t0, dt, n_ctrl, X, *args)
+    done = _steps_run.get(id(policy), 0)
+    if done < SPECIALISE_AFTER and numba.typeof(pdata) == types.float64[::1]:
+        _steps_run[id(policy)] = done + X.shape[0]
         sig = (POLICY_TYPE, types.float64[::1]) + tuple(numba.typeof(a) for a in args)
         try:
             return _typed_loop(sig)(policy, pdata, *args)
-        except NumbaError:
-            pass  # the policy does not fit POLICY_TYPE: specialise the loop on it
+        except NumbaError:  # the policy does not fit POLICY_TYPE: specialise the loop on it
+            _steps_run[id(policy)] = SPECIALISE_AFTER
     return _generic_loop(policy, pdata, *args)
