@@ -10,14 +10,12 @@ real-time loop drives: the CAN motor rig (:class:`~pendulab.hardware.can_rig.Can
 the simulated rig (:class:`~pendulab.hardware.simulated.SimulatedRig`) implement it, so the
 same loop runs on both.
 
-This module imports only numpy and :mod:`pendulab.errors` (numba only inside
-:func:`policy_types`), so that the controllers, the simulator and the hardware stack can all
-depend on it.
+This module imports only numpy and :mod:`pendulab.errors`, so that the controllers, the
+simulator and the hardware stack can all depend on it.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
@@ -30,7 +28,7 @@ if TYPE_CHECKING:
     from ._typing import ArrayLike, FloatArray
     from .params import ModelParams
 
-__all__ = ["Controller", "CompiledPolicy", "policy_types", "as_torque", "as_state", "check_fits_plant", "Rig",
+__all__ = ["Controller", "CompiledPolicy", "as_torque", "as_state", "check_fits_plant", "Rig",
            "RigState", "RigRanges", "command_array"]
 
 
@@ -52,22 +50,6 @@ class CompiledPolicy:
 
     fn: Callable[..., tuple[float, float]]
     data: FloatArray
-
-
-@functools.cache
-def policy_types() -> tuple[Any, Any]:
-    """numba's first-class function types of a compiled policy and of a compiled condition.
-
-    ``(t, x, data) -> (u1, u2)`` and ``(t, x, data) -> bool``, ``t`` float64, ``x`` a 4-tuple
-    of float64, ``data`` a C-contiguous float64 vector. Code that takes a policy of this type
-    (the closed loop, the switching policy) is compiled once and cached on disk, whatever
-    the policy; only the policy itself is compiled (or loaded) for the call.
-    """
-    from numba import types
-
-    args = (types.float64, types.UniTuple(types.float64, 4), types.float64[::1])
-    return (types.FunctionType(types.UniTuple(types.float64, 2)(*args)),
-            types.FunctionType(types.boolean(*args)))
 
 
 class Controller:

@@ -106,6 +106,33 @@ def test_arrays_and_trajectory_agree_and_compiled_matches(shared_data):
     np.testing.assert_allclose(fast.x, slow.x, atol=1e-12)
 
 
+def test_a_cached_design_is_the_computed_one(shared_data, tmp_path, monkeypatch):
+    params, traj = _community(shared_data, *COMMUNITY[1])
+    w = tvlqr_preset("pendubot")
+    plain = TVLQRController(params, traj, **w)
+    first = TVLQRController(params, traj, cache=tmp_path, **w)  # computes and writes
+    (saved,) = tmp_path.glob("*.npz")
+    import pendulab.control.tvlqr as tv
+
+    def no_linearising(*args):
+        raise AssertionError("the cached design was computed again")
+
+    monkeypatch.setattr(tv, "rk4_jacobians", no_linearising)
+    again = TVLQRController(params, traj, cache=tmp_path, **w)  # reads
+    for a in (first, again):
+        for name in ("A", "B", "K", "S"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(plain, name), err_msg=name)
+        np.testing.assert_array_equal(a.compiled().data, plain.compiled().data)
+    monkeypatch.undo()
+    TVLQRController(params, traj, cache=tmp_path, **(w | {"R": 2 * np.asarray(w["R"])}))
+    assert len(list(tmp_path.glob("*.npz"))) == 2  # other weights: another design
+    saved.write_bytes(b"not a zip")  # unreadable: computed again (and written again)
+    broken = TVLQRController(params, traj, cache=tmp_path, **w)
+    np.testing.assert_array_equal(broken.K, plain.K)
+    with np.load(saved) as data:
+        np.testing.assert_array_equal(data["K"], plain.K[:-1, [0]])
+
+
 def test_bad_input():
     params = load("M1", robot="acrobot", variant=1, torque_limit=5.0)
     t = np.array([0.0, 0.01, 0.03, 0.04])

@@ -18,7 +18,6 @@ import time
 from dataclasses import fields
 from pathlib import Path
 
-
 from ..interrupts import sigterm_as_interrupt
 from ..parallel import SerialExecutor
 from .checkpoint import Checkpoint

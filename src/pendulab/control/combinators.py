@@ -25,10 +25,11 @@ import numpy as np
 from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
-from ..contracts import CompiledPolicy, Controller, as_state, as_torque, policy_types
+from ..contracts import CompiledPolicy, Controller, as_state, as_torque
 from ..dynamics import equations as eq
 from ..dynamics import gravity_vector
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
+from ..dynamics.kernels import CONDITION_TYPE, POLICY_TYPE
 from ..errors import DataFormatError, OptionError, ShapeError
 from ..filters.base import check_filter
 from ..io.csv import check_time
@@ -263,11 +264,10 @@ def _switch(t, x, data, primary, fallback, condition):
 
 @functools.cache
 def _typed_switch():
-    """:func:`_switch` over first-class functions (:func:`~pendulab.contracts.policy_types`):
-    compiled once for all parts and cached on disk."""
-    policy, condition = policy_types()
-    sig = policy.signature
-    return numba.njit(sig.return_type(*sig.args, policy, policy, condition),
+    """:func:`_switch` over first-class functions (``POLICY_TYPE``, ``CONDITION_TYPE`` of
+    :mod:`pendulab.dynamics.kernels`): compiled once for all parts and cached on disk."""
+    sig = POLICY_TYPE.signature
+    return numba.njit(sig.return_type(*sig.args, POLICY_TYPE, POLICY_TYPE, CONDITION_TYPE),
                       cache=True)(_switch)
 
 
@@ -285,7 +285,7 @@ def _switch_fn(primary, fallback, condition):
         return typed(t, x, data, primary, fallback, condition)
 
     try:
-        switch.compile(policy_types()[0].signature.args)
+        switch.compile(POLICY_TYPE.signature.args)
         return switch
     except NumbaError:
         pass

@@ -8,7 +8,8 @@ stabilising the nominal iLQR swing-up, then handing over to LQR at the upright),
 ``ilqr-mpc-free`` and ``pfl`` (energy shaping, then LQR). The nominal trajectory is the
 paper's iLQR problem (SPEC.md 4.2) on ``params`` with the trajectory-optimisation torque
 limit (5 N m), cached on disk by a hash of the problem (``PENDULAB_CACHE`` or
-``~/.cache/pendulab``), so the benchmark and the study compute it once.
+``~/.cache/pendulab``), so the benchmark and the study compute it once; the ``tvlqr``
+record's design along it is cached beside it (:func:`~pendulab.control.tvlqr.tvlqr_design`).
 """
 
 from __future__ import annotations
@@ -48,10 +49,10 @@ TRAJOPT_TORQUE_LIMIT = 5.0
 HANDOVER_CUT = 1.0
 
 
-def cache_dir() -> Path:
-    """Folder of cached nominal trajectories."""
+def cache_dir(kind: str = "trajectories") -> Path:
+    """Folder of cached nominal trajectories (or of another ``kind``: ``tvlqr`` designs)."""
     root = Path(os.environ.get("PENDULAB_CACHE", Path.home() / ".cache" / "pendulab"))
-    path = root / "trajectories"
+    path = root / kind
     path.mkdir(parents=True, exist_ok=True)
     return path
 
@@ -140,7 +141,8 @@ def _tvlqr(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, Q=None, R=
     traj = _trajectory(params, trajectory)
     weights = {k: v for k, v in (("Q", Q), ("R", R), ("Qf", Qf)) if v is not None}
     return with_balance_filter(tvlqr_with_lqr(params, traj, lqr=_handover_lqr(params), cut=cut,
-                                              torque_limit=torque_limit, **weights),
+                                              torque_limit=torque_limit,
+                                              cache=cache_dir("tvlqr"), **weights),
                                balance_filter)
 
 

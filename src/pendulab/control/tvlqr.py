@@ -21,6 +21,12 @@ gain). ``K`` has zero rows for passive joints.
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import os
+import zipfile
+from pathlib import Path
+
 import numba
 import numpy as np
 
@@ -40,8 +46,8 @@ from .combinators import (
 )
 from .lqr import LQRController, check_weights
 
-__all__ = ["TVLQRController", "tvlqr_gains", "rk4_jacobians", "riccati_residuals",
-           "tvlqr_preset", "tvlqr_with_lqr"]
+__all__ = ["TVLQRController", "tvlqr_design", "tvlqr_gains", "rk4_jacobians",
+           "riccati_residuals", "tvlqr_preset", "tvlqr_with_lqr"]
 
 
 def rk4_jacobians(params: ModelParams, X, U, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -111,6 +117,55 @@ def tracking_policy(t, x, data):
     return u[0], u[1]
 
 
+@functools.cache
+def _code_digest() -> str:
+    """Hash of the sources and libraries that compute a design (a cached one from other code
+    is not used): this module, the trajectory and dynamics packages, numpy and numba."""
+    root = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256(f"{np.__version__} {numba.__version__}".encode())
+    for path in [Path(__file__).resolve(), *sorted((root / "trajopt").glob("*.py")),
+                 *sorted((root / "dynamics").glob("*.py"))]:
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def tvlqr_design(params: ModelParams, nominal: Nominal, Q, R, Qf, active: list[int],
+                 cache: str | os.PathLike | None = None) -> tuple[np.ndarray, ...]:
+    """The design along ``nominal``: ``A`` (N, 4, 4), ``B`` (N, 4, m) of the ``m`` active
+    inputs (:func:`rk4_jacobians`), ``K`` (N, m, 4) and ``S`` (N+1, 4, 4) (:func:`tvlqr_gains`).
+
+    With ``cache`` (a folder), the arrays are read from, or written to, a file named by a
+    hash of every input (model, nominal, weights) and of the code computing them
+    (:func:`_code_digest`): the same arrays, bit for bit, without compiling or loading the
+    linearisation kernel (most of a first run's compile) or running the recursion.
+    """
+    path = None
+    if cache is not None:
+        digest = hashlib.sha256(_code_digest().encode())
+        for arr in (params.as_array(), nominal.t, nominal.X, nominal.U, Q, R, Qf,
+                    np.asarray(active, dtype=np.float64)):
+            a = np.ascontiguousarray(arr, dtype=np.float64)
+            digest.update(f"{a.shape}".encode() + a.tobytes())
+        path = Path(cache) / f"{digest.hexdigest()[:24]}.npz"
+        try:
+            with np.load(path) as saved:
+                return tuple(saved[k] for k in ("A", "B", "K", "S"))
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+            pass  # not cached (or unreadable): compute it
+    A, B = rk4_jacobians(params, nominal.X[:-1], nominal.U[:-1], nominal.dt)
+    B = B[:, :, active]
+    K, S = tvlqr_gains(A, B, Q, R, Qf, nominal.dt)
+    if path is not None:
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(tmp, A=A, B=B, K=K, S=S)
+            tmp.replace(path)
+        except OSError:
+            pass  # a cache only: never fail the design for it
+    return A, B, K, S
+
+
 class TVLQRController(Controller):
     """TVLQR stabilising a nominal trajectory on the design model ``params``.
 
@@ -118,12 +173,14 @@ class TVLQRController(Controller):
     object with ``t``, ``X``, ``U``), or ``TVLQRController(params, t, X, U)`` with arrays
     ``t`` (n,), ``X`` (n, 4), ``U`` (n, 2) or (n-1, 2). ``Q`` (4,) or (4, 4), ``R`` for the
     active input(s), ``Qf`` (default ``Q``); ``torque_limit`` (N m) defaults to the model's.
+    ``cache``: a folder keeping the design (:func:`tvlqr_design`; default none).
     Attributes: ``K`` (n, 2, 4) (the last knot repeats the last gain), ``S`` (n, 4, 4),
     ``A``, ``B`` (n-1, 4, 4 | 2), ``nominal``.
     """
 
     def __init__(self, params: ModelParams, trajectory, X=None, U=None, *,
-                 Q=(1.0, 1.0, 1.0, 1.0), R=1.0, Qf=None, torque_limit=None) -> None:
+                 Q=(1.0, 1.0, 1.0, 1.0), R=1.0, Qf=None, torque_limit=None,
+                 cache: str | os.PathLike | None = None) -> None:
         self.params = params
         self.robot = params.robot
         self.nominal = nom = Nominal.of(trajectory, X, U)
@@ -138,9 +195,8 @@ class TVLQRController(Controller):
         if np.all(self.torque_limit[active] <= 0):
             raise OptionError(f"the torque limit of the active joint(s) is "
                               f"{self.torque_limit[active]}; TVLQR cannot act")
-        self.A, B = rk4_jacobians(params, nom.X[:-1], nom.U[:-1], nom.dt)
-        self.B = B[:, :, active]
-        Kact, self.S = tvlqr_gains(self.A, self.B, self.Q, self.R, self.Qf, nom.dt)
+        self.A, self.B, Kact, self.S = tvlqr_design(params, nom, self.Q, self.R, self.Qf,
+                                                    active, cache=cache)
         self.K = np.zeros((nom.n, 2, 4))
         self.K[:-1, active] = Kact
         self.K[-1] = self.K[-2]
@@ -173,18 +229,20 @@ def tvlqr_preset(robot: str) -> dict:
 
 
 def tvlqr_with_lqr(params: ModelParams, trajectory, *, lqr: LQRController | None = None,
-                   cut: float | None = None, torque_limit=None, **weights) -> SwitchingController:
+                   cut: float | None = None, torque_limit=None,
+                   cache: str | os.PathLike | None = None, **weights) -> SwitchingController:
     """TVLQR along ``trajectory`` handing over to an LQR at the upright.
 
     Weights default to the paper preset of ``params.robot`` (keyword ``Q``, ``R``, ``Qf``
     override). The handover happens when the LQR cost-to-go drops below ``cut``, or, with
     ``cut=None``, at the end of the nominal trajectory. ``lqr`` defaults to an LQR with the
     same Q and R. A cut-based handover helps where the nominal ends outside the saturated
-    LQR's basin (the acrobot on M1 with 5 N m is the tight case).
+    LQR's basin (the acrobot on M1 with 5 N m is the tight case). ``cache``: a folder
+    keeping the TVLQR design (:func:`tvlqr_design`).
     """
     w = tvlqr_preset(params.robot) | weights
     tv = TVLQRController(params, trajectory, Q=w["Q"], R=w["R"], Qf=w["Qf"],
-                         torque_limit=torque_limit)
+                         torque_limit=torque_limit, cache=cache)
     if lqr is None:
         lqr = LQRController(params, Q=w["Q"], R=w["R"], goal=UPRIGHT, torque_limit=torque_limit)
     cond = AfterTime(tv.nominal.t_end) if cut is None else CostToGoBelow(lqr, cut)

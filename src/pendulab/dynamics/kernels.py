@@ -12,7 +12,20 @@ import numpy as np
 
 from . import equations as eq
 
-__all__ = ["xdot", "xdot_array", "jacobian_array", "energy_nb"]
+__all__ = ["xdot", "xdot_array", "jacobian_array", "energy_nb", "POLICY_TYPE",
+           "CONDITION_TYPE"]
+
+_POLICY_ARGS = (numba.types.float64, numba.types.UniTuple(numba.types.float64, 4),
+                numba.types.float64[::1])
+#: numba's first-class function type of a compiled policy (the controller contract's
+#: :class:`~pendulab.contracts.CompiledPolicy`): ``(t, x, data) -> (u1, u2)``, ``t`` float64,
+#: ``x`` a 4-tuple of float64, ``data`` a C-contiguous float64 vector. Code taking a policy
+#: of this type (the closed loop, the switching policy) is compiled once and cached on
+#: disk, whatever the policy; only the policy itself is compiled (or loaded) for the call.
+POLICY_TYPE = numba.types.FunctionType(numba.types.UniTuple(numba.types.float64, 2)(
+    *_POLICY_ARGS))
+#: The same for a compiled switching condition: ``(t, x, data) -> bool``.
+CONDITION_TYPE = numba.types.FunctionType(numba.types.boolean(*_POLICY_ARGS))
 
 
 @numba.njit(cache=True, fastmath=False)

@@ -22,10 +22,10 @@ from numba import types
 from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
-from ..contracts import policy_types
 from ..dynamics.angles import turn_shift
 from ..dynamics.compensation import LIMIT, ON, compensation_torque
 from ..dynamics.integrators import step_by_id
+from ..dynamics.kernels import POLICY_TYPE
 
 
 @register_jitable
@@ -200,9 +200,6 @@ def _closed_loop(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay
     return n
 
 
-#: The type of a compiled policy as a first-class function: ``(t, x, data) -> (u1, u2)``.
-POLICY_TYPE = policy_types()[0]
-
 #: The loop specialised on each policy (numba cannot cache a function taking a dispatcher).
 _generic_loop = numba.njit(_closed_loop)
 #: Steps a policy runs in the cached loop of :data:`POLICY_TYPE` before the loop specialised
@@ -223,12 +220,12 @@ def run_compiled(policy, pdata, t0, dt, n_ctrl, X, *args):
     """Run the closed loop of :func:`_closed_loop` (same arguments, same result).
 
     The first :data:`SPECIALISE_AFTER` steps of a policy in a process run in the loop that
-    takes the policy as a first-class function (:data:`POLICY_TYPE`, see
-    :func:`~pendulab.contracts.policy_types`): compiled once per set of argument types and
-    cached on disk, so a single run (``pendulab swingup``) compiles only the policy, or
-    loads it. Later runs, and a policy that does not fit that type (``data`` not a
-    C-contiguous float64 vector, a return value not two floats), run in the loop
-    specialised on the policy (compiled in each process, the bit-identical result).
+    takes the policy as a first-class function (:data:`~pendulab.dynamics.kernels.POLICY_TYPE`):
+    compiled once per set of argument types and cached on disk, so a single run (``pendulab
+    swingup``) compiles only the policy, or loads it. Later runs, and a policy that does
+    not fit that type (``data`` not a C-contiguous float64 vector, a return value not two
+    floats), run in the loop specialised on the policy (compiled in each process, the
+    bit-identical result).
     """
     args = (t0, dt, n_ctrl, X, *args)
     done = _steps_run.get(id(policy), 0)

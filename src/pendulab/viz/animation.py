@@ -4,9 +4,10 @@ Frames come from one reused Agg canvas (:class:`~pendulab.viz.render.FrameRender
 a few milliseconds each), as Pillow images; a GIF gets one adaptive palette, computed once
 from a few frames spread over the run (drawn once, kept for the GIF), and every frame is
 mapped onto it without dithering (fast, and no flicker between frames). The default 20
-frames/s is a whole number of the GIF's centiseconds per frame (the playback keeps time). Each frame shows both links in their own colours, the torque of
-each driven joint as an arc, the reference's ghost (the nominal, when given) and a trail of
-the tip at the simulation's resolution.
+frames/s is a whole number of the GIF's centiseconds per frame (the playback keeps time).
+Each frame shows both links in their own colours, the torque of each driven joint as an
+arc, the reference's ghost (the nominal, when given) and a trail of the tip at the
+simulation's resolution.
 """
 
 from __future__ import annotations
@@ -47,8 +48,9 @@ def frame_indices(t: np.ndarray, fps: float, t_end: float) -> np.ndarray:
 
 def animate(params: ModelParams, t: ArrayLike, x: ArrayLike, path: str | os.PathLike, *,
             u: ArrayLike | None = None, x_des: ArrayLike | None = None,
-            t_des: ArrayLike | None = None, fps: int = DEFAULT_FPS, max_seconds: float | None = None,
-            title: str = "", tail: float = 0.5, size: int = 360) -> Path:
+            t_des: ArrayLike | None = None, fps: int = DEFAULT_FPS,
+            max_seconds: float | None = None, title: str = "", tail: float = 0.5,
+            size: int = 360) -> Path:
     """Write an animation of the pendulum for states ``x`` (n, 4) at times ``t`` (n,).
 
     Parameters
