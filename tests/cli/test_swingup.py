@@ -18,6 +18,11 @@ def test_main_job_default_swingup(tmp_path):
     assert r["criteria"]["success"] is True
     for name in ("trajectory.csv", "timeseries.png", "animation.gif"):
         assert (out / name).stat().st_size > 1000
+    # run again: everything is cached now, so no "first run: compiling" notice
+    assert main(["swingup", "--out", str(out)]) == 0
+    again = json.loads((out / "result.json").read_text())
+    assert again["timing"]["cold_cache"] is False
+    assert again["final_state"] == r["final_state"]
 
 
 @pytest.mark.parametrize("robot,params", [("pendubot", "M1.1"), ("acrobot", "M1.1")])

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
 from ..control.registry import controller_record
-from ..control.swingup import nominal_trajectory
+from ..control.swingup import nominal_path, nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..io import staged
@@ -57,12 +57,15 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def _kernels(nominal: bool) -> list:
-    """The cached numba kernels the main job compiles on a first run (for the notice)."""
+def _kernels(optimise: bool) -> list:
+    """The cached numba kernels the main job compiles on a first run (for the notice):
+    the closed loop's, and the linearisation's when the nominal is to be optimised (with
+    the nominal cached, TVLQR's design is too, unless the code changed, and then the loop's
+    kernels are not cached either)."""
     from ..sim.pipeline import actuate_and_advance
     from ..trajopt import _kernels as kn
 
-    return [actuate_and_advance, kn.linearize] if nominal else [actuate_and_advance]
+    return [actuate_and_advance, kn.linearize] if optimise else [actuate_and_advance]
 
 
 def run(args) -> int:
@@ -82,7 +85,9 @@ def run(args) -> int:
     filt, filter_options = filter_from_args(args, dt, design)
     effects = effects_from_args(args)
     with staged(args.out) as out:
-        with compile_notice("swingup", _kernels(record.nominal)) as cold:
+        optimise = (record.nominal and options.get("trajectory") is None
+                    and not nominal_path(design).is_file())
+        with compile_notice("swingup", _kernels(optimise)) as cold:
             start = time.perf_counter()
             nominal = None
             if record.nominal:  # computed here (timed, and plotted) unless given as a CSV path

@@ -34,8 +34,8 @@ from .pfl import PFL_START, pfl_preset, pfl_with_lqr
 from .registry import ControllerRecord, RunSettings, make_controller, register_record
 
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
-           "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR", "PFL_OPTIONS",
-           "with_balance_filter"]
+           "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
+           "PFL_OPTIONS", "with_balance_filter"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -78,10 +78,15 @@ def _problem_key(problem) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def nominal_path(params: ModelParams) -> Path:
+    """The cache file of :func:`nominal_trajectory` for ``params`` (it may not exist yet)."""
+    return cache_dir() / f"{params.robot}-{_problem_key(_problem(params))}.csv"
+
+
 def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:
     """The paper's iLQR swing-up for ``params`` (computed once, then read from the cache)."""
     problem = _problem(params)
-    path = cache_dir() / f"{params.robot}-{_problem_key(problem)}.csv"
+    path = nominal_path(params)
     if cache and path.is_file():
         return Trajectory.from_csv(path)
     traj = ilqr(problem)
