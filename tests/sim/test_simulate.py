@@ -112,6 +112,53 @@ def test_compiled_and_python_loops_fail_at_the_same_step():
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
+@numba.njit(cache=True)
+def _push_float(t, x, data):
+    return (data[0] * (x[0] - np.pi), 0.0)
+
+
+@numba.njit(cache=True)
+def _push_mixed(t, x, data):
+    return (data[0] * (x[0] - np.pi), 0)  # an int: not the first-class policy type
+
+
+class Pushing:
+    def __init__(self, fn, data):
+        self.fn, self.data = fn, data
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, x):
+        return np.array(self.fn(t, tuple(x), self.data), dtype=float)
+
+    def compiled(self):
+        return CompiledPolicy(self.fn, self.data)
+
+
+def test_the_cached_and_the_specialised_loops_run_alike(monkeypatch):
+    """The cached loop takes the policy as a first-class function; a policy outside its type
+    (an int torque, float32 or strided data), or one past SPECIALISE_AFTER steps, runs in
+    the loop specialised on it: the same run, bit for bit."""
+    from pendulab.sim import pipeline
+
+    plant = P.load("M1", robot="pendubot")
+    gain = np.array([-2.0, 0.0])
+
+    def run(fn, data):
+        return simulate(plant, Pushing(fn, data), NEAR_TOP[0], 0.5, 1e-3, compiled=True).x
+
+    cached = run(_push_float, gain)
+    assert pipeline._typed_loop.cache_info().currsize >= 1  # it ran in the cached loop
+    for fn, data in ((_push_mixed, gain), (_push_float, gain.astype(np.float32)),
+                     (_push_float, gain[::2])):
+        np.testing.assert_array_equal(run(fn, data), cached)
+    monkeypatch.setattr(pipeline, "SPECIALISE_AFTER", 0)
+    misses = pipeline._generic_loop.stats.cache_misses.copy()
+    np.testing.assert_array_equal(run(_push_float, gain), cached)
+    assert pipeline._generic_loop.stats.cache_misses != misses  # specialised on _push_float
+
+
 def test_same_seed_same_run_other_seed_other_run():
     plant = P.load("M1", robot="pendubot")
     ctrl = LQRController(plant)

@@ -8,7 +8,8 @@ stabilising the nominal iLQR swing-up, then handing over to LQR at the upright),
 ``ilqr-mpc-free`` and ``pfl`` (energy shaping, then LQR). The nominal trajectory is the
 paper's iLQR problem (SPEC.md 4.2) on ``params`` with the trajectory-optimisation torque
 limit (5 N m), cached on disk by a hash of the problem (``PENDULAB_CACHE`` or
-``~/.cache/pendulab``), so the benchmark and the study compute it once.
+``~/.cache/pendulab``), so the benchmark and the study compute it once; the ``tvlqr``
+record's design along it is cached beside it (:func:`~pendulab.control.tvlqr.tvlqr_design`).
 """
 
 from __future__ import annotations
@@ -33,8 +34,8 @@ from .pfl import PFL_START, pfl_preset, pfl_with_lqr
 from .registry import ControllerRecord, RigSettings, RunSettings, make_controller, register_record
 
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
-           "make_swingup", "cache_dir", "model_family", "HANDOVER_LQR", "PFL_OPTIONS",
-           "with_balance_filter"]
+           "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
+           "PFL_OPTIONS", "with_balance_filter"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -48,10 +49,10 @@ TRAJOPT_TORQUE_LIMIT = 5.0
 HANDOVER_CUT = 1.0
 
 
-def cache_dir() -> Path:
-    """Folder of cached nominal trajectories."""
+def cache_dir(kind: str = "trajectories") -> Path:
+    """Folder of cached nominal trajectories (or of another ``kind``: ``tvlqr`` designs)."""
     root = Path(os.environ.get("PENDULAB_CACHE", Path.home() / ".cache" / "pendulab"))
-    path = root / "trajectories"
+    path = root / kind
     path.mkdir(parents=True, exist_ok=True)
     return path
 
@@ -77,10 +78,15 @@ def _problem_key(problem) -> str:
     return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def nominal_path(params: ModelParams) -> Path:
+    """The cache file of :func:`nominal_trajectory` for ``params`` (it may not exist yet)."""
+    return cache_dir() / f"{params.robot}-{_problem_key(_problem(params))}.csv"
+
+
 def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:
     """The paper's iLQR swing-up for ``params`` (computed once, then read from the cache)."""
     problem = _problem(params)
-    path = cache_dir() / f"{params.robot}-{_problem_key(problem)}.csv"
+    path = nominal_path(params)
     if cache and path.is_file():
         return Trajectory.from_csv(path)
     traj = ilqr(problem)
@@ -143,7 +149,8 @@ def _tvlqr(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, Q=None, R=
     weights = {k: v for k, v in (("Q", Q), ("R", R), ("Qf", Qf)) if v is not None}
     lqr = _handover_lqr(params, Q=lqr_Q, R=lqr_R)
     return with_balance_filter(tvlqr_with_lqr(params, traj, lqr=lqr, cut=cut,
-                                              torque_limit=torque_limit, **weights),
+                                              torque_limit=torque_limit,
+                                              cache=cache_dir("tvlqr"), **weights),
                                balance_filter)
 
 

@@ -14,13 +14,18 @@ and ``Ufric`` have zero length without compensation.
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
+from numba import types
+from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
 from ..dynamics.angles import turn_shift
 from ..dynamics.compensation import LIMIT, ON, compensation_torque
 from ..dynamics.integrators import step_by_id
+from ..dynamics.kernels import POLICY_TYPE
 
 
 @register_jitable
@@ -166,8 +171,7 @@ def actuate_and_advance(k, n_hold, u_des, u_prev, k_resp, tau_noise, limit, sel,
     return last
 
 
-@numba.njit
-def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay_steps,
+def _closed_loop(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay_steps,
                  vel_only, meas_noise, FA, FB, FC, FD, Fez, Fey, Fc, z, k_resp, tau_noise, limit,
                  sel, comp, pert, proc_noise, pv, method):
     """The whole closed loop in compiled code, for a numba ``policy(t, x, data) -> (u1, u2)``.
@@ -195,3 +199,42 @@ def run_compiled(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay
             return last
         k += n_ctrl
     return n
+
+
+#: The loop specialised on each policy (numba cannot cache a function taking a dispatcher).
+_generic_loop = numba.njit(_closed_loop)
+#: Steps a policy runs in the cached loop of :data:`POLICY_TYPE` before the loop specialised
+#: on it is compiled: the cached loop costs no compile (seconds) but more per call (the
+#: argument types: about 0.3 ms) and per step (an indirect call: about 0.2 us), so a
+#: process that runs a policy for millions of steps (a benchmark, the study) specialises.
+SPECIALISE_AFTER = 1_000_000
+_steps_run: dict[int, int] = {}  # id(policy) -> steps it ran in the cached loop
+
+
+@functools.cache
+def _typed_loop(sig: tuple) -> numba.core.dispatcher.Dispatcher:
+    """The loop compiled (or loaded from the disk cache) for the argument types ``sig``."""
+    return numba.njit(sig, cache=True)(_closed_loop)
+
+
+def run_compiled(policy, pdata, t0, dt, n_ctrl, X, *args):
+    """Run the closed loop of :func:`_closed_loop` (same arguments, same result).
+
+    The first :data:`SPECIALISE_AFTER` steps of a policy in a process run in the loop that
+    takes the policy as a first-class function (:data:`~pendulab.dynamics.kernels.POLICY_TYPE`):
+    compiled once per set of argument types and cached on disk, so a single run (``pendulab
+    swingup``) compiles only the policy, or loads it. Later runs, and a policy that does
+    not fit that type (``data`` not a C-contiguous float64 vector, a return value not two
+    floats), run in the loop specialised on the policy (compiled in each process, the
+    bit-identical result).
+    """
+    args = (t0, dt, n_ctrl, X, *args)
+    done = _steps_run.get(id(policy), 0)
+    if done < SPECIALISE_AFTER and numba.typeof(pdata) == types.float64[::1]:
+        _steps_run[id(policy)] = done + X.shape[0]
+        sig = (POLICY_TYPE, types.float64[::1]) + tuple(numba.typeof(a) for a in args)
+        try:
+            return _typed_loop(sig)(policy, pdata, *args)
+        except NumbaError:  # the policy does not fit POLICY_TYPE: specialise the loop on it
+            _steps_run[id(policy)] = SPECIALISE_AFTER
+    return _generic_loop(policy, pdata, *args)
