@@ -482,14 +482,18 @@ class Filtered(Controller):
     without one, such as the rig's (``pendulab rig run --filter``).
 
     The filter starts in its steady state at the first measurement of a run (as the
-    simulation's starts at ``x0``); ``u_prev`` (2,) is the controller's previous torque (N m;
-    zero at the first call), the torque the plant receives unless the rig clips it at its
-    safety limit. :attr:`estimate` holds the last estimate (4,).
+    simulation's starts at ``x0``), or, with a condition ``start(t, x) -> bool``, at the
+    first measurement where it holds (the controller sees the readings until then), and
+    stays on; ``u_prev`` (2,) is the controller's previous torque (N m; zero at the first
+    call), the torque the plant receives unless the rig clips it at its safety limit.
+    :attr:`estimate` holds the last estimate (4,) (``None`` before the filter starts),
+    :attr:`switch_time` when it started (s).
     """
 
-    def __init__(self, controller, filter) -> None:
+    def __init__(self, controller, filter, start=None) -> None:
         self.controller = _check_part(controller, "controller")
         self.filter = check_filter(filter)
+        self.start = start
         self.robot = getattr(controller, "robot", None)
         self.reset()
 
@@ -498,13 +502,18 @@ class Filtered(Controller):
             self.controller.reset()
         self._u_prev = np.zeros(2)
         self.estimate: np.ndarray | None = None
+        self.switch_time: float | None = None
 
     def __call__(self, t: float, x) -> np.ndarray:
         x = as_state(x)
-        if self.estimate is None:
+        if self.estimate is None and (self.start is None or self.start(t, x)):
             self.filter.reset(x)
-        self.estimate = self.filter(x, self._u_prev)
-        u = as_torque(self.controller(t, self.estimate.copy()), type(self.controller).__name__)
+            self.switch_time = float(t)
+            self.estimate = x
+        if self.estimate is not None:
+            self.estimate = self.filter(x, self._u_prev)
+            x = self.estimate.copy()
+        u = as_torque(self.controller(t, x), type(self.controller).__name__)
         self._u_prev = u
         return u
 

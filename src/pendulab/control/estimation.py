@@ -14,12 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..contracts import Controller, as_state, as_torque
-from ..dynamics.angles import UPRIGHT, state_error
+from ..dynamics.angles import UPRIGHT
 from ..errors import OptionError
 from ..filters.online import KalmanFilter
 from ..params import ModelParams
-from .combinators import _check_part
+from .combinators import Filtered, StateInBox
 
 __all__ = ["UprightEstimator", "ESTIMATOR_BOX", "RIG_R_MEAS", "RIG_Q_PROC"]
 
@@ -33,7 +32,7 @@ RIG_R_MEAS = (1.2e-8, 1.2e-8, 2.6e-3, 2.6e-3)
 RIG_Q_PROC = (1e-8, 1e-8, 1e-5, 1e-5)
 
 
-class UprightEstimator(Controller):
+class UprightEstimator(Filtered):
     """``controller`` fed a Kalman estimate of the state near the upright.
 
     Parameters
@@ -47,43 +46,23 @@ class UprightEstimator(Controller):
         (:class:`~pendulab.filters.KalmanFilter`).
 
     Attributes: ``estimate`` (4,) the last estimate (``None`` before the estimate is on:
-    the reading is used), ``switch_time`` (s) when it came on.
+    the reading is used), ``switch_time`` (s) when it came on (:class:`Filtered` with the
+    start condition :class:`StateInBox`).
     """
 
     def __init__(self, controller, params: ModelParams, dt: float, box=ESTIMATOR_BOX,
                  R_meas=RIG_R_MEAS, Q_proc=RIG_Q_PROC) -> None:
-        self.controller = _check_part(controller, "controller")
         if not (np.isfinite(dt) and dt > 0):
             raise OptionError(f"the estimator's step dt must be positive, got {dt}")
-        self.box = np.broadcast_to(np.asarray(box, dtype=np.float64), (4,)).copy()
-        if not np.all(self.box > 0):
+        box = np.broadcast_to(np.asarray(box, dtype=np.float64), (4,)).copy()
+        if not np.all(box > 0):
             raise OptionError(f"the estimator's box must be 4 positive numbers, got "
-                              f"{self.box.tolist()}")
-        self.filter = KalmanFilter(params, dt, R_meas, Q_proc, x_lin=UPRIGHT)
-        self.dt = float(dt)
+                              f"{box.tolist()}")
+        self.box, self.dt = box, float(dt)
         self.R_meas, self.Q_proc = tuple(map(float, R_meas)), tuple(map(float, Q_proc))
-        self.robot = getattr(controller, "robot", None)
-        self.reset()
-
-    def reset(self) -> None:
-        if hasattr(self.controller, "reset"):
-            self.controller.reset()
-        self._u_prev = np.zeros(2)
-        self.estimate: np.ndarray | None = None
-        self.switch_time: float | None = None
-
-    def __call__(self, t: float, x) -> np.ndarray:
-        x = as_state(x)
-        if self.estimate is None and np.all(np.abs(state_error(x, UPRIGHT)) < self.box):
-            self.filter.reset(x)
-            self.switch_time = float(t)
-            self.estimate = x.copy()
-        if self.estimate is not None:
-            self.estimate = self.filter(x, self._u_prev)
-            x = self.estimate.copy()
-        u = as_torque(self.controller(t, x), type(self.controller).__name__)
-        self._u_prev = u
-        return u
+        super().__init__(controller, KalmanFilter(params, dt, R_meas, Q_proc, x_lin=UPRIGHT),
+                         start=StateInBox(UPRIGHT, box))
+        self.robot = self.robot or params.robot
 
     def describe(self) -> dict:
         """The estimator's settings and the wrapped controller (for run metadata)."""
