@@ -288,4 +288,4 @@ def _import_file(source: str):
 
 
 def _load_builtins() -> None:
-    from . import builtin, community, fast_swingup, swingup  # noqa: F401  (register on import)
+    from . import builtin, community, fast_swingup, replan, swingup  # noqa: F401  (register on import)

@@ -1,0 +1,158 @@
+"""``replan-tvlqr``: a global policy for the v3 board, a supervisor that replans swing-ups.
+
+Whenever the state is outside the balancing LQR's catch region (its cost-to-go
+``e^T S e`` with the wrapped error to the upright above ``rho``), the supervisor plans a
+short swing-up from the current state with pendulab's compiled iLQR (the cost of
+``fast-tvlqr``'s preset, :class:`~pendulab.control.fast_swingup.FastSwingup`, horizon ``T``)
+and tracks it with TVLQR (final cost the LQR's ``S``). Inside the region (with hysteresis:
+it leaves the LQR only above ``rho_out``) the LQR balances. A plan is made again when
+
+- the calls jump in time (the run was interrupted, e.g. by a v3 reset),
+- the plan has ended outside the catch region, or
+- the state has left the plan: the TVLQR's cost-to-go to the nominal above ``track_max``.
+
+The start state's angles are taken to the branch nearest the upright (``q1`` in
+``[0, 2 pi)``, ``q2`` in ``[-pi, pi)``), so that the iLQR's unwrapped quadratic cost aims at
+the nearest upright. The iLQR starts from the previous plan's remaining inputs when the
+state is still near it, else from zero inputs.
+
+Compute: a control step is an LQR or a TVLQR step (a few microseconds), but a step that
+plans runs the iLQR to convergence (tens to hundreds of ms, ``planning_times``): this
+controller is for simulation boards; on a rig the plan must be made beside the loop
+(the supervisor keeps its attribute ``planning_times`` (s) so this can be measured).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ..contracts import Controller
+from ..dynamics.angles import UPRIGHT, state_error
+from ..errors import ConvergenceError, OptionError
+from ..params import ModelParams
+from ..trajopt import ilqr
+from ..trajopt.ilqr import ILQROptions
+from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup
+from .registry import ControllerRecord, register_record
+from .tvlqr import TVLQRController
+
+__all__ = ["ReplanSupervisor", "REPLAN_ILQR", "nearest_branch"]
+
+#: iLQR settings of a replan (fewer iterations than ``fast-tvlqr``'s offline nominal).
+REPLAN_ILQR = ILQROptions(max_iter=60, rtol=1e-3)
+
+
+def nearest_branch(x) -> np.ndarray:
+    """``x`` (4,) with ``q1`` in ``[0, 2 pi)`` and ``q2`` in ``[-pi, pi)`` (rad): the same
+    configuration, its angles closest to the upright ``(pi, 0)``."""
+    x = np.array(x, dtype=np.float64)
+    x[0] = np.mod(x[0], 2 * np.pi)
+    x[1] = np.mod(x[1] + np.pi, 2 * np.pi) - np.pi
+    return x
+
+
+class ReplanSupervisor(Controller):
+    """LQR in its catch region, else TVLQR along an iLQR swing-up replanned from the state.
+
+    Parameters
+    ----------
+    params : ModelParams
+        The design model.
+    swingup : FastSwingup
+        The iLQR cost, horizon and the LQR / TVLQR weights.
+    dt : float
+        The control step (s), also the plans' step.
+    rho, rho_out : float
+        The LQR acts once ``e^T S e < rho`` and until ``e^T S e > rho_out`` (>= rho).
+    track_max : float
+        Replan when the TVLQR's cost-to-go to its nominal exceeds it.
+    options : ILQROptions, optional
+        The replans' iLQR settings (default :data:`REPLAN_ILQR`).
+    torque_limit : float, optional
+        The active joint's limit (N m); default the model's.
+    """
+
+    def __init__(self, params: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
+                 *, rho: float = 3.0, rho_out: float = 10.0, track_max: float = 50.0,
+                 options: ILQROptions | None = None, torque_limit=None) -> None:
+        for name, value in (("rho", rho), ("rho_out", rho_out), ("track_max", track_max)):
+            if not (np.isfinite(value) and value > 0):
+                raise OptionError(f"{name} must be a positive number, got {value!r}")
+        if rho_out < rho:
+            raise OptionError(f"rho_out ({rho_out}) must be >= rho ({rho})")
+        self.params, self.robot, self.swingup = params, params.robot, swingup
+        self.dt, self.rho, self.rho_out, self.track_max = float(dt), rho, rho_out, track_max
+        self.options = options or REPLAN_ILQR
+        self.torque_limit = torque_limit
+        self.lqr = swingup.lqr(params, torque_limit)
+        self._base = swingup.problem(params, self.dt)
+        self.planning_times: list[float] = []
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the plan and the mode (the planning times are kept)."""
+        self._plan: TVLQRController | None = None
+        self._t_plan = 0.0
+        self._t_last: float | None = None
+        self._balancing = False
+
+    def _replan(self, t: float, x: np.ndarray) -> None:
+        U0 = None
+        if self._plan is not None:  # warm start: the rest of the previous plan
+            nom = self._plan.nominal
+            i = min(nom.index(t - self._t_plan), nom.n - 1)
+            rest = nom.U[i:]
+            U0 = np.zeros((self._base.N, 2))
+            U0[:min(len(rest), self._base.N)] = rest[:self._base.N]
+        problem = replace(self._base, x0=nearest_branch(x))
+        start = time.perf_counter()
+        try:
+            traj = ilqr(problem, U0=U0, options=self.options)
+        except ConvergenceError:
+            traj = ilqr(problem, options=self.options)
+        self.planning_times.append(time.perf_counter() - start)
+        self._plan = TVLQRController(self.params, traj, Q=self.swingup.tvlqr_Q,
+                                     R=self.swingup.tvlqr_R, Qf=self.lqr.S,
+                                     torque_limit=self.torque_limit)
+        self._t_plan = t
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        t = float(t)
+        x = np.asarray(x, dtype=np.float64)
+        jumped = self._t_last is None or not (0 < t - self._t_last < 1.5 * self.dt)
+        self._t_last = t
+        e = state_error(x, UPRIGHT)
+        cost = float(e @ self.lqr.S @ e)
+        self._balancing = cost < (self.rho_out if self._balancing else self.rho)
+        if self._balancing:
+            self._plan = None
+            return self.lqr(t, x)
+        plan = self._plan
+        if (plan is None or jumped or t - self._t_plan > plan.nominal.t_end
+                or plan.cost_to_go(t - self._t_plan, x) > self.track_max):
+            if jumped:
+                self._plan = None
+            self._replan(t, x)
+        return self._plan(t - self._t_plan, x)
+
+
+def _factory(params: ModelParams, *, rho=3.0, rho_out=10.0, track_max=50.0, horizon=None,
+             max_iter=None, torque_limit=None):
+    """replan-tvlqr for the design model ``params`` (``fast-tvlqr``'s preset for its cost)."""
+    if params.robot not in ("acrobot", "pendubot"):
+        raise OptionError(f"replan-tvlqr is for the acrobot or the pendubot, not "
+                          f"{params.robot!r}")
+    swingup = FastSwingup.from_preset(params.robot, horizon=horizon)
+    options = REPLAN_ILQR if max_iter is None else replace(REPLAN_ILQR, max_iter=int(max_iter))
+    return ReplanSupervisor(params, swingup, FAST_TIMING.dt, rho=float(rho),
+                            rho_out=float(rho_out), track_max=float(track_max),
+                            options=options, torque_limit=torque_limit)
+
+
+register_record(ControllerRecord(
+    "replan-tvlqr", _factory,
+    "LQR in its catch region, else TVLQR along an iLQR swing-up replanned from the state",
+    timing=FAST_TIMING, presets=("fast_tvlqr",), model=TUNED_MODEL))
