@@ -41,8 +41,9 @@ from .tvlqr import TVLQRController
 
 __all__ = ["ReplanSupervisor", "REPLAN_ILQR", "nearest_branch"]
 
-#: iLQR settings of a replan (fewer iterations than ``fast-tvlqr``'s offline nominal).
-REPLAN_ILQR = ILQROptions(max_iter=60, rtol=1e-3)
+#: iLQR settings of a replan (fewer iterations than ``fast-tvlqr``'s offline nominal; a
+#: looser rtol leaves plans short of the upright and halves the v3 score).
+REPLAN_ILQR = ILQROptions(max_iter=300, rtol=1e-6)
 
 
 def nearest_branch(x) -> np.ndarray:
@@ -140,13 +141,14 @@ class ReplanSupervisor(Controller):
 
 
 def _factory(params: ModelParams, *, rho=3.0, rho_out=10.0, track_max=50.0, horizon=None,
-             max_iter=None, torque_limit=None):
+             max_iter=None, rtol=None, torque_limit=None):
     """replan-tvlqr for the design model ``params`` (``fast-tvlqr``'s preset for its cost)."""
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"replan-tvlqr is for the acrobot or the pendubot, not "
                           f"{params.robot!r}")
     swingup = FastSwingup.from_preset(params.robot, horizon=horizon)
-    options = REPLAN_ILQR if max_iter is None else replace(REPLAN_ILQR, max_iter=int(max_iter))
+    options = replace(REPLAN_ILQR, **({} if max_iter is None else {"max_iter": int(max_iter)}),
+                      **({} if rtol is None else {"rtol": float(rtol)}))
     return ReplanSupervisor(params, swingup, FAST_TIMING.dt, rho=float(rho),
                             rho_out=float(rho_out), track_max=float(track_max),
                             options=options, torque_limit=torque_limit)
