@@ -3,8 +3,10 @@
 Whenever the state is outside the balancing LQR's catch region (its cost-to-go
 ``e^T S e`` with the wrapped error to the upright above ``rho``), the supervisor plans a
 short swing-up from the current state with pendulab's compiled iLQR (the cost of
-``fast-tvlqr``'s preset, :class:`~pendulab.control.fast_swingup.FastSwingup`, horizon ``T``)
-and tracks it with TVLQR (final cost the LQR's ``S``). Inside the region (with hysteresis:
+``fast-tvlqr``'s preset, :class:`~pendulab.control.fast_swingup.FastSwingup`; the horizons of
+``presets/replan_tvlqr.yml`` tried shortest first, the first whose end is within ``accept``
+of the upright kept: a fast swing-up when the state allows one) and tracks it with TVLQR
+(final cost the LQR's ``S``). Inside the region (with hysteresis:
 it leaves the LQR only above ``rho_out``) the LQR balances. A plan is made again when
 
 - the calls jump in time (the run was interrupted, e.g. by a v3 reset),
@@ -33,8 +35,9 @@ from ..contracts import Controller
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
-from ..trajopt import ilqr
+from ..trajopt import Trajectory, ilqr
 from ..trajopt.ilqr import ILQROptions
+from .combinators import load_preset
 from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup
 from .registry import ControllerRecord, register_record
 from .tvlqr import TVLQRController
@@ -70,6 +73,12 @@ class ReplanSupervisor(Controller):
         The LQR acts once ``e^T S e < rho`` and until ``e^T S e > rho_out`` (>= rho).
     track_max : float
         Replan when the TVLQR's cost-to-go to its nominal exceeds it.
+    horizons : tuple of float, optional
+        The plans' horizons (s), tried shortest first; the first plan that ends with the
+        LQR's cost-to-go below ``accept`` is tracked, else the one that ends closest.
+        Default: the swing-up's horizon alone.
+    accept : float
+        See ``horizons``.
     options : ILQROptions, optional
         The replans' iLQR settings (default :data:`REPLAN_ILQR`).
     torque_limit : float, optional
@@ -78,6 +87,7 @@ class ReplanSupervisor(Controller):
 
     def __init__(self, params: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
                  *, rho: float = 3.0, rho_out: float = 10.0, track_max: float = 50.0,
+                 horizons: tuple[float, ...] | None = None, accept: float = 10.0,
                  options: ILQROptions | None = None, torque_limit=None) -> None:
         for name, value in (("rho", rho), ("rho_out", rho_out), ("track_max", track_max)):
             if not (np.isfinite(value) and value > 0):
@@ -90,6 +100,10 @@ class ReplanSupervisor(Controller):
         self.torque_limit = torque_limit
         self.lqr = swingup.lqr(params, torque_limit)
         self._base = swingup.problem(params, self.dt)
+        self.horizons = tuple(sorted(float(h) for h in (horizons or (swingup.horizon,))))
+        if not all(np.isfinite(h) and h > 0 for h in self.horizons):
+            raise OptionError(f"horizons must be positive times (s), got {horizons!r}")
+        self.accept = float(accept)
         self.planning_times: list[float] = []
         self.reset()
 
@@ -100,22 +114,33 @@ class ReplanSupervisor(Controller):
         self._t_last: float | None = None
         self._balancing = False
 
+    def _plan_from(self, x: np.ndarray, horizon: float, U0) -> Trajectory:
+        problem = replace(self._base, x0=nearest_branch(x),
+                          N=max(2, int(round(horizon / self.dt))))
+        if U0 is not None:
+            U0 = np.vstack([U0, np.zeros((problem.N, 2))])[:problem.N]
+        try:
+            return ilqr(problem, U0=U0, options=self.options)
+        except ConvergenceError:
+            return ilqr(problem, options=self.options)
+
     def _replan(self, t: float, x: np.ndarray) -> None:
         U0 = None
         if self._plan is not None:  # warm start: the rest of the previous plan
             nom = self._plan.nominal
-            i = min(nom.index(t - self._t_plan), nom.n - 1)
-            rest = nom.U[i:]
-            U0 = np.zeros((self._base.N, 2))
-            U0[:min(len(rest), self._base.N)] = rest[:self._base.N]
-        problem = replace(self._base, x0=nearest_branch(x))
+            U0 = nom.U[min(nom.index(t - self._t_plan), nom.n - 1):]
         start = time.perf_counter()
-        try:
-            traj = ilqr(problem, U0=U0, options=self.options)
-        except ConvergenceError:
-            traj = ilqr(problem, options=self.options)
+        best, best_cost = None, np.inf
+        for horizon in self.horizons:  # the shortest that ends in the catch region
+            traj = self._plan_from(x, horizon, U0)
+            e = state_error(traj.X[-1], UPRIGHT)
+            cost = float(e @ self.lqr.S @ e)
+            if cost < best_cost:
+                best, best_cost = traj, cost
+            if cost < self.accept:
+                break
         self.planning_times.append(time.perf_counter() - start)
-        self._plan = TVLQRController(self.params, traj, Q=self.swingup.tvlqr_Q,
+        self._plan = TVLQRController(self.params, best, Q=self.swingup.tvlqr_Q,
                                      R=self.swingup.tvlqr_R, Qf=self.lqr.S,
                                      torque_limit=self.torque_limit)
         self._t_plan = t
@@ -140,21 +165,27 @@ class ReplanSupervisor(Controller):
         return self._plan(t - self._t_plan, x)
 
 
-def _factory(params: ModelParams, *, rho=3.0, rho_out=10.0, track_max=50.0, horizon=None,
-             max_iter=None, rtol=None, torque_limit=None):
-    """replan-tvlqr for the design model ``params`` (``fast-tvlqr``'s preset for its cost)."""
+def _factory(params: ModelParams, *, rho=None, rho_out=None, track_max=None, horizons=None,
+             accept=None, max_iter=None, rtol=None, torque_limit=None):
+    """replan-tvlqr for the design model ``params`` (``presets/replan_tvlqr.yml`` of its robot,
+    ``fast-tvlqr``'s preset for the cost; options override)."""
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"replan-tvlqr is for the acrobot or the pendubot, not "
                           f"{params.robot!r}")
-    swingup = FastSwingup.from_preset(params.robot, horizon=horizon)
+    given = {"rho": rho, "rho_out": rho_out, "track_max": track_max, "horizons": horizons,
+             "accept": accept}
+    settings = load_preset("replan_tvlqr", params.robot) | {k: v for k, v in given.items()
+                                                             if v is not None}
+    settings["horizons"] = tuple(settings["horizons"])
+    for key in ("rho", "rho_out", "track_max", "accept"):
+        settings[key] = float(settings[key])
     options = replace(REPLAN_ILQR, **({} if max_iter is None else {"max_iter": int(max_iter)}),
                       **({} if rtol is None else {"rtol": float(rtol)}))
-    return ReplanSupervisor(params, swingup, FAST_TIMING.dt, rho=float(rho),
-                            rho_out=float(rho_out), track_max=float(track_max),
-                            options=options, torque_limit=torque_limit)
+    return ReplanSupervisor(params, FastSwingup.from_preset(params.robot), FAST_TIMING.dt,
+                            options=options, torque_limit=torque_limit, **settings)
 
 
 register_record(ControllerRecord(
     "replan-tvlqr", _factory,
     "LQR in its catch region, else TVLQR along an iLQR swing-up replanned from the state",
-    timing=FAST_TIMING, presets=("fast_tvlqr",), model=TUNED_MODEL))
+    timing=FAST_TIMING, presets=("replan_tvlqr", "fast_tvlqr"), model=TUNED_MODEL))
