@@ -6,7 +6,7 @@
 # rho, rho_out: the LQR balances once e'Se < rho and until e'Se > rho_out.
 # track_max: replan when the TVLQR's cost-to-go to its nominal exceeds it.
 acrobot:
-  horizons: [0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.8]
+  horizons: [0.2, 0.3, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.8]
   accept: 30.0
   rho: 3.0
   rho_out: 10.0
