@@ -4,11 +4,13 @@ Builds each controller for the simulation v2 task (design_C.1/model_1.1, 6 N m),
 board's 10 s swing-up once (compiled) for its states, then calls the controller from Python,
 ``controller(t, x)`` at each of the run's 5000 steps in order (the hardware loop's call,
 after ``reset()``), several passes; prints the median and p99 of the per-call time against
-the rig's budget at 500 Hz (median < 0.5 ms, p99 < 1 ms), and the run's sim-v2 score, swing-up
-time and max torque.
+the rig's budget at 500 Hz (median < 0.5 ms, p99 < 1 ms), the share of calls over 1 ms, and
+the run's sim-v2 score, swing-up
+time and max torque. ``--board v3`` replays the v3 run of seed 0 instead (60 s, 15 resets:
+the calls jump in time at each reset, as the rig's loop would resume) and prints its score.
 
     python benchmarks/controller_step.py [--controllers fast-tvlqr tvlqr-community]
-        [--robots acrobot pendubot] [--passes 5]
+        [--robots acrobot pendubot] [--passes 5] [--board v2|v3]
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import time
 import _common  # noqa: F401  (pins BLAS threads)
 import numpy as np
 
-from pendulab.benchmark.performance import run_performance, task_controller
+from pendulab.benchmark.performance import run_performance, run_v3, task_controller
 
 
 def step_times(ctrl, t: np.ndarray, x: np.ndarray, passes: int) -> np.ndarray:
@@ -39,13 +41,15 @@ def main() -> None:
     parser.add_argument("--controllers", nargs="+", default=["fast-tvlqr", "tvlqr-community"])
     parser.add_argument("--robots", nargs="+", default=["acrobot", "pendubot"])
     parser.add_argument("--passes", type=int, default=5)
+    parser.add_argument("--board", choices=("v2", "v3"), default="v2")
     args = parser.parse_args()
-    print(f"{'controller':<24} {'robot':<9} {'v2':>6} {'t_up s':>7} {'max u':>6} "
-          f"{'median ms':>10} {'p99 ms':>8} {'max ms':>8}")
+    print(f"{'controller':<24} {'robot':<9} {args.board:>6} {'t_up s':>7} {'max u':>6} "
+          f"{'median ms':>10} {'p99 ms':>8} {'max ms':>8} {'> 1 ms':>7}")
     for name in args.controllers:
         for robot in args.robots:
-            ctrl = task_controller(name, robot)
-            out = run_performance(ctrl, robot, "v2", seed=0)
+            ctrl = task_controller(name, robot, protocol=args.board)
+            out = (run_v3(ctrl, robot, seed=0) if args.board == "v3"
+                   else run_performance(ctrl, robot, "v2", seed=0))
             run, crit = out["result"], out["criteria"]
             step_times(ctrl, run.t[:200], run.x_meas[:200], 1)  # warm-up (compiles)
             ms = step_times(ctrl, run.t, run.x_meas, args.passes) * 1e3
@@ -53,7 +57,7 @@ def main() -> None:
             print(f"{name:<24} {robot:<9} {out['score']:6.3f} "
                   f"{(t_up if t_up is not None else float('nan')):7.3f} "
                   f"{crit['max_torque']:6.2f} {np.median(ms):10.4f} "
-                  f"{np.percentile(ms, 99):8.4f} {ms.max():8.3f}")
+                  f"{np.percentile(ms, 99):8.4f} {ms.max():8.3f} {np.mean(ms > 1.0):7.2%}")
 
 
 if __name__ == "__main__":
