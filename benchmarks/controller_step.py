@@ -5,8 +5,7 @@ board's 10 s swing-up once (compiled) for its states, then calls the controller 
 ``controller(t, x)`` at each of the run's 5000 steps in order (the hardware loop's call,
 after ``reset()``), several passes; prints the median and p99 of the per-call time against
 the rig's budget at 500 Hz (median < 0.5 ms, p99 < 1 ms), the share of calls over 1 ms, and
-the run's sim-v2 score, swing-up
-time and max torque. ``--board v3`` replays the v3 run of seed 0 instead (60 s, 15 resets:
+the run's sim-v2 score, swing-up time and max torque. ``--board v3`` replays the v3 run of seed 0 instead (60 s, 15 resets:
 the calls jump in time at each reset, as the rig's loop would resume) and prints its score.
 
     python benchmarks/controller_step.py [--controllers fast-tvlqr tvlqr-community]

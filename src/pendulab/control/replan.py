@@ -6,12 +6,18 @@ short swing-up from the current state with pendulab's compiled iLQR (the cost of
 ``fast-tvlqr``'s preset, :class:`~pendulab.control.fast_swingup.FastSwingup`; the horizons of
 ``presets/replan_tvlqr.yml`` tried shortest first, the first whose end is within ``accept``
 of the upright kept: a fast swing-up when the state allows one) and tracks it with TVLQR
-(final cost the LQR's ``S``). Inside the region (with hysteresis:
-it leaves the LQR only above ``rho_out``) the LQR balances. A plan is made again when
+(final cost the LQR's ``S``). Inside the region (with hysteresis: it leaves the LQR only
+above ``rho_out``) the LQR balances: a replanned swing-up is caught as soon as it enters the
+region (a switch; blending there cost 0.07 of v3 uptime on the acrobot's seed 0).
+A plan is made again when
 
-- the calls jump in time (the run was interrupted, e.g. by a v3 reset),
+- the calls jump in time (the run was interrupted, e.g. by a v3 reset) outside the region,
 - the plan has ended outside the catch region, or
 - the state has left the plan: the TVLQR's cost-to-go to the nominal above ``track_max``.
+
+From the hanging rest the plan is ``fast-tvlqr``'s own nominal (the sim-v2 task), run to its
+end and handed over as ``fast-tvlqr`` does: the LQR's torque blended in over its window
+(:func:`~.blend.blend_weight`).
 
 The start state's angles are taken to the branch nearest the upright (``q1`` in
 ``[0, 2 pi)``, ``q2`` in ``[-pi, pi)``), so that the iLQR's unwrapped quadratic cost aims at
@@ -32,13 +38,14 @@ from dataclasses import replace
 import numpy as np
 
 from ..contracts import Controller
-from ..dynamics.angles import UPRIGHT, state_error
+from ..dynamics.angles import HANGING, UPRIGHT, state_error
 from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr
 from ..trajopt.ilqr import ILQROptions
+from .blend import blend_weight
 from .combinators import load_preset
-from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup
+from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup, fast_nominal
 from .registry import ControllerRecord, register_record
 from .tvlqr import TVLQRController
 
@@ -47,6 +54,9 @@ __all__ = ["ReplanSupervisor", "REPLAN_ILQR", "nearest_branch"]
 #: iLQR settings of a replan (fewer iterations than ``fast-tvlqr``'s offline nominal; a
 #: looser rtol leaves plans short of the upright and halves the v3 score).
 REPLAN_ILQR = ILQROptions(max_iter=300, rtol=1e-6)
+#: From the hanging rest (within this of it, rad and rad/s) the plan is ``fast-tvlqr``'s
+#: nominal (tuned on the sim-v2 score, computed once and cached on disk).
+_REST_TOLERANCE = 1e-3
 
 
 def nearest_branch(x) -> np.ndarray:
@@ -112,7 +122,8 @@ class ReplanSupervisor(Controller):
         self._plan: TVLQRController | None = None
         self._t_plan = 0.0
         self._t_last: float | None = None
-        self._balancing = False
+        self._t_catch = 0.0
+        self._balancing = self._from_rest = False
 
     def _plan_from(self, x: np.ndarray, horizon: float, U0) -> Trajectory:
         problem = replace(self._base, x0=nearest_branch(x),
@@ -131,7 +142,10 @@ class ReplanSupervisor(Controller):
             U0 = nom.U[min(nom.index(t - self._t_plan), nom.n - 1):]
         start = time.perf_counter()
         best, best_cost = None, np.inf
-        for horizon in self.horizons:  # the shortest that ends in the catch region
+        self._from_rest = bool(np.all(np.abs(state_error(x, HANGING)) < _REST_TOLERANCE))
+        if self._from_rest:  # fast-tvlqr's swing-up
+            best, best_cost = fast_nominal(self.params, self.swingup, self.dt), 0.0
+        for horizon in self.horizons if best is None else ():  # the shortest ending near up
             traj = self._plan_from(x, horizon, U0)
             e = state_error(traj.X[-1], UPRIGHT)
             cost = float(e @ self.lqr.S @ e)
@@ -148,21 +162,37 @@ class ReplanSupervisor(Controller):
     def __call__(self, t: float, x) -> np.ndarray:
         t = float(t)
         x = np.asarray(x, dtype=np.float64)
-        jumped = self._t_last is None or not (0 < t - self._t_last < 1.5 * self.dt)
+        if self._t_last is None or not (0 < t - self._t_last < 1.5 * self.dt):
+            self._plan, self._balancing = None, False  # a jump in time: start again
         self._t_last = t
+        plan = self._plan
+        if (self._from_rest and plan is not None and not self._balancing
+                and t - self._t_plan <= plan.nominal.t_end
+                and plan.cost_to_go(t - self._t_plan, x) <= self.track_max):
+            return plan(t - self._t_plan, x)  # fast-tvlqr's swing-up runs to its end
         e = state_error(x, UPRIGHT)
         cost = float(e @ self.lqr.S @ e)
+        was_balancing = self._balancing
         self._balancing = cost < (self.rho_out if self._balancing else self.rho)
-        if self._balancing:
+        if not self._balancing:
+            tau = t - self._t_plan
+            if (plan is None or was_balancing or tau > plan.nominal.t_end
+                    or plan.cost_to_go(tau, x) > self.track_max):
+                self._replan(t, x)
+                return self._plan(0.0, x)
+            return plan(tau, x)
+        if not was_balancing:  # the catch: from the rest plan, blend into the LQR from now
+            self._t_catch = t
+        u = self.lqr(t, x)
+        if plan is None or not self._from_rest:
             self._plan = None
-            return self.lqr(t, x)
-        plan = self._plan
-        if (plan is None or jumped or t - self._t_plan > plan.nominal.t_end
-                or plan.cost_to_go(t - self._t_plan, x) > self.track_max):
-            if jumped:
-                self._plan = None
-            self._replan(t, x)
-        return self._plan(t - self._t_plan, x)
+            return u
+        s = (blend_weight(t, self._t_catch, self.swingup.blend) if self.swingup.blend > 0
+             else 1.0)
+        if s >= 1.0:
+            self._plan = None
+            return u
+        return (1.0 - s) * plan(t - self._t_plan, x) + s * u
 
 
 def _factory(params: ModelParams, *, rho=None, rho_out=None, track_max=None, horizons=None,
