@@ -135,7 +135,8 @@ class ReplanSupervisor(Controller):
         except ConvergenceError:
             return ilqr(problem, options=self.options)
 
-    def _replan(self, t: float, x: np.ndarray) -> None:
+    def _replan(self, t: float, x: np.ndarray) -> TVLQRController:
+        """Plan from ``x`` at ``t`` (s); the new plan's TVLQR (also kept as the plan)."""
         U0 = None
         if self._plan is not None:  # warm start: the rest of the previous plan
             nom = self._plan.nominal
@@ -158,6 +159,7 @@ class ReplanSupervisor(Controller):
                                      R=self.swingup.tvlqr_R, Qf=self.lqr.S,
                                      torque_limit=self.torque_limit)
         self._t_plan = t
+        return self._plan
 
     def __call__(self, t: float, x) -> np.ndarray:
         t = float(t)
@@ -178,8 +180,7 @@ class ReplanSupervisor(Controller):
             tau = t - self._t_plan
             if (plan is None or was_balancing or tau > plan.nominal.t_end
                     or plan.cost_to_go(tau, x) > self.track_max):
-                self._replan(t, x)
-                return self._plan(0.0, x)
+                return self._replan(t, x)(0.0, x)
             return plan(tau, x)
         if not was_balancing:  # the catch: from the rest plan, blend into the LQR from now
             self._t_catch = t
@@ -209,8 +210,11 @@ def _factory(params: ModelParams, *, rho=None, rho_out=None, track_max=None, hor
     settings["horizons"] = tuple(settings["horizons"])
     for key in ("rho", "rho_out", "track_max", "accept"):
         settings[key] = float(settings[key])
-    options = replace(REPLAN_ILQR, **({} if max_iter is None else {"max_iter": int(max_iter)}),
-                      **({} if rtol is None else {"rtol": float(rtol)}))
+    options = REPLAN_ILQR
+    if max_iter is not None:
+        options = replace(options, max_iter=int(max_iter))
+    if rtol is not None:
+        options = replace(options, rtol=float(rtol))
     return ReplanSupervisor(params, FastSwingup.from_preset(params.robot), FAST_TIMING.dt,
                             options=options, torque_limit=torque_limit, **settings)
 
