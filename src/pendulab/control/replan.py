@@ -25,7 +25,7 @@ the nearest upright. The iLQR starts from the previous plan's remaining inputs w
 state is still near it, else from zero inputs.
 
 Compute: a control step is an LQR or a TVLQR step (a few microseconds), but a step that
-plans runs the iLQR to convergence (tens to hundreds of ms, ``planning_times``): this
+plans runs the iLQR once per horizon tried (tens of ms to seconds, ``planning_times``): this
 controller is for simulation boards; on a rig the plan must be made beside the loop
 (the supervisor keeps its attribute ``planning_times`` (s) so this can be measured).
 """
