@@ -245,13 +245,14 @@ def _motors(args: argparse.Namespace) -> tuple[MotorConfig, MotorConfig]:
 @contextlib.contextmanager
 def _open_rig(args: argparse.Namespace, plant: P.ModelParams, rate: float | None = None,
               effects: SimEffects | None = None, torque_limit: ArrayLike | None = None,
-              lockstep: bool = False) -> Iterator[tuple[Any, MotorEmulator | None]]:
+              lockstep: bool = False,
+              ) -> Iterator[tuple[CanRig | ImperfectRig, MotorEmulator | None]]:
     """Yield ``(rig, emulator or None)``; the motors are checked before anything opens.
 
-    The rig is a :class:`CanRig`, or an :class:`ImperfectRig` around one (typed ``Any``:
-    ``hardware/`` is not annotated yet). ``effects`` (virtual interface): the imperfections
-    the rig is seen through, with the motors' ``torque_limit`` (2,) N m (default the
-    plant's); ``lockstep``: the emulator advances one period per cycle.
+    The rig is a :class:`CanRig`, or an :class:`ImperfectRig` around one (given
+    ``effects``). ``effects`` (virtual interface): the imperfections the rig is seen
+    through, with the motors' ``torque_limit`` (2,) N m (default the plant's);
+    ``lockstep``: the emulator advances one period per cycle.
     """
     motors = _motors(args)
     period = 1.0 / rate if rate else 0.01
@@ -266,10 +267,11 @@ def _open_rig(args: argparse.Namespace, plant: P.ModelParams, rate: float | None
             emulator["step"] = period
         x0 = list(HANGING) if args.x0 is None else args.x0
         with emulated_rig(plant, motors, x0=x0, channel=args.channel, emulator=emulator,
-                          **options) as (rig, emu):
+                          **options) as (can_rig, emu):
+            rig: CanRig | ImperfectRig = can_rig
             if effects is not None:
                 limit = plant.torque_limit if torque_limit is None else torque_limit
-                rig = ImperfectRig(rig, effects, period, limit, seed=args.seed)
+                rig = ImperfectRig(can_rig, effects, period, limit, seed=args.seed)
             yield rig, emu
         return
     rig = CanRig.open(args.interface, args.channel, motors, bitrate=args.bitrate, **options)
@@ -452,7 +454,8 @@ def _plot(result: RunResult, path: Path, title: str) -> None:
 
 def _check(args: argparse.Namespace) -> int:
     plant = P.load(args.params)
-    with _open_rig(args, plant) as (rig, _):
+    with _open_rig(args, plant) as (opened, _):
+        rig = cast(CanRig, opened)  # no effects given: the CanRig itself
         rig.start()
         rig.command(np.zeros(2))
         state = rig.read()

@@ -14,9 +14,11 @@ import dataclasses
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
+from typing import Any, TypedDict
 
 import numpy as np
 
+from .._typing import ArrayLike
 from ..contracts import RigRanges, RigState, command_array
 from ..errors import DataFormatError, OptionError, SafetyError, require
 from .codec import DISABLE, ENABLE, SET_ZERO, decode_reply, encode_command, half_quanta
@@ -25,9 +27,22 @@ from .motor import MASTER_ID, MotorConfig, TurnCounter, check_motor_pair
 __all__ = ["CanRig", "open_bus"]
 
 
+class _Counts(TypedDict):
+    """The rig's traffic counters (``missed`` and ``late`` per motor)."""
+
+    exchanges: int
+    missed: list[int]
+    late: list[int]
+    ignored: int
+    bus_errors: int
+
+
 def open_bus(interface: str, channel: str | int | None = None, bitrate: int = 1_000_000,
-             **options):
-    """A python-can bus (classical CAN at ``bitrate`` bit/s; SPEC.md 10 uses 1 Mbit/s)."""
+             **options: Any) -> Any:
+    """A python-can bus (classical CAN at ``bitrate`` bit/s; SPEC.md 10 uses 1 Mbit/s).
+
+    ``options`` go to ``can.Bus``; a bus that cannot be opened is an :class:`OptionError`.
+    """
     can = require("can", "hardware", "the CAN motor driver")
     kwargs = dict(options)
     if interface != "virtual":
@@ -65,7 +80,7 @@ class CanRig:
     always run on the wall clock.
     """
 
-    def __init__(self, bus, motors: Sequence[MotorConfig], *, reply_timeout: float = 0.003,
+    def __init__(self, bus: Any, motors: Sequence[MotorConfig], *, reply_timeout: float = 0.003,
                  enable_timeout: float = 0.1, set_zero: bool = False, zero_silence: float = 1.5,
                  reply_id: int | None = MASTER_ID, owns_bus: bool = False,
                  centre_readings: bool = True, centre_commands: bool = True,
@@ -101,13 +116,14 @@ class CanRig:
         self._error = [0, 0]
         self.enabled = False
         self.disable_confirmed = [False, False]
-        self.counts = {"exchanges": 0, "missed": [0, 0], "late": [0, 0], "ignored": 0,
+        self.counts: _Counts = {"exchanges": 0, "missed": [0, 0], "late": [0, 0], "ignored": 0,
                        "bus_errors": 0}
 
     # --- construction -------------------------------------------------------------------
     @classmethod
     def open(cls, interface: str, channel: str | int | None, motors: Sequence[MotorConfig],
-             *, bitrate: int = 1_000_000, bus_options: dict | None = None, **options) -> CanRig:
+             *, bitrate: int = 1_000_000, bus_options: dict[str, Any] | None = None,
+             **options: Any) -> CanRig:
         """Open the bus (see :func:`open_bus`) and build the rig, which then owns the bus."""
         motors = check_motor_pair(motors)  # refuse bad configuration before opening anything
         bus = open_bus(interface, channel, bitrate, **(bus_options or {}))
@@ -126,7 +142,7 @@ class CanRig:
     def __enter__(self) -> CanRig:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.stop()
         self.close()
 
@@ -148,8 +164,12 @@ class CanRig:
                         self._sampled.copy(), self.clock() - self._stamp,
                         (self._error[0], self._error[1]), self._temperature.copy())
 
-    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None:
-        """Send the impedance command of both joints, then await both replies."""
+    def command(self, tau: ArrayLike, kp: ArrayLike = 0.0, kd: ArrayLike = 0.0,
+                q_des: ArrayLike = 0.0, dq_des: ArrayLike = 0.0) -> None:
+        """Send the impedance command of both joints, then await both replies.
+
+        Scalars or (2,) (joint frame): N m, N m/rad, N m s/rad, rad, rad/s.
+        """
         cmd = command_array(tau, kp, kd, q_des, dq_des)
         frames = []
         for j, motor in enumerate(self.motors):
@@ -193,7 +213,7 @@ class CanRig:
                          (m1.firmware.max_velocity, m2.firmware.max_velocity),
                          (m1.firmware.max_torque, m2.firmware.max_torque))
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """Metadata for the run record."""
         return {
             "rig": "can",
@@ -231,7 +251,8 @@ class CanRig:
         self._drain(count=False)
         for pending in self._unanswered:
             pending.clear()
-        self.motors = tuple(dataclasses.replace(m, zero_offset=0.0) for m in self.motors)
+        m1, m2 = (dataclasses.replace(m, zero_offset=0.0) for m in self.motors)
+        self.motors = (m1, m2)
         for counter in self._turns:
             counter.reset()
         self._stamp[:] = -np.inf
@@ -241,9 +262,12 @@ class CanRig:
                               "may need a longer silent period (zero_silence)")
 
     # --- bus traffic --------------------------------------------------------------------
-    def _exchange(self, payloads: list[bytes | None], timeout: float | None) -> list[bool]:
-        """Send one frame per motor (``None``: none), then await the replies until
-        ``timeout`` (``None``: do not wait). Returns which motors answered."""
+    def _exchange(self, payloads: Sequence[bytes | None], timeout: float | None) -> list[bool]:
+        """Send one frame per motor (``None``: none), then await the replies.
+
+        The wait lasts until ``timeout`` s (``None``: do not wait). Returns which motors
+        answered.
+        """
         self._drain()
         # Frames still unanswered now (their wait and the drain are over) count as lost: a
         # reply that comes after all is paired with a newer send time (its data then look a
@@ -274,9 +298,9 @@ class CanRig:
             msg = self.bus.recv(max(0.0, remaining))
             if msg is None:
                 break
-            j = self._accept(msg)
-            if j is not None:
-                got[j] = True
+            answered = self._accept(msg)
+            if answered is not None:
+                got[answered] = True
             elif remaining <= 0:
                 break
         for j, (data, g) in enumerate(zip(payloads, got, strict=True)):
@@ -305,7 +329,7 @@ class CanRig:
             if j is not None and count:
                 self.counts["late"][j] += 1
 
-    def _accept(self, msg) -> int | None:
+    def _accept(self, msg: Any) -> int | None:
         """Update the reading from a reply frame; return the motor index (or ``None``)."""
         if msg is None:
             return None

@@ -68,16 +68,20 @@ def quantum(low: float, high: float, bits: int) -> float:
 
 
 def half_quanta(firmware: Firmware) -> tuple[float, float, float]:
-    """Half a quantum of the reply's position, velocity and torque fields (rad, rad/s, N m):
-    added to a decoded reply, it gives the centre of the interval the truncation left."""
+    """Half a quantum of the reply's position, velocity and torque fields (rad, rad/s, N m).
+
+    Added to a decoded reply, it gives the centre of the interval the truncation left.
+    """
     return (0.5 * quantum(*firmware.position, POSITION_BITS),
             0.5 * quantum(*firmware.velocity, FIELD_BITS),
             0.5 * quantum(*firmware.torque, FIELD_BITS))
 
 
 def float_to_uint(x: float, low: float, high: float, bits: int, nearest: bool = False) -> int:
-    """Clamp ``x`` to ``[low, high]`` and encode it on ``bits`` bits (truncating, as the
-    drives do; ``nearest``: to the nearest integer, as a host may)."""
+    """Clamp ``x`` to ``[low, high]`` and encode it on ``bits`` bits.
+
+    Truncating, as the drives do; ``nearest``: to the nearest integer, as a host may.
+    """
     x = low if x < low else high if x > high else x
     u = (x - low) * ((1 << bits) - 1) / (high - low)
     return min(int(u + 0.5), (1 << bits) - 1) if nearest else int(u)

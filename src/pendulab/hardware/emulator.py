@@ -15,11 +15,13 @@ import math
 import threading
 import time
 import uuid
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike
 from ..dynamics.angles import HANGING
 from ..dynamics.integrators import method_id
 from ..errors import OptionError, require
@@ -39,8 +41,11 @@ FAULT_KINDS = ("drop", "late", "error", "jump")
 
 @dataclass(frozen=True)
 class Fault:
-    """A fault of motor ``motor_id`` (``None``: both) active from ``start`` to ``stop`` s
-    after the first enable frame, hitting each reply with ``probability``."""
+    """A fault of motor ``motor_id`` (``None``: both), hitting each reply with ``probability``.
+
+    Active from ``start`` to ``stop`` s after the first enable frame; ``value`` as
+    :data:`FAULT_KINDS` says (s, error code or rad).
+    """
 
     kind: str
     motor_id: int | None = None
@@ -69,9 +74,12 @@ class Fault:
 
 @dataclass(frozen=True)
 class DriveEvent:
-    """A special frame (``enable``, ``disable``, ``set_zero``) or a change of gains
-    (``gains``: a command whose kp or kd differs from the drive's previous one) received by
-    ``motor_id`` at ``t`` (s, the emulator's :meth:`~MotorEmulator.clock`)."""
+    """A special frame or a change of gains received by ``motor_id`` at ``t``.
+
+    ``kind`` is ``enable``, ``disable``, ``set_zero`` or ``gains`` (a command whose kp or kd
+    differs from the drive's previous one; ``kp`` N m/rad, ``kd`` N m s/rad and ``torque``
+    N m are that command's). ``t`` is in s, on the emulator's :meth:`~MotorEmulator.clock`.
+    """
 
     t: float
     motor_id: int
@@ -112,8 +120,8 @@ class MotorEmulator:
     frames, bit for bit, however loaded the machine is.
     """
 
-    def __init__(self, bus, params: ModelParams, motors: Sequence[MotorConfig], *,
-                 x0=HANGING, latency: float = 1e-4, dt_sim: float = 1e-4,
+    def __init__(self, bus: Any, params: ModelParams, motors: Sequence[MotorConfig], *,
+                 x0: ArrayLike = HANGING, latency: float = 1e-4, dt_sim: float = 1e-4,
                  integrator: str = "rk4", zero_silence: float = 1.0,
                  velocity_noise: float = 0.0, torque_noise: float = 0.0,
                  temperature: float = 30.0, faults: Sequence[Fault] = (), seed: int = 0,
@@ -186,7 +194,7 @@ class MotorEmulator:
     def __enter__(self) -> MotorEmulator:
         return self.start()
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.stop()
 
     # --- observations for tests ---------------------------------------------------------
@@ -217,8 +225,10 @@ class MotorEmulator:
             self._send_due(time.perf_counter())
 
     def pump(self) -> None:
-        """Lockstep: handle every frame waiting on the bus, in order, then send the replies
-        due (at once, on the same call: nothing waits on the wall clock)."""
+        """Lockstep: handle every frame waiting on the bus, in order, then send the replies due.
+
+        The replies go at once, on the same call: nothing waits on the wall clock.
+        """
         if not self.lockstep:
             raise OptionError("pump() serves a lockstep emulator (step=...); this one runs "
                               "its own thread on the wall clock")
@@ -236,14 +246,14 @@ class MotorEmulator:
                                             is_extended_id=False))
             self.counts["replies"] += 1
 
-    def _handle(self, msg, now: float) -> None:
+    def _handle(self, msg: Any, now: float) -> None:
         j = self._index.get(msg.arbitration_id)
         if j is None or msg.is_extended_id or msg.is_remote_frame or msg.is_error_frame:
             self.counts["ignored"] += 1
             return
         drive = self._drives[j]
         kind = special_kind(msg.data)
-        if self.lockstep and j == 0 and kind is None and len(msg.data) == 8:
+        if self.step is not None and j == 0 and kind is None and len(msg.data) == 8:  # lockstep
             with self._lock:  # the pendulum moves one step per cycle, silent drive or not
                 self._applied = advance_drives(self._method, self._pv, self._x, self._law,
                                                self.step, self.dt_sim)
@@ -293,12 +303,15 @@ class MotorEmulator:
         self._law[:, j] = (kp, kd, s * (p_des - drive.zero - self._jump(j, self._now)),
                            s * v_des, s * tau_ff,
                            cfg.firmware.max_torque if drive.enabled else 0.0)
-        self._applied[j] = impedance_torque(*self._law[:5, j], self._x[j], self._x[2 + j],
-                                            self._law[5, j])
+        law = self._law[:, j]  # (the arguments one by one: mypy cannot count *law[:5])
+        self._applied[j] = impedance_torque(law[0], law[1], law[2], law[3], law[4], self._x[j],
+                                            self._x[2 + j], law[5])
 
     def _advance(self, now: float) -> None:
-        """Integrate the pendulum from the last event to ``now`` (caller holds the lock;
-        in lockstep the pendulum moves only by the commands to the first drive)."""
+        """Integrate the pendulum from the last event to ``now`` (s; caller holds the lock).
+
+        In lockstep the pendulum moves only by the commands to the first drive.
+        """
         if self.step is not None:
             self._t_sim = now
             return
@@ -314,7 +327,7 @@ class MotorEmulator:
     def _since_enable(self, now: float) -> float:
         return -math.inf if self._t_enable is None else now - self._t_enable
 
-    def _active(self, kind: str, j: int, now: float):
+    def _active(self, kind: str, j: int, now: float) -> list[Fault]:
         motor_id = self._drives[j].config.motor_id
         t = self._since_enable(now)
         return [f for f in self.faults if f.kind == kind and f.active(motor_id, t)]
@@ -349,26 +362,33 @@ class MotorEmulator:
 
 
 class _PumpedBus:
-    """The host's end of a lockstep emulator's channel: each frame sent is handled by the
-    emulator (:meth:`MotorEmulator.pump`) before ``send`` returns, so its reply is waiting
-    when the host reads; everything else is the python-can bus ``bus``."""
+    """The host's end of a lockstep emulator's channel.
 
-    def __init__(self, bus, emulator: MotorEmulator) -> None:
+    Each frame sent is handled by the emulator (:meth:`MotorEmulator.pump`) before ``send``
+    returns, so its reply is waiting when the host reads; everything else is the python-can
+    bus ``bus``.
+    """
+
+    def __init__(self, bus: Any, emulator: MotorEmulator) -> None:
         self._bus, self._emulator = bus, emulator
 
-    def send(self, msg, timeout=None) -> None:
+    def send(self, msg: Any, timeout: float | None = None) -> None:
+        """Send ``msg`` on the bus, then let the emulator answer it."""
         self._bus.send(msg, timeout)
         self._emulator.pump()
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         return getattr(self._bus, name)
 
 
 @contextlib.contextmanager
-def emulated_rig(params: ModelParams, motors: Sequence[MotorConfig], *, x0=HANGING,
-                 channel: str | None = None, emulator: dict | None = None, **rig_options):
-    """A :class:`~pendulab.hardware.CanRig` and a :class:`MotorEmulator` on one python-can
-    ``virtual`` channel (a fresh one unless ``channel`` is given): hardware in the loop.
+def emulated_rig(params: ModelParams, motors: Sequence[MotorConfig], *, x0: ArrayLike = HANGING,
+                 channel: str | None = None, emulator: dict[str, Any] | None = None,
+                 **rig_options: Any) -> Iterator[tuple[CanRig, MotorEmulator]]:
+    """A :class:`~pendulab.hardware.CanRig` and a :class:`MotorEmulator`: hardware in the loop.
+
+    Both are on one python-can ``virtual`` channel (a fresh one unless ``channel`` is
+    given); ``x0`` (4,) (rad, rad/s) is the pendulum's initial state.
 
     ``emulator`` holds :class:`MotorEmulator` options, ``rig_options`` those of the rig.
     With ``emulator={"step": dt}`` (lockstep) the host's frames are handled as they are sent
@@ -383,8 +403,8 @@ def emulated_rig(params: ModelParams, motors: Sequence[MotorConfig], *, x0=HANGI
     try:
         emu = MotorEmulator(drive_bus, params, motors, x0=x0, **(emulator or {}))
         if emu.lockstep:
-            rig = CanRig(_PumpedBus(host_bus, emu), motors, **({"clock": emu.clock} |
-                                                               rig_options))
+            options: dict[str, Any] = {"clock": emu.clock, **rig_options}
+            rig = CanRig(_PumpedBus(host_bus, emu), motors, **options)
         else:
             rig = CanRig(host_bus, motors, **rig_options)
         with emu:

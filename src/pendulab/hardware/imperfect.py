@@ -15,11 +15,14 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
-from ..contracts import RigRanges, RigState
+from .._typing import ArrayLike
+from ..contracts import Rig, RigRanges, RigState
 from ..errors import OptionError
 
 __all__ = ["ImperfectRig"]
@@ -35,7 +38,8 @@ class ImperfectRig:
     plant, not the rig: they are refused.
     """
 
-    def __init__(self, rig, effects, period: float, torque_limit, seed: int = 0):
+    def __init__(self, rig: Rig, effects: Any, period: float, torque_limit: ArrayLike,
+                 seed: int = 0) -> None:
         if getattr(effects, "perturbation", None) is not None or np.any(
                 getattr(effects, "process_noise", 0.0)):
             raise OptionError("the virtual rig's effects cannot hold perturbations or process "
@@ -57,7 +61,7 @@ class ImperfectRig:
         self.seed = seed
         self._rng = np.random.default_rng(seed)
         # readings by arrival: enough for the delay even when cycles come late
-        self._history: deque = deque(maxlen=4 * self.delay_cycles + 8)
+        self._history: deque[RigState] = deque(maxlen=4 * self.delay_cycles + 8)
         self._u_prev = np.zeros(2)
 
     # the Rig protocol --------------------------------------------------------------------
@@ -71,8 +75,12 @@ class ImperfectRig:
         """The inner rig's latest reading, delayed and noisy."""
         return self._measure(self.rig.read())
 
-    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None:
-        """Apply the actuator effects to the torque ``tau`` (2,), then command the rig."""
+    def command(self, tau: ArrayLike, kp: ArrayLike = 0.0, kd: ArrayLike = 0.0,
+                q_des: ArrayLike = 0.0, dq_des: ArrayLike = 0.0) -> None:
+        """Apply the actuator effects to the torque ``tau`` (2,) N m, then command the rig.
+
+        The gains and targets (N m/rad, N m s/rad, rad, rad/s) go to the rig unchanged.
+        """
         u = self._u_prev + self.k_resp * (np.asarray(tau, dtype=np.float64) - self._u_prev)
         if self.torque_noise.any():
             u = u + self.torque_noise * self._rng.standard_normal(2)
@@ -89,7 +97,7 @@ class ImperfectRig:
         return self.rig.ranges()
 
     @property
-    def disable_confirmed(self):
+    def disable_confirmed(self) -> Sequence[bool] | None:
         """The inner rig's confirmation of the disable."""
         return getattr(self.rig, "disable_confirmed", None)
 
@@ -98,7 +106,7 @@ class ImperfectRig:
         """Whether the inner rig's motors are enabled."""
         return bool(getattr(self.rig, "enabled", False))
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The inner rig's metadata plus the effects."""
         to_dict = getattr(self.effects, "to_dict", None)
         effects = to_dict() if callable(to_dict) else {}
@@ -108,10 +116,12 @@ class ImperfectRig:
 
     # --------------------------------------------------------------------------------------
     def _measure(self, state: RigState) -> RigState:
-        """The oldest reading not older than ``delay`` (by the readings' stamps, so a late
-        cycle does not lengthen the delay; whole cycles on a lockstep rig, rounded down as
-        in simulate), with the noise; its stamps go with it, so the loop's jump check
-        compares readings with their own times."""
+        """The oldest reading not older than ``delay``, with the noise.
+
+        By the readings' stamps, so a late cycle does not lengthen the delay (whole cycles
+        on a lockstep rig, rounded down as in simulate); its stamps go with it, so the
+        loop's jump check compares readings with their own times.
+        """
         if not self._history or np.max(state.stamp) > np.max(self._history[-1].stamp):
             self._history.append(state)
         target = float(np.max(state.stamp)) - self.delay - 1e-9

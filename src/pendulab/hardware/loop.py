@@ -20,10 +20,14 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from types import FrameType
+from typing import Any
 
 import numpy as np
 
+from .._typing import ControllerLike, PathLike
 from ..contracts import Rig, as_torque, check_fits_plant
 from ..dynamics.angles import HANGING
 from ..dynamics.compensation import NO_COMPENSATION, FrictionCompensation, compensation_torque
@@ -100,13 +104,13 @@ class _SignalFlag:
     def __init__(self) -> None:
         self.signum: int | None = None
 
-    def handler(self, signum, frame) -> None:
+    def handler(self, signum: int, frame: FrameType | None) -> None:
         if self.signum is None:
             self.signum = signum
 
 
 @contextlib.contextmanager
-def _signals(enabled: bool):
+def _signals(enabled: bool) -> Iterator[_SignalFlag]:
     flag = _SignalFlag()
     if not enabled or threading.current_thread() is not threading.main_thread():
         yield flag
@@ -121,11 +125,13 @@ def _signals(enabled: bool):
             signal.signal(s, handler)
 
 
-def _warm_up(controller) -> None:
-    """Call ``controller`` once at the hanging rest before the motors are enabled (:func:`run`
-    resets it after the start): compiled code compiles now (seconds, from a cold numba
-    cache), not in the first control cycle. A controller that raises here is refused
-    (:class:`OptionError`)."""
+def _warm_up(controller: ControllerLike) -> None:
+    """Call ``controller`` once at the hanging rest before the motors are enabled.
+
+    :func:`run` resets it after the start: compiled code compiles now (seconds, from a cold
+    numba cache), not in the first control cycle. A controller that raises here is refused
+    (:class:`OptionError`).
+    """
     try:
         controller(0.0, HANGING.copy())
     except Exception as exc:  # noqa: BLE001 - user code: refuse it before anything moves
@@ -133,9 +139,10 @@ def _warm_up(controller) -> None:
                           f"the motors were enabled: {type(exc).__name__}: {exc}") from exc
 
 
-def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
-        params: ModelParams | None = None, metadata: dict | None = None,
-        out=None, on_start=None, judge=None,
+def run(rig: Rig, controller: ControllerLike, limits: SafetyLimits, options: LoopOptions, *,
+        params: ModelParams | None = None, metadata: dict[str, Any] | None = None,
+        out: PathLike | None = None, on_start: Callable[[], object] | None = None,
+        judge: Callable[[RunResult], Any] | None = None,
         friction_comp: FrictionCompensation = NO_COMPENSATION) -> RunResult:
     """Run ``controller`` on ``rig`` under ``limits``; always brake and disable at the end.
 
@@ -222,9 +229,12 @@ def run(rig: Rig, controller, limits: SafetyLimits, options: LoopOptions, *,
 
 def _check_compensation(comp: FrictionCompensation, limits: SafetyLimits,
                         params: ModelParams | None) -> np.ndarray:
-    """The controller's share per motor (1 on driven joints, 0 on passive ones, from
-    ``params``); refuse (:class:`OptionError`) a compensated joint whose safety torque limit
-    is below its compensation bound (a passive joint's limit is 0 unless raised)."""
+    """The controller's share (2,) per motor: 1 on driven joints, 0 on passive ones.
+
+    From ``params`` (none: both driven). Refuses (:class:`OptionError`) a compensated joint
+    whose safety torque limit is below its compensation bound (a passive joint's limit is 0
+    unless raised).
+    """
     if not isinstance(comp, FrictionCompensation):
         raise OptionError(f"friction_comp must be a FrictionCompensation, got "
                           f"{type(comp).__name__}")
@@ -236,14 +246,16 @@ def _check_compensation(comp: FrictionCompensation, limits: SafetyLimits,
     return np.ones(2) if params is None else params.selection.astype(np.float64)
 
 
-def _seen_velocity(controller, x: np.ndarray) -> np.ndarray:
-    """The velocities (2,) the controller saw this cycle: a filtered controller's estimate,
-    else the reading."""
+def _seen_velocity(controller: ControllerLike, x: np.ndarray) -> np.ndarray:
+    """The velocities (2,) (rad/s) the controller saw this cycle.
+
+    A filtered controller's estimate, else the reading ``x`` (4,).
+    """
     est = getattr(controller, "estimate", None)
     return x[2:] if est is None else np.asarray(est, dtype=np.float64)[2:]
 
 
-def _control(rig: Rig, controller, monitor: SafetyMonitor, rec: Recorder,
+def _control(rig: Rig, controller: ControllerLike, monitor: SafetyMonitor, rec: Recorder,
              options: LoopOptions, flag: _SignalFlag, comp: np.ndarray | None = None,
              drive: np.ndarray | None = None) -> None:
     period_ns = round(_NS / options.rate)
@@ -298,7 +310,7 @@ def _classify(exc: BaseException, flag: _SignalFlag) -> tuple[str, str]:
     return "error", f"{type(exc).__name__}: {exc}"
 
 
-def _fault(rec: Recorder, reason: str, message: str) -> dict:
+def _fault(rec: Recorder, reason: str, message: str) -> dict[str, Any]:
     k = rec.n - 1
     if k < 0:
         return {"reason": reason, "message": message, "cycle": None, "time": None, "x": None}
@@ -329,9 +341,12 @@ def _brake(rig: Rig, rec: Recorder, options: LoopOptions) -> BaseException | Non
 
 
 def _stop(rig: Rig) -> tuple[bool, BaseException | None]:
-    """Disable the rig: ``(confirmed, interrupt)``; an interrupt (Ctrl-C without the loop's
-    handlers) during ``rig.stop()`` is kept and the stop tried once more."""
-    interrupt = None
+    """Disable the rig: ``(confirmed, interrupt)``.
+
+    An interrupt (Ctrl-C without the loop's handlers) during ``rig.stop()`` is kept and the
+    stop tried once more.
+    """
+    interrupt: BaseException | None = None
     for _ in range(2):
         try:
             rig.stop()
@@ -345,7 +360,7 @@ def _stop(rig: Rig) -> tuple[bool, BaseException | None]:
     return False, interrupt
 
 
-def _describe_controller(controller) -> dict:
+def _describe_controller(controller: ControllerLike) -> dict[str, Any]:
     describe = getattr(controller, "describe", None)
     info = {"type": type(controller).__qualname__, "module": type(controller).__module__,
             "robot": getattr(controller, "robot", None)}

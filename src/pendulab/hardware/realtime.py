@@ -1,5 +1,8 @@
-"""Real-time aids for the control loop: deadlines on the monotonic clock, the garbage
-collector held off, and optional SCHED_FIFO priority and CPU pinning where allowed."""
+"""Real-time aids for the control loop.
+
+Deadlines on the monotonic clock, the garbage collector held off, and optional SCHED_FIFO
+priority and CPU pinning where allowed.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +10,8 @@ import contextlib
 import gc
 import os
 import time
+from collections.abc import Callable, Iterator
+from typing import Any
 
 from ..errors import OptionError
 
@@ -29,18 +34,21 @@ def wait_until(deadline_ns: int, spin_ns: int) -> int:
 
 
 @contextlib.contextmanager
-def realtime_context(priority: int | None = None, cpu: int | None = None):
-    """Hold the garbage collector off; optionally run the calling thread with SCHED_FIFO
-    ``priority`` (1..99) and pinned to ``cpu``. Yields a dict saying what was granted;
-    restores everything on exit. Refusals (no permission, no such CPU) are reported, not
-    raised."""
-    info: dict = {"gc_disabled": True, "sched_fifo": None, "cpu": None}
+def realtime_context(priority: int | None = None,
+                     cpu: int | None = None) -> Iterator[dict[str, Any]]:
+    """Hold the garbage collector off; optionally raise and pin the calling thread.
+
+    With ``priority`` (1..99) the thread runs with SCHED_FIFO, with ``cpu`` it is pinned to
+    that CPU. Yields a dict saying what was granted; restores everything on exit. Refusals
+    (no permission, no such CPU) are reported, not raised.
+    """
+    info: dict[str, Any] = {"gc_disabled": True, "sched_fifo": None, "cpu": None}
     if priority is not None and not 1 <= int(priority) <= 99:
         raise OptionError(f"real-time priority must be in 1..99, got {priority}")
     was_enabled = gc.isenabled()
     gc.collect()
     gc.disable()
-    restore = []
+    restore: list[Callable[[], None]] = []
     try:
         if priority is not None:
             info["sched_fifo"] = _try_fifo(int(priority), restore)
@@ -55,7 +63,7 @@ def realtime_context(priority: int | None = None, cpu: int | None = None):
             gc.enable()
 
 
-def _try_fifo(priority: int, restore: list) -> str:
+def _try_fifo(priority: int, restore: list[Callable[[], None]]) -> str:
     if not hasattr(os, "sched_setscheduler"):
         return "not available on this platform"
     try:
@@ -67,7 +75,7 @@ def _try_fifo(priority: int, restore: list) -> str:
     return f"priority {priority}"
 
 
-def _try_pin(cpu: int, restore: list) -> str:
+def _try_pin(cpu: int, restore: list[Callable[[], None]]) -> str:
     if not hasattr(os, "sched_setaffinity"):
         return "not available on this platform"
     try:

@@ -8,6 +8,8 @@ the run compensated friction, ``tau_meas``) and
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..contracts import RigState
@@ -91,9 +93,12 @@ def _summary(values: np.ndarray) -> dict[str, float | None]:
             "max": float(np.max(values))}
 
 
-def timing_stats(recorder: Recorder, period: float) -> dict:
-    """Achieved rate (Hz), period, jitter ``|period - nominal|``, latency, compute and
-    round-trip times (median, p99, max; s) and overrun counts of a recording."""
+def timing_stats(recorder: Recorder, period: float) -> dict[str, Any]:
+    """The timing statistics of a recording at the nominal ``period`` (s).
+
+    Achieved rate (Hz), period, jitter ``|period - nominal|``, latency, compute and
+    round-trip times (median, p99, max; s) and overrun counts.
+    """
     timing = recorder.timing()
     n = recorder.n
     periods = timing["period"][1:]

@@ -89,7 +89,10 @@ class RunResult:
 
 
 def load_run(out_dir: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray]]:
-    """Read back ``result.json`` and ``experiment.csv`` of a run directory (a run that
-    ended before its first cycle has empty columns)."""
+    """Read back ``result.json`` and ``experiment.csv`` of a run directory ``out_dir``.
+
+    Returns the summary and the columns (a run that ended before its first cycle has empty
+    columns).
+    """
     out = Path(out_dir)
     return read_json(out / "result.json"), read_csv(out / "experiment.csv", allow_empty=True)

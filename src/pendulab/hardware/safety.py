@@ -9,12 +9,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..contracts import RigRanges, RigState
 from ..errors import OptionError, SafetyError
 from .codec import error_name
+
+if TYPE_CHECKING:
+    from .._typing import ArrayLike
+    from ..params import ModelParams
 
 __all__ = ["SafetyLimits", "SafetyMonitor", "nominal_of", "RIG_VELOCITY_LIMIT", "AK80_6_SPEED"]
 
@@ -26,7 +31,7 @@ AK80_6_SPEED = 38.2
 RIG_VELOCITY_LIMIT = 30.0
 
 
-def _pair(value, name: str, allow_inf: bool = False) -> tuple[float, float]:
+def _pair(value: ArrayLike, name: str, allow_inf: bool = False) -> tuple[float, float]:
     try:
         arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
     except (TypeError, ValueError):
@@ -81,12 +86,12 @@ class SafetyLimits:
             raise OptionError(f"max_overruns must be a positive integer, got {self.max_overruns}")
 
     @classmethod
-    def for_params(cls, params, **changes) -> SafetyLimits:
+    def for_params(cls, params: ModelParams, **changes: Any) -> SafetyLimits:
         """Defaults with the torque limits of ``params`` (the passive joint gets 0)."""
         changes.setdefault("torque", (params.tl1, params.tl2))
         return cls(**changes)
 
-    def replace(self, **changes) -> SafetyLimits:
+    def replace(self, **changes: Any) -> SafetyLimits:
         """A copy with some fields changed (validated)."""
         return dataclasses.replace(self, **changes)
 
@@ -119,7 +124,8 @@ class SafetyLimits:
                         f"+-{theirs:g} {unit}, where readings saturate, so the check could "
                         f"never trip; lower it below the range")
 
-    def check_nominal(self, nominal, ranges: RigRanges) -> dict:
+    def check_nominal(self, nominal: tuple[ArrayLike, ArrayLike] | None,
+                      ranges: RigRanges) -> dict[str, Any]:
         """Pre-flight check of a controller's nominal against these limits and ``ranges``.
 
         ``nominal`` is ``(X (n, 4), U (n, 2))`` (rad, rad/s, N m) or ``None`` (nothing to
@@ -157,12 +163,12 @@ class SafetyLimits:
         return {"nominal": True, "margin": self.preflight_margin,
                 **{k: v.tolist() for k, v in peaks.items()}}
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The limits as a JSON-ready mapping."""
         return dataclasses.asdict(self)
 
 
-def nominal_of(controller) -> tuple[np.ndarray, np.ndarray] | None:
+def nominal_of(controller: object) -> tuple[np.ndarray, np.ndarray] | None:
     """The nominal ``(X (n, 4), U (n, 2))`` that ``controller`` tracks, or ``None``.
 
     A controller's ``nominal`` attribute (an object with ``X`` and ``U``, such as

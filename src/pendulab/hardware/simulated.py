@@ -10,9 +10,12 @@ but it brakes like the real one.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 
+from .._typing import ArrayLike, SeedLike
 from ..contracts import RigRanges, RigState, command_array
 from ..dynamics.angles import HANGING
 from ..dynamics.integrators import method_id, step_by_id
@@ -60,9 +63,10 @@ class SimulatedRig:
     ``rng`` (a Generator or seed). ``ranges`` are the bounds reported to the loop.
     """
 
-    def __init__(self, params: ModelParams, x0=HANGING, dt: float = 0.002, *,
+    def __init__(self, params: ModelParams, x0: ArrayLike = HANGING, dt: float = 0.002, *,
                  integrator: str = "rk4", dt_sim: float = 1e-4, torque_range: float = 12.0,
-                 noise=None, rng=0, ranges: RigRanges | None = None) -> None:
+                 noise: ArrayLike | None = None, rng: np.random.Generator | SeedLike = 0,
+                 ranges: RigRanges | None = None) -> None:
         for name, value in (("dt", dt), ("dt_sim", dt_sim), ("torque_range", torque_range)):
             if not (np.isfinite(value) and value > 0):
                 raise OptionError(f"{name} must be positive, got {value}")
@@ -94,8 +98,12 @@ class SimulatedRig:
         stamp = np.full(2, self.t)
         return RigState(x.copy(), self._tau.copy(), stamp, stamp.copy())
 
-    def command(self, tau, kp=0.0, kd=0.0, q_des=0.0, dq_des=0.0) -> None:
-        """Apply the impedance command for ``dt`` s of simulated time."""
+    def command(self, tau: ArrayLike, kp: ArrayLike = 0.0, kd: ArrayLike = 0.0,
+                q_des: ArrayLike = 0.0, dq_des: ArrayLike = 0.0) -> None:
+        """Apply the impedance command for ``dt`` s of simulated time.
+
+        Scalars or (2,) (joint frame): N m, N m/rad, N m s/rad, rad, rad/s.
+        """
         cmd = command_array(tau, kp, kd, q_des, dq_des)
         self._drive[0], self._drive[1] = cmd[1], cmd[2]
         self._drive[2], self._drive[3], self._drive[4] = cmd[3], cmd[4], cmd[0]
@@ -113,7 +121,7 @@ class SimulatedRig:
         """The bounds given at construction (default: only the drives' torque range)."""
         return self._ranges
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """Metadata for the run record."""
         return {"rig": "simulated", "params": self.params.name, "dt": self.dt,
                 "dt_sim": self.dt_sim, "integrator": self.integrator,
