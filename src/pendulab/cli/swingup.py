@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import Any
 
 import numpy as np
 
@@ -15,6 +17,7 @@ from ..io import staged
 from ..sim import DEFAULT_EPS, simulate
 from ..trajopt import Trajectory
 from .common import (
+    Subparsers,
     add_controller_options,
     add_effect_options,
     add_friction_options,
@@ -31,7 +34,8 @@ from .first_run import compile_notice
 DEFAULT_T_FINAL = 10.0
 
 
-def register(sub) -> None:
+def register(sub: Subparsers) -> None:
+    """Add the ``swingup`` parser to ``sub``."""
     parser = sub.add_parser(
         "swingup", help="simulated swing-up and balance (the main job)",
         description="Optimise the swing-up (iLQR, cached), stabilise it, hand over to LQR at "
@@ -57,18 +61,21 @@ def register(sub) -> None:
     parser.set_defaults(func=run)
 
 
-def _kernels(optimise: bool) -> list:
-    """The cached numba kernels the main job compiles on a first run (for the notice):
-    the closed loop's, and the linearisation's when the nominal is to be optimised (with
+def _kernels(optimise: bool) -> list[Any]:
+    """The cached numba kernels the main job compiles on a first run (for the notice).
+
+    The closed loop's, and the linearisation's when the nominal is to be optimised (with
     the nominal cached, TVLQR's design is too, unless the code changed, and then the loop's
-    kernels are not cached either)."""
+    kernels are not cached either).
+    """
     from ..sim.pipeline import actuate_and_advance
     from ..trajopt import _kernels as kn
 
     return [actuate_and_advance, kn.linearize] if optimise else [actuate_and_advance]
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``pendulab swingup``: the run, its files and a one-line summary; exit code."""
     plant, model = load_models(args)
     record = controller_record(args.controller)
     design, comp = compensation_from_args(args, model, record)
