@@ -11,10 +11,12 @@ parts are.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 
 import numba
 import numpy as np
 
+from .._typing import ControllerLike, FloatArray
 from ..contracts import CompiledPolicy, Controller, as_torque
 from ..errors import OptionError
 
@@ -42,7 +44,8 @@ class BlendedHandover(Controller):
     Attributes ``switch_time``: ``t_start + window``, from when the fallback alone acts.
     """
 
-    def __init__(self, primary, fallback, t_start: float, window: float) -> None:
+    def __init__(self, primary: ControllerLike, fallback: ControllerLike, t_start: float,
+                 window: float) -> None:
         if not (callable(primary) and callable(fallback)):
             raise OptionError("BlendedHandover needs two controllers")
         if not (np.isfinite(t_start) and np.isfinite(window) and window > 0):
@@ -59,11 +62,13 @@ class BlendedHandover(Controller):
         return self.t_start + self.window
 
     def reset(self) -> None:
+        """Reset both parts."""
         for part in (self.primary, self.fallback):
             if hasattr(part, "reset"):
                 part.reset()
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: FloatArray) -> FloatArray:
+        """The blended torques (2,) (N m) at ``t`` (s) in the state ``x`` (4,)."""
         s = blend_weight(float(t), self.t_start, self.window)
         if s <= 0.0:
             return as_torque(self.primary(t, x), type(self.primary).__name__)
@@ -73,6 +78,7 @@ class BlendedHandover(Controller):
         return (1.0 - s) * as_torque(self.primary(t, x), type(self.primary).__name__) + s * u_f
 
     def compiled(self) -> CompiledPolicy | None:
+        """The compiled blend, or ``None`` unless both parts are compiled."""
         first = getattr(self.primary, "compiled", lambda: None)()
         second = getattr(self.fallback, "compiled", lambda: None)()
         if first is None or second is None:
@@ -83,7 +89,9 @@ class BlendedHandover(Controller):
 
 
 @functools.cache
-def _blend_fn(primary, fallback):
+def _blend_fn(primary: Callable[..., tuple[float, float]],
+              fallback: Callable[..., tuple[float, float]],
+              ) -> Callable[..., tuple[float, float]]:
     """Compiled blend over two compiled policies (one compilation per pair)."""
 
     @numba.njit

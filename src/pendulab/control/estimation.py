@@ -12,8 +12,12 @@ that estimate too (:attr:`UprightEstimator.estimate`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
+from .._typing import ArrayLike, ControllerLike
 from ..dynamics.angles import UPRIGHT
 from ..errors import OptionError
 from ..filters.online import KalmanFilter
@@ -50,21 +54,22 @@ class UprightEstimator(Filtered):
     start condition :class:`StateInBox`).
     """
 
-    def __init__(self, controller, params: ModelParams, dt: float, box=ESTIMATOR_BOX,
-                 R_meas=RIG_R_MEAS, Q_proc=RIG_Q_PROC) -> None:
+    def __init__(self, controller: ControllerLike, params: ModelParams, dt: float,
+                 box: ArrayLike = ESTIMATOR_BOX, R_meas: Sequence[float] = RIG_R_MEAS,
+                 Q_proc: Sequence[float] = RIG_Q_PROC) -> None:
         if not (np.isfinite(dt) and dt > 0):
             raise OptionError(f"the estimator's step dt must be positive, got {dt}")
-        box = np.broadcast_to(np.asarray(box, dtype=np.float64), (4,)).copy()
-        if not np.all(box > 0):
+        box_arr = np.broadcast_to(np.asarray(box, dtype=np.float64), (4,)).copy()
+        if not np.all(box_arr > 0):
             raise OptionError(f"the estimator's box must be 4 positive numbers, got "
-                              f"{box.tolist()}")
-        self.box, self.dt = box, float(dt)
+                              f"{box_arr.tolist()}")
+        self.box, self.dt = box_arr, float(dt)
         self.R_meas, self.Q_proc = tuple(map(float, R_meas)), tuple(map(float, Q_proc))
         super().__init__(controller, KalmanFilter(params, dt, R_meas, Q_proc, x_lin=UPRIGHT),
-                         start=StateInBox(UPRIGHT, box))
+                         start=StateInBox(UPRIGHT, box_arr))
         self.robot = self.robot or params.robot
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The estimator's settings and the wrapped controller (for run metadata)."""
         inner = getattr(self.controller, "describe", None)
         return {"estimator": "kalman", "box": self.box.tolist(), "dt": self.dt,

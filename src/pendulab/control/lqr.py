@@ -6,6 +6,7 @@ import numba
 import numpy as np
 import scipy.linalg
 
+from .._typing import ArrayLike, FloatArray
 from ..contracts import CompiledPolicy, Controller, as_state
 from ..dynamics import linearize
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
@@ -16,7 +17,7 @@ __all__ = ["lqr", "dlqr", "riccati_residual", "LQRController", "active_input_mat
            "check_weights", "lqr_policy"]
 
 
-def check_weights(Q, R, n: int, m: int, names: tuple[str, str] = ("Q", "R")
+def check_weights(Q: ArrayLike, R: ArrayLike, n: int, m: int, names: tuple[str, str] = ("Q", "R")
                   ) -> tuple[np.ndarray, np.ndarray]:
     """Validated weights: ``Q`` (n, n) or its diagonal (n,); ``R`` (m, m), (m,) or a scalar.
 
@@ -39,7 +40,7 @@ def check_weights(Q, R, n: int, m: int, names: tuple[str, str] = ("Q", "R")
     return Q.astype(np.float64), R.astype(np.float64)
 
 
-def _numbers(value, name: str) -> np.ndarray:
+def _numbers(value: ArrayLike, name: str) -> np.ndarray:
     """``value`` as a finite float array, or :class:`OptionError` naming ``name``."""
     try:
         arr = np.asarray(value, dtype=np.float64)
@@ -51,10 +52,11 @@ def _numbers(value, name: str) -> np.ndarray:
     return arr
 
 
-def lqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
+def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Continuous-time LQR: ``K = R^-1 B^T S`` with S from the algebraic Riccati equation.
 
-    Returns ``K`` (m, n) and ``S`` (n, n).
+    ``A`` (n, n), ``B`` (n, m); weights as :func:`check_weights` takes them. Returns ``K``
+    (m, n) and ``S`` (n, n).
     """
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
@@ -68,8 +70,12 @@ def lqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     return K, S
 
 
-def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
-    """Discrete-time LQR: ``K = (R + B^T S B)^-1 B^T S A``; returns ``K`` (m, n), ``S`` (n, n)."""
+def dlqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike,
+         R: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete-time LQR: ``K = (R + B^T S B)^-1 B^T S A``.
+
+    ``A`` (n, n), ``B`` (n, m); returns ``K`` (m, n), ``S`` (n, n).
+    """
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
     Q, R = check_weights(Q, R, A.shape[0], B.shape[1])
@@ -78,8 +84,12 @@ def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     return K, S
 
 
-def riccati_residual(A, B, Q, R, S) -> float:
-    """Max-abs residual of ``A^T S + S A - S B R^-1 B^T S + Q`` relative to ``|Q|``."""
+def riccati_residual(A: np.ndarray, B: np.ndarray, Q: ArrayLike, R: ArrayLike,
+                     S: np.ndarray) -> float:
+    """Max-abs residual of ``A^T S + S A - S B R^-1 B^T S + Q`` relative to ``|Q|``.
+
+    ``A`` (n, n), ``B`` (n, m), ``S`` (n, n).
+    """
     Q, R = check_weights(Q, R, np.shape(A)[0], np.shape(B)[1])
     res = A.T @ S + S @ A - S @ B @ np.linalg.solve(R, B.T @ S) + Q
     return float(np.max(np.abs(res)) / max(1.0, np.max(np.abs(Q))))
@@ -92,7 +102,10 @@ def active_input_matrix(params: ModelParams, B: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True)
 def lqr_policy(t, x, data):
-    """u = clip(-K wrap(x - goal)); data = [K (8, row-major), goal (4), limits (2)]."""
+    """The compiled LQR ``u = clip(-K wrap(x - goal))``: ``(u1, u2)`` (N m).
+
+    ``data = [K (8, row-major), goal (4), limits (2)]``.
+    """
     e0 = wrap_to_pi(x[0] - data[8])
     e1 = wrap_to_pi(x[1] - data[9])
     e2 = x[2] - data[10]
@@ -110,8 +123,9 @@ class LQRController(Controller):
     Attributes: ``K`` (2, 4) with zero rows for passive joints, ``S`` (4, 4).
     """
 
-    def __init__(self, params: ModelParams, Q=(10.0, 10.0, 1.0, 1.0), R=1.0, goal=UPRIGHT,
-                 torque_limit=None) -> None:
+    def __init__(self, params: ModelParams, Q: ArrayLike = (10.0, 10.0, 1.0, 1.0),
+                 R: ArrayLike = 1.0, goal: ArrayLike = UPRIGHT,
+                 torque_limit: ArrayLike | None = None) -> None:
         self.params = params
         self.robot = params.robot
         self.goal = as_state(goal, "goal")
@@ -126,15 +140,17 @@ class LQRController(Controller):
         self.torque_limit = np.broadcast_to(np.asarray(limit, dtype=np.float64), (2,)) * \
             params.selection
 
-    def cost_to_go(self, x) -> np.ndarray:
+    def cost_to_go(self, x: ArrayLike) -> np.ndarray:
         """``V(x) = e^T S e`` with wrapped angle errors; ``x`` (..., 4) -> (...)."""
         e = state_error(x, self.goal)
         return np.einsum("...i,ij,...j->...", e, self.S, e)
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The saturated torques (2,) (N m) in the state ``x`` (4,) (``t`` unused)."""
         e = state_error(x, self.goal)
         return np.clip(-self.K @ e, -self.torque_limit, self.torque_limit)
 
     def compiled(self) -> CompiledPolicy:
+        """The compiled policy :func:`lqr_policy` with this controller's gains."""
         data = np.concatenate([self.K.reshape(-1), self.goal, self.torque_limit])
         return CompiledPolicy(lqr_policy, data)

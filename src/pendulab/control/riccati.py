@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..contracts import CompiledPolicy, Controller
 from ..errors import OptionError
 from ..params import ModelParams
@@ -30,7 +31,7 @@ class RiccatiController(Controller):
     """
 
     def __init__(self, params: ModelParams, trajectory: Trajectory, *,
-                 torque_limit=None) -> None:
+                 torque_limit: ArrayLike | None = None) -> None:
         if getattr(trajectory, "K", None) is None:
             raise OptionError("the trajectory has no feedback gains K; solve it with "
                               "pendulab.trajopt.ilqr or load a CSV with K11..K24 columns")
@@ -47,8 +48,10 @@ class RiccatiController(Controller):
                                      self.nominal.X.reshape(-1), self.nominal.U.reshape(-1),
                                      -K.reshape(-1)])
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The torques (2,) (N m) at ``t`` (s) in the state ``x`` (4,)."""
         return call_policy(tracking_policy, t, x, self._data)
 
     def compiled(self) -> CompiledPolicy:
+        """The compiled tracking policy (:func:`~pendulab.control.tvlqr.tracking_policy`)."""
         return CompiledPolicy(tracking_policy, self._data.copy())

@@ -18,10 +18,13 @@ import hashlib
 import inspect
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._typing import ArrayLike, ControllerLike, PathLike
 from ..dynamics.angles import state_error
 from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
@@ -33,6 +36,10 @@ from .lqr import LQRController
 from .pfl import PFL_START, pfl_preset, pfl_with_lqr
 from .registry import ControllerRecord, RigSettings, RunSettings, make_controller, register_record
 
+if TYPE_CHECKING:
+    from ..trajopt.problem import TrajOptProblem
+    from .ilqr_mpc import ILQRMPCController
+
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
            "PFL_OPTIONS", "with_balance_filter"]
@@ -40,8 +47,9 @@ __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nomin
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
 #: LQR used after the nominal trajectory ends (weights of SPEC.md 4.4, the paper's LQR).
-HANDOVER_LQR = {"acrobot": {"Q": (0.97, 0.93, 0.39, 0.26), "R": 0.11},
-                "pendubot": {"Q": (0.00125, 0.65, 0.000688, 0.000936), "R": 25.0}}
+HANDOVER_LQR: dict[str, dict[str, ArrayLike]] = {
+    "acrobot": {"Q": (0.97, 0.93, 0.39, 0.26), "R": 0.11},
+    "pendubot": {"Q": (0.00125, 0.65, 0.000688, 0.000936), "R": 25.0}}
 #: The paper's torque limit of trajectory optimisation and PFL (N m, SPEC.md 2.3).
 TRAJOPT_TORQUE_LIMIT = 5.0
 #: Handover to the LQR when its cost-to-go drops below this (the trajectory-stabilising
@@ -66,12 +74,12 @@ def model_family(params: ModelParams) -> str:
     return "M1" if params.l1 > params.l2 else "M2"
 
 
-def _problem(params: ModelParams):
+def _problem(params: ModelParams) -> TrajOptProblem:
     design = params.with_robot(params.robot, torque_limit=TRAJOPT_TORQUE_LIMIT)
     return paper_problem(params.robot, "M1", params=design)
 
 
-def _problem_key(problem) -> str:
+def _problem_key(problem: TrajOptProblem) -> str:
     data = {"params": problem.params.to_dict(), "robot": problem.params.robot,
             "cost": problem.cost.to_dict(), "N": problem.N, "dt": problem.dt,
             "x0": problem.x0.tolist(), "goal": problem.goal.tolist()}
@@ -101,14 +109,15 @@ def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:
     return traj
 
 
-def _handover_lqr(params: ModelParams, torque_limit=None, Q=None, R=None) -> LQRController:
+def _handover_lqr(params: ModelParams, torque_limit: ArrayLike | None = None,
+                  Q: ArrayLike | None = None, R: ArrayLike | None = None) -> LQRController:
     """The balancing LQR: the paper's weights (:data:`HANDOVER_LQR`) unless ``Q``, ``R``."""
     w = HANDOVER_LQR[params.robot]
     return LQRController(params, Q=w["Q"] if Q is None else Q, R=w["R"] if R is None else R,
                          torque_limit=torque_limit)
 
 
-def _trajectory(params: ModelParams, trajectory) -> Trajectory:
+def _trajectory(params: ModelParams, trajectory: Trajectory | PathLike | None) -> Trajectory:
     if trajectory is None:
         return nominal_trajectory(params)
     if isinstance(trajectory, (str, os.PathLike)):
@@ -122,11 +131,14 @@ def _check_robot(params: ModelParams) -> None:
                           f"not {params.robot!r}")
 
 
-def with_balance_filter(switch: SwitchingController, balance_filter) -> SwitchingController:
-    """``switch`` whose fallback (the balancing LQR) sees its velocities through the
-    low-pass ``y <- (1 - a) y + a x`` (per control step) of ``balance_filter`` ``a`` in
-    (0, 1] (positions unfiltered), started at the handover; unchanged for ``None``. The
-    swing-up part and the handover condition keep the readings."""
+def with_balance_filter(switch: SwitchingController,
+                        balance_filter: float | None) -> SwitchingController:
+    """``switch`` whose fallback (the balancing LQR) sees low-passed velocities.
+
+    The low-pass is ``y <- (1 - a) y + a x`` (per control step) of ``balance_filter`` ``a``
+    in (0, 1] (positions unfiltered), started at the handover; unchanged for ``None``. The
+    swing-up part and the handover condition keep the readings.
+    """
     if balance_filter is None:
         return switch
     try:
@@ -140,8 +152,11 @@ def with_balance_filter(switch: SwitchingController, balance_filter) -> Switchin
     return SwitchingController(switch.primary, filtered, switch.condition, switch.latch)
 
 
-def _tvlqr(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, Q=None, R=None, Qf=None,
-           torque_limit=None, balance_filter=None, lqr_Q=None, lqr_R=None):
+def _tvlqr(params: ModelParams, trajectory: Trajectory | PathLike | None = None, *,
+           cut: float = HANDOVER_CUT, Q: ArrayLike | None = None, R: ArrayLike | None = None,
+           Qf: ArrayLike | None = None, torque_limit: ArrayLike | None = None,
+           balance_filter: float | None = None, lqr_Q: ArrayLike | None = None,
+           lqr_R: ArrayLike | None = None) -> SwitchingController:
     from .tvlqr import tvlqr_with_lqr
 
     _check_robot(params)
@@ -154,8 +169,10 @@ def _tvlqr(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, Q=None, R=
                                balance_filter)
 
 
-def _riccati(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, torque_limit=None,
-             balance_filter=None, lqr_Q=None, lqr_R=None):
+def _riccati(params: ModelParams, trajectory: Trajectory | PathLike | None = None, *,
+             cut: float = HANDOVER_CUT, torque_limit: ArrayLike | None = None,
+             balance_filter: float | None = None, lqr_Q: ArrayLike | None = None,
+             lqr_R: ArrayLike | None = None) -> SwitchingController:
     from .riccati import RiccatiController
 
     _check_robot(params)
@@ -166,22 +183,24 @@ def _riccati(params: ModelParams, trajectory=None, *, cut=HANDOVER_CUT, torque_l
                                balance_filter)
 
 
-def _mpc(params: ModelParams, trajectory=None, **overrides):
+def _mpc(params: ModelParams, trajectory: Trajectory | PathLike | None = None,
+         **overrides: Any) -> ILQRMPCController:
     from .ilqr_mpc import stabilizing_mpc
 
     _check_robot(params)
     return stabilizing_mpc(params, _trajectory(params, trajectory), **overrides)
 
 
-def _free_mpc(params: ModelParams, **overrides):
+def _free_mpc(params: ModelParams, **overrides: Any) -> ILQRMPCController:
     from .ilqr_mpc import free_mpc
 
     _check_robot(params)
     return free_mpc(params, **overrides)
 
 
-def _pfl(tuned: bool):
-    def factory(params: ModelParams, model: str | None = None, **options):
+def _pfl(tuned: bool) -> Callable[..., SwitchingController]:
+    def factory(params: ModelParams, model: str | None = None,
+                **options: Any) -> SwitchingController:
         _check_robot(params)
         preset = pfl_preset(params.robot, model_family(params) if model is None else model,
                             tuned=tuned)
@@ -246,9 +265,12 @@ for _record in (
     register_record(_record)
 
 
-def make_swingup(name: str, params: ModelParams, trajectory=None, **options):
-    """Build the controller ``name`` for the design model ``params`` (for scripts:
-    :func:`~pendulab.control.registry.make_controller` with ``trajectory=`` if given)."""
+def make_swingup(name: str, params: ModelParams, trajectory: Trajectory | PathLike | None = None,
+                 **options: Any) -> ControllerLike:
+    """Build the controller ``name`` for the design model ``params`` (for scripts).
+
+    :func:`~pendulab.control.registry.make_controller` with ``trajectory=`` if given.
+    """
     if trajectory is not None:
         options["trajectory"] = trajectory
     return make_controller(name, params, **options)
