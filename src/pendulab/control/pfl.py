@@ -23,9 +23,12 @@ The torque is saturated to the limit. Combine with LQR through :func:`pfl_with_l
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..contracts import CompiledPolicy, Controller, as_state
 from ..dynamics import equations as eq
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
@@ -59,7 +62,10 @@ def _mass_entry(m11, m12, m22, i, j):
 
 @numba.njit(cache=True)
 def _pfl_policy(t, x, data):
-    """The PFL torque (u1, u2); ``data`` = parameter vector (19) then the settings above."""
+    """The PFL torque ``(u1, u2)`` (N m).
+
+    ``data`` = parameter vector (19) then the settings above.
+    """
     a = int(data[_A])
     c = int(data[_C])
     p = 1 - a
@@ -96,7 +102,8 @@ class PFLController(Controller):
     """
 
     def __init__(self, params: ModelParams, kp: float, kd: float, ke: float, *,
-                 method: str = "collocated", goal=UPRIGHT, torque_limit: float | None = None,
+                 method: str = "collocated", goal: ArrayLike = UPRIGHT,
+                 torque_limit: float | None = None,
                  rest_tol: float = 1e-9) -> None:
         if params.robot not in ("acrobot", "pendubot"):
             raise OptionError(f"PFL needs an acrobot or a pendubot, got actuation {params.robot!r}")
@@ -128,21 +135,24 @@ class PFLController(Controller):
         """Limit of the active joint (N m)."""
         return float(self._data[_LIM])
 
-    def energy(self, x) -> float:
-        """Total energy of the design model at ``x`` (J)."""
+    def energy(self, x: ArrayLike) -> float:
+        """Total energy of the design model at ``x`` (4,) (J)."""
         x = as_state(x)
         return float(eq.energy(self._data, x[0], x[1], x[2], x[3]))
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The saturated PFL torques (2,) (N m) in the state ``x`` (4,)."""
         return call_policy(_pfl_policy, t, x, self._data)
 
     def compiled(self) -> CompiledPolicy:
+        """The compiled PFL policy with this controller's settings."""
         return CompiledPolicy(_pfl_policy, self._data.copy())
 
 
 def pfl_preset(robot: str, model: str, method: str = "collocated", *,
-               tuned: bool = False) -> dict:
-    """Shipped PFL + LQR settings (presets/pfl.yml) for ``robot`` on ``model`` (M1, M2):
+               tuned: bool = False) -> dict[str, Any]:
+    """Shipped PFL + LQR settings (presets/pfl.yml) for ``robot`` on ``model`` (M1, M2).
+
     ``kp, kd, ke, cut, Q, R`` (LQR weights) and the provenance note ``source``.
 
     ``tuned=True`` selects the CMA-ES-tuned gains (faster, robust to nearby starts)
@@ -152,7 +162,8 @@ def pfl_preset(robot: str, model: str, method: str = "collocated", *,
 
 
 def pfl_with_lqr(params: ModelParams, kp: float, kd: float, ke: float, cut: float, *,
-                 Q=(0.97, 0.93, 0.39, 0.26), R=0.11, method: str = "collocated",
+                 Q: ArrayLike = (0.97, 0.93, 0.39, 0.26), R: ArrayLike = 0.11,
+                 method: str = "collocated",
                  torque_limit: float | None = None, latch: bool = False) -> SwitchingController:
     """PFL swing-up handing over to LQR at the upright when ``V(x) = e^T S e < cut``."""
     pfl = PFLController(params, kp, kd, ke, method=method, torque_limit=torque_limit)

@@ -26,10 +26,12 @@ import hashlib
 import os
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..contracts import CompiledPolicy, Controller
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import OptionError
@@ -46,11 +48,15 @@ from .combinators import (
 )
 from .lqr import LQRController, check_weights
 
+if TYPE_CHECKING:
+    from ..trajopt import Trajectory
+
 __all__ = ["TVLQRController", "tvlqr_design", "tvlqr_gains", "rk4_jacobians",
            "riccati_residuals", "tvlqr_preset", "tvlqr_with_lqr"]
 
 
-def rk4_jacobians(params: ModelParams, X, U, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def rk4_jacobians(params: ModelParams, X: ArrayLike, U: ArrayLike,
+                  dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact Jacobians of the RK4 step along ``X`` (N, 4), ``U`` (N, 2): (N, 4, 4), (N, 4, 2)."""
     X = np.ascontiguousarray(X, dtype=np.float64)
     U = np.ascontiguousarray(U, dtype=np.float64)
@@ -59,7 +65,8 @@ def rk4_jacobians(params: ModelParams, X, U, dt: float) -> tuple[np.ndarray, np.
     return F[:, :, :4].copy(), F[:, :, 4:].copy()
 
 
-def tvlqr_gains(A, B, Q, R, Qf, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def tvlqr_gains(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Qf: np.ndarray,
+                dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Finite-horizon discrete Riccati recursion (see the module docstring).
 
     ``A`` (N, 4, 4), ``B`` (N, 4, m) for the m active inputs, ``Q`` (4, 4), ``R`` (m, m),
@@ -78,12 +85,14 @@ def tvlqr_gains(A, B, Q, R, Qf, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return K, S
 
 
-def riccati_residuals(A, B, Q, R, K, S, dt: float) -> np.ndarray:
-    """Relative residual of each step (N,) in the Joseph form
-    ``S_i = Q dt + K^T R dt K + (A - B K)^T S_{i+1} (A - B K)``.
+def riccati_residuals(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
+                      K: np.ndarray, S: np.ndarray, dt: float) -> np.ndarray:
+    """Relative residual of each step (N,) in the Joseph form of the recursion.
 
-    It vanishes only if ``K_i`` is the optimal gain for ``S_{i+1}`` and ``S_i`` the matching
-    cost-to-go (a check independent of the recursion's own formula).
+    ``S_i = Q dt + K^T R dt K + (A - B K)^T S_{i+1} (A - B K)``, with the shapes of
+    :func:`tvlqr_gains` (``K`` (N, m, 4), ``S`` (N+1, 4, 4)). It vanishes only if ``K_i`` is
+    the optimal gain for ``S_{i+1}`` and ``S_i`` the matching cost-to-go (a check
+    independent of the recursion's own formula).
     """
     Acl = A - B @ K
     rhs = (Q * dt + np.swapaxes(K, 1, 2) @ (R * dt) @ K
@@ -119,8 +128,11 @@ def tracking_policy(t, x, data):
 
 @functools.cache
 def _code_digest() -> str:
-    """Hash of the sources and libraries that compute a design (a cached one from other code
-    is not used): this module, the trajectory and dynamics packages, numpy and numba."""
+    """Hash of the sources and libraries that compute a design.
+
+    A design cached by other code is not used: this module, the trajectory and dynamics
+    packages, numpy and numba.
+    """
     root = Path(__file__).resolve().parent.parent
     digest = hashlib.sha256(f"{np.__version__} {numba.__version__}".encode())
     for path in [Path(__file__).resolve(), *sorted((root / "trajopt").glob("*.py")),
@@ -129,10 +141,14 @@ def _code_digest() -> str:
     return digest.hexdigest()
 
 
-def tvlqr_design(params: ModelParams, nominal: Nominal, Q, R, Qf, active: list[int],
+def tvlqr_design(params: ModelParams, nominal: Nominal, Q: np.ndarray, R: np.ndarray,
+                 Qf: np.ndarray, active: list[int],
                  cache: str | os.PathLike | None = None) -> tuple[np.ndarray, ...]:
-    """The design along ``nominal``: ``A`` (N, 4, 4), ``B`` (N, 4, m) of the ``m`` active
-    inputs (:func:`rk4_jacobians`), ``K`` (N, m, 4) and ``S`` (N+1, 4, 4) (:func:`tvlqr_gains`).
+    """The design along ``nominal``: ``A``, ``B``, ``K``, ``S``.
+
+    ``A`` (N, 4, 4), ``B`` (N, 4, m) of the ``m`` active inputs (:func:`rk4_jacobians`),
+    ``K`` (N, m, 4) and ``S`` (N+1, 4, 4) (:func:`tvlqr_gains`); weights ``Q`` (4, 4),
+    ``R`` (m, m), ``Qf`` (4, 4).
 
     With ``cache`` (a folder), the arrays are read from, or written to, a file named by a
     hash of every input (model, nominal, weights) and of the code computing them
@@ -178,8 +194,10 @@ class TVLQRController(Controller):
     ``A``, ``B`` (n-1, 4, 4 | 2), ``nominal``.
     """
 
-    def __init__(self, params: ModelParams, trajectory, X=None, U=None, *,
-                 Q=(1.0, 1.0, 1.0, 1.0), R=1.0, Qf=None, torque_limit=None,
+    def __init__(self, params: ModelParams, trajectory: Trajectory | ArrayLike,
+                 X: ArrayLike | None = None, U: ArrayLike | None = None, *,
+                 Q: ArrayLike = (1.0, 1.0, 1.0, 1.0), R: ArrayLike = 1.0,
+                 Qf: ArrayLike | None = None, torque_limit: ArrayLike | None = None,
                  cache: str | os.PathLike | None = None) -> None:
         self.params = params
         self.robot = params.robot
@@ -209,28 +227,32 @@ class TVLQRController(Controller):
         return float(np.max(riccati_residuals(self.A, self.B, self.Q, self.R, K, self.S,
                                               self.nominal.dt)))
 
-    def cost_to_go(self, t: float, x) -> float:
-        """``e^T S(t) e`` with the wrapped error to the nominal state at ``t``."""
+    def cost_to_go(self, t: float, x: ArrayLike) -> float:
+        """``e^T S(t) e`` with the wrapped error of ``x`` (4,) to the nominal state at ``t``."""
         e = state_error(x, self.nominal.state(t))
         return float(e @ self.S[self.nominal.index(t)] @ e)
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The saturated tracking torques (2,) (N m) at ``t`` (s) in the state ``x`` (4,)."""
         return call_policy(tracking_policy, t, x, self._data)
 
     def compiled(self) -> CompiledPolicy:
+        """The compiled :func:`tracking_policy` with this controller's nominal and gains."""
         return CompiledPolicy(tracking_policy, self._data.copy())
 
 
-def tvlqr_preset(robot: str) -> dict:
+def tvlqr_preset(robot: str) -> dict[str, Any]:
     """The paper's TVLQR weights for ``robot`` (``Q``, ``R``, ``Qf``; from presets/tvlqr.yml)."""
     entry = load_preset("tvlqr", robot)
     entry.setdefault("Qf", entry["Q"])
     return entry
 
 
-def tvlqr_with_lqr(params: ModelParams, trajectory, *, lqr: LQRController | None = None,
-                   cut: float | None = None, torque_limit=None,
-                   cache: str | os.PathLike | None = None, **weights) -> SwitchingController:
+def tvlqr_with_lqr(params: ModelParams, trajectory: Trajectory | ArrayLike, *,
+                   lqr: LQRController | None = None, cut: float | None = None,
+                   torque_limit: ArrayLike | None = None,
+                   cache: str | os.PathLike | None = None,
+                   **weights: ArrayLike) -> SwitchingController:
     """TVLQR along ``trajectory`` handing over to an LQR at the upright.
 
     Weights default to the paper preset of ``params.robot`` (keyword ``Q``, ``R``, ``Qf``
