@@ -18,9 +18,11 @@ the nominal; the handover to the LQR happens once, when the nominal has ended
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike
 from ..dynamics.angles import state_error
 from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
@@ -45,7 +47,7 @@ FAST_ILQR = ILQROptions(max_iter=1000, rtol=1e-6)
 _END_TOLERANCE = np.array([0.2, 0.2, 1.0, 1.0])
 
 
-def _diag(value, name: str) -> tuple[float, ...]:
+def _diag(value: ArrayLike, name: str) -> tuple[float, ...]:
     v = tuple(float(x) for x in np.asarray(value, dtype=np.float64).reshape(-1))
     if len(v) != 4 or not all(np.isfinite(x) and x >= 0 for x in v):
         raise OptionError(f"{name} must be 4 finite numbers >= 0, got {value!r}")
@@ -54,12 +56,14 @@ def _diag(value, name: str) -> tuple[float, ...]:
 
 @dataclass(frozen=True)
 class FastSwingup:
-    """The swing-up problem of ``fast-tvlqr``: ``horizon`` T (s); the iLQR weights ``Q``
-    (4,), ``R`` (active input), ``Qf`` (4,) (diagonals; cost of
-    :class:`~pendulab.trajopt.problem.QuadraticCost`); ``lqr_Q`` (4,), ``lqr_R``: the
-    balancing LQR's; ``tvlqr_Q`` (4,), ``tvlqr_R``: the stabilising TVLQR's; ``blend``: the
-    window (s) after the nominal's end over which the TVLQR's torque is blended into the
-    LQR's (0: switch at once)."""
+    """The swing-up problem of ``fast-tvlqr``.
+
+    ``horizon`` T (s); the iLQR weights ``Q`` (4,), ``R`` (active input), ``Qf`` (4,)
+    (diagonals; cost of :class:`~pendulab.trajopt.problem.QuadraticCost`); ``lqr_Q`` (4,),
+    ``lqr_R``: the balancing LQR's; ``tvlqr_Q`` (4,), ``tvlqr_R``: the stabilising TVLQR's;
+    ``blend``: the window (s) after the nominal's end over which the TVLQR's torque is
+    blended into the LQR's (0: switch at once).
+    """
 
     horizon: float
     Q: tuple[float, ...]
@@ -84,14 +88,17 @@ class FastSwingup:
             object.__setattr__(self, key, value)
 
     @classmethod
-    def from_preset(cls, robot: str, **changes) -> FastSwingup:
-        """The shipped problem of ``robot`` (``presets/fast_tvlqr.yml``), with ``changes``
-        (``None`` values keep the preset's)."""
+    def from_preset(cls, robot: str, **changes: Any) -> FastSwingup:
+        """The shipped problem of ``robot`` (``presets/fast_tvlqr.yml``), with ``changes``.
+
+        ``None`` values keep the preset's.
+        """
         entry = load_preset("fast_tvlqr", robot)
         entry.pop("source", None)
         return cls(**(entry | {k: v for k, v in changes.items() if v is not None}))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """The problem as a JSON-ready mapping (weights as lists)."""
         return {"horizon": self.horizon, "Q": list(self.Q), "R": self.R, "Qf": list(self.Qf),
                 "lqr_Q": list(self.lqr_Q), "lqr_R": self.lqr_R, "tvlqr_Q": list(self.tvlqr_Q),
                 "tvlqr_R": self.tvlqr_R, "blend": self.blend}
@@ -101,7 +108,7 @@ class FastSwingup:
         cost = QuadraticCost.from_weights(self.Q, self.R, self.Qf, selection=design.selection)
         return TrajOptProblem(design, cost, max(2, int(round(self.horizon / dt))), dt)
 
-    def lqr(self, design: ModelParams, torque_limit=None) -> LQRController:
+    def lqr(self, design: ModelParams, torque_limit: ArrayLike | None = None) -> LQRController:
         """The balancing LQR at the upright."""
         return LQRController(design, Q=self.lqr_Q, R=self.lqr_R, torque_limit=torque_limit)
 
@@ -132,9 +139,12 @@ def fast_nominal(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIM
 
 
 def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt, *,
-               torque_limit=None, cache: bool = True) -> SwitchingController | BlendedHandover:
-    """TVLQR (final cost the LQR's ``S``) along :func:`fast_nominal`, then, once the
-    nominal has ended, the balancing LQR (blended in over ``swingup.blend`` s)."""
+               torque_limit: ArrayLike | None = None,
+               cache: bool = True) -> SwitchingController | BlendedHandover:
+    """TVLQR (final cost the LQR's ``S``) along :func:`fast_nominal`, then the balancing LQR.
+
+    The LQR takes over once the nominal has ended (blended in over ``swingup.blend`` s).
+    """
     from .tvlqr import TVLQRController
 
     lqr = swingup.lqr(design, torque_limit)
@@ -146,8 +156,12 @@ def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMIN
     return SwitchingController(tv, lqr, AfterTime(nominal.t[-1]))
 
 
-def _factory(params: ModelParams, *, horizon=None, Q=None, R=None, Qf=None, lqr_Q=None,
-             lqr_R=None, tvlqr_Q=None, tvlqr_R=None, blend=None, torque_limit=None):
+def _factory(params: ModelParams, *, horizon: float | None = None, Q: ArrayLike | None = None,
+             R: float | None = None, Qf: ArrayLike | None = None,
+             lqr_Q: ArrayLike | None = None, lqr_R: float | None = None,
+             tvlqr_Q: ArrayLike | None = None, tvlqr_R: float | None = None,
+             blend: float | None = None, torque_limit: ArrayLike | None = None,
+             ) -> SwitchingController | BlendedHandover:
     """fast-tvlqr for the design model ``params`` (preset of its robot, options override)."""
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"fast-tvlqr is for the acrobot or the pendubot, not "
