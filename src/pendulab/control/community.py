@@ -24,9 +24,11 @@ import os
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from importlib import resources
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._typing import ArrayLike, ControllerLike, PathLike
 from ..dynamics.angles import UPRIGHT
 from ..errors import OptionError
 from ..filters import LowPass
@@ -37,6 +39,9 @@ from ..trajopt import Trajectory
 from .combinators import Filtered, StateInBox, SwitchingController, load_preset
 from .lqr import LQRController
 from .registry import ControllerRecord, RunSettings, register_record
+
+if TYPE_CHECKING:
+    from importlib.abc import Traversable  # importlib.resources.abc from Python 3.11
 
 __all__ = ["CommunityTrajectory", "community_trajectory", "community_design",
            "community_entry", "community_qf", "piecewise_fit", "COMMUNITY_MODEL",
@@ -52,8 +57,11 @@ RIG_KEYS = ("m1", "m2", "l1", "l2", "r1", "r2", "I1", "I2", "g", "gr")
 
 @dataclass(frozen=True)
 class CommunityTrajectory:
-    """A community trajectory folder: ``trajectory`` (t (n,), X (n, 4), U (n, 2), their
-    ``K``, ``k``), ``model`` (the model it was optimised on) and ``ilqr`` (the iLQR weights)."""
+    """A community trajectory folder ``name``: its trajectory, model and iLQR weights.
+
+    ``trajectory`` (t (n,), X (n, 4), U (n, 2), their ``K``, ``k``), ``model`` (the model it
+    was optimised on) and ``ilqr`` (the iLQR weights).
+    """
 
     name: str
     trajectory: Trajectory
@@ -61,7 +69,7 @@ class CommunityTrajectory:
     ilqr: dict
 
 
-def _folder(name: str):
+def _folder(name: str) -> Traversable:
     root = resources.files("pendulab.control") / "community"
     folder = root / name
     if not isinstance(name, str) or "/" in name or not folder.is_dir():
@@ -102,10 +110,14 @@ def community_design(params: ModelParams, model: ModelParams, entry: str) -> Mod
                          name=f"{model.name} (community design model)")
 
 
-def community_qf(spec, Q: np.ndarray, lqr: LQRController, dt: float) -> np.ndarray:
-    """pendulab's Qf (4, 4) for the community's per-step ``spec``: a diagonal (4,),
-    ``{"times_Q": c}`` or ``"lqr_cost_to_go"``, times ``dt`` (their recursion does not scale
-    the stage by dt, pendulab's does: the same gains need ``Qf dt``)."""
+def community_qf(spec: ArrayLike | str | dict[str, float], Q: np.ndarray, lqr: LQRController,
+                 dt: float) -> np.ndarray:
+    """Pendulab's Qf (4, 4) for the community's per-step ``spec``, times ``dt``.
+
+    ``spec`` is a diagonal (4,), ``{"times_Q": c}`` (``Q`` (4, 4) times c) or
+    ``"lqr_cost_to_go"`` (the ``S`` of ``lqr``). Their recursion does not scale the stage by
+    ``dt`` (s), pendulab's does: the same gains need ``Qf dt``.
+    """
     if isinstance(spec, str):
         if spec != "lqr_cost_to_go":
             raise OptionError(f"Qf {spec!r}: expected a diagonal, {{times_Q: c}} or "
@@ -121,7 +133,7 @@ def community_qf(spec, Q: np.ndarray, lqr: LQRController, dt: float) -> np.ndarr
     return np.asarray(qf, dtype=np.float64) * dt
 
 
-def community_entry(file: str, robot: str) -> tuple[dict, CommunityTrajectory]:
+def community_entry(file: str, robot: str) -> tuple[dict[str, Any], CommunityTrajectory]:
     """The preset ``presets/<file>.yml`` for ``robot`` and its trajectory folder."""
     preset = load_preset(file, robot)
     if "trajectory" not in preset:
@@ -130,10 +142,13 @@ def community_entry(file: str, robot: str) -> tuple[dict, CommunityTrajectory]:
 
 
 def piecewise_fit(trajectory: Trajectory, pieces: int = 40, degree: int = 3) -> Trajectory:
-    """``X`` and ``U`` fitted per column by least-squares polynomials of ``degree`` on
-    ``pieces`` equal pieces of the time span (a sample on a boundary belongs to the later
-    piece; the last one to the last piece), at the trajectory's own times; gains dropped.
-    The community's iLQR-MPC entry starts from (and tracks) this fit of its trajectory."""
+    """``X`` and ``U`` fitted per column by least-squares polynomials, gains dropped.
+
+    Polynomials of ``degree`` on ``pieces`` equal pieces of the time span (a sample on a
+    boundary belongs to the later piece; the last one to the last piece), at the
+    trajectory's own times. The community's iLQR-MPC entry starts from (and tracks) this
+    fit of its trajectory.
+    """
     pieces, degree = int(pieces), int(degree)
     t = trajectory.t
     if pieces < 1 or degree < 0 or t.size < pieces * (degree + 1):
@@ -152,9 +167,12 @@ def piecewise_fit(trajectory: Trajectory, pieces: int = 40, degree: int = 3) -> 
                                     f"{degree}"))
 
 
-def _entry(name: str, file: str, params: ModelParams, trajectory):
-    """The preset, the design model and the trajectory of entry ``name`` (``trajectory``:
-    None for theirs, a CSV path or a Trajectory)."""
+def _entry(name: str, file: str, params: ModelParams, trajectory: Trajectory | PathLike | None,
+           ) -> tuple[dict[str, Any], ModelParams, Trajectory]:
+    """The preset, the design model and the trajectory of entry ``name``.
+
+    ``trajectory``: None for theirs, a CSV path or a Trajectory.
+    """
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"{name} is for the acrobot or the pendubot, not {params.robot!r}")
     preset, entry = community_entry(file, params.robot)
@@ -167,22 +185,28 @@ def _entry(name: str, file: str, params: ModelParams, trajectory):
     return preset, design, traj
 
 
-def _lqr(preset: dict, design: ModelParams, lqr_Q, lqr_R, torque_limit) -> LQRController:
+def _lqr(preset: dict[str, Any], design: ModelParams, lqr_Q: ArrayLike | None,
+         lqr_R: ArrayLike | None, torque_limit: ArrayLike | None) -> LQRController:
     """The entry's LQR at the upright (the preset's weights unless overridden)."""
     return LQRController(design, Q=preset["lqr"]["Q"] if lqr_Q is None else lqr_Q,
                          R=preset["lqr"]["R"] if lqr_R is None else lqr_R,
                          torque_limit=torque_limit)
 
 
-def _handover(preset: dict, primary, lqr, handover_eps) -> SwitchingController:
+def _handover(preset: dict[str, Any], primary: ControllerLike, lqr: LQRController,
+              handover_eps: ArrayLike | None) -> SwitchingController:
     """``primary``, then once, for good, ``lqr`` inside the box ``handover_eps``."""
     eps = preset["handover_eps"] if handover_eps is None else handover_eps
     return SwitchingController(primary, lqr, StateInBox(UPRIGHT, eps), latch=True)
 
 
-def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf=None,
-                     handover_eps=None, lqr_Q=None, lqr_R=None, velocity_filter=None,
-                     torque_limit=None):
+def _tvlqr_community(params: ModelParams, trajectory: Trajectory | PathLike | None = None, *,
+                     Q: ArrayLike | None = None, R: ArrayLike | None = None,
+                     Qf: ArrayLike | str | dict[str, float] | None = None,
+                     handover_eps: ArrayLike | None = None, lqr_Q: ArrayLike | None = None,
+                     lqr_R: ArrayLike | None = None,
+                     velocity_filter: ArrayLike | bool | None = None,
+                     torque_limit: ArrayLike | None = None) -> ControllerLike:
     """The community's TVLQR entry: their trajectory, TVLQR weights and handover box."""
     from .tvlqr import TVLQRController
 
@@ -198,16 +222,21 @@ def _tvlqr_community(params: ModelParams, trajectory=None, *, Q=None, R=None, Qf
                                 else velocity_filter)
 
 
-def with_velocity_filter(controller, alpha):
-    """``controller`` behind the low-pass ``alpha`` (4,) (per control step), or unchanged
-    for ``False``/``None`` (an entry's ``velocity_filter``)."""
+def with_velocity_filter(controller: ControllerLike,
+                         alpha: ArrayLike | bool | None) -> ControllerLike:
+    """``controller`` behind the low-pass ``alpha`` (4,) (per control step).
+
+    Unchanged for ``False``/``None`` (an entry's ``velocity_filter``).
+    """
     if alpha is None or alpha is False:
         return controller
     return Filtered(controller, LowPass(alpha))
 
 
-def _riccati_community(params: ModelParams, trajectory=None, *, handover_eps=None, lqr_Q=None,
-                       lqr_R=None, torque_limit=None):
+def _riccati_community(params: ModelParams, trajectory: Trajectory | PathLike | None = None, *,
+                       handover_eps: ArrayLike | None = None, lqr_Q: ArrayLike | None = None,
+                       lqr_R: ArrayLike | None = None,
+                       torque_limit: ArrayLike | None = None) -> SwitchingController:
     """The community's iLQR-Riccati entry: ``u = u_d + k + K (x - x_d)``, then LQR."""
     from .riccati import RiccatiController
 
@@ -225,8 +254,11 @@ _MPC_KEYS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "ls_s
              "R", "Qf", "final_phase")
 
 
-def _mpc_community(params: ModelParams, trajectory=None, *, handover_eps=None, lqr_Q=None,
-                   lqr_R=None, torque_limit=None, fit_pieces=None, fit_degree=None, **mpc):
+def _mpc_community(params: ModelParams, trajectory: Trajectory | PathLike | None = None, *,
+                   handover_eps: ArrayLike | None = None, lqr_Q: ArrayLike | None = None,
+                   lqr_R: ArrayLike | None = None, torque_limit: ArrayLike | None = None,
+                   fit_pieces: int | None = None, fit_degree: int | None = None,
+                   **mpc: Any) -> SwitchingController:
     """The community's iLQR-MPC entry: MPC tracking their fitted trajectory, then LQR."""
     from .ilqr_mpc import stabilizing_mpc
 

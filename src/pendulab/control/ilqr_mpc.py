@@ -19,12 +19,13 @@ settings ship as presets (``presets/ilqr_mpc.yml``, ``presets/ilqr_mpc_free.yml`
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numba
 import numpy as np
 from numba.extending import register_jitable
 
+from .._typing import ArrayLike, FloatArray
 from ..contracts import CompiledPolicy, Controller, as_state
 from ..dynamics import equations as eq
 from ..dynamics.angles import HANGING, UPRIGHT, wrap_to_pi
@@ -34,6 +35,9 @@ from ..trajopt import _kernels as kn
 from ..trajopt.ilqr import STATUS, ILQROptions, ilqr
 from ..trajopt.problem import QuadraticCost, TrajOptProblem, check_actuated
 from .combinators import Nominal, knot, load_preset
+
+if TYPE_CHECKING:
+    from ..trajopt import Trajectory
 
 __all__ = ["ILQRMPCController", "MPC_OPTIONS", "stabilizing_mpc", "free_mpc", "mpc_preset",
            "online_initial_guess", "mpc_policy"]
@@ -81,7 +85,8 @@ def _mpc_step(t, x, data, b):
 
     ``data`` is the controller buffer, ``b`` its :func:`_views`. The warm-start trajectory
     (``b.hg``, ``b.Xg``, ``b.Ug``) gives its window in ``b.Xgw``, ``b.Ugw`` (N+1, 4/2): the
-    inputs entering the horizon."""
+    inputs entering the horizon.
+    """
     dt, goal, Xref, Uref, X, U, st = data[1], b.goal, b.Xref, b.Uref, b.X, b.U, b.st
     opts, lo, hi = b.opts, b.lo, b.hi
     N = X.shape[0] - 1
@@ -160,11 +165,13 @@ def _buffer_size(N: int, n_nominal: int, n_guess: int, n_hist: int) -> int:
 
 @register_jitable
 def _views(data):
-    """The arrays in the buffer ``data`` (views, in compiled code as in Python): ``pv``
-    (19,), ``goal`` (4,), ``lo``, ``hi`` (2,), ``opts``, ``Wx`` (2, 2, 4, 4), ``Wu`` (2, 2,
+    """The arrays in the buffer ``data`` (views, in compiled code as in Python).
+
+    ``pv`` (19,), ``goal`` (4,), ``lo``, ``hi`` (2,), ``opts``, ``Wx`` (2, 2, 4, 4), ``Wu`` (2, 2,
     2), ``We`` (2, 2), the nominal's header (3,), ``Xnom``, ``Unom``, the guess's header,
     ``Xg``, ``Ug``, then ``Xref``, ``Uref``, ``Xgw``, ``Ugw``, ``X``, ``U``, ``Xn``, ``Un``
-    (N+1, 4/2), ``F`` (N, 4, 6), ``K`` (N+1, 2, 4), ``k`` (N+1, 2), ``hist``, ``st`` (5,)."""
+    (N+1, 4/2), ``F`` (N, 4, 6), ``K`` (N+1, 2, 4), ``k`` (N+1, 2), ``hist``, ``st`` (5,).
+    """
     N = int(data[4])
     n, nn, ng, nh = N + 1, int(data[5]), int(data[6]), int(data[7])
     o = _HEAD
@@ -214,7 +221,8 @@ def mpc_policy(t, x, data):
     """One MPC control step on the controller buffer ``data``: ``(u1, u2)`` (N m).
 
     ``x`` is the measured state (4-tuple); the compiled policy of
-    :meth:`ILQRMPCController.compiled` and the Python calls both run this."""
+    :meth:`ILQRMPCController.compiled` and the Python calls both run this.
+    """
     return _mpc_step(t, x, data, _views(data))
 
 
@@ -242,10 +250,11 @@ class ILQRMPCController(Controller):
     and ``prediction`` holds the predicted states (N+1, 4).
     """
 
-    def __init__(self, params: ModelParams, trajectory=None, *, cost: QuadraticCost,
-                 final_phase: QuadraticCost | None = None, N: int = 100, dt: float = 0.005,
-                 options: ILQROptions | None = None, goal=UPRIGHT, torque_limit=None,
-                 initial_guess=None) -> None:
+    def __init__(self, params: ModelParams, trajectory: Trajectory | None = None, *,
+                 cost: QuadraticCost, final_phase: QuadraticCost | None = None, N: int = 100,
+                 dt: float = 0.005, options: ILQROptions | None = None,
+                 goal: ArrayLike = UPRIGHT, torque_limit: ArrayLike | None = None,
+                 initial_guess: Trajectory | None = None) -> None:
         check_actuated(params)
         if isinstance(N, bool) or int(N) != N or N < 2:
             raise OptionError(f"MPC horizon N must be an integer >= 2, got {N!r}")
@@ -302,19 +311,22 @@ class ILQRMPCController(Controller):
         self._st[:] = 0.0
         self._st[_MU] = self.options.mu_init
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The first input (2,) (N m) of the MPC solve at ``t`` (s) from the state ``x`` (4,)."""
         x = as_state(x)
         u = mpc_policy(float(t), (x[0], x[1], x[2], x[3]), self._data)
         return np.array((u[0], u[1]))
 
     def compiled(self) -> CompiledPolicy:
-        """The compiled form: :func:`mpc_policy` on the controller's own buffer (a run
-        continues from, and leaves, the same warm start as the Python calls)."""
+        """The compiled form: :func:`mpc_policy` on the controller's own buffer.
+
+        A run continues from, and leaves, the same warm start as the Python calls.
+        """
         return CompiledPolicy(mpc_policy, self._data)
 
     @property
     def last_iterations(self) -> int:
-        """iLQR iterations of the last control step."""
+        """The iLQR iterations of the last control step."""
         return int(self._st[_ITERS])
 
     @property
@@ -328,13 +340,13 @@ class ILQRMPCController(Controller):
         return self._X.copy()
 
 
-def mpc_preset(robot: str, free: bool = False) -> dict:
+def mpc_preset(robot: str, free: bool = False) -> dict[str, Any]:
     """The paper's MPC settings for ``robot`` (from ``presets/ilqr_mpc[_free].yml``)."""
     return load_preset("ilqr_mpc_free" if free else "ilqr_mpc", robot)
 
 
-def _options(p: dict) -> ILQROptions:
-    """iLQR options from preset entries (``max_iter``, ``atol``, ``mu_*``, ``ls_steps``)."""
+def _options(p: dict[str, Any]) -> ILQROptions:
+    """The iLQR options from preset entries (``max_iter``, ``atol``, ``mu_*``, ``ls_steps``)."""
     return ILQROptions(max_iter=int(p["max_iter"]), rtol=0.0,
                        atol=float(p["atol"]), mu_init=float(p["mu_init"]),
                        mu_min=float(p["mu_min"]), mu_max=float(p["mu_max"]),
@@ -342,11 +354,17 @@ def _options(p: dict) -> ILQROptions:
 
 
 def online_initial_guess(params: ModelParams, cost: QuadraticCost, N: int, dt: float,
-                         options: ILQROptions, x0=HANGING, goal=UPRIGHT):
-    """The free MPC's initial guess: iLQR on its own cost over ``N`` steps of ``dt`` s from
-    ``x0`` (zero initial inputs), as the reference implementation computes it at start-up.
-    Returns the :class:`~pendulab.trajopt.Trajectory` (converged or not)."""
-    problem = TrajOptProblem(params, cost, int(N), float(dt), x0=x0, goal=goal)
+                         options: ILQROptions, x0: ArrayLike = HANGING,
+                         goal: ArrayLike = UPRIGHT) -> Trajectory:
+    """The free MPC's initial guess: iLQR on its own cost over ``N`` steps of ``dt`` s.
+
+    From ``x0`` (4,) (zero initial inputs) to ``goal`` (4,), as the reference
+    implementation computes it at start-up. Returns the
+    :class:`~pendulab.trajopt.Trajectory` (converged or not).
+    """
+    # (as float arrays, the fields' type; TrajOptProblem makes the same conversion)
+    problem = TrajOptProblem(params, cost, int(N), float(dt), x0=np.asarray(x0, dtype=np.float64),
+                             goal=np.asarray(goal, dtype=np.float64))
     return ilqr(problem, options=options)
 
 
@@ -356,7 +374,8 @@ MPC_OPTIONS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "ls
                "initial_guess", "x0")
 
 
-def _from_preset(params: ModelParams, trajectory, free: bool, overrides: dict):
+def _from_preset(params: ModelParams, trajectory: Trajectory | None, free: bool,
+                 overrides: dict[str, Any]) -> ILQRMPCController:
     p = mpc_preset(params.robot, free) | overrides
     sel = params.selection
     cost = QuadraticCost.from_weights(p["Q"], p["R"], p["Qf"], energy=p.get("energy", 0.0),
@@ -378,18 +397,22 @@ def _from_preset(params: ModelParams, trajectory, free: bool, overrides: dict):
                              torque_limit=p.get("torque_limit"), initial_guess=guess)
 
 
-def stabilizing_mpc(params: ModelParams, trajectory, **overrides) -> ILQRMPCController:
-    """iLQR-MPC stabilising ``trajectory`` with the paper's settings for ``params.robot``;
-    keyword ``overrides`` replace preset entries (``N``, ``dt``, ``max_iter``, ``Q``, ...)."""
+def stabilizing_mpc(params: ModelParams, trajectory: Trajectory | None,
+                    **overrides: Any) -> ILQRMPCController:
+    """An iLQR-MPC stabilising ``trajectory`` with the paper's settings for ``params.robot``.
+
+    Keyword ``overrides`` replace preset entries (``N``, ``dt``, ``max_iter``, ``Q``, ...).
+    """
     if trajectory is None:
         raise OptionError("stabilizing_mpc needs a nominal trajectory; use free_mpc without")
     return _from_preset(params, trajectory, False, overrides)
 
 
-def free_mpc(params: ModelParams, **overrides) -> ILQRMPCController:
+def free_mpc(params: ModelParams, **overrides: Any) -> ILQRMPCController:
     """Free iLQR-MPC (fixed goal, no nominal) with the paper's settings for ``params.robot``.
 
     The preset's ``initial_guess`` (``N``, ``max_iter``) is computed online at construction
     by :func:`online_initial_guess` from ``x0``; ``initial_guess=None`` starts from zero
-    inputs, a trajectory object is used as given."""
+    inputs, a trajectory object is used as given.
+    """
     return _from_preset(params, None, True, overrides)
