@@ -8,10 +8,13 @@ returning a :class:`CompiledPolicy`) gives the torques of the Python form.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike
 from ..contracts import CompiledPolicy
 from ..dynamics.angles import HANGING, UPRIGHT
 from ..dynamics.integrators import step
@@ -42,13 +45,16 @@ class ControllerReport:
 
     @property
     def ok(self) -> bool:
+        """Whether every check passed."""
         return all(c.passed for c in self.checks)
 
     @property
     def failures(self) -> list[Check]:
+        """The checks that failed, in order."""
         return [c for c in self.checks if not c.passed]
 
     def add(self, name: str, passed: bool, message: str) -> bool:
+        """Record a check; returns whether it passed."""
         self.checks.append(Check(name, bool(passed), message))
         return bool(passed)
 
@@ -60,7 +66,8 @@ class ControllerReport:
         return "\n".join([*lines, f"{self.controller} {verdict}"])
 
 
-def _states(rng: np.random.Generator, n_random: int, start) -> list[tuple[str, np.ndarray]]:
+def _states(rng: np.random.Generator, n_random: int,
+            start: ArrayLike) -> list[tuple[str, np.ndarray]]:
     """Named test states: hanging, upright, the start, then seeded random ones."""
     fixed = [("hanging", HANGING), ("upright", UPRIGHT), ("start", np.asarray(start, float))]
     rand = np.column_stack([rng.uniform(-np.pi, np.pi, (n_random, 2)),
@@ -69,13 +76,14 @@ def _states(rng: np.random.Generator, n_random: int, start) -> list[tuple[str, n
         [(f"random {i}", x) for i, x in enumerate(rand)]
 
 
-def _outputs(controller, states, dt: float) -> list:
+def _outputs(controller: Any, states: list[tuple[str, np.ndarray]], dt: float) -> list[Any]:
     """Reset, then the raw outputs at ``states`` (at times 0, dt, 2 dt, ...)."""
     controller.reset()
     return [controller(k * dt, x.copy()) for k, (_, x) in enumerate(states)]
 
 
-def _closed_loop(params: ModelParams, policy, x0, steps: int, dt: float) -> np.ndarray:
+def _closed_loop(params: ModelParams, policy: Callable[[float, np.ndarray], ArrayLike],
+                 x0: ArrayLike, steps: int, dt: float) -> np.ndarray:
     """Torques (steps, 2) of ``policy(t, x) -> u`` on the design model (RK4, clipped)."""
     pv, limit, sel = params.plant_array(), params.torque_limit, params.selection
     x, out = np.asarray(x0, dtype=float), np.full((steps, 2), np.nan)
@@ -88,7 +96,8 @@ def _closed_loop(params: ModelParams, policy, x0, steps: int, dt: float) -> np.n
     return out
 
 
-def check_controller(controller, params: ModelParams, *, options: dict | None = None,
+def check_controller(controller: object, params: ModelParams, *,
+                     options: dict[str, Any] | None = None,
                      seed: int = 0, n_random: int = 8, steps: int = 100, dt: float = 0.002,
                      atol: float = 1e-9) -> ControllerReport:
     """Check a controller against the contract.
@@ -176,7 +185,8 @@ def check_controller(controller, params: ModelParams, *, options: dict | None = 
     return report
 
 
-def _check_compiled(report: ControllerReport, controller, params: ModelParams, x0,
+def _check_compiled(report: ControllerReport, controller: Any, params: ModelParams,
+                    x0: ArrayLike,
                     steps: int, dt: float, atol: float) -> None:
     compiled = getattr(controller, "compiled", None)
     try:
