@@ -20,8 +20,10 @@ import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import Any, TypeVar, cast
 
+from .._typing import ControllerLike
 from ..dynamics.compensation import COMPENSATION_MODES
 from ..errors import ControllerError, OptionError, PendulabError
 from ..params import ModelParams
@@ -29,6 +31,8 @@ from ..params import ModelParams
 __all__ = ["ControllerRecord", "RunSettings", "RigSettings", "RIG_ESTIMATORS", "register",
            "register_record", "make_controller", "available_controllers", "controller_record",
            "registered_names", "ENTRY_POINT_GROUP", "HANGING_START", "DEFAULT_TIMING", "DEFAULT_DT"]
+
+_Factory = TypeVar("_Factory", bound=Callable[..., Any])
 
 #: Entry-point group of plug-in controllers.
 ENTRY_POINT_GROUP = "pendulab.controllers"
@@ -52,8 +56,10 @@ _ESTIMATOR_KEYS = ("box", "R_meas", "Q_proc")
 
 @dataclass(frozen=True)
 class RigSettings:
-    """How ``pendulab rig run`` runs a controller by default: the rig's settings, which no
-    simulation command reads (the study, the benchmarks and ``simulate`` keep theirs).
+    """How ``pendulab rig run`` runs a controller by default.
+
+    These are the rig's settings, which no simulation command reads (the study, the
+    benchmarks and ``simulate`` keep theirs).
 
     ``estimator``: ``"kalman"`` feeds the controller a Kalman estimate near the upright
     (:class:`~pendulab.control.estimation.UprightEstimator`), ``"none"`` the readings;
@@ -83,8 +89,8 @@ class RigSettings:
         """The estimator's keywords for ``robot`` (a copy)."""
         return dict(self.estimator_options.get(robot, {}))
 
-    def to_dict(self) -> dict:
-        """For the run record."""
+    def to_dict(self) -> dict[str, Any]:
+        """The settings as a JSON-ready mapping, for the run record."""
         return {"estimator": self.estimator,
                 "options": {r: dict(o) for r, o in self.options.items()},
                 "estimator_options": {r: dict(o) for r, o in self.estimator_options.items()}}
@@ -151,11 +157,10 @@ class ControllerRecord:
                               f"{type(self.rig).__name__}")
         if not isinstance(self.timing, RunSettings):
             object.__setattr__(self, "timing", RunSettings(*self.timing))
-        if self.options is None:
-            object.__setattr__(self, "options", _signature_options(self.name, self.factory))
-        else:
-            object.__setattr__(self, "options", tuple(self.options))
-        unknown = sorted({k for o in self.rig.options.values() for k in o} - set(self.options))
+        options = (_signature_options(self.name, self.factory) if self.options is None
+                   else tuple(self.options))
+        object.__setattr__(self, "options", options)
+        unknown = sorted({k for o in self.rig.options.values() for k in o} - set(options))
         if unknown:
             raise OptionError(f"controller {self.name!r}: its rig settings name unknown "
                               f"option(s) {', '.join(unknown)}")
@@ -164,17 +169,18 @@ class ControllerRecord:
             object.__setattr__(self, "help", doc.strip().splitlines()[0] if doc.strip()
                                else "plug-in controller")
 
-    def check_options(self, options: Mapping) -> None:
+    def check_options(self, options: Mapping[str, Any]) -> None:
         """Raise :class:`OptionError` naming the known options if ``options`` has others."""
-        unknown = [k for k in options if k not in self.options]
+        known = cast(tuple[str, ...], self.options)  # never None after __post_init__
+        unknown = [k for k in options if k not in known]
         if unknown:
             hint = (" (it tracks no nominal trajectory)" if "trajectory" in unknown
                     and not self.nominal else "")
             raise OptionError(f"controller {self.name!r} takes no option "
                               f"{', '.join(repr(k) for k in unknown)}{hint}; its options: "
-                              f"{', '.join(self.options) or 'none'}")
+                              f"{', '.join(known) or 'none'}")
 
-    def build(self, params: ModelParams, **options):
+    def build(self, params: ModelParams, **options: Any) -> ControllerLike:
         """The controller for the design model ``params`` (options checked first)."""
         self.check_options(options)
         try:
@@ -218,11 +224,14 @@ def register_record(record: ControllerRecord) -> ControllerRecord:
     return record
 
 
-def register(name: str, help: str = "", **fields):
-    """Decorator registering ``factory(params, **options)`` under ``name``; ``fields`` are
-    the other :class:`ControllerRecord` fields (``nominal``, ``x0``, ``timing``, ...)."""
+def register(name: str, help: str = "", **fields: Any) -> Callable[[_Factory], _Factory]:
+    """Decorator registering ``factory(params, **options)`` under ``name``.
 
-    def deco(factory):
+    ``fields`` are the other :class:`ControllerRecord` fields (``nominal``, ``x0``,
+    ``timing``, ...). The factory is returned unchanged.
+    """
+
+    def deco(factory: _Factory) -> _Factory:
         register_record(ControllerRecord(name, factory, help, **fields))
         return factory
 
@@ -253,9 +262,11 @@ def available_controllers() -> dict[str, str]:
 
 
 def controller_record(name: str) -> ControllerRecord:
-    """The record of a registered name, an entry point, or a plug-in spec
-    ``package.module:attr`` / ``path/to/file.py:attr`` (``attr``: a
-    :class:`ControllerRecord` or a factory, which gets a record with the defaults)."""
+    """The record of a registered name, an entry point, or a plug-in spec.
+
+    A spec is ``package.module:attr`` / ``path/to/file.py:attr`` (``attr``: a
+    :class:`ControllerRecord` or a factory, which gets a record with the defaults).
+    """
     _load_builtins()
     if not isinstance(name, str) or not name:
         raise OptionError(f"a controller name must be a non-empty string, got {name!r}")
@@ -282,13 +293,15 @@ def controller_record(name: str) -> ControllerRecord:
     return record
 
 
-def make_controller(name: str, params: ModelParams, **options):
-    """Build the controller ``name`` (a registered name or a plug-in spec) for the design
-    model ``params``; unknown ``options`` are refused."""
+def make_controller(name: str, params: ModelParams, **options: Any) -> ControllerLike:
+    """Build the controller ``name`` (a registered name or a plug-in spec) for ``params``.
+
+    ``params`` is the design model; unknown ``options`` are refused.
+    """
     return controller_record(name).build(params, **options)
 
 
-def _as_record(name: str, target, where: str) -> ControllerRecord:
+def _as_record(name: str, target: object, where: str) -> ControllerRecord:
     if isinstance(target, ControllerRecord):
         return replace(target, name=name)
     if not callable(target) or isinstance(target, type):
@@ -297,7 +310,7 @@ def _as_record(name: str, target, where: str) -> ControllerRecord:
     return ControllerRecord(name, target)
 
 
-def _load_spec(spec: str):
+def _load_spec(spec: str) -> object:
     """The object ``attr`` of a spec ``module:attr`` or ``file.py:attr``."""
     source, _, attr = spec.rpartition(":")
     if not source or not attr:
@@ -316,7 +329,7 @@ def _load_spec(spec: str):
     except Exception as exc:  # noqa: BLE001 - a plug-in's import: one line
         raise OptionError(f"controller plug-in {spec!r}: importing {source} failed: "
                           f"{type(exc).__name__}: {exc}") from None
-    target = module
+    target: object = module
     for part in attr.split("."):
         if not hasattr(target, part):
             raise OptionError(f"controller plug-in {spec!r}: {source} has no attribute {attr!r}")
@@ -324,7 +337,7 @@ def _load_spec(spec: str):
     return target
 
 
-def _import_file(source: str):
+def _import_file(source: str) -> ModuleType:
     path = Path(source).expanduser().resolve()
     if not path.is_file():
         raise OptionError(f"controller plug-in file {source} does not exist")
@@ -333,6 +346,8 @@ def _import_file(source: str):
     if module_name in sys.modules:
         return sys.modules[module_name]
     spec = importlib.util.spec_from_file_location(module_name, path)
+    if spec is None or spec.loader is None:  # e.g. a file without the .py suffix
+        raise OptionError(f"controller plug-in file {source} cannot be imported")
     module = importlib.util.module_from_spec(spec)
     sys.modules[module_name] = module  # so classes defined there pickle and numba caches
     try:
