@@ -1,5 +1,7 @@
-"""Combinators and small controllers (SPEC.md 4.5): switching, saturation, compensation,
-filtering, PID, feed-forward playback and random exploration.
+"""Combinators and small controllers (SPEC.md 4.5).
+
+Switching, saturation, compensation, filtering, PID, feed-forward playback and random
+exploration.
 
 Wrappers take a controller and return one (``reset()``, ``__call__(t, x) -> (2,)``). Where
 all parts have a compiled form (:meth:`Controller.compiled`), the wrapper has one too, so
@@ -17,24 +19,32 @@ Nominal trajectories (:class:`Nominal`) are looked up by time: the knot ``i`` wi
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
+from typing import Any
 
 import numba
 import numpy as np
 from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
+from .._typing import ArrayLike, ControllerLike, FloatArray, SeedLike
 from ..contracts import CompiledPolicy, Controller, as_state, as_torque
 from ..dynamics import equations as eq
 from ..dynamics import gravity_vector
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..dynamics.kernels import CONDITION_TYPE, POLICY_TYPE
 from ..errors import DataFormatError, OptionError, ShapeError
-from ..filters.base import check_filter
+from ..filters.base import OnlineFilter, check_filter
 from ..io.csv import check_time
 from ..params import ModelParams
 from ..params.yaml_format import parse_yaml
+
+#: A switching condition: time (s) and state (4,) to whether it holds.
+_ConditionLike = Callable[[float, FloatArray], object]
+#: A compiled policy's function: ``fn(t, x_tuple, data) -> (u1, u2)``.
+_Policy = Callable[..., tuple[float, float]]
 
 __all__ = [
     "Nominal", "load_preset", "call_policy",
@@ -45,14 +55,15 @@ __all__ = [
 
 
 # --- helpers ------------------------------------------------------------------------------
-def call_policy(fn, t: float, x, data: np.ndarray) -> np.ndarray:
+def call_policy(fn: _Policy, t: float, x: ArrayLike,
+                data: np.ndarray) -> FloatArray:
     """Evaluate a compiled policy ``fn(t, x_tuple, data) -> (u1, u2)`` from Python: (2,)."""
     x = as_state(x)
     u = fn(float(t), (x[0], x[1], x[2], x[3]), data)
     return np.array((u[0], u[1]))
 
 
-def _pair(value, name: str) -> np.ndarray:
+def _pair(value: ArrayLike, name: str) -> np.ndarray:
     """A per-joint quantity as a float array (2,) (a scalar applies to both joints)."""
     arr = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,)) if np.ndim(value) == 0 \
         else np.asarray(value, dtype=np.float64)
@@ -61,7 +72,7 @@ def _pair(value, name: str) -> np.ndarray:
     return arr.copy()
 
 
-def load_preset(file: str, robot: str, model: str | None = None) -> dict:
+def load_preset(file: str, robot: str, model: str | None = None) -> dict[str, Any]:
     """Read the shipped preset ``presets/<file>.yml`` for ``robot`` (and ``model``, e.g. M1).
 
     The file maps robot names to settings; a robot's ``models`` mapping holds per-model
@@ -104,8 +115,13 @@ class Nominal:
     U: np.ndarray
 
     @classmethod
-    def of(cls, trajectory, X=None, U=None) -> Nominal:
-        """``Nominal.of(traj)`` or ``Nominal.of(t, X, U)``; ``U=None`` means zero input."""
+    def of(cls, trajectory: Any, X: ArrayLike | None = None,
+           U: ArrayLike | None = None) -> Nominal:
+        """``Nominal.of(traj)`` or ``Nominal.of(t, X, U)``; ``U=None`` means zero input.
+
+        ``traj`` is any object with ``t``, ``X``, ``U`` (duck-typed, hence ``Any``); ``t``
+        (n,) s, ``X`` (n, 4), ``U`` (n, 2) or (n - 1, 2) N m.
+        """
         if X is None and hasattr(trajectory, "X"):
             t, X, U = trajectory.t, trajectory.X, trajectory.U if U is None else U
         else:
@@ -178,7 +194,7 @@ def knot(header, t):
 
 
 # --- switching ----------------------------------------------------------------------------
-def _check_part(part, name: str):
+def _check_part(part: Any, name: str) -> Any:
     if not callable(part):
         raise OptionError(f"{name} must be a controller (callable with reset()), "
                           f"got {type(part).__name__}")
@@ -194,7 +210,8 @@ class SwitchingController(Controller):
     compiled run. Compiled when ``primary``, ``fallback`` and ``condition`` all are.
     """
 
-    def __init__(self, primary, fallback, condition, latch: bool = True) -> None:
+    def __init__(self, primary: ControllerLike, fallback: ControllerLike,
+                 condition: _ConditionLike, latch: bool = True) -> None:
         self.primary = _check_part(primary, "primary")
         self.fallback = _check_part(fallback, "fallback")
         self.condition = _check_part(condition, "condition")
@@ -204,6 +221,7 @@ class SwitchingController(Controller):
         self.reset()
 
     def reset(self) -> None:
+        """Back to the primary; reset the parts."""
         self._switched = False
         self._switch_time: float | None = None
         self._data: np.ndarray | None = None
@@ -223,7 +241,8 @@ class SwitchingController(Controller):
         """``"primary"`` or ``"fallback"`` (Python loop only)."""
         return "fallback" if self._switched else "primary"
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: FloatArray) -> FloatArray:
+        """The active part's torques (2,) (N m) at ``t`` (s) in the state ``x`` (4,)."""
         if not (self.latch and self._switched):
             self._switched = bool(self.condition(t, x))
             if self._switched and self._switch_time is None:
@@ -232,13 +251,14 @@ class SwitchingController(Controller):
         return as_torque(part(t, x), type(part).__name__)
 
     def compiled(self) -> CompiledPolicy | None:
-        parts = [getattr(p, "compiled", lambda: None)() for p in
-                 (self.primary, self.fallback, self.condition)]
-        if any(p is None for p in parts):
+        """The compiled switch, or ``None`` unless the three parts are compiled."""
+        first, second, cond = (getattr(p, "compiled", lambda: None)() for p in
+                               (self.primary, self.fallback, self.condition))
+        if first is None or second is None or cond is None:
             return None
-        head = np.array([float(self.latch), 0.0, -1.0, parts[0].data.size, parts[1].data.size])
-        self._data = np.concatenate([head] + [p.data for p in parts])
-        return CompiledPolicy(_switch_fn(parts[0].fn, parts[1].fn, parts[2].fn), self._data)
+        head = np.array([float(self.latch), 0.0, -1.0, first.data.size, second.data.size])
+        self._data = np.concatenate([head] + [p.data for p in (first, second, cond)])
+        return CompiledPolicy(_switch_fn(first.fn, second.fn, cond.fn), self._data)
 
 
 # layout of the switching data header
@@ -263,16 +283,20 @@ def _switch(t, x, data, primary, fallback, condition):
 
 
 @functools.cache
-def _typed_switch():
-    """:func:`_switch` over first-class functions (``POLICY_TYPE``, ``CONDITION_TYPE`` of
-    :mod:`pendulab.dynamics.kernels`): compiled once for all parts and cached on disk."""
+def _typed_switch() -> _Policy:
+    """:func:`_switch` over first-class functions, compiled once for all parts.
+
+    The types are ``POLICY_TYPE`` and ``CONDITION_TYPE`` of :mod:`pendulab.dynamics.kernels`;
+    the compiled function is cached on disk.
+    """
     sig = POLICY_TYPE.signature
     return numba.njit(sig.return_type(*sig.args, POLICY_TYPE, POLICY_TYPE, CONDITION_TYPE),
                       cache=True)(_switch)
 
 
 @functools.cache
-def _switch_fn(primary, fallback, condition):
+def _switch_fn(primary: _Policy, fallback: _Policy,
+               condition: Callable[..., bool]) -> _Policy:
     """Compiled switching policy over three compiled functions.
 
     A small closure over the cached :func:`_typed_switch` when the parts fit its types (the
@@ -300,17 +324,21 @@ def _switch_fn(primary, fallback, condition):
 class _Condition:
     """Base of switching conditions: ``condition(t, x) -> bool`` through a compiled kernel."""
 
-    fn = None  # the kernel fn(t, x_tuple, data) -> bool, a staticmethod
+    # the kernel fn(t, x_tuple, data) -> bool, each subclass's (a staticmethod); Any: its
+    # CompiledPolicy's fn is typed for policies, (u1, u2)
+    fn: Callable[..., Any]
     data: np.ndarray
 
     def reset(self) -> None:
         """Conditions are stateless."""
 
-    def __call__(self, t: float, x) -> bool:
+    def __call__(self, t: float, x: ArrayLike) -> bool:
+        """Whether the condition holds at ``t`` (s) in the state ``x`` (4,)."""
         x = as_state(x)
         return bool(self.fn(float(t), (x[0], x[1], x[2], x[3]), self.data))
 
     def compiled(self) -> CompiledPolicy:
+        """The compiled kernel with this condition's data (the ``fn`` returns a bool)."""
         return CompiledPolicy(self.fn, self.data.copy())
 
 
@@ -332,7 +360,7 @@ class CostToGoBelow(_Condition):
 
     fn = staticmethod(_ctg_below)
 
-    def __init__(self, lqr, cut: float) -> None:
+    def __init__(self, lqr: object, cut: float) -> None:
         S = np.asarray(getattr(lqr, "S", None), dtype=np.float64)
         if S.shape != (4, 4):
             raise OptionError(f"CostToGoBelow needs an LQR with S of shape (4, 4), got {S.shape}")
@@ -359,7 +387,8 @@ class StateInBox(_Condition):
 
     fn = staticmethod(_in_box)
 
-    def __init__(self, goal=UPRIGHT, box=(0.25, 0.25, 1.5, 1.5)) -> None:
+    def __init__(self, goal: ArrayLike = UPRIGHT,
+                 box: ArrayLike = (0.25, 0.25, 1.5, 1.5)) -> None:
         self.goal, self.box = as_state(goal, "goal"), as_state(box, "box")
         if np.any(self.box <= 0):
             raise OptionError(f"box must be positive, got {self.box}")
@@ -385,7 +414,7 @@ class AfterTime(_Condition):
 class Saturated(Controller):
     """``clip(controller(t, x), -limit, limit)``; ``limit`` (N m) scalar or (2,)."""
 
-    def __init__(self, controller, limit) -> None:
+    def __init__(self, controller: ControllerLike, limit: ArrayLike) -> None:
         self.controller = _check_part(controller, "controller")
         self.limit = _pair(limit, "limit")
         if np.any(self.limit < 0):
@@ -393,14 +422,17 @@ class Saturated(Controller):
         self.robot = getattr(controller, "robot", None)
 
     def reset(self) -> None:
+        """Reset the wrapped controller."""
         if hasattr(self.controller, "reset"):
             self.controller.reset()
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: FloatArray) -> FloatArray:
+        """The wrapped controller's torques (2,) (N m), clipped to ``limit``."""
         u = as_torque(self.controller(t, x), type(self.controller).__name__)
         return np.clip(u, -self.limit, self.limit)
 
     def compiled(self) -> CompiledPolicy | None:
+        """The compiled clip of the compiled controller, or ``None`` without one."""
         inner = getattr(self.controller, "compiled", lambda: None)()
         if inner is None:
             return None
@@ -408,7 +440,7 @@ class Saturated(Controller):
 
 
 @functools.cache
-def _saturated_fn(inner):
+def _saturated_fn(inner: _Policy) -> _Policy:
     @numba.njit
     def saturated(t, x, data):
         u1, u2 = inner(t, x, data[2:])
@@ -425,8 +457,8 @@ class FrictionCompensated(Controller):
     motor may only overcome its own friction). ``controller=None`` compensates alone.
     """
 
-    def __init__(self, controller, params: ModelParams, joints=(0, 1),
-                 passive_limit: float = 0.5) -> None:
+    def __init__(self, controller: ControllerLike | None, params: ModelParams,
+                 joints: Sequence[int] = (0, 1), passive_limit: float = 0.5) -> None:
         self.controller = None if controller is None else _check_part(controller, "controller")
         self.params = params
         self.pv = params.as_array()
@@ -440,35 +472,42 @@ class FrictionCompensated(Controller):
         self.robot = getattr(controller, "robot", None) or params.robot
 
     def reset(self) -> None:
-        if hasattr(self.controller, "reset"):
+        """Reset the wrapped controller, if any."""
+        if self.controller is not None and hasattr(self.controller, "reset"):
             self.controller.reset()
 
-    def compensation(self, x) -> np.ndarray:
-        """The compensation torque (2,) at state ``x``."""
+    def compensation(self, x: ArrayLike) -> np.ndarray:
+        """The compensation torque (2,) (N m) at state ``x`` (4,)."""
         x = as_state(x)
         f = np.array(eq.friction(self.pv, x[2], x[3])) * self.mask
         return np.clip(f, -self.limit, self.limit)
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: FloatArray) -> FloatArray:
+        """The controller's torques (2,) (N m; zero without one) plus the compensation."""
         u = np.zeros(2) if self.controller is None else \
             as_torque(self.controller(t, x), type(self.controller).__name__)
         return u + self.compensation(x)
 
 
 class GravityCompensation(Controller):
-    """Adds ``-G(q)`` of the model ``params`` on its active joints (holds a fully actuated
-    pendulum at rest anywhere); ``controller=None`` compensates alone."""
+    """Adds ``-G(q)`` of the model ``params`` on its active joints.
 
-    def __init__(self, params: ModelParams, controller=None) -> None:
+    It holds a fully actuated pendulum at rest anywhere; ``controller=None`` compensates
+    alone.
+    """
+
+    def __init__(self, params: ModelParams, controller: ControllerLike | None = None) -> None:
         self.params = params
         self.controller = None if controller is None else _check_part(controller, "controller")
         self.robot = params.robot
 
     def reset(self) -> None:
-        if hasattr(self.controller, "reset"):
+        """Reset the wrapped controller, if any."""
+        if self.controller is not None and hasattr(self.controller, "reset"):
             self.controller.reset()
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The controller's torques (2,) (N m; zero without one) minus ``G(q)`` (active joints)."""
         x = as_state(x)
         u = np.zeros(2) if self.controller is None else \
             as_torque(self.controller(t, x), type(self.controller).__name__)
@@ -477,9 +516,10 @@ class GravityCompensation(Controller):
 
 # --- state estimation ---------------------------------------------------------------------
 class Filtered(Controller):
-    """``controller(t, x_est)`` with ``x_est = filter(x_meas, u_prev)`` of an online filter
-    (:mod:`pendulab.filters`): the filter stage of the simulation (SPEC.md 3) for loops
-    without one, such as the rig's (``pendulab rig run --filter``).
+    """``controller(t, x_est)`` with ``x_est = filter(x_meas, u_prev)`` of an online filter.
+
+    The filter is one of :mod:`pendulab.filters`: the filter stage of the simulation
+    (SPEC.md 3) for loops without one, such as the rig's (``pendulab rig run --filter``).
 
     The filter starts in its steady state at the first measurement of a run (as the
     simulation's starts at ``x0``), or, with a condition ``start(t, x) -> bool``, at the
@@ -490,7 +530,8 @@ class Filtered(Controller):
     :attr:`switch_time` when it started (s).
     """
 
-    def __init__(self, controller, filter, start=None) -> None:
+    def __init__(self, controller: ControllerLike, filter: OnlineFilter,
+                 start: _ConditionLike | None = None) -> None:
         self.controller = _check_part(controller, "controller")
         self.filter = check_filter(filter)
         self.start = start
@@ -498,13 +539,15 @@ class Filtered(Controller):
         self.reset()
 
     def reset(self) -> None:
+        """Reset the controller; the filter starts again at the next start."""
         if hasattr(self.controller, "reset"):
             self.controller.reset()
         self._u_prev = np.zeros(2)
         self.estimate: np.ndarray | None = None
         self.switch_time: float | None = None
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The controller's torques (2,) (N m) on the estimate (once started) of ``x`` (4,)."""
         x = as_state(x)
         if self.estimate is None and (self.start is None or self.start(t, x)):
             self.filter.reset(x)
@@ -517,7 +560,7 @@ class Filtered(Controller):
         self._u_prev = u
         return u
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The filter and the wrapped controller (for run metadata)."""
         inner = getattr(self.controller, "describe", None)
         return {"filter": getattr(self.filter, "name", type(self.filter).__name__),
@@ -529,19 +572,22 @@ class Filtered(Controller):
 class _PID(Controller):
     """``u = u_ff - kp e - kd de - ki int(e) dt`` per joint, e = wrapped position error."""
 
-    def __init__(self, kp, kd, ki=0.0, torque_limit=None) -> None:
+    def __init__(self, kp: ArrayLike, kd: ArrayLike, ki: ArrayLike = 0.0,
+                 torque_limit: ArrayLike | None = None) -> None:
         self.kp, self.kd, self.ki = _pair(kp, "kp"), _pair(kd, "kd"), _pair(ki, "ki")
         self.torque_limit = None if torque_limit is None else _pair(torque_limit, "torque_limit")
         self.reset()
 
     def reset(self) -> None:
+        """Clear the integral."""
         self._integral = np.zeros(2)
         self._t_last: float | None = None
 
     def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
         raise NotImplementedError
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The PID torques (2,) (N m) at ``t`` (s) in the state ``x`` (4,)."""
         x_ref, u_ff = self._reference(t)
         e = state_error(as_state(x), x_ref)
         if self._t_last is not None and t > self._t_last:
@@ -554,14 +600,18 @@ class _PID(Controller):
 
 
 class PointPID(_PID):
-    """PID to a fixed state ``goal`` (4,); gains per joint (scalar or (2,)), N m per rad,
-    N m s / rad, N m / (rad s). Optional ``torque_limit`` (N m)."""
+    """PID to a fixed state ``goal`` (4,).
 
-    def __init__(self, goal, kp, kd, ki=0.0, torque_limit=None) -> None:
+    Gains per joint (scalar or (2,)), N m per rad, N m s / rad, N m / (rad s). Optional
+    ``torque_limit`` (N m).
+    """
+
+    def __init__(self, goal: ArrayLike, kp: ArrayLike, kd: ArrayLike, ki: ArrayLike = 0.0,
+                 torque_limit: ArrayLike | None = None) -> None:
         self.goal = as_state(goal, "goal")
         super().__init__(kp, kd, ki, torque_limit)
 
-    def _reference(self, t):
+    def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return self.goal, np.zeros(2)
 
 
@@ -573,19 +623,23 @@ class TrajectoryPID(_PID):
     :class:`pendulab.trajopt.Trajectory`. Time is clamped to the trajectory.
     """
 
-    def __init__(self, t, X=None, U_ff=None, kp=0.0, kd=0.0, ki=0.0, torque_limit=None) -> None:
+    def __init__(self, t: Any, X: ArrayLike | None = None, U_ff: ArrayLike | None = None,
+                 kp: ArrayLike = 0.0, kd: ArrayLike = 0.0, ki: ArrayLike = 0.0,
+                 torque_limit: ArrayLike | None = None) -> None:
         self.nominal = Nominal.of(t, X, U_ff)
         super().__init__(kp, kd, ki, torque_limit)
 
-    def _reference(self, t):
+    def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return self.nominal.state(t), self.nominal.input(t)
 
 
 class FeedForward(Controller):
-    """Open-loop playback of ``U`` (n, 2) at times ``t`` (n,) (held over each step, the last
-    input after the end), or of a trajectory's ``U``."""
+    """Open-loop playback of ``U`` (n, 2) at times ``t`` (n,), or of a trajectory's ``U``.
 
-    def __init__(self, t, U=None) -> None:
+    Each input is held over its step, the last one after the end.
+    """
+
+    def __init__(self, t: Any, U: ArrayLike | None = None) -> None:
         if U is None and hasattr(t, "U"):
             self.nominal = Nominal.of(t)
         else:
@@ -593,7 +647,8 @@ class FeedForward(Controller):
             times = np.asarray(t, dtype=np.float64).reshape(-1)
             self.nominal = Nominal.of(times, np.zeros((times.size, 4)), U)
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The input (2,) (N m) at ``t`` (s), whatever ``x``."""
         return self.nominal.input(t)
 
 
@@ -607,8 +662,8 @@ class RandomExploration(Controller):
     ``amplitude``. A pure function of ``t`` and ``x``: the same seed gives the same torques.
     """
 
-    def __init__(self, amplitude=1.0, max_frequency: float = 2.0, n_components: int = 8,
-                 damping=0.0, seed=None) -> None:
+    def __init__(self, amplitude: ArrayLike = 1.0, max_frequency: float = 2.0,
+                 n_components: int = 8, damping: ArrayLike = 0.0, seed: SeedLike = None) -> None:
         self.amplitude = _pair(amplitude, "amplitude")
         self.damping = _pair(damping, "damping")
         if max_frequency <= 0.1 or n_components < 1:
@@ -621,7 +676,8 @@ class RandomExploration(Controller):
         weights = rng.normal(0.0, 1.0, (2, n_components))
         self.weights = weights / np.sum(np.abs(weights), axis=1, keepdims=True)
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The random torques (2,) (N m) at ``t`` (s), damped by the velocities of ``x`` (4,)."""
         x = as_state(x)
         s = np.sum(self.weights * np.sin(2.0 * np.pi * self.freq * t + self.phase), axis=1)
         u = self.amplitude * s - self.damping * x[2:]
