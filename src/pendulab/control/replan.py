@@ -34,9 +34,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
+from .._typing import ArrayLike, FloatArray
 from ..contracts import Controller
 from ..dynamics.angles import HANGING, UPRIGHT, state_error
 from ..errors import ConvergenceError, OptionError
@@ -59,9 +61,11 @@ REPLAN_ILQR = ILQROptions(max_iter=300, rtol=1e-6)
 _REST_TOLERANCE = 1e-3
 
 
-def nearest_branch(x) -> np.ndarray:
-    """``x`` (4,) with ``q1`` in ``[0, 2 pi)`` and ``q2`` in ``[-pi, pi)`` (rad): the same
-    configuration, its angles closest to the upright ``(pi, 0)``."""
+def nearest_branch(x: ArrayLike) -> FloatArray:
+    """``x`` (4,) with ``q1`` in ``[0, 2 pi)`` and ``q2`` in ``[-pi, pi)`` (rad).
+
+    The same configuration, its angles closest to the upright ``(pi, 0)``.
+    """
     x = np.array(x, dtype=np.float64)
     x[0] = np.mod(x[0], 2 * np.pi)
     x[1] = np.mod(x[1] + np.pi, 2 * np.pi) - np.pi
@@ -98,7 +102,8 @@ class ReplanSupervisor(Controller):
     def __init__(self, params: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
                  *, rho: float = 3.0, rho_out: float = 10.0, track_max: float = 50.0,
                  horizons: tuple[float, ...] | None = None, accept: float = 10.0,
-                 options: ILQROptions | None = None, torque_limit=None) -> None:
+                 options: ILQROptions | None = None,
+                 torque_limit: ArrayLike | None = None) -> None:
         for name, value in (("rho", rho), ("rho_out", rho_out), ("track_max", track_max)):
             if not (np.isfinite(value) and value > 0):
                 raise OptionError(f"{name} must be a positive number, got {value!r}")
@@ -125,7 +130,7 @@ class ReplanSupervisor(Controller):
         self._t_catch = 0.0
         self._balancing = self._from_rest = False
 
-    def _plan_from(self, x: np.ndarray, horizon: float, U0) -> Trajectory:
+    def _plan_from(self, x: FloatArray, horizon: float, U0: FloatArray | None) -> Trajectory:
         problem = replace(self._base, x0=nearest_branch(x),
                           N=max(2, int(round(horizon / self.dt))))
         if U0 is not None:
@@ -155,13 +160,16 @@ class ReplanSupervisor(Controller):
             if cost < self.accept:
                 break
         self.planning_times.append(time.perf_counter() - start)
+        if best is None:
+            raise ConvergenceError("replan-tvlqr: no horizon gave a finite plan")
         self._plan = TVLQRController(self.params, best, Q=self.swingup.tvlqr_Q,
                                      R=self.swingup.tvlqr_R, Qf=self.lqr.S,
                                      torque_limit=self.torque_limit)
         self._t_plan = t
         return self._plan
 
-    def __call__(self, t: float, x) -> np.ndarray:
+    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
+        """The torque (2,) N m at time ``t`` (s) and state ``x`` (4,)."""
         t = float(t)
         x = np.asarray(x, dtype=np.float64)
         if self._t_last is None or not (0 < t - self._t_last < 1.5 * self.dt):
@@ -196,17 +204,23 @@ class ReplanSupervisor(Controller):
         return (1.0 - s) * plan(t - self._t_plan, x) + s * u
 
 
-def _factory(params: ModelParams, *, rho=None, rho_out=None, track_max=None, horizons=None,
-             accept=None, max_iter=None, rtol=None, torque_limit=None):
-    """replan-tvlqr for the design model ``params`` (``presets/replan_tvlqr.yml`` of its robot,
-    ``fast-tvlqr``'s preset for the cost; options override)."""
+def _factory(params: ModelParams, *, rho: float | None = None, rho_out: float | None = None,
+             track_max: float | None = None, horizons: ArrayLike | None = None,
+             accept: float | None = None, max_iter: int | None = None,
+             rtol: float | None = None,
+             torque_limit: ArrayLike | None = None) -> ReplanSupervisor:
+    """Build replan-tvlqr for the design model ``params``.
+
+    Its settings are ``presets/replan_tvlqr.yml`` of its robot and ``fast-tvlqr``'s preset
+    for the cost; options override.
+    """
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"replan-tvlqr is for the acrobot or the pendubot, not "
                           f"{params.robot!r}")
-    given = {"rho": rho, "rho_out": rho_out, "track_max": track_max, "horizons": horizons,
-             "accept": accept}
-    settings = load_preset("replan_tvlqr", params.robot) | {k: v for k, v in given.items()
-                                                             if v is not None}
+    given: dict[str, Any] = {"rho": rho, "rho_out": rho_out, "track_max": track_max,
+                             "horizons": horizons, "accept": accept}
+    settings: dict[str, Any] = load_preset("replan_tvlqr", params.robot) | {
+        k: v for k, v in given.items() if v is not None}
     settings["horizons"] = tuple(settings["horizons"])
     for key in ("rho", "rho_out", "track_max", "accept"):
         settings[key] = float(settings[key])
