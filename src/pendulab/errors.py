@@ -6,6 +6,7 @@ caller (and the CLI) can catch one type and print one clear message.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from types import ModuleType
 
 __all__ = [
@@ -18,6 +19,7 @@ __all__ = [
     "SafetyError",
     "ConvergenceError",
     "MissingExtraError",
+    "check_choice",
 ]
 
 
@@ -61,6 +63,16 @@ class MissingExtraError(PendulabError, ImportError):
             f"{purpose} needs the optional package '{package}'. "
             f'Install it with: pip install "pendulab[{extra}]"'
         )
+
+
+def check_choice(value: object, choices: Collection[str], what: str) -> None:
+    """Raise :class:`OptionError` unless ``value`` is one of ``choices``.
+
+    The message is ``unknown <what> <value>; expected one of <choices>`` (``choices``: names,
+    or a mapping whose keys are the names).
+    """
+    if value not in choices:
+        raise OptionError(f"unknown {what} {value!r}; expected one of {', '.join(choices)}")
 
 
 def require(module: str, extra: str, purpose: str) -> ModuleType:

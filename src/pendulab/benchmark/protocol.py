@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..control.registry import RunSettings, controller_record
-from ..errors import OptionError
+from ..errors import OptionError, check_choice
 from ..filters import available_filters
 from ..sim import INTEGRATORS
 from ..sim.result import SUCCESS_RULES
@@ -152,9 +152,7 @@ class Protocol(VersionedSpec):
         if self.perturbed_joints not in PERTURBED_JOINTS:
             raise OptionError(f"protocol {self.name}: perturbed_joints must be one of "
                               f"{', '.join(PERTURBED_JOINTS)}, got {self.perturbed_joints!r}")
-        if self.success_rule not in SUCCESS_RULES:
-            raise OptionError(f"unknown success rule {self.success_rule!r}; expected one of "
-                              f"{', '.join(SUCCESS_RULES)}")
+        check_choice(self.success_rule, SUCCESS_RULES, "success rule")
         if self.integrator not in INTEGRATORS:
             raise OptionError(f"protocol {self.name}: unknown integrator {self.integrator!r}; "
                               f"known: {', '.join(INTEGRATORS)}")

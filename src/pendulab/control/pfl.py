@@ -32,7 +32,7 @@ from .._typing import ArrayLike, FloatArray
 from ..contracts import CompiledPolicy, Controller, as_state
 from ..dynamics import equations as eq
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
-from ..errors import OptionError
+from ..errors import OptionError, check_choice
 from ..params import PARAM_VECTOR_KEYS, ModelParams
 from .combinators import CostToGoBelow, SwitchingController, call_policy, load_preset
 from .lqr import LQRController
@@ -107,9 +107,7 @@ class PFLController(Controller):
                  rest_tol: float = 1e-9) -> None:
         if params.robot not in ("acrobot", "pendubot"):
             raise OptionError(f"PFL needs an acrobot or a pendubot, got actuation {params.robot!r}")
-        if method not in PFL_METHODS:
-            raise OptionError(f"unknown PFL method {method!r}; expected one of "
-                              f"{', '.join(PFL_METHODS)}")
+        check_choice(method, PFL_METHODS, "PFL method")
         self.params, self.robot, self.method = params, params.robot, method
         self.gains = (float(kp), float(kd), float(ke))
         if not all(np.isfinite(self.gains)):

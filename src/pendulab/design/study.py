@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import OptionError
+from ..errors import OptionError, check_choice
 from ..params import Actuation, ModelParams, design_model
 from ..roa import METHODS, ROAEstimate, RunSettings, estimate, lqr_closed_loop
 
@@ -64,9 +64,7 @@ class DesignStudy:
             object.__setattr__(self, "options", dict(self.options, runs=RunSettings(**runs)))
         if Actuation.parse(self.robot) is Actuation.FULL:
             raise OptionError("the design study is for the acrobot or the pendubot, not 'full'")
-        if self.method not in METHODS:
-            raise OptionError(f"unknown ROA method {self.method!r}; expected one of "
-                              f"{', '.join(METHODS)}")
+        check_choice(self.method, METHODS, "ROA method")
 
     def model(self, l1: float, l2: float) -> ModelParams:
         """The design model (SPEC.md 7) with link lengths ``l1``, ``l2`` (m)."""

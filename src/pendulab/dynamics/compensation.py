@@ -22,7 +22,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from .._typing import ArrayLike, FloatArray
-from ..errors import OptionError
+from ..errors import OptionError, check_choice
 from ..params import ModelParams
 from . import equations as eq
 
@@ -102,9 +102,7 @@ class FrictionCompensation:
         if any(v < 0 for v in self.limit):
             raise OptionError(f"friction compensation limit must be >= 0 N m, got "
                               f"{list(self.limit)}")
-        if self.mode not in COMPENSATION_MODES:
-            raise OptionError(f"unknown friction compensation {self.mode!r}; expected one of "
-                              f"{', '.join(COMPENSATION_MODES)}")
+        check_choice(self.mode, COMPENSATION_MODES, "friction compensation")
 
     @classmethod
     def for_model(cls, params: ModelParams, mode: str = "auto",
@@ -121,9 +119,7 @@ class FrictionCompensation:
         A joint without friction in ``params`` (``b = cf = 0``) is not compensated: a
         friction-free model compensates nothing, and its runs are those without.
         """
-        if mode not in COMPENSATION_MODES:
-            raise OptionError(f"unknown friction compensation {mode!r}; expected one of "
-                              f"{', '.join(COMPENSATION_MODES)}")
+        check_choice(mode, COMPENSATION_MODES, "friction compensation")
         if not (math.isfinite(passive_limit) and passive_limit >= 0):
             raise OptionError(f"the passive joint's compensation limit must be a finite "
                               f"torque >= 0 N m, got {passive_limit}")

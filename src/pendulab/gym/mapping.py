@@ -38,7 +38,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from .._typing import ArrayLike, FloatArray
-from ..errors import OptionError, ShapeError
+from ..errors import OptionError, ShapeError, check_choice
 from ..params import ModelParams
 
 __all__ = ["EnvMapping", "OBSERVATIONS", "ACTIONS", "observe", "observe_into", "action_torque"]
@@ -118,12 +118,8 @@ class EnvMapping:
     max_velocity: float | None = None
 
     def __post_init__(self) -> None:
-        if self.observation not in OBSERVATIONS:
-            raise OptionError(f"unknown observation {self.observation!r}; expected one of "
-                              f"{', '.join(OBSERVATIONS)}")
-        if self.action not in ACTIONS:
-            raise OptionError(f"unknown action convention {self.action!r}; expected one of "
-                              f"{', '.join(ACTIONS)}")
+        check_choice(self.observation, OBSERVATIONS, "observation")
+        check_choice(self.action, ACTIONS, "action convention")
         v = OBSERVATIONS[self.observation][2] if self.max_velocity is None else self.max_velocity
         if not 0 < v < np.inf:
             raise OptionError(f"need a finite max_velocity > 0 (rad/s), got {v}")

@@ -25,7 +25,7 @@ import numpy as np
 
 from .._typing import ArrayLike, FloatArray
 from ..contracts import Controller
-from ..errors import ControllerError, OptionError, require
+from ..errors import ControllerError, OptionError, check_choice, require
 from ..params import ModelParams
 from .mapping import EnvMapping
 
@@ -108,9 +108,7 @@ def sb3_policy(params: ModelParams, path: str = "", algorithm: str = "SAC",
     :class:`PolicyController` (``action`` defaults to ``normalized``, since SB3's
     squashed policies act in [-1, 1]).
     """
-    if algorithm not in SB3_ALGORITHMS:
-        raise OptionError(f"unknown algorithm {algorithm!r}; expected one of "
-                          f"{', '.join(SB3_ALGORITHMS)}")
+    check_choice(algorithm, SB3_ALGORITHMS, "algorithm")
     if not path or not os.path.isfile(path):
         raise OptionError(f"sb3_policy needs the path of a saved model, got {path!r}")
     sb3 = require("stable_baselines3", "rl", "loading a Stable-Baselines3 policy")

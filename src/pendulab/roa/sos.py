@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from .._typing import ArrayLike, SeedLike
-from ..errors import OptionError, require
+from ..errors import OptionError, check_choice, require
 from .closed_loop import ClosedLoop
 from .result import FORMS, SOLVERS, ROAEstimate
 from .sampling import (
@@ -126,8 +126,7 @@ class PolynomialModel:
 
     def __init__(self, loop: ClosedLoop, form: str = "saturation",
                  taylor_degree: int = 3) -> None:
-        if form not in FORMS:
-            raise OptionError(f"unknown SOS form {form!r}; expected one of {', '.join(FORMS)}")
+        check_choice(form, FORMS, "SOS form")
         if taylor_degree < 1:
             raise OptionError(f"taylor_degree must be >= 1, got {taylor_degree}")
         sym, _ = _drake()

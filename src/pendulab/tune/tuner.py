@@ -32,7 +32,7 @@ import numpy as np
 from ..control.lqr import LQRController
 from ..control.pfl import PFL_START, pfl_with_lqr
 from ..dynamics.angles import UPRIGHT, state_error
-from ..errors import OptionError, PendulabError
+from ..errors import OptionError, PendulabError, check_choice
 from ..io import write_json
 from ..limits import MAX_POPSIZE, MAX_RUNS, check_size
 from ..parallel import executor_scope
@@ -236,11 +236,8 @@ class SimulationLoss:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.family not in SPACES:
-            raise OptionError(f"unknown controller family {self.family!r}; expected one of "
-                              f"{', '.join(SPACES)}")
-        if self.kind not in LOSSES:
-            raise OptionError(f"unknown loss {self.kind!r}; expected one of {', '.join(LOSSES)}")
+        check_choice(self.family, SPACES, "controller family")
+        check_choice(self.kind, LOSSES, "loss")
         if int(self.perturbations) != self.perturbations or self.perturbations < 0:
             raise OptionError(f"perturbations must be a whole number >= 0, got "
                               f"{self.perturbations}")
