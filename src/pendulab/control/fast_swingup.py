@@ -23,28 +23,26 @@ from typing import Any
 import numpy as np
 
 from .._typing import ArrayLike
-from ..dynamics.angles import state_error
-from ..errors import ConvergenceError, OptionError
+from ..errors import OptionError
 from ..params import ModelParams
-from ..trajopt import Trajectory, ilqr
+from ..trajopt import Trajectory
 from ..trajopt.ilqr import ILQROptions
 from ..trajopt.problem import QuadraticCost, TrajOptProblem
 from .blend import BlendedHandover
 from .combinators import AfterTime, SwitchingController, load_preset
+from .community import COMMUNITY_MODEL, COMMUNITY_TIMING
 from .lqr import LQRController
-from .registry import ControllerRecord, RunSettings, register_record
+from .registry import ControllerRecord, register_record
 
 __all__ = ["FastSwingup", "fast_nominal", "fast_tvlqr", "FAST_TIMING", "FAST_ILQR", "TUNED_MODEL"]
 
 #: The leaderboards' task: 10 s at 2 ms (the nominal is built at this step).
-FAST_TIMING = RunSettings(10.0, 0.002)
+FAST_TIMING = COMMUNITY_TIMING
 #: The model its presets were tuned on (the leaderboards' plant): check-controller's default.
-TUNED_MODEL = "design_C.1/model_1.1"
+TUNED_MODEL = COMMUNITY_MODEL
 #: iLQR settings of the nominal (converged further than the default: the end state must be
 #: close to the upright for a spike-free handover).
 FAST_ILQR = ILQROptions(max_iter=1000, rtol=1e-6)
-#: Miss of the nominal's end beyond which it is refused (rad, rad, rad/s, rad/s).
-_END_TOLERANCE = np.array([0.2, 0.2, 1.0, 1.0])
 
 
 def _diag(value: ArrayLike, name: str) -> tuple[float, ...]:
@@ -118,24 +116,13 @@ def fast_nominal(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIM
     """The iLQR swing-up of ``swingup`` on ``design`` (cached on disk when ``cache``).
 
     Raises :class:`~pendulab.errors.ConvergenceError` when it ends outside
-    ``(0.2, 0.2, 1, 1)`` of the upright.
+    :data:`~pendulab.control.swingup.END_TOLERANCE` of the upright.
     """
-    from .swingup import _problem_key, cache_dir
+    from .swingup import _problem_key, cache_dir, cached_swingup
 
     problem = swingup.problem(design, dt)
-    path = cache_dir() / f"fast-{design.robot}-{_problem_key(problem)}.csv"
-    if cache and path.is_file():
-        return Trajectory.from_csv(path)
-    traj = ilqr(problem, options=FAST_ILQR)
-    if np.any(np.abs(state_error(traj.X[-1], problem.goal)) > _END_TOLERANCE):
-        raise ConvergenceError(f"fast-tvlqr: the iLQR swing-up of {design.name} "
-                               f"({design.robot}) ends at {np.round(traj.X[-1], 3)}, not at "
-                               "the upright")
-    if cache:
-        tmp = path.with_suffix(".tmp")
-        traj.to_csv(tmp)
-        tmp.replace(path)
-    return traj
+    path = cache_dir() / f"fast-{design.robot}-{_problem_key(problem)}.csv" if cache else None
+    return cached_swingup(problem, path, what="fast-tvlqr's iLQR", options=FAST_ILQR)
 
 
 def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt, *,

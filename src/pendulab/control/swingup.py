@@ -37,12 +37,13 @@ from .pfl import PFL_START, pfl_preset, pfl_with_lqr
 from .registry import ControllerRecord, RigSettings, RunSettings, make_controller, register_record
 
 if TYPE_CHECKING:
+    from ..trajopt.ilqr import ILQROptions
     from ..trajopt.problem import TrajOptProblem
     from .ilqr_mpc import ILQRMPCController
 
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
-           "PFL_OPTIONS", "with_balance_filter"]
+           "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -93,16 +94,30 @@ def nominal_path(params: ModelParams) -> Path:
 
 def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:
     """The paper's iLQR swing-up for ``params`` (computed once, then read from the cache)."""
-    problem = _problem(params)
-    path = nominal_path(params)
-    if cache and path.is_file():
+    return cached_swingup(_problem(params), nominal_path(params) if cache else None,
+                          what="iLQR")
+
+
+#: Miss of a swing-up nominal's end beyond which it is refused (rad, rad, rad/s, rad/s).
+END_TOLERANCE = (0.2, 0.2, 1.0, 1.0)
+
+
+def cached_swingup(problem: TrajOptProblem, path: Path | None, *, what: str,
+                   options: ILQROptions | None = None) -> Trajectory:
+    """The iLQR solution of ``problem``: read from ``path`` if it is there, else solved.
+
+    A new solution must end within :data:`END_TOLERANCE` of the goal (else
+    :class:`~pendulab.errors.ConvergenceError`, naming ``what`` solved it) and is then written
+    to ``path`` (atomically; ``None``: no cache).
+    """
+    if path is not None and path.is_file():
         return Trajectory.from_csv(path)
-    traj = ilqr(problem)
-    err = np.abs(state_error(traj.X[-1], problem.goal))
-    if np.any(err > [0.2, 0.2, 1.0, 1.0]):
-        raise ConvergenceError(f"iLQR did not reach the upright for {params.name} "
-                               f"({params.robot}): final state {np.round(traj.X[-1], 3)}")
-    if cache:
+    traj = ilqr(problem) if options is None else ilqr(problem, options=options)
+    if np.any(np.abs(state_error(traj.X[-1], problem.goal)) > END_TOLERANCE):
+        raise ConvergenceError(f"{what} did not reach the upright for {problem.params.name} "
+                               f"({problem.params.robot}): final state "
+                               f"{np.round(traj.X[-1], 3)}")
+    if path is not None:
         tmp = path.with_suffix(".tmp")
         traj.to_csv(tmp)
         tmp.replace(path)
