@@ -549,11 +549,10 @@ class Filtered(Controller):
     def __call__(self, t: float, x: ArrayLike) -> FloatArray:
         """The controller's torques (2,) (N m) on the estimate (once started) of ``x`` (4,)."""
         x = as_state(x)
-        if self.estimate is None and (self.start is None or self.start(t, x)):
+        if self.switch_time is None and (self.start is None or self.start(t, x)):
             self.filter.reset(x)
             self.switch_time = float(t)
-            self.estimate = x
-        if self.estimate is not None:
+        if self.switch_time is not None:
             self.estimate = self.filter(x, self._u_prev)
             x = self.estimate.copy()
         u = as_torque(self.controller(t, x), type(self.controller).__name__)
