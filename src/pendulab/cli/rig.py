@@ -432,7 +432,7 @@ def _compare(result: RunResult,
         plot_runs_overlay([(args.interface, cols["time"], cols["x"], cols["tau_con"]),
                            ("recording", t_ref, x_ref, u_ref)],
                           title=f"{args.controller} on the {plant.robot}: {args.interface} run "
-                          f"vs {args.compare}", path=path)
+                          f"vs {Path(args.compare).name}", path=path)
     except Exception as exc:  # noqa: BLE001 - the run's data is already on disk
         print(f"pendulab: warning: no sim_vs_real.png ({type(exc).__name__}: {exc})",
               file=sys.stderr)
