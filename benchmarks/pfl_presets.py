@@ -11,9 +11,18 @@ LQR) on the ideal models (variant 1, 5 N m), dt = 0.002 s, 20 s, success = the s
   from ``[0.1, 0, 0, 0]``.
 
     python benchmarks/pfl_presets.py
+
+``--identified-grid`` ranks the gains of the acrobot M1 ``identified`` preset: a grid of
+``kp, kd, ke`` (cut 5, the paper's) on the identified M1 acrobot as ``pendulab swingup`` runs
+it (designed on ``b = cf = 0`` with the rotor inertia, both motors compensating, plant limit
+6 N m), by successes (the state stays within ``DEFAULT_EPS`` until the end) out of
+``STARTS`` and ``MORE_STARTS``, then by the latest of those times.
 """
 
 from __future__ import annotations
+
+import itertools
+import sys
 
 import _common  # noqa: F401  (pins BLAS threads)
 import numpy as np
@@ -28,6 +37,10 @@ T_FINAL, DT, X0 = _PFL.timing.t_final, _PFL.timing.dt, list(_PFL.x0)
 STARTS = ([0.1, 0, 0, 0], [0.08, 0, 0, 0], [0.12, 0, 0, 0], [0.1, 0.02, 0, 0],
           [0.1, -0.02, 0, 0], [0, 0, 0, 0])
 SEEDS = range(10)
+MORE_STARTS = ([0.05, 0, 0, 0], [0.15, 0, 0, 0], [0.1, 0, 0.1, 0], [0.1, 0, 0, 0.1],
+               [-0.1, 0, 0, 0], [0.2, 0.05, 0, 0])
+GRID = {"kp": (10.0, 15.0, 20.0, 30.0, 40.0), "kd": (4.0, 6.0, 8.0, 10.0),
+        "ke": (6.0, 8.0, 12.0, 16.0)}
 
 
 def evaluate(robot: str, model: str, tuned: bool) -> tuple[float | None, int, int]:
@@ -58,5 +71,29 @@ def main() -> None:
             print(f"| {robot}, {model} | {cells[0]} | {cells[1]} |", flush=True)
 
 
+def identified_grid(top: int = 10) -> None:
+    """Print the ``top`` grid points on the compensated identified M1 acrobot."""
+    from pendulab.dynamics.compensation import plan_compensation
+
+    plant = P.load("M1", robot="acrobot", torque_limit=6.0)
+    design, comp = plan_compensation(plant, "both")
+    rows = []
+    for kp, kd, ke in itertools.product(*GRID.values()):
+        ctrl = make_swingup("pfl", design, kp=kp, kd=kd, ke=ke, cut=5.0)
+        times = [simulate(plant, ctrl, x0, T_FINAL, DT, friction_comp=comp).stays_from(DEFAULT_EPS)
+                 for x0 in STARTS + MORE_STARTS]
+        done = [t for t in times if t is not None]
+        rows.append((len(done), -max(done, default=np.inf), kp, kd, ke))
+    rows.sort(reverse=True)
+    print("| kp | kd | ke | successes | latest (s) |")
+    print("|---|---|---|---|---|")
+    for n, latest, kp, kd, ke in rows[:top]:
+        print(f"| {kp:g} | {kd:g} | {ke:g} | {n}/{len(STARTS) + len(MORE_STARTS)} | "
+              f"{-latest:.1f} |")
+
+
 if __name__ == "__main__":
-    main()
+    if "--identified-grid" in sys.argv[1:]:
+        identified_grid()
+    else:
+        main()

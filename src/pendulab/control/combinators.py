@@ -47,7 +47,7 @@ _ConditionLike = Callable[[float, FloatArray], object]
 _Policy = Callable[..., tuple[float, float]]
 
 __all__ = [
-    "Nominal", "load_preset", "call_policy",
+    "Nominal", "load_preset", "preset_models", "call_policy",
     "SwitchingController", "CostToGoBelow", "StateInBox", "AfterTime",
     "Saturated", "FrictionCompensated", "GravityCompensation", "Filtered",
     "PointPID", "TrajectoryPID", "FeedForward", "RandomExploration",
@@ -72,12 +72,8 @@ def _pair(value: ArrayLike, name: str) -> np.ndarray:
     return arr.copy()
 
 
-def load_preset(file: str, robot: str, model: str | None = None) -> dict[str, Any]:
-    """Read the shipped preset ``presets/<file>.yml`` for ``robot`` (and ``model``, e.g. M1).
-
-    The file maps robot names to settings; a robot's ``models`` mapping holds per-model
-    settings, merged over the robot's own. Raises :class:`OptionError` for unknown names.
-    """
+def _robot_preset(file: str, robot: str) -> dict[str, Any]:
+    """The entry of ``robot`` in ``presets/<file>.yml`` (a copy, ``models`` included)."""
     path = resources.files("pendulab.control") / "presets" / f"{file}.yml"
     try:
         data = parse_yaml(path.read_bytes(), f"preset file {file}.yml")
@@ -86,7 +82,21 @@ def load_preset(file: str, robot: str, model: str | None = None) -> dict[str, An
     if robot not in data:
         raise OptionError(f"no {file} preset for robot {robot!r}; available: "
                           f"{', '.join(sorted(data))}")
-    entry = dict(data[robot])
+    return dict(data[robot])
+
+
+def preset_models(file: str, robot: str) -> tuple[str, ...]:
+    """The per-model keys of ``robot`` in ``presets/<file>.yml`` (e.g. ``M1/collocated``)."""
+    return tuple(_robot_preset(file, robot).get("models", {}) or {})
+
+
+def load_preset(file: str, robot: str, model: str | None = None) -> dict[str, Any]:
+    """Read the shipped preset ``presets/<file>.yml`` for ``robot`` (and ``model``, e.g. M1).
+
+    The file maps robot names to settings; a robot's ``models`` mapping holds per-model
+    settings, merged over the robot's own. Raises :class:`OptionError` for unknown names.
+    """
+    entry = _robot_preset(file, robot)
     models = entry.pop("models", {}) or {}
     if model is not None:
         if model not in models:

@@ -34,10 +34,17 @@ from ..dynamics import equations as eq
 from ..dynamics.angles import UPRIGHT, wrap_to_pi
 from ..errors import OptionError, check_choice
 from ..params import PARAM_VECTOR_KEYS, ModelParams
-from .combinators import CostToGoBelow, SwitchingController, call_policy, load_preset
+from .combinators import (
+    CostToGoBelow,
+    SwitchingController,
+    call_policy,
+    load_preset,
+    preset_models,
+)
 from .lqr import LQRController
 
-__all__ = ["PFLController", "pfl_preset", "pfl_with_lqr", "PFL_METHODS", "PFL_START"]
+__all__ = ["PFLController", "pfl_preset", "pfl_with_lqr", "PFL_METHODS", "PFL_START",
+           "has_rotor_inertia"]
 
 #: PFL variants.
 PFL_METHODS = ("collocated", "noncollocated")
@@ -148,15 +155,30 @@ class PFLController(Controller):
 
 
 def pfl_preset(robot: str, model: str, method: str = "collocated", *,
-               tuned: bool = False) -> dict[str, Any]:
+               tuned: bool = False, identified: bool = False) -> dict[str, Any]:
     """Shipped PFL + LQR settings (presets/pfl.yml) for ``robot`` on ``model`` (M1, M2).
 
     ``kp, kd, ke, cut, Q, R`` (LQR weights) and the provenance note ``source``.
 
     ``tuned=True`` selects the CMA-ES-tuned gains (faster, robust to nearby starts)
-    instead of the paper's.
+    instead of the paper's. ``identified=True`` (a design model with rotor inertia, see
+    :func:`has_rotor_inertia`) selects the model's ``identified`` gains instead of the
+    paper's where ``pfl.yml`` has them (acrobot M1), else the paper's.
     """
-    return load_preset("pfl", robot, f"{model}/{method}" + ("/tuned" if tuned else ""))
+    key = f"{model}/{method}" + ("/tuned" if tuned else "")
+    if identified and not tuned and f"{key}/identified" in preset_models("pfl", robot):
+        key += "/identified"
+    return load_preset("pfl", robot, key)
+
+
+def has_rotor_inertia(params: ModelParams) -> bool:
+    """Whether ``params`` models the motors' rotor inertia (``Ir > 0``).
+
+    The paper's PFL gains were tuned on the ideal models (``Ir = b = cf = 0``); the
+    identified models, and the friction-free variants a compensated run designs on, keep
+    ``Ir`` (:func:`pfl_preset` ``identified``).
+    """
+    return params.Ir > 0.0
 
 
 def pfl_with_lqr(params: ModelParams, kp: float, kd: float, ke: float, cut: float, *,

@@ -33,7 +33,7 @@ from .combinators import CostToGoBelow, SwitchingController
 from .community import with_velocity_filter
 from .ilqr_mpc import MPC_OPTIONS
 from .lqr import LQRController
-from .pfl import PFL_START, pfl_preset, pfl_with_lqr
+from .pfl import PFL_START, has_rotor_inertia, pfl_preset, pfl_with_lqr
 from .registry import ControllerRecord, RigSettings, RunSettings, make_controller, register_record
 
 if TYPE_CHECKING:
@@ -218,7 +218,7 @@ def _pfl(tuned: bool) -> Callable[..., SwitchingController]:
                 **options: Any) -> SwitchingController:
         _check_robot(params)
         preset = pfl_preset(params.robot, model_family(params) if model is None else model,
-                            tuned=tuned)
+                            tuned=tuned, identified=has_rotor_inertia(params))
         preset = {k: v for k, v in preset.items() if k != "source"}
         # PFL saturates at the paper's 5 N m (SPEC.md 2.3), whatever the plant allows
         preset = preset | {"torque_limit": TRAJOPT_TORQUE_LIMIT} | options
