@@ -82,3 +82,51 @@ def test_swingups_on_the_identified_model_design_friction_free_and_compensate(tm
         assert r["t_final"] == (20.0 if controller == "pfl" else 10.0)
         both = robot == "acrobot" or controller == "pfl"
         assert r["friction_comp"]["joints"] == (["shoulder", "elbow"] if both else ["elbow"])
+
+
+def test_pfl_swings_up_the_identified_m1_acrobot_with_its_identified_gains(tmp_path):
+    """Issue 18: on M1 (rotor inertia, Coulomb friction) PFL is designed on b = cf = 0 with
+    the rotor inertia kept, where the paper's gains (kp ~ 0.01, tuned on Ir = 0) never swing
+    up; the model's identified gains do, and the paper's model keeps the paper's gains."""
+    from pendulab import params as P
+    from pendulab.control.pfl import pfl_preset
+    from pendulab.control.registry import make_controller
+
+    out = tmp_path / "pfl"
+    assert main(["swingup", "--robot", "acrobot", "--params", "M1", "--controller", "pfl",
+                 "--no-animation", "--out", str(out)]) == 0
+    r = json.loads((out / "result.json").read_text())
+    assert r["success"] is True and r["swingup_time"] < 10.0, r["final_error"]
+    assert r["designed_on"] == "M1 (b = cf = 0)"
+    assert r["friction_comp"]["joints"] == ["shoulder", "elbow"]
+    identified = pfl_preset("acrobot", "M1", identified=True)
+    paper = pfl_preset("acrobot", "M1")
+    assert identified["source"] == "identified" and paper["source"] == "paper"
+    assert pfl_preset("acrobot", "M2", identified=True) == pfl_preset("acrobot", "M2")
+    for name, preset in (("M1", identified), ("M1.1", paper)):
+        pfl = make_controller("pfl", P.load(name, robot="acrobot", variant=1 if "." in name
+                                            else 0)).primary
+        assert pfl.gains == (preset["kp"], preset["kd"], preset["ke"])
+
+
+def test_free_mpc_on_an_identified_model_swings_up_and_hands_over_to_lqr(tmp_path):
+    """Issue 18: under friction compensation the free iLQR-MPC (both motors compensating)
+    swings up and hands over to the balancing LQR in the success box; without the handover
+    (the paper's free MPC alone, as the study runs it) it does not stay up: the mismatch the
+    compensation leaves sends its 2-iteration plans off the upright."""
+    from pendulab.control.swingup import FREE_MPC_HANDOVER
+
+    runs = {}
+    for label, extra in (("handover", []), ("alone", ["--controller-options",
+                                                      '{"handover": null}'])):
+        out = tmp_path / label
+        assert main(["swingup", "--robot", "pendubot", "--params", "M1", "--controller",
+                     "ilqr-mpc-free", "--t-final", "5", "--no-animation", "--out", str(out),
+                     *extra]) == 0
+        runs[label] = json.loads((out / "result.json").read_text())
+    r = runs["handover"]
+    assert r["success"] is True and r["swingup_time"] < 3.0, r["final_error"]
+    assert r["designed_on"] == "M1 (b = cf = 0)"
+    assert r["friction_comp"]["joints"] == ["shoulder", "elbow"]
+    assert r["compensated_options"] == {"handover": list(FREE_MPC_HANDOVER)}
+    assert runs["alone"]["success"] is False and runs["alone"]["compensated_options"] == {}

@@ -204,3 +204,19 @@ def test_a_record_names_its_friction_compensation():
     assert controller_record("tvlqr").friction_comp == "auto"
     with pytest.raises(OptionError, match="friction_comp must be one of auto, none"):
         ControllerRecord("x", lambda params: None, friction_comp="wrist")
+
+
+def test_a_record_adds_its_compensated_options_only_to_compensated_runs():
+    free = controller_record("ilqr-mpc-free")
+    assert free.friction_comp == "both"
+    added = free.compensated_options(True)
+    assert set(added) == {"handover"} and free.compensated_options(False) == {}
+    assert free.compensated_options(True, {"handover": None}) == {}  # the user's win
+    assert controller_record("tvlqr").compensated_options(True) == {}
+    with pytest.raises(OptionError, match="compensated options name unknown option"):
+        ControllerRecord("x", lambda params, a=1: None, compensated={"b": 2})
+    # the handover is the record's LQR switch; without it the paper's free MPC alone
+    design = P.load("M1", robot="pendubot", variant=1)
+    assert type(free.build(design, initial_guess=None)).__name__ == "ILQRMPCController"
+    switch = free.build(design, initial_guess=None, **added)
+    assert type(switch.fallback).__name__ == "LQRController"

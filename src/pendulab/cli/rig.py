@@ -290,7 +290,8 @@ def _run(args: argparse.Namespace) -> int:
     ctrl_options = controller_options(args.controller_options)
     # the record's rig settings (never read by the simulation commands), under the user's
     rig_options = record.rig.options_for(design.robot)
-    controller = record.build(design, **(rig_options | ctrl_options))
+    added = record.compensated_options(comp.enabled, rig_options | ctrl_options)
+    controller = record.build(design, **(added | rig_options | ctrl_options))
     estimator = _estimator(args, record)
     if args.x0 is None:  # the emulator starts where the controller's runs start
         args.x0 = list(record.x0)
@@ -323,6 +324,7 @@ def _run(args: argparse.Namespace) -> int:
             "filter": args.filter, "filter_options": filter_options,
             "clock": args.clock if args.interface == "virtual" else "wall",
             "designed_on": design.name, "friction_comp": comp.to_dict(),
+            "compensated_options": added,
             "x0_emulator": args.x0 if args.interface == "virtual" else None,
             "virtual_effects": None if effects is None else {
                 k: (v.tolist() if isinstance(v, np.ndarray) else v)

@@ -53,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     record = controller_record(args.controller)
     design, comp = compensation_from_args(args, model, record)
     options = controller_options(args.controller_options)
-    controller = record.build(design, **options)
+    added = record.compensated_options(comp.enabled, options)  # the user's win
+    controller = record.build(design, **(added | options))
     x0 = list(record.x0) if args.x0 is None else args.x0
     effects = effects_from_args(args)
     filt, filter_options = filter_from_args(args, args.control_dt or args.dt, design)
@@ -69,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
             "filter_options": filter_options,
             "designed_on": design.name, "friction_comp": comp.to_dict(),
+            "compensated_options": added,
             "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,
             "success": result.success(DEFAULT_EPS, "final"),
             "reached_goal": result.reached(), "time_in_goal_from": result.stays_from(),

@@ -84,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
     options = controller_options(args.controller_options)
     record.check_options(options)  # before the nominal's iLQR, not after
     given_options = options
+    added = record.compensated_options(comp.enabled, options)  # the user's win
+    options = added | options
     x0 = record.x0
     dt = record.dt if args.dt is None else args.dt
     for name, value in (("--dt", dt), ("--t-final", t_final)):
@@ -118,6 +120,7 @@ def run(args: argparse.Namespace) -> int:
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
             "filter_options": filter_options,
             "designed_on": design.name, "friction_comp": comp.to_dict(),
+            "compensated_options": added,
             "success": result.success(DEFAULT_EPS, "final"),
             "swingup_time": crit.swingup_time, "balanced_from": balanced_from,
             "final_state": result.final_state, "final_error": err, "eps": DEFAULT_EPS,

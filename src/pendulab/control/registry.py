@@ -126,6 +126,10 @@ class ControllerRecord:
     rig : :class:`RigSettings`, its defaults on a rig (``pendulab rig run`` only).
     model : the parameter set it is made for (a shipped trajectory's model), the default
         design model of ``pendulab check-controller``; ``None``: any model.
+    compensated : options the commands (``swingup``, ``simulate``, ``rig run``) give the
+        factory, under the user's, when the run compensates friction (the controller is then
+        designed on the friction-free model and the plant differs from it by what the
+        compensation leaves): :meth:`compensated_options`.
     """
 
     name: str
@@ -140,6 +144,7 @@ class ControllerRecord:
     friction_comp: str = "auto"
     rig: RigSettings = field(default_factory=RigSettings)
     model: str | None = None
+    compensated: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not callable(self.factory):
@@ -164,10 +169,25 @@ class ControllerRecord:
         if unknown:
             raise OptionError(f"controller {self.name!r}: its rig settings name unknown "
                               f"option(s) {', '.join(unknown)}")
+        unknown = sorted(set(self.compensated) - set(options))
+        if unknown:
+            raise OptionError(f"controller {self.name!r}: its compensated options name unknown "
+                              f"option(s) {', '.join(unknown)}")
         if not self.help:
             doc = inspect.getdoc(self.factory) or ""
             object.__setattr__(self, "help", doc.strip().splitlines()[0] if doc.strip()
                                else "plug-in controller")
+
+    def compensated_options(self, compensating: bool,
+                            given: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The options a run adds to the ``given`` ones (the user's, which win).
+
+        :attr:`compensated` without the ``given`` keys if ``compensating`` (the run compensates
+        friction: ``FrictionCompensation.enabled``), else none.
+        """
+        given = given or {}
+        return {k: v for k, v in self.compensated.items() if k not in given} if compensating \
+            else {}
 
     def check_options(self, options: Mapping[str, Any]) -> None:
         """Raise :class:`OptionError` naming the known options if ``options`` has others."""

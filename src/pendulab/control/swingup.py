@@ -29,7 +29,7 @@ from ..dynamics.angles import state_error
 from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr, paper_problem
-from .combinators import CostToGoBelow, SwitchingController
+from .combinators import CostToGoBelow, StateInBox, SwitchingController
 from .community import with_velocity_filter
 from .ilqr_mpc import MPC_OPTIONS
 from .lqr import LQRController
@@ -43,7 +43,8 @@ if TYPE_CHECKING:
 
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
-           "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE"]
+           "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE",
+           "FREE_MPC_HANDOVER"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -206,11 +207,22 @@ def _mpc(params: ModelParams, trajectory: Trajectory | PathLike | None = None,
     return stabilizing_mpc(params, _trajectory(params, trajectory), **overrides)
 
 
-def _free_mpc(params: ModelParams, **overrides: Any) -> ILQRMPCController:
+def _free_mpc(params: ModelParams, handover: ArrayLike | None = None,
+              **overrides: Any) -> ILQRMPCController | SwitchingController:
+    """The paper's free iLQR-MPC; with a ``handover`` box, then the balancing LQR.
+
+    ``handover`` (4,) (rad, rad/s): hand over (for good) to :data:`HANDOVER_LQR` once
+    ``|wrapped x - x*| < handover`` elementwise; ``None`` (the default, the paper's): the MPC
+    alone. ``overrides`` replace the free preset's entries (:func:`~.ilqr_mpc.free_mpc`).
+    """
     from .ilqr_mpc import free_mpc
 
     _check_robot(params)
-    return free_mpc(params, **overrides)
+    mpc = free_mpc(params, **overrides)
+    if handover is None:
+        return mpc
+    lqr = _handover_lqr(params, torque_limit=overrides.get("torque_limit"))
+    return SwitchingController(mpc, lqr, StateInBox(mpc.goal, handover))
 
 
 def _pfl(tuned: bool) -> Callable[..., SwitchingController]:
@@ -237,6 +249,17 @@ _NOMINAL_TIMING, _MPC_TIMING, _PFL_TIMING = (RunSettings(6.0, 0.001), RunSetting
 #: feedback by the paper's pendubot compensation (the passive elbow only), breaks it there
 #: (design_C.1/model_1.0: cf1 = 0.16 N m); its motors compensate both joints.
 _PFL_COMPENSATION = "both"
+#: The free MPC (2 iterations per step over a 1 s horizon) applies the first input of a
+#: plan whose warm start is rolled out open loop from the measured state: near the upright a
+#: 0.01 N m mismatch between plant and model grows over the horizon into a wild plan. An
+#: uncompensated active joint's friction is far more (design_C.1/model_1.0: cf1 = 0.16 N m,
+#: the pendubot then never swings up), so its motors compensate both joints, as PFL's.
+_FREE_MPC_COMPENSATION = "both"
+#: What the compensation leaves (a compensation held over the 5 ms control step against the
+#: steep Coulomb term where a velocity changes sign, i.e. whenever the robot balances) is
+#: still such a mismatch: on a compensated run the free MPC swings up and hands over to the
+#: balancing LQR (:data:`HANDOVER_LQR`) in the paper's success box (rad, rad, rad/s, rad/s).
+FREE_MPC_HANDOVER = (0.1, 0.1, 0.5, 0.5)
 #: On a rig (``pendulab rig run``; docs/hardware.md, "The balance on the virtual rig"): a
 #: Kalman estimate near the upright (the acrobot's trusting the model more: torque std
 #: 0.13 N m while balancing instead of 0.33); on the pendubot a balancing LQR stiffer than
@@ -267,8 +290,9 @@ for _record in (
                          options=("trajectory",) + MPC_OPTIONS, presets=("ilqr_mpc",),
                          rig=_RIG_ESTIMATE),
         ControllerRecord("ilqr-mpc-free", _free_mpc, "free iLQR-MPC to the upright (no nominal)",
-                         timing=_MPC_TIMING, dt=0.005, options=MPC_OPTIONS,
-                         presets=("ilqr_mpc_free",)),
+                         timing=_MPC_TIMING, dt=0.005, options=("handover",) + MPC_OPTIONS,
+                         presets=("ilqr_mpc_free",), friction_comp=_FREE_MPC_COMPENSATION,
+                         compensated={"handover": FREE_MPC_HANDOVER}),
         ControllerRecord("pfl", _pfl(False),
                          "partial feedback linearisation with energy shaping, then LQR",
                          x0=PFL_START, timing=_PFL_TIMING, options=PFL_OPTIONS,
