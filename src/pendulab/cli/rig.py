@@ -55,6 +55,7 @@ from .common import (
 
 if TYPE_CHECKING:
     from .._typing import ArrayLike, FloatArray
+    from ..dynamics.compensation import FrictionCompensation
     from ..hardware.emulator import MotorEmulator
     from ..hardware.result import RunResult
     from ..sim import SimEffects
@@ -291,7 +292,8 @@ def _run(args: argparse.Namespace) -> int:
     # the record's rig settings (never read by the simulation commands), under the user's
     rig_options = record.rig.options_for(design.robot)
     controller = record.build(design, **(rig_options | ctrl_options))
-    estimator = _estimator(args, record)
+    driven = _driven_plant(plant, controller, comp)
+    estimator = _estimator(args, record, design.robot)
     if args.x0 is None:  # the emulator starts where the controller's runs start
         args.x0 = list(record.x0)
     # a compensated passive joint's motor may give its compensation, no more
@@ -323,6 +325,7 @@ def _run(args: argparse.Namespace) -> int:
             "filter": args.filter, "filter_options": filter_options,
             "clock": args.clock if args.interface == "virtual" else "wall",
             "designed_on": design.name, "friction_comp": comp.to_dict(),
+            "drives_passive_joint": driven is not plant,
             "x0_emulator": args.x0 if args.interface == "virtual" else None,
             "virtual_effects": None if effects is None else {
                 k: (v.tolist() if isinstance(v, np.ndarray) else v)
@@ -336,7 +339,7 @@ def _run(args: argparse.Namespace) -> int:
     with staged(args.out, keep_on_error=True) as out:
         with _open_rig(args, plant, args.rate, effects, limits.torque,
                        lockstep) as (rig, emulator):
-            result = run(rig, controller, limits, options, params=plant, metadata=meta,
+            result = run(rig, controller, limits, options, params=driven, metadata=meta,
                          out=out.stage, on_start=announce, judge=rig_judge(plant, args.t_final),
                          friction_comp=comp)
         if not args.no_plot and result.recording.n > 1:
@@ -370,15 +373,39 @@ def _run(args: argparse.Namespace) -> int:
     return _EXIT.get(result.stop_reason, 1)
 
 
-def _estimator(args: argparse.Namespace, record: ControllerRecord) -> str:
-    """The estimator of the run (``none`` or ``kalman``).
+def _driven_plant(plant: P.ModelParams, controller: object,
+                  comp: FrictionCompensation) -> P.ModelParams:
+    """The model the loop drives: ``plant``, or ``plant`` fully actuated for its controller.
+
+    A controller designed with both joints actuated (``robot`` ``"full"``, e.g. the
+    community's real acrobot settings of ``tvlqr-community``) on a robot with a passive
+    joint drives that joint's motor too, within the motor's limit: the bound of the
+    joint's friction compensation (the loop clips the sum). Refused
+    (:class:`OptionError`) when that joint's friction is not compensated: its motor then
+    gives no torque at all.
+    """
+    if getattr(controller, "robot", None) != "full" or plant.robot == "full":
+        return plant
+    passive = [j for j in range(2) if not plant.selection[j]]
+    off = [j for j in passive if j not in comp.joints]
+    if off:
+        raise OptionError(f"the controller drives both joints (designed fully actuated) but "
+                          f"joint {off[0] + 1}, passive on the {plant.robot}, is not "
+                          "compensated, so its motor gives no torque; use --friction-comp "
+                          "auto or both")
+    limits = {f"tl{j + 1}": float(comp.limit[j]) for j in passive}
+    return plant.replace(actuation="full", **limits)
+
+
+def _estimator(args: argparse.Namespace, record: ControllerRecord, robot: str) -> str:
+    """The estimator of the run (``none`` or ``kalman``) for ``robot``.
 
     ``--estimator``, or under ``auto`` the record's rig setting, which ``--filter``
     overrides; an explicit estimator together with a filter is refused
     (:class:`OptionError`).
     """
     if args.estimator == "auto":
-        return "none" if args.filter != "none" else record.rig.estimator
+        return "none" if args.filter != "none" else record.rig.estimator_for(robot)
     if args.estimator != "none" and args.filter != "none":
         raise OptionError(f"--estimator {args.estimator} and --filter {args.filter} both "
                           "filter the readings: give one")

@@ -11,11 +11,22 @@ community designs), with the robot and the torque limits of the model it is give
 must be the same rig (same masses, lengths and inertias).
 
 Registered here, each handing over once, for good, to LQR inside the entry's box
-``handover_eps``: ``tvlqr-community`` (TVLQR along the trajectory, behind the low-pass of
-their real run, ``velocity_filter``),
+``handover_eps``: ``tvlqr-community`` (TVLQR along the trajectory; its rig settings are
+those of the community's real runs, below),
 ``ilqr-riccati-community`` (the trajectory replayed with its own feed-forward and gains,
 ``u = u_d + k + K (x - x_d)``) and ``ilqr-mpc-community`` (iLQR-MPC tracking the trajectory
 fitted by piecewise cubics, :func:`piecewise_fit`).
+
+The simulation entries (their ``leaderboard/<robot>/simulation_v2/con_ilqr_tvlqr*.py``) set
+no filter: the board ran TVLQR on the true state. Their real-rig scripts
+(``experiments/design_C.1/tvlqr_<robot>.py``) differ, and the record's rig settings
+(``RigSettings``, read by ``pendulab rig run`` only) carry them from the preset's ``rig``
+mapping: the low-pass ``velocity_filter`` behind the dead zone ``velocity_cut``
+(:class:`~pendulab.filters.CutLowPass`), the hand-over when the LQR cost-to-go drops below
+``handover_rho``, their TVLQR weights, and for the acrobot ``design_limits`` [0.5, 5.0]:
+their plant makes every joint with a nonzero limit actuated, so the real acrobot run
+designed TVLQR and LQR with both joints driven, the shoulder motor within 0.5 N m (its
+recorded balance torques are that LQR's to 1e-15 N m, docs/hardware.md).
 """
 
 from __future__ import annotations
@@ -31,21 +42,22 @@ import numpy as np
 from .._typing import ArrayLike, ControllerLike, PathLike
 from ..dynamics.angles import UPRIGHT
 from ..errors import OptionError
-from ..filters import LowPass
+from ..filters import CutLowPass, LowPass
 from ..params import ModelParams
 from ..params.io import from_dict
 from ..params.yaml_format import parse_yaml
 from ..trajopt import Trajectory
-from .combinators import Filtered, StateInBox, SwitchingController, load_preset
+from .combinators import CostToGoBelow, Filtered, StateInBox, SwitchingController, load_preset
 from .lqr import LQRController
-from .registry import ControllerRecord, RunSettings, register_record
+from .registry import ControllerRecord, RigSettings, RunSettings, register_record
 
 if TYPE_CHECKING:
     from importlib.abc import Traversable  # importlib.resources.abc from Python 3.11
 
 __all__ = ["CommunityTrajectory", "community_trajectory", "community_design",
            "community_entry", "community_qf", "piecewise_fit", "COMMUNITY_MODEL",
-           "COMMUNITY_TIMING", "RIG_KEYS"]
+           "COMMUNITY_TIMING", "RIG_KEYS", "design_with_limits", "with_velocity_filter",
+           "community_rig_settings"]
 
 #: The leaderboards' task: 10 s at 2 ms (LEADERBOARDS.md "Common task").
 COMMUNITY_TIMING = RunSettings(10.0, 0.002)
@@ -108,6 +120,23 @@ def community_design(params: ModelParams, model: ModelParams, entry: str) -> Mod
                           "that optimises its own (tvlqr)")
     return model.replace(actuation=params.actuation, tl1=params.tl1, tl2=params.tl2,
                          name=f"{model.name} (community design model)")
+
+
+def design_with_limits(design: ModelParams, limits: ArrayLike | None) -> ModelParams:
+    """``design`` with the torque limits ``limits`` (2,) N m read as the community's code does.
+
+    Their plant makes a joint actuated unless its limit is zero (``B = diag(limit != 0)``),
+    so limits such as [0.5, 5.0] design with both joints driven. ``None``: ``design``.
+    """
+    if limits is None:
+        return design
+    tl = np.broadcast_to(np.asarray(limits, dtype=np.float64), (2,))
+    if not np.all(np.isfinite(tl)) or np.any(tl < 0) or not np.any(tl > 0):
+        raise OptionError(f"design_limits must be two limits >= 0 (N m), one positive, got "
+                          f"{np.asarray(limits).tolist()}")
+    actuation = {(True, True): "full", (False, True): "acrobot", (True, False): "pendubot"}
+    return design.replace(actuation=actuation[bool(tl[0] > 0), bool(tl[1] > 0)],
+                          tl1=float(tl[0]), tl2=float(tl[1]))
 
 
 def community_qf(spec: ArrayLike | str | dict[str, float], Q: np.ndarray, lqr: LQRController,
@@ -194,8 +223,16 @@ def _lqr(preset: dict[str, Any], design: ModelParams, lqr_Q: ArrayLike | None,
 
 
 def _handover(preset: dict[str, Any], primary: ControllerLike, lqr: LQRController,
-              handover_eps: ArrayLike | None) -> SwitchingController:
-    """``primary``, then once, for good, ``lqr`` inside the box ``handover_eps``."""
+              handover_eps: ArrayLike | None, rho: float | None = None,
+              region: LQRController | None = None) -> SwitchingController:
+    """``primary``, then once, for good, ``lqr`` inside the box ``handover_eps``.
+
+    With ``rho``: once the cost-to-go ``e^T S e`` of ``region`` (default ``lqr``) is below
+    ``rho`` instead (their real runs' rule, with the S of their LQR's region of attraction).
+    """
+    if rho is not None:
+        return SwitchingController(primary, lqr, CostToGoBelow(region or lqr, float(rho)),
+                                   latch=True)
     eps = preset["handover_eps"] if handover_eps is None else handover_eps
     return SwitchingController(primary, lqr, StateInBox(UPRIGHT, eps), latch=True)
 
@@ -206,31 +243,65 @@ def _tvlqr_community(params: ModelParams, trajectory: Trajectory | PathLike | No
                      handover_eps: ArrayLike | None = None, lqr_Q: ArrayLike | None = None,
                      lqr_R: ArrayLike | None = None,
                      velocity_filter: ArrayLike | bool | None = None,
+                     velocity_cut: float | None = None,
+                     handover_rho: float | None = None,
+                     design_limits: ArrayLike | None = None,
                      torque_limit: ArrayLike | None = None) -> ControllerLike:
-    """The community's TVLQR entry: their trajectory, TVLQR weights and handover box."""
+    """The community's TVLQR entry: their trajectory, TVLQR weights and handover box.
+
+    Options beyond the entry's weights (none set by the simulation entry; the rig settings
+    set them, module docstring): ``velocity_filter`` (4,) the low-pass in front of it
+    (``False``/``None``: none) behind the dead zone ``velocity_cut`` (rad/s),
+    ``handover_rho`` the hand-over by the cost-to-go of the robot's LQR (instead of the
+    box), ``design_limits`` (2,) N m the limits its TVLQR and LQR are designed with, a
+    nonzero one actuating the joint (:func:`design_with_limits`).
+    """
     from .tvlqr import TVLQRController
 
-    preset, design, traj = _entry("tvlqr-community", "tvlqr_community", params, trajectory)
+    preset, robot_design, traj = _entry("tvlqr-community", "tvlqr_community", params,
+                                        trajectory)
+    design = design_with_limits(robot_design, design_limits)
     lqr = _lqr(preset, design, lqr_Q, lqr_R, torque_limit)
+    # the hand-over region: the robot's own LQR (their ROA files were made for it)
+    region = lqr if design is robot_design else _lqr(preset, robot_design, lqr_Q, lqr_R, None)
     Qv = np.asarray(preset["Q"] if Q is None else Q, dtype=np.float64)
     Qm = np.diag(Qv) if Qv.ndim == 1 else Qv
     qf = community_qf(preset["Qf"] if Qf is None else Qf, Qm, lqr, float(traj.dt))
     tv = TVLQRController(design, traj, Q=Qm, R=preset["R"] if R is None else R, Qf=qf,
                          torque_limit=torque_limit)
-    return with_velocity_filter(_handover(preset, tv, lqr, handover_eps),
+    return with_velocity_filter(_handover(preset, tv, lqr, handover_eps, handover_rho, region),
                                 preset.get("velocity_filter") if velocity_filter is None
-                                else velocity_filter)
+                                else velocity_filter, velocity_cut)
 
 
-def with_velocity_filter(controller: ControllerLike,
-                         alpha: ArrayLike | bool | None) -> ControllerLike:
+def with_velocity_filter(controller: ControllerLike, alpha: ArrayLike | bool | None,
+                         velocity_cut: float | None = None) -> ControllerLike:
     """``controller`` behind the low-pass ``alpha`` (4,) (per control step).
 
-    Unchanged for ``False``/``None`` (an entry's ``velocity_filter``).
+    Unchanged for ``False``/``None`` (an entry's ``velocity_filter``). With
+    ``velocity_cut`` (rad/s), velocities below it read as 0 first (:class:`CutLowPass`).
     """
     if alpha is None or alpha is False:
+        if velocity_cut:
+            raise OptionError("velocity_cut needs a velocity_filter (the dead zone is the "
+                              "low-pass's input stage)")
         return controller
-    return Filtered(controller, LowPass(alpha))
+    filt = LowPass(alpha) if not velocity_cut else CutLowPass(alpha, velocity_cut)
+    return Filtered(controller, filt)
+
+
+def community_rig_settings(file: str) -> RigSettings:
+    """The rig settings of the entry ``presets/<file>.yml``: each robot's ``rig`` mapping.
+
+    Its ``estimator`` (default ``none``) is the rig's estimate for that robot, the rest
+    controller options (read by ``pendulab rig run`` only).
+    """
+    options, estimators = {}, {}
+    for robot in ("acrobot", "pendubot"):
+        rig = dict(load_preset(file, robot).get("rig") or {})
+        estimators[robot] = str(rig.pop("estimator", "none"))
+        options[robot] = rig
+    return RigSettings(estimators, options)
 
 
 def _riccati_community(params: ModelParams, trajectory: Trajectory | PathLike | None = None, *,
@@ -277,7 +348,8 @@ for _record in (
                          "the community's TVLQR entry: their iLQR trajectory, TVLQR, then LQR "
                          "inside their box", timing=COMMUNITY_TIMING,
                          model=COMMUNITY_MODEL,
-                         presets=("tvlqr_community",)),
+                         presets=("tvlqr_community",),
+                         rig=community_rig_settings("tvlqr_community")),
         ControllerRecord("ilqr-riccati-community", _riccati_community,
                          "the community's iLQR-Riccati entry: their trajectory with its own "
                          "gains, then LQR inside their box", timing=COMMUNITY_TIMING,

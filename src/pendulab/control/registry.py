@@ -62,24 +62,34 @@ class RigSettings:
     benchmarks and ``simulate`` keep theirs).
 
     ``estimator``: ``"kalman"`` feeds the controller a Kalman estimate near the upright
-    (:class:`~pendulab.control.estimation.UprightEstimator`), ``"none"`` the readings;
+    (:class:`~pendulab.control.estimation.UprightEstimator`), ``"none"`` the readings; or
+    one of them per robot (``{"pendubot": "kalman"}``; a robot not named: ``"none"``);
     ``options``: controller options per robot (``{"pendubot": {"lqr_Q": ...}}``), under the
     user's ``--controller-options``; ``estimator_options``: the estimator's keywords per
     robot (e.g. ``Q_proc`` of :class:`~pendulab.control.estimation.UprightEstimator`).
     """
 
-    estimator: str = "none"
+    estimator: str | Mapping[str, str] = "none"
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     estimator_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.estimator not in RIG_ESTIMATORS:
-            raise OptionError(f"rig estimator must be one of {', '.join(RIG_ESTIMATORS)}, "
-                              f"got {self.estimator!r}")
+        named = self.estimator.values() if isinstance(self.estimator, Mapping) \
+            else [self.estimator]
+        for name in named:
+            if name not in RIG_ESTIMATORS:
+                raise OptionError(f"rig estimator must be one of {', '.join(RIG_ESTIMATORS)}, "
+                                  f"got {name!r}")
         bad = sorted({k for o in self.estimator_options.values() for k in o} - set(_ESTIMATOR_KEYS))
         if bad:
             raise OptionError(f"unknown estimator option(s) {', '.join(bad)}; known: "
                               f"{', '.join(_ESTIMATOR_KEYS)}")
+
+    def estimator_for(self, robot: str) -> str:
+        """The estimator on the rig for ``robot`` (one of :data:`RIG_ESTIMATORS`)."""
+        if isinstance(self.estimator, Mapping):
+            return str(self.estimator.get(robot, "none"))
+        return self.estimator
 
     def options_for(self, robot: str) -> dict[str, Any]:
         """The controller options on the rig for ``robot`` (a copy)."""
@@ -91,7 +101,8 @@ class RigSettings:
 
     def to_dict(self) -> dict[str, Any]:
         """The settings as a JSON-ready mapping, for the run record."""
-        return {"estimator": self.estimator,
+        return {"estimator": (dict(self.estimator) if isinstance(self.estimator, Mapping)
+                              else self.estimator),
                 "options": {r: dict(o) for r, o in self.options.items()},
                 "estimator_options": {r: dict(o) for r, o in self.estimator_options.items()}}
 

@@ -4,6 +4,7 @@ from .base import OnlineFilter, check_filter, is_affine
 from .offline import butter_sos, derivative, edge_samples, zero_phase
 from .online import (
     Butterworth,
+    CutLowPass,
     FilterMatrices,
     KalmanFilter,
     LinearFilter,
@@ -20,7 +21,7 @@ from .registry import (
 )
 from .ukf import UnscentedKalmanFilter
 
-__all__ = ["FILTERS", "Butterworth", "FilterEntry", "FilterMatrices", "KalmanFilter",
-           "LinearFilter", "LowPass", "NoFilter", "OnlineFilter", "UnscentedKalmanFilter",
+__all__ = ["FILTERS", "Butterworth", "CutLowPass", "FilterEntry", "FilterMatrices",
+           "KalmanFilter", "LinearFilter", "LowPass", "NoFilter", "OnlineFilter", "UnscentedKalmanFilter",
            "available_filters", "butter_sos", "check_filter", "derivative", "edge_samples",
            "filter_entry", "is_affine", "make_filter", "register_filter", "zero_phase"]

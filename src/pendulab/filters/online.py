@@ -32,8 +32,8 @@ if TYPE_CHECKING:
     from .._typing import ArrayLike, FloatArray
     from ..params import ModelParams
 
-__all__ = ["FilterMatrices", "LinearFilter", "LowPass", "Butterworth", "KalmanFilter",
-           "NoFilter"]
+__all__ = ["FilterMatrices", "LinearFilter", "LowPass", "CutLowPass", "Butterworth",
+           "KalmanFilter", "NoFilter"]
 
 
 @dataclass(frozen=True)
@@ -144,6 +144,41 @@ class LowPass(LinearFilter):
         A = np.diag(1 - a)
         B = np.hstack([np.diag(a), np.zeros((4, 2))])
         super().__init__(FilterMatrices(A, B, A.copy(), B.copy(), np.zeros(4), np.zeros(4)))
+
+
+class CutLowPass:
+    """:class:`LowPass` ``alpha`` (4,) behind a velocity dead zone ``velocity_cut`` (rad/s).
+
+    A measured velocity below ``velocity_cut`` in magnitude reads as 0 before the low-pass
+    (positions pass unchanged): the filter of the community's real runs, whose recorded
+    ``vel_filt`` is exactly ``0.8 vel_filt_prev + 0.2 cut(vel_meas)`` with the cut at
+    0.1 rad/s. Not affine: it runs in the Python filter stage (``simulate``) or through
+    :class:`pendulab.control.Filtered` (the rig).
+    """
+
+    name = "lowpass-cut"
+
+    def __init__(self, alpha: ArrayLike = (1.0, 1.0, 0.3, 0.3),
+                 velocity_cut: float = 0.1) -> None:
+        cut = float(velocity_cut)
+        if not (np.isfinite(cut) and cut >= 0):
+            raise OptionError(f"velocity_cut must be a number >= 0 (rad/s), got {velocity_cut!r}")
+        self.lowpass = LowPass(alpha)
+        self.alpha = self.lowpass.alpha
+        self.velocity_cut = cut
+
+    def _cut(self, x: ArrayLike) -> FloatArray:
+        y = np.asarray(x, dtype=np.float64).reshape(4).copy()
+        y[2:] = np.where(np.abs(y[2:]) < self.velocity_cut, 0.0, y[2:])
+        return y
+
+    def reset(self, x0: ArrayLike) -> None:
+        """Start in the steady state of ``x0`` (4,) after the cut."""
+        self.lowpass.reset(self._cut(x0))
+
+    def __call__(self, x_meas: ArrayLike, u_prev: ArrayLike = (0.0, 0.0)) -> FloatArray:
+        """The estimate (4,) after the measurement ``x_meas`` (4,) (``u_prev`` unused)."""
+        return self.lowpass(self._cut(x_meas), u_prev)
 
 
 class Butterworth(LinearFilter):

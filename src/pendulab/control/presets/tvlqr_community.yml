@@ -8,9 +8,23 @@
 #   Qf is a diagonal, {times_Q: c} (Qf = c Q) or lqr_cost_to_go (the S of the LQR below).
 # handover_eps: hand over to the LQR once, for good, when |wrapped x - x*| < eps.
 # lqr: the LQR at the upright (continuous-time, R on the active input).
-# velocity_filter: the low-pass y <- (1 - a) y + a x per control step, a per component, in
-#   front of the controller: the filter of their real acrobot run (its vel_filt columns are
-#   exactly 0.8 vel_filt_prev + 0.2 vel_meas, positions unfiltered); false switches it off.
+# The simulation entries (leaderboard/<robot>/simulation_v2/con_ilqr_tvlqr*.py) set no
+# filter: the board's runs see the true state.
+# rig: the options of their real-rig scripts (experiments/design_C.1/tvlqr_<robot>.py),
+#   the record's rig settings (pendulab rig run only):
+#   velocity_filter, velocity_cut: the low-pass y <- (1 - a) y + a cut(x) per control step,
+#     velocities below velocity_cut (rad/s) read as 0 (their real acrobot run's vel_filt
+#     columns are exactly 0.8 vel_filt_prev + 0.2 cut(vel_meas, 0.1), positions unfiltered);
+#   handover_rho: hand over once the cost-to-go of the robot's LQR is below rho (their
+#     rho files of controller_parameters/design_C.1/model_1.1/<robot>/lqr);
+#   design_limits: the torque limits TVLQR and LQR are designed with, a nonzero limit
+#     actuating the joint (their plant infers the actuation from a zero limit): the
+#     acrobot script's [0.5, 5.0] drives the shoulder motor too, within 0.5 N m;
+#   Q, Qf, R, lqr_R: their real scripts' weights (Qf per step as above; the pendubot's
+#     LQR R is their 8 x R_lqr, R_lqr taken as the entry's 0.11);
+#   estimator: the rig's estimate instead (kalman: pendulab.control.UprightEstimator); the
+#     pendubot's, because behind their low-pass its passive elbow creeps out of the box
+#     on the virtual rig (docs/hardware.md).
 acrobot:
   trajectory: design_C.1_model_1.1_acrobot
   Q: [0.64, 0.56, 0.13, 0.037]
@@ -18,7 +32,13 @@ acrobot:
   Qf: {times_Q: 100.0}
   handover_eps: [0.1, 0.1, 0.5, 0.5]
   lqr: {Q: [0.97, 0.93, 0.39, 0.26], R: 0.11}
-  velocity_filter: [1.0, 1.0, 0.2, 0.2]
+  rig:
+    Q: [0.64, 0.56, 0.13, 0.067]
+    Qf: [0.64, 0.56, 0.13, 0.067]
+    design_limits: [0.5, 5.0]
+    handover_rho: 0.1223754883788025
+    velocity_filter: [1.0, 1.0, 0.2, 0.2]
+    velocity_cut: 0.1
 pendubot:
   trajectory: design_C.1_model_1.1_pendubot
   Q: [0.64, 0.56, 0.13, 0.037]
@@ -26,4 +46,11 @@ pendubot:
   Qf: lqr_cost_to_go
   handover_eps: [0.05, 0.05, 0.1, 0.1]
   lqr: {Q: [0.97, 0.93, 0.39, 0.26], R: 0.11}
-  velocity_filter: [1.0, 1.0, 0.2, 0.2]
+  rig:
+    Q: [1.0, 1.0, 1.0, 1.0]
+    R: 2.0
+    Qf: lqr_cost_to_go
+    lqr_R: 0.88
+    design_limits: [5.0, 0.0]
+    handover_rho: 0.1284790040036804
+    estimator: kalman
