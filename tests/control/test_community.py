@@ -7,10 +7,16 @@ import numpy as np
 import pytest
 
 from pendulab import params as P
-from pendulab.control.community import community_design, community_qf, community_trajectory
+from pendulab.control.community import (
+    community_design,
+    community_qf,
+    community_trajectory,
+    design_with_limits,
+)
 from pendulab.control.registry import controller_record, make_controller
 from pendulab.dynamics.angles import UPRIGHT, state_error
 from pendulab.errors import OptionError
+from pendulab.filters import LowPass
 from pendulab.io import read_csv
 from pendulab.sim import simulate
 
@@ -58,14 +64,94 @@ def test_entry_swings_up_on_the_ideal_model(robot):
     plant = P.load("design_C.1/model_1.1", robot=robot, torque_limit=6.0)
     ctrl = record.build(plant)
     res = simulate(plant, ctrl, np.zeros(4), record.timing.t_final, record.timing.dt)
-    assert ctrl.controller.switch_time is not None and ctrl.controller.switch_time < 6.0
+    assert ctrl.switch_time is not None and ctrl.switch_time < 6.0
     assert np.all(np.abs(state_error(res.final_state, UPRIGHT)) < 1e-3)
     assert np.max(np.abs(res.u)) <= 6.0
 
 
-def test_entry_sees_the_velocities_of_their_real_run_through_its_low_pass():
+def test_simulation_entry_sees_the_true_state_and_the_rig_its_low_pass():
+    """Their simulation_v2 scripts set no filter; their real runs the cut low-pass."""
     plant = P.load("design_C.1/model_1.1", robot="acrobot", torque_limit=6.0)
-    ctrl = make_controller("tvlqr-community", plant)
+    assert type(make_controller("tvlqr-community", plant)).__name__ == "SwitchingController"
+    rig = controller_record("tvlqr-community").rig
+    ctrl = make_controller("tvlqr-community", plant, **rig.options_for("acrobot"))
     np.testing.assert_array_equal(ctrl.filter.alpha, [1.0, 1.0, 0.2, 0.2])
-    plain = make_controller("tvlqr-community", plant, velocity_filter=False)
-    assert type(plain).__name__ == "SwitchingController"
+    assert ctrl.filter.velocity_cut == 0.1 and rig.estimator_for("acrobot") == "none"
+    assert rig.estimator_for("pendubot") == "kalman"
+    assert "velocity_filter" not in rig.options_for("pendubot")
+
+
+def _real_run(shared_data):
+    cols = read_csv(shared_data / "experiments" / "acrobot_real_hardware_v2" / "experiment01.csv")
+    x = np.column_stack([cols["pos_filt1"], cols["pos_filt2"], cols["vel_filt1"],
+                         cols["vel_filt2"]])
+    u = np.column_stack([cols["tau_con1"] - cols["tau_fric1"],
+                         cols["tau_con2"] - cols["tau_fric2"]])
+    return cols, x, u
+
+
+def _rig_entry(design):
+    return make_controller("tvlqr-community", design,
+                           **controller_record("tvlqr-community").rig.options_for("acrobot"))
+
+
+def test_the_cut_low_pass_is_the_filter_of_their_real_run(shared_data):
+    """vel_filt = 0.8 vel_filt_prev + 0.2 cut(vel_meas, 0.1), from the first row, exactly."""
+    cols, x_filt, _ = _real_run(shared_data)
+    meas = np.column_stack([cols["pos_meas1"], cols["pos_meas2"], cols["vel_meas1"],
+                            cols["vel_meas2"]])
+    filt = _rig_entry(P.load("design_C.1/model_1.0", robot="acrobot")).filter
+    filt.reset(meas[0])
+    np.testing.assert_allclose(np.array([filt(m) for m in meas]), x_filt, rtol=0, atol=1e-12)
+    plain = LowPass([1.0, 1.0, 0.2, 0.2])  # without the dead zone it drifts off
+    plain.reset(meas[0])
+    assert np.max(np.abs(np.array([plain(m) for m in meas]) - x_filt)) > 1e-3
+
+
+def test_the_rig_settings_balance_with_the_law_their_real_acrobot_recorded(shared_data):
+    """From the hand-over on, the recorded elbow torque is the fully actuated LQR's (their
+    design limits [0.5, 5.0] make both joints actuated), and the hand-over is the first
+    reading whose cost-to-go is below their rho."""
+    cols, x, u = _real_run(shared_data)
+    design = P.load("design_C.1/model_1.0", robot="acrobot").replace(b1=0.0, b2=0.0, cf1=0.0,
+                                                                     cf2=0.0)
+    switch = _rig_entry(design).controller
+    lqr = switch.fallback
+    assert lqr.robot == "full" and np.all(lqr.K[0] != 0)
+    assert tuple(lqr.torque_limit) == (0.5, 5.0)
+    law = np.array([lqr(0.0, xi) for xi in x])
+    follows = np.abs(law[:, 1] - u[:, 1]) < 1e-9
+    start = int(np.argmax(follows))
+    assert 4.3 < cols["time"][start] < 4.5 and follows[start:].all()
+    inside = np.array([switch.condition(0.0, xi) for xi in x])
+    assert int(np.argmax(inside)) == start
+    # the acrobot's own LQR (the simulation entry's) commands far more at the same states
+    robot_lqr = make_controller("tvlqr-community", design).fallback
+    assert np.max(np.abs(robot_lqr.K[1])) > 30 * np.max(np.abs(lqr.K[1]))
+
+
+def test_their_real_run_starts_on_the_trajectory_at_t0(shared_data):
+    """No start-up offset: the recording follows the nominal at its own time within 20 ms
+    (the lag that fits the positions best over the swing-up)."""
+    cols, _, _ = _real_run(shared_data)
+    nominal = community_trajectory("design_C.1_model_1.1_acrobot").trajectory
+    t = cols["time"]
+    during = (t > 0.3) & (t < 3.5)
+    lags = np.arange(-0.2, 0.2, 0.002)
+    for j in range(2):
+        q = cols[f"pos_meas{j + 1}"][during]
+        err = [np.mean((q - np.interp(t[during] - lag, nominal.t, nominal.X[:, j])) ** 2)
+               for lag in lags]
+        assert abs(lags[int(np.argmin(err))]) < 0.02
+
+
+def test_design_limits_actuate_every_joint_with_a_nonzero_limit():
+    design = P.load("design_C.1/model_1.1", robot="acrobot", torque_limit=6.0)
+    full = design_with_limits(design, [0.5, 5.0])
+    assert full.robot == "full" and (full.tl1, full.tl2) == (0.5, 5.0)
+    assert design_with_limits(design, [5.0, 0.0]).robot == "pendubot"
+    assert design_with_limits(design, None) is design
+    with pytest.raises(OptionError, match="design_limits"):
+        design_with_limits(design, [0.0, 0.0])
+    with pytest.raises(OptionError, match="velocity_cut needs a velocity_filter"):
+        make_controller("tvlqr-community", design, velocity_filter=False, velocity_cut=0.1)

@@ -103,6 +103,15 @@ def test_rig_settings_are_checked_and_reported():
         RigSettings("kalman", estimator_options={"pendubot": {"q_proc": 1}})
 
 
+def test_rig_estimator_may_differ_per_robot():
+    rig = RigSettings({"pendubot": "kalman"})
+    assert rig.estimator_for("pendubot") == "kalman" and rig.estimator_for("acrobot") == "none"
+    assert rig.to_dict()["estimator"] == {"pendubot": "kalman"}
+    assert RigSettings("kalman").estimator_for("acrobot") == "kalman"
+    with pytest.raises(OptionError, match="rig estimator .* got 'ukf'"):
+        RigSettings({"acrobot": "ukf"})
+
+
 @pytest.mark.parametrize("name", ["tvlqr", "ilqr-riccati"])
 def test_the_rig_settings_leave_the_simulation_controller_alone(name, pendubot):
     """Built as the simulation commands build it (no rig options), the balancing LQR is the

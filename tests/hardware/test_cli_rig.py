@@ -106,6 +106,39 @@ def test_bad_configuration_is_refused(tmp_path, capsys, extra, match):
     assert not (tmp_path / "experiment.csv").exists()
 
 
+def test_a_fully_actuated_controller_needs_the_passive_motor(tmp_path, capsys):
+    # tvlqr-community's acrobot rig settings design with both joints driven (their [0.5, 5])
+    assert main(["rig", "run", "--robot", "acrobot", "--controller", "tvlqr-community",
+                 "--friction-comp", "elbow", "--t-final", "0.2", "--out", str(tmp_path)]) == 2
+    assert "joint 1, passive on the acrobot, is not compensated" in capsys.readouterr().err
+    assert not (tmp_path / "experiment.csv").exists()
+
+
+REAL_RUN = "experiments/acrobot_real_hardware_v2/experiment01.csv"
+
+
+@pytest.mark.slow
+def test_the_virtual_rig_rehearses_the_real_acrobot_run(shared_data, tmp_path, capsys):
+    """Issue 18 item 7: the default virtual rig with tvlqr-community's rig settings gives
+    the real run's swing-up time within 0.3 s, its v2 score within 0.05, the balance within
+    0.1 rad and the balancing torque's std within 3x; the shoulder motor carries the
+    controller's torque within 0.5 N m."""
+    assert main(["rig", "run", "--robot", "acrobot", "--controller", "tvlqr-community",
+                 "--no-plot", "--compare", str(shared_data / REAL_RUN),
+                 "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    comparison = json.loads((tmp_path / "comparison.json").read_text())
+    run, real = comparison["run"], comparison["recording"]
+    assert abs(run["swingup_time"] - real["swingup_time"]) < 0.3
+    assert abs(run["score_v2"] - real["score_v2"]) < 0.05
+    assert run["final_error_last_2s"] < 0.1
+    assert run["torque_std_balancing"] < 3 * real["torque_std_balancing"]
+    summary = json.loads((tmp_path / "result.json").read_text())
+    assert summary["success"] and summary["metadata"]["drives_passive_joint"]
+    tau = read_csv(tmp_path / "experiment.csv")
+    assert 0.1 < max(abs(tau["tau1"])) <= 0.5 + 1e-12
+
+
 @pytest.mark.parametrize("signame,code", [("SIGINT", 130), ("SIGTERM", 143)])
 def test_signal_stops_the_command_cleanly(tmp_path, signame, code):
     proc = subprocess.Popen([sys.executable, "-m", "pendulab.cli.main"] + RUN +
