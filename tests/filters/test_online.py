@@ -107,3 +107,15 @@ def test_bad_filter_options():
         Butterworth(600.0, 1e-3)
     with pytest.raises(OptionError, match="unknown filter"):
         make_filter("median", dt=1e-3)
+
+
+def test_cut_low_pass_reads_slow_velocities_as_zero():
+    from pendulab.filters import CutLowPass, is_affine
+
+    f = CutLowPass([1.0, 1.0, 0.5, 0.5], velocity_cut=0.1)
+    f.reset(np.zeros(4))
+    np.testing.assert_allclose(f(np.array([0.3, -0.2, 0.09, -0.5])), [0.3, -0.2, 0.0, -0.25])
+    np.testing.assert_allclose(f(np.array([0.3, -0.2, 0.2, -0.05])), [0.3, -0.2, 0.1, -0.125])
+    assert not is_affine(f)  # the dead zone: the Python filter stage
+    with pytest.raises(OptionError, match="velocity_cut"):
+        CutLowPass(velocity_cut=-1.0)

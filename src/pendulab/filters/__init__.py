@@ -22,6 +22,7 @@ from .registry import (
 from .ukf import UnscentedKalmanFilter
 
 __all__ = ["FILTERS", "Butterworth", "CutLowPass", "FilterEntry", "FilterMatrices",
-           "KalmanFilter", "LinearFilter", "LowPass", "NoFilter", "OnlineFilter", "UnscentedKalmanFilter",
-           "available_filters", "butter_sos", "check_filter", "derivative", "edge_samples",
-           "filter_entry", "is_affine", "make_filter", "register_filter", "zero_phase"]
+           "KalmanFilter", "LinearFilter", "LowPass", "NoFilter", "OnlineFilter",
+           "UnscentedKalmanFilter", "available_filters", "butter_sos", "check_filter",
+           "derivative", "edge_samples", "filter_entry", "is_affine", "make_filter",
+           "register_filter", "zero_phase"]
