@@ -155,3 +155,33 @@ def test_design_limits_actuate_every_joint_with_a_nonzero_limit():
         design_with_limits(design, [0.0, 0.0])
     with pytest.raises(OptionError, match="velocity_cut needs a velocity_filter"):
         make_controller("tvlqr-community", design, velocity_filter=False, velocity_cut=0.1)
+
+
+def test_the_rig_settings_swing_up_with_the_torques_their_real_acrobot_recorded(shared_data):
+    """Before the hand-over, TVLQR on the recorded filtered states gives the recorded
+    torques to 1 % (their Euler discretisation aside): fully actuated, their weights."""
+    cols, x, u = _real_run(shared_data)
+    design = P.load("design_C.1/model_1.0", robot="acrobot").replace(b1=0.0, b2=0.0, cf1=0.0,
+                                                                     cf2=0.0)
+    tv = _rig_entry(design).controller.primary
+    swing = cols["time"] < 4.39
+    law = np.array([tv(t, xi) for t, xi in zip(cols["time"][swing], x[swing])])
+    rms = np.sqrt(np.mean((law - u[swing]) ** 2, axis=0))
+    assert rms[1] < 0.01 * np.sqrt(np.mean(u[swing, 1] ** 2)) and rms[0] < 0.05
+
+
+def test_the_entry_tracks_their_cubic_fits_of_the_trajectory_and_gains():
+    """40 cubic pieces over runs of samples (their InterpolateVector/Matrix), per column."""
+    plant = P.load("design_C.1/model_1.1", robot="acrobot", torque_limit=6.0)
+    tv = make_controller("tvlqr-community", plant).primary
+    raw = make_controller("tvlqr-community", plant, fit_pieces=0).primary
+    X, U, K = tv.tracked
+    np.testing.assert_array_equal(raw.tracked[0], tv.nominal.X)
+    assert 0 < np.max(np.abs(X - tv.nominal.X)) < 0.2 and np.all(U[:, 0] == 0)
+    np.testing.assert_array_equal(tv.K, raw.K)  # the design is the same
+    n = tv.nominal.n  # np.array_split: the first runs one sample longer than the rest
+    first = slice(0, -(-n // 40))
+    t = tv.nominal.t[first] - tv.nominal.t[0]
+    coef = np.polyfit(t, tv.nominal.X[first, 1], 3)
+    np.testing.assert_allclose(X[first, 1], np.polyval(coef, t), atol=1e-9)
+    assert np.max(np.abs(K[:-1] - tv.K[:-1])) > 0  # the gains are fitted too

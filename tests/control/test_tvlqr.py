@@ -147,3 +147,22 @@ def test_bad_input():
         TVLQRController(params, t, np.zeros((4, 4)), torque_limit=0.0)
     with pytest.raises(ShapeError, match="R must be"):
         TVLQRController(params, t, np.zeros((4, 4)), R=np.eye(2))
+
+
+def test_track_replaces_what_is_tracked_not_the_design():
+    from pendulab import params as P
+    from pendulab.control import TVLQRController
+    from pendulab.errors import OptionError
+
+    plant = P.load("M1", robot="acrobot")
+    t = np.arange(6) * 0.01
+    X = np.tile([np.pi, 0.0, 0.0, 0.0], (6, 1))
+    tv = TVLQRController(plant, t, X, np.zeros((6, 2)))
+    K0, res = tv.K.copy(), tv.riccati_residual()
+    tv.track(X, np.ones((6, 2)), np.ones((6, 2, 4)))
+    np.testing.assert_array_equal(tv.K, K0)
+    assert tv.riccati_residual() == res
+    # the passive shoulder gets nothing; the elbow u = U - K e
+    np.testing.assert_allclose(tv(0.0, [np.pi + 0.1, 0.0, 0.0, 0.0]), [0.0, 0.9])
+    with pytest.raises(OptionError, match="track needs X"):
+        tv.track(X[:3], np.ones((6, 2)), np.ones((6, 2, 4)))

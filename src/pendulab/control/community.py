@@ -57,7 +57,7 @@ if TYPE_CHECKING:
 __all__ = ["CommunityTrajectory", "community_trajectory", "community_design",
            "community_entry", "community_qf", "piecewise_fit", "COMMUNITY_MODEL",
            "COMMUNITY_TIMING", "RIG_KEYS", "design_with_limits", "with_velocity_filter",
-           "community_rig_settings"]
+           "community_rig_settings", "piecewise_values"]
 
 #: The leaderboards' task: 10 s at 2 ms (LEADERBOARDS.md "Common task").
 COMMUNITY_TIMING = RunSettings(10.0, 0.002)
@@ -178,22 +178,43 @@ def piecewise_fit(trajectory: Trajectory, pieces: int = 40, degree: int = 3) -> 
     trajectory's own times. The community's iLQR-MPC entry starts from (and tracks) this
     fit of its trajectory.
     """
-    pieces, degree = int(pieces), int(degree)
     t = trajectory.t
+    fit = piecewise_values(t, np.hstack([trajectory.X, trajectory.U]), pieces, degree)
+    return Trajectory(t.copy(), fit[:, :4], fit[:, 4:] * (trajectory.U != 0).any(axis=0),
+                      metadata=dict(trajectory.metadata, fit=f"{int(pieces)} pieces of degree "
+                                    f"{int(degree)}"))
+
+
+def piecewise_values(t: np.ndarray, Y: np.ndarray, pieces: int = 40, degree: int = 3,
+                     split: str = "time") -> np.ndarray:
+    """``Y`` (n, m) at the times ``t`` (n,) s fitted per column by piecewise polynomials.
+
+    Least-squares polynomials of ``degree`` on ``pieces`` pieces: equal pieces of the time
+    span (``split="time"``; a sample on a boundary belongs to the later piece, the last one
+    to the last piece) or of the samples (``"samples"``: consecutive runs of samples whose
+    sizes differ by at most one, the longer first, as ``numpy.array_split`` cuts them: the
+    community's ``InterpolateVector`` / ``InterpolateMatrix`` fits of trajectories and
+    gains). Returns the fitted values (n, m).
+    """
+    pieces, degree = int(pieces), int(degree)
     if pieces < 1 or degree < 0 or t.size < pieces * (degree + 1):
         raise OptionError(f"cannot fit {pieces} pieces of degree {degree} to {t.size} samples")
-    edges = np.linspace(t[0], t[-1], pieces + 1)
-    piece = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, pieces - 1)
-    Y = np.hstack([trajectory.X, trajectory.U])
-    fit = np.empty_like(Y)
+    if split == "time":
+        edges = np.linspace(t[0], t[-1], pieces + 1)
+        piece = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, pieces - 1)
+    elif split == "samples":
+        piece = np.concatenate([np.full(len(part), p) for p, part in
+                                enumerate(np.array_split(np.arange(t.size), pieces))])
+        edges = np.array([t[piece == p][0] for p in range(pieces)])
+    else:
+        raise OptionError(f"split must be 'time' or 'samples', got {split!r}")
+    fit = np.empty_like(Y, dtype=np.float64)
     for p in range(pieces):
         rows = piece == p
         vander = np.vander(t[rows] - edges[p], degree + 1)  # local time: well conditioned
         coef, *_ = np.linalg.lstsq(vander, Y[rows], rcond=None)
         fit[rows] = vander @ coef
-    return Trajectory(t.copy(), fit[:, :4], fit[:, 4:] * (trajectory.U != 0).any(axis=0),
-                      metadata=dict(trajectory.metadata, fit=f"{pieces} pieces of degree "
-                                    f"{degree}"))
+    return fit
 
 
 def _entry(name: str, file: str, params: ModelParams, trajectory: Trajectory | PathLike | None,
@@ -246,6 +267,7 @@ def _tvlqr_community(params: ModelParams, trajectory: Trajectory | PathLike | No
                      velocity_cut: float | None = None,
                      handover_rho: float | None = None,
                      design_limits: ArrayLike | None = None,
+                     fit_pieces: int | None = None,
                      torque_limit: ArrayLike | None = None) -> ControllerLike:
     """The community's TVLQR entry: their trajectory, TVLQR weights and handover box.
 
@@ -255,6 +277,10 @@ def _tvlqr_community(params: ModelParams, trajectory: Trajectory | PathLike | No
     ``handover_rho`` the hand-over by the cost-to-go of the robot's LQR (instead of the
     box), ``design_limits`` (2,) N m the limits its TVLQR and LQR are designed with, a
     nonzero one actuating the joint (:func:`design_with_limits`).
+
+    The TVLQR tracks the trajectory and its gains fitted by ``fit_pieces`` cubic pieces
+    (:func:`piecewise_values`; default the preset's 40, their ``num_break``; 0: the knots
+    themselves), as their TVLQR interpolates ``X``, ``U`` and ``K``.
     """
     from .tvlqr import TVLQRController
 
@@ -263,12 +289,20 @@ def _tvlqr_community(params: ModelParams, trajectory: Trajectory | PathLike | No
     design = design_with_limits(robot_design, design_limits)
     lqr = _lqr(preset, design, lqr_Q, lqr_R, torque_limit)
     # the hand-over region: the robot's own LQR (their ROA files were made for it)
-    region = lqr if design is robot_design else _lqr(preset, robot_design, lqr_Q, lqr_R, None)
+    region = lqr if design.actuation == robot_design.actuation else \
+        _lqr(preset, robot_design, lqr_Q, lqr_R, None)
     Qv = np.asarray(preset["Q"] if Q is None else Q, dtype=np.float64)
     Qm = np.diag(Qv) if Qv.ndim == 1 else Qv
     qf = community_qf(preset["Qf"] if Qf is None else Qf, Qm, lqr, float(traj.dt))
     tv = TVLQRController(design, traj, Q=Qm, R=preset["R"] if R is None else R, Qf=qf,
                          torque_limit=torque_limit)
+    pieces = int(preset.get("fit_pieces", 0) if fit_pieces is None else fit_pieces)
+    if pieces:
+        t, (X, U, K) = tv.nominal.t, tv.tracked
+        def fit(Y: np.ndarray) -> np.ndarray:
+            return piecewise_values(t, Y.reshape(t.size, -1), pieces, 3, "samples")
+
+        tv.track(fit(X), fit(U), fit(K).reshape(-1, 2, 4))
     return with_velocity_filter(_handover(preset, tv, lqr, handover_eps, handover_rho, region),
                                 preset.get("velocity_filter") if velocity_filter is None
                                 else velocity_filter, velocity_cut)

@@ -191,7 +191,8 @@ class TVLQRController(Controller):
     active input(s), ``Qf`` (default ``Q``); ``torque_limit`` (N m) defaults to the model's.
     ``cache``: a folder keeping the design (:func:`tvlqr_design`; default none).
     Attributes: ``K`` (n, 2, 4) (the last knot repeats the last gain), ``S`` (n, 4, 4),
-    ``A``, ``B`` (n-1, 4, 4 | 2), ``nominal``.
+    ``A``, ``B`` (n-1, 4, 4 | 2), ``nominal``, ``tracked`` (``X``, ``U``, ``K`` it applies:
+    the nominal and ``K`` unless :meth:`track` replaced them).
     """
 
     def __init__(self, params: ModelParams, trajectory: Trajectory | ArrayLike,
@@ -218,8 +219,27 @@ class TVLQRController(Controller):
         self.K = np.zeros((nom.n, 2, 4))
         self.K[:-1, active] = Kact
         self.K[-1] = self.K[-2]
+        self.tracked = (nom.X, nom.U, self.K)
         self._data = np.concatenate([nom.header(), self.torque_limit, nom.X.reshape(-1),
                                      nom.U.reshape(-1), self.K.reshape(-1)])
+
+    def track(self, X: ArrayLike, U: ArrayLike, K: ArrayLike) -> None:
+        """Track ``X`` (n, 4), ``U`` (n, 2) N m with the gains ``K`` (n, 2, 4) instead.
+
+        On the nominal's knots, in place of the designed ones (e.g. smoothed: the
+        community's TVLQR follows cubic fits of its trajectory and gains). The design
+        (``A``, ``B``, ``K``, ``S``) and :attr:`nominal` stay; :attr:`tracked` holds what
+        is tracked, with the passive rows of ``K`` and the passive column of ``U`` zeroed.
+        """
+        n = self.nominal.n
+        X, U, K = (np.asarray(a, dtype=np.float64) for a in (X, U, K))
+        if X.shape != (n, 4) or U.shape != (n, 2) or K.shape != (n, 2, 4):
+            raise OptionError(f"track needs X (n, 4), U (n, 2), K (n, 2, 4) with n = {n}, got "
+                              f"{X.shape}, {U.shape}, {K.shape}")
+        sel = self.params.selection
+        self.tracked = (X, U * sel, K * sel[:, None])
+        self._data = np.concatenate([self.nominal.header(), self.torque_limit,
+                                     *(a.reshape(-1) for a in self.tracked)])
 
     def riccati_residual(self) -> float:
         """Largest relative residual of the recursion (about machine precision)."""

@@ -31,6 +31,7 @@ acrobot:
   R: 0.82
   Qf: {times_Q: 100.0}
   handover_eps: [0.1, 0.1, 0.5, 0.5]
+  fit_pieces: 40
   lqr: {Q: [0.97, 0.93, 0.39, 0.26], R: 0.11}
   rig:
     Q: [0.64, 0.56, 0.13, 0.067]
@@ -45,6 +46,7 @@ pendubot:
   R: 0.82
   Qf: lqr_cost_to_go
   handover_eps: [0.05, 0.05, 0.1, 0.1]
+  fit_pieces: 40
   lqr: {Q: [0.97, 0.93, 0.39, 0.26], R: 0.11}
   rig:
     Q: [1.0, 1.0, 1.0, 1.0]
