@@ -3,6 +3,11 @@ step-by-step agreement, NEXT_STEP autoreset, seeding, bad options."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
+import numba
 import numpy as np
 import pytest
 
@@ -14,23 +19,24 @@ from pendulab.errors import OptionError  # noqa: E402
 from pendulab.gym import DoublePendulumEnv, DoublePendulumVectorEnv  # noqa: E402
 
 
-def _pair(n, parallel_from=256, **kw):
-    vec = DoublePendulumVectorEnv(n, parallel_from=parallel_from, **kw)
+def _pair(n, parallel_from=256, num_threads=None, **kw):
+    vec = DoublePendulumVectorEnv(n, parallel_from=parallel_from, num_threads=num_threads, **kw)
     sync = SyncVectorEnv([lambda: DoublePendulumEnv(**kw) for _ in range(n)],
                          autoreset_mode=AutoresetMode.NEXT_STEP)
     return vec, sync
 
 
-@pytest.mark.parametrize("parallel_from", [1, 256])  # threaded and serial kernels
+@pytest.mark.parametrize("parallel_from,num_threads", [(1, None), (1, 2), (256, None)])
 @pytest.mark.parametrize("kw", [
     {"robot": "pendubot"},
     {"robot": "acrobot", "observation": "realaigym", "action": "normalized"},
     {"robot": "full", "observation": "wrapped", "Q": np.eye(4) + 0.1},
 ])
-def test_vector_agrees_with_sync_vector_env_across_autoresets(kw, parallel_from):
-    n, steps = 5, 40
+def test_vector_agrees_with_sync_vector_env_across_autoresets(kw, parallel_from, num_threads):
+    n, steps = 5, 40  # threaded: blocks of 2 and 3 copies
     kw = {**kw, "t_final": 0.03}  # 15 steps: two autoresets inside the run
-    vec, sync = _pair(n, parallel_from, **kw)
+    vec, sync = _pair(n, parallel_from, num_threads, **kw)
+    assert vec.num_threads == (1 if parallel_from > n else num_threads or numba.get_num_threads())
     assert vec.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     ov, iv = vec.reset(seed=7)
     os_, is_ = sync.reset(seed=7)
@@ -47,6 +53,44 @@ def test_vector_agrees_with_sync_vector_env_across_autoresets(kw, parallel_from)
             np.testing.assert_array_equal(out_v[4][key], out_s[4][key])
         resets += int(np.sum(out_v[4]["time"] == 0.0))
     assert resets == 2 * n  # every copy was autoreset twice, in step with the plain envs
+
+
+@pytest.mark.parametrize("parallel_from", [1, 256])
+def test_a_state_set_by_the_caller_is_stepped_as_set(parallel_from):
+    """The kernel reuses the last observation's sines only while the angles are unchanged
+    (a state written through ``states``, even 0.0 turned -0.0, is stepped from itself)."""
+    start = np.array([[0.0, 0.0, 0.0, 0.0], [0.3, -0.2, 1.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    new = np.array([[-0.0, 0.0, 0.0, 0.0], [0.3, -0.2 + 1e-9, 1.0, 0.0], [0.0, -0.0, 0.0, 0.0]])
+    a = np.array([[0.0], [2.0], [0.0]])
+    vec = DoublePendulumVectorEnv(3, "pendubot", parallel_from=parallel_from)
+    vec.reset(seed=0, options={"state": start})
+    vec.states[:] = new
+    fresh = DoublePendulumVectorEnv(3, "pendubot", parallel_from=parallel_from)
+    fresh.reset(seed=0, options={"state": new})
+    for x, y in zip(vec.step(a)[:2] + (vec.states,), fresh.step(a)[:2] + (fresh.states,)):
+        assert x.tobytes() == y.tobytes()  # bit for bit, signs of zero included
+
+
+def test_threaded_step_is_the_serial_step_under_the_workqueue_layer(tmp_path):
+    """numba's own thread pool (no OpenMP, no TBB) and its cache give the serial results."""
+    code = ("import numpy as np, numba; from pendulab.gym import DoublePendulumVectorEnv as V\n"
+            "out = []\n"
+            "for pf in (1, 10**6):\n"
+            "    v = V(300, 'pendubot', parallel_from=pf); v.reset(seed=1)\n"
+            "    a = np.random.default_rng(0).uniform(-6, 6, (30, 300, 1))\n"
+            "    out.append(b''.join(v.step(x)[0].tobytes() for x in a))\n"
+            "assert numba.threading_layer() == 'workqueue', numba.threading_layer()\n"
+            "assert out[0] == out[1]\n")
+    env = dict(os.environ, NUMBA_THREADING_LAYER="workqueue", NUMBA_NUM_THREADS="2")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_bad_num_threads_is_one_clear_error():
+    for bad in (0, numba.config.NUMBA_NUM_THREADS + 1, 1.5, True):
+        with pytest.raises(OptionError, match="num_threads must be an integer from 1"):
+            DoublePendulumVectorEnv(2, num_threads=bad)
+    assert DoublePendulumVectorEnv(300, parallel_from=1, num_threads=1).num_threads == 1
 
 
 def test_autoreset_step_ignores_the_action_and_gives_zero_reward():

@@ -111,10 +111,19 @@ def solve2(m11, m12, m22, h1, h2):
 @register_jitable
 def acceleration(pv, q1, q2, dq1, dq2, u1, u2):
     """Forward dynamics: joint accelerations ``ddq = M^-1 (D u - C dq + G - F)`` (rad/s^2)."""
-    s2 = np.sin(q2)
-    c2 = np.cos(q2)
+    return _acceleration_of(pv, np.sin(q1), np.sin(q2), np.cos(q2), np.sin(q1 + q2), dq1, dq2,
+                            u1, u2)
+
+
+@register_jitable
+def _acceleration_of(pv, s1, s2, c2, s12, dq1, dq2, u1, u2):
+    """:func:`acceleration` of the sines ``s1, s2, s12`` of ``q1, q2, q1 + q2`` and ``c2``.
+
+    A compiled caller that already has some of them (the gym kernel: of the observation)
+    saves their libm calls; the result is the same, bit for bit.
+    """
     m11, m12, m22 = _mass_of(pv, c2)
-    h1, h2 = _bias_of(pv, np.sin(q1), s2, np.sin(q1 + q2), dq1, dq2, u1, u2)
+    h1, h2 = _bias_of(pv, s1, s2, s12, dq1, dq2, u1, u2)
     return solve2(m11, m12, m22, h1, h2)
 
 

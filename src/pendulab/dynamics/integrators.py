@@ -25,9 +25,8 @@ from numba.extending import register_jitable
 from ..errors import OptionError
 from . import equations as eq
 
-__all__ = ["make_euler", "make_rk4", "pendulum_xdot", "euler", "rk4", "midpoint", "INTEGRATORS",
-           "ORDER", "step", "method_id",
-           "step_by_id"]
+__all__ = ["make_euler", "make_rk4", "make_rk4_from", "pendulum_xdot", "euler", "rk4",
+           "rk4_from", "midpoint", "INTEGRATORS", "ORDER", "step", "method_id", "step_by_id"]
 
 #: Integrator names and their convergence order.
 ORDER = {"euler": 1, "rk4": 4, "midpoint": 2}
@@ -55,10 +54,24 @@ def make_rk4(f):
     The step is inlined into compiled callers: called as a function, it made the iLQR
     line-search trial 1.4x slower (``benchmarks/ilqr_kernels.py``).
     """
+    step_from = make_rk4_from(f)
 
     @register_jitable(inline="always")
     def rk4_step(pv, x, u, dt):
-        k1 = f(pv, x, u)
+        return step_from(pv, x, f(pv, x, u), u, dt)
+
+    return rk4_step
+
+
+def make_rk4_from(f):
+    """The RK4 step of :func:`make_rk4` given its first stage: ``(pv, x, k1, u, dt)``.
+
+    ``k1`` must be ``f(pv, x, u)``; a caller that evaluates it more cheaply (from sines it
+    already has) gets the same step, bit for bit.
+    """
+
+    @register_jitable(inline="always")
+    def rk4_step_from(pv, x, k1, u, dt):
         k2 = f(pv, _axpy(x, 0.5 * dt, k1), u)
         k3 = f(pv, _axpy(x, 0.5 * dt, k2), u)
         k4 = f(pv, _axpy(x, dt, k3), u)
@@ -68,7 +81,7 @@ def make_rk4(f):
                 x[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
                 x[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
 
-    return rk4_step
+    return rk4_step_from
 
 
 @register_jitable
@@ -80,6 +93,8 @@ def pendulum_xdot(pv, x, u):
 #: Pendulum steps ``(pv, x, u, dt) -> x_next`` on tuples (floats or arrays).
 euler = make_euler(pendulum_xdot)
 rk4 = make_rk4(pendulum_xdot)
+#: :data:`rk4` given its first stage ``pendulum_xdot(pv, x, u)``: ``(pv, x, k1, u, dt)``.
+rk4_from = make_rk4_from(pendulum_xdot)
 
 
 @register_jitable

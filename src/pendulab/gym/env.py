@@ -160,6 +160,7 @@ class DoublePendulumEnv(gym.Env):
         self._A = np.zeros((1, len(self._active)))
         self._skip = np.zeros(1, dtype=np.bool_)
         self._steps = np.zeros(1, dtype=np.int64)
+        self._trig = np.full((1, 6), np.nan)  # the kernel's sines of the last state
         self._obs = np.zeros((1, task.mapping.obs_size), dtype=np.float32)
         self._rew = np.zeros(1)
         self._trunc = np.zeros(1, dtype=np.bool_)
@@ -181,8 +182,8 @@ class DoublePendulumEnv(gym.Env):
 
     def _run_kernel(self, skip: bool) -> None:
         self._skip[0] = skip
-        _kernel(self.task.pv, self._X, self._A, self._skip, self._steps, *self._args,
-                   self._obs, self._rew, self._trunc, self._up)
+        _kernel(self.task.pv, self._X, self._A, self._skip, self._steps, self._trig,
+                *self._args, self._obs, self._rew, self._trunc, self._up)
 
     def _info(self) -> dict[str, Any]:
         return {"state": self.state.copy(), "time": self._k * self.dt, "up": bool(self._up[0])}

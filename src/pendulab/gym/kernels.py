@@ -25,19 +25,28 @@ import numpy as np  # noqa: E402
 from numba.extending import register_jitable  # noqa: E402
 
 from ..dynamics import equations as eq  # noqa: E402
-from ..dynamics.integrators import rk4  # noqa: E402
+from ..dynamics.angles import mod_two_pi  # noqa: E402
+from ..dynamics.integrators import rk4, rk4_from  # noqa: E402
 from .mapping import action_torque, observe  # noqa: E402
 
-__all__ = ["step_batch", "step_batch_parallel", "all_finite", "CFG_KEYS"]
+__all__ = ["step_batch", "step_batch_parallel", "all_finite", "CFG_KEYS", "TRIG_COLUMNS"]
 
 #: Layout of ``cfg``: action code, dt (s), steps per episode, R, up bonus, up height (m),
 #: observation code, max velocity (rad/s).
 CFG_KEYS = ("action", "dt", "n_steps", "R", "up_bonus", "up_height", "observation",
             "max_velocity")
+#: Columns of ``trig``: the angles of a copy's last observed state and their sines.
+TRIG_COLUMNS = ("q1", "q2", "cos q1", "sin q1", "cos q2", "sin q2")
 
 
 @register_jitable
-def _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up):
+def _same(a, b):
+    """Whether the floats ``a`` and ``b`` are the same number (``0.0`` is not ``-0.0``)."""
+    return a == b and (a != 0.0 or np.signbit(a) == np.signbit(b))
+
+
+@register_jitable(inline="always")
+def _step_copy(i, pt, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew, trunc, up):
     act_code, dt, n_steps = int(cfg[0]), cfg[1], int(cfg[2])
     R, up_bonus, up_height = cfg[3], cfg[4], cfg[5]
     obs_code, vmax = int(cfg[6]), cfg[7]
@@ -55,15 +64,24 @@ def _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc
                 u1 = t
             else:
                 u2 = t
-        x = rk4(pt, x, (u1, u2), dt)
+        u = (u1, u2)
+        # RK4's first stage needs sin q1, sin q2, cos q2 of the state, which the last call
+        # computed for the observation (trig row: q1, q2, cos q1, sin q1, cos q2, sin q2):
+        # reused while the state's angles are still those (the caller may set the state)
+        if _same(x[0], trig[i, 0]) and _same(x[1], trig[i, 1]):
+            a1, a2 = eq._acceleration_of(pt, trig[i, 3], trig[i, 5], trig[i, 4],
+                                         np.sin(x[0] + x[1]), x[2], x[3], u1, u2)
+            x = rk4_from(pt, x, (x[2], x[3], a1, a2), u, dt)
+        else:
+            x = rk4(pt, x, u, dt)
         X[i, 0] = x[0]
         X[i, 1] = x[1]
         X[i, 2] = x[2]
         X[i, 3] = x[3]
         steps[i] += 1
         # the wrapped error to the goal [pi, 0, 0, 0] (dynamics.angles.state_error)
-        e0 = np.pi - np.mod(np.pi - (x[0] - np.pi), 2.0 * np.pi)
-        e1 = np.pi - np.mod(np.pi - x[1], 2.0 * np.pi)
+        e0 = np.pi - mod_two_pi(np.pi - (x[0] - np.pi))
+        e1 = np.pi - mod_two_pi(np.pi - x[1])
         e2, e3 = x[2], x[3]
         # e^T Q e written out (a loop indexing the tuple e doubled the step's time)
         cost_x = (e0 * (e0 * Q[0, 0] + e1 * Q[1, 0] + e2 * Q[2, 0] + e3 * Q[3, 0])
@@ -73,6 +91,12 @@ def _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc
         reward = -cost_x - R * cost_u
         done = steps[i] >= n_steps
     c1, s1, c2, s2 = np.cos(x[0]), np.sin(x[0]), np.cos(x[1]), np.sin(x[1])
+    trig[i, 0] = x[0]
+    trig[i, 1] = x[1]
+    trig[i, 2] = c1
+    trig[i, 3] = s1
+    trig[i, 4] = c2
+    trig[i, 5] = s2
     height = -pt[eq.L1] * c1 - pt[eq.L2] * (c1 * c2 - s1 * s2)  # the tip's y (m)
     is_up = height > up_height
     up[i] = is_up
@@ -92,26 +116,37 @@ def _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc
 
 
 @numba.njit(cache=True)
-def step_batch(pv, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up):
+def step_batch(pv, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew, trunc, up):
     """Step every copy ``i`` with ``skip[i]`` False (in place); write all outputs.
 
     ``pv`` (19,) the plant; ``X`` (n, 4) states; ``A`` (n, m) actions (float64, in the
-    action convention of ``cfg``); ``steps`` (n,) int64 step counters; ``active`` (m,),
-    ``limits`` (m,) the driven joints and their limits (N m); ``Q`` (4, 4); ``cfg``
-    (:data:`CFG_KEYS`); outputs ``obs`` (n, d) float32, ``rew`` (n,), ``trunc`` (n,) bool,
-    ``up`` (n,) bool. A skipped copy (being reset) gets its observation, reward 0, no flag.
+    action convention of ``cfg``); ``steps`` (n,) int64 step counters; ``trig`` (n, 6) the
+    sines of the last observed states (:data:`TRIG_COLUMNS`; written here, reused when
+    ``X`` still holds those angles; start it as ``nan``); ``active`` (m,), ``limits`` (m,)
+    the driven joints and their limits (N m); ``Q`` (4, 4); ``cfg`` (:data:`CFG_KEYS`);
+    outputs ``obs`` (n, d) float32, ``rew`` (n,), ``trunc`` (n,) bool, ``up`` (n,) bool. A
+    skipped copy (being reset) gets its observation, reward 0, no flag.
     """
     pt = eq.param_tuple(pv)
     for i in range(X.shape[0]):
-        _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up)
+        _step_copy(i, pt, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew, trunc, up)
 
 
 @numba.njit(cache=True, parallel=True)
-def step_batch_parallel(pv, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up):
-    """:func:`step_batch` with the copies shared among numba's threads."""
+def step_batch_parallel(pv, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew, trunc,
+                        up, n_threads):
+    """:func:`step_batch` with the copies in ``n_threads`` contiguous blocks, one a thread.
+
+    The blocks are the iterations of a ``prange``, so at most ``n_threads`` of numba's
+    threads work (``numba.set_num_threads`` inside the kernel would keep numba from caching
+    it), each on copies of its own.
+    """
     pt = eq.param_tuple(pv)
-    for i in numba.prange(X.shape[0]):
-        _step_copy(i, pt, X, A, skip, steps, active, limits, Q, cfg, obs, rew, trunc, up)
+    n = X.shape[0]
+    for b in numba.prange(n_threads):
+        for i in range(b * n // n_threads, (b + 1) * n // n_threads):
+            _step_copy(i, pt, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew,
+                       trunc, up)
 
 
 @numba.njit(cache=True)

@@ -38,6 +38,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from .._typing import ArrayLike, FloatArray
+from ..dynamics.angles import mod_two_pi
 from ..errors import OptionError, ShapeError, check_choice
 from ..params import ModelParams
 
@@ -49,8 +50,6 @@ OBSERVATIONS: dict[str, tuple[int, int, float]] = {
     "realaigym": (2, 4, 20.0), "realaigym-sincos": (3, 6, 20.0)}
 #: Action kinds: code in the kernels.
 ACTIONS: dict[str, int] = {"torque": 0, "normalized": 1}
-
-_TWO_PI = 2.0 * np.pi
 
 
 @register_jitable
@@ -73,9 +72,9 @@ def observe(code: int, vmax: float, q1: float, q2: float, dq1: float, dq2: float
     if code == 3:
         return (c1, s1, c2, s2, v1 / vmax, v2 / vmax)
     if code == 1:  # wrap_to_pi of the error to [pi, 0] (dynamics.angles)
-        return (np.pi - np.mod(np.pi - (q1 - np.pi), _TWO_PI),
-                np.pi - np.mod(np.pi - q2, _TWO_PI), v1, v2, 0.0, 0.0)
-    return ((np.mod(q1, _TWO_PI) - np.pi) / np.pi, (np.mod(q2, _TWO_PI) - np.pi) / np.pi,
+        return (np.pi - mod_two_pi(np.pi - (q1 - np.pi)), np.pi - mod_two_pi(np.pi - q2),
+                v1, v2, 0.0, 0.0)
+    return ((mod_two_pi(q1) - np.pi) / np.pi, (mod_two_pi(q2) - np.pi) / np.pi,
             v1 / vmax, v2 / vmax, 0.0, 0.0)
 
 

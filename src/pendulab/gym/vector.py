@@ -9,8 +9,9 @@ autoreset; so copy ``i`` behaves step for step like a :class:`~pendulab.gym.Doub
 reset with the same seed inside ``gymnasium.vector.SyncVectorEnv``.
 
 The step runs :func:`~pendulab.gym.kernels.step_batch` (serial) or, from
-``parallel_from`` copies on, its threaded twin; ``benchmarks/gym_vector.py`` measures both
-against ``SyncVectorEnv``.
+``parallel_from`` copies on, its threaded twin on ``num_threads`` of numba's threads (the
+same results, bit for bit); ``benchmarks/gym_vector.py`` measures both against
+``SyncVectorEnv``.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+import numba
 import numpy as np
 
 from .._typing import ArrayLike
@@ -37,13 +39,24 @@ else:
 __all__ = ["DoublePendulumVectorEnv"]
 
 
+def _thread_count(num_threads: int) -> int:
+    """``num_threads`` checked against numba's limit."""
+    limit = numba.config.NUMBA_NUM_THREADS
+    if isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) \
+            or not 1 <= num_threads <= limit:
+        raise OptionError(f"num_threads must be an integer from 1 to {limit} (numba's "
+                          f"NUMBA_NUM_THREADS), got {num_threads!r}")
+    return int(num_threads)
+
+
 class DoublePendulumVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`~pendulab.gym.DoublePendulumEnv` stepped together.
 
     Takes the environment's options (``robot``, ``params``, ``observation``, ``action``,
-    ...) plus ``num_envs`` (>= 1) and ``parallel_from`` (the number of copies from which the
-    step uses numba's threads). ``render_mode="rgb_array"`` renders every copy
-    (``render()`` returns a tuple of frames).
+    ...) plus ``num_envs`` (>= 1), ``parallel_from`` (the number of copies from which the
+    step uses numba's threads) and ``num_threads`` (how many; default ``None``: numba's
+    count, ``NUMBA_NUM_THREADS`` or the cores; 1 is the serial step). ``render_mode=
+    "rgb_array"`` renders every copy (``render()`` returns a tuple of frames).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50,
@@ -51,7 +64,8 @@ class DoublePendulumVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, robot: str = "acrobot",
                  params: str | ModelParams = "design_C.1/model_1.1", *,
-                 parallel_from: int = 256, render_mode: str | None = None,
+                 parallel_from: int = 256, num_threads: int | None = None,
+                 render_mode: str | None = None,
                  render_size: tuple[int, int] = (400, 400), **options: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
@@ -72,13 +86,19 @@ class DoublePendulumVectorEnv(VectorEnv):
         self.single_observation_space, self.single_action_space = task.spaces()
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, n)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, n)
-        self._kernel: Callable[..., None] = (step_batch_parallel if n >= parallel_from
-                                             else step_batch)
+        threads = None if num_threads is None else _thread_count(num_threads)  # checked
+        #: numba threads of the step (1: the serial kernel, below ``parallel_from`` copies)
+        self.num_threads = 1 if n < parallel_from else threads or numba.get_num_threads()
+        self._kernel: Callable[..., None] = step_batch
         self._args = task.kernel_args()
+        self._threads: tuple[int, ...] = ()
+        if self.num_threads > 1:
+            self._kernel, self._threads = step_batch_parallel, (self.num_threads,)
         m, d = len(task.active), task.mapping.obs_size
         self._X = np.zeros((n, 4))
         self._A = np.zeros((n, m))
         self._steps = np.zeros(n, dtype=np.int64)
+        self._trig = np.full((n, 6), np.nan)  # the kernel's sines of the last states
         self._obs = np.zeros((n, d), dtype=np.float32)
         self._rew = np.zeros(n)
         self._trunc = np.zeros(n, dtype=np.bool_)
@@ -119,8 +139,8 @@ class DoublePendulumVectorEnv(VectorEnv):
         self._obs = np.empty((n, self.mapping.obs_size), dtype=np.float32)
         self._rew, self._trunc = np.empty(n), np.empty(n, dtype=np.bool_)
         self._up = np.empty(n, dtype=np.bool_)
-        self._kernel(self.task.pv, self._X, self._A, skip, self._steps, *self._args,
-                     self._obs, self._rew, self._trunc, self._up)
+        self._kernel(self.task.pv, self._X, self._A, skip, self._steps, self._trig,
+                     *self._args, self._obs, self._rew, self._trunc, self._up, *self._threads)
 
     # --- the Gymnasium vector API ---------------------------------------------------------
     def reset(self, *, seed: int | list[int | None] | None = None,
