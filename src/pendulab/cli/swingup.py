@@ -10,10 +10,11 @@ import numpy as np
 
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
 from ..control.registry import controller_record
-from ..control.swingup import nominal_path, nominal_trajectory
+from ..control.swingup import nominal_cached, nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..io import staged
+from ..params import ModelParams
 from ..sim import DEFAULT_EPS, simulate
 from ..trajopt import Trajectory
 from .common import (
@@ -61,6 +62,16 @@ def register(sub: Subparsers) -> None:
     parser.set_defaults(func=run)
 
 
+def default_design() -> ModelParams:
+    """The design model of ``pendulab swingup`` with its default options (the nominal's)."""
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(["swingup"])
+    _, model = load_models(args)
+    design, _ = compensation_from_args(args, model, controller_record(args.controller))
+    return design
+
+
 def _kernels(optimise: bool) -> list[Any]:
     """The cached numba kernels the main job compiles on a first run (for the notice).
 
@@ -93,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     effects = effects_from_args(args)
     with staged(args.out) as out:
         optimise = (record.nominal and options.get("trajectory") is None
-                    and not nominal_path(design).is_file())
+                    and not nominal_cached(design))
         with compile_notice("swingup", _kernels(optimise)) as cold:
             start = time.perf_counter()
             nominal = None

@@ -29,6 +29,7 @@ from ..dynamics.angles import state_error
 from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr, paper_problem
+from ..trajopt.packed import read_packed
 from .combinators import CostToGoBelow, SwitchingController
 from .community import with_velocity_filter
 from .ilqr_mpc import MPC_OPTIONS
@@ -43,7 +44,8 @@ if TYPE_CHECKING:
 
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
-           "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE"]
+           "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE",
+           "SHIPPED_NOMINALS", "shipped_nominal", "nominal_cached"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -56,6 +58,12 @@ TRAJOPT_TORQUE_LIMIT = 5.0
 #: Handover to the LQR when its cost-to-go drops below this (the trajectory-stabilising
 #: controllers keep tracking the nominal's last state until then).
 HANDOVER_CUT = 1.0
+
+
+#: Folder of the shipped solutions (packed, :mod:`pendulab.trajopt.packed`) of the main
+#: job's default nominal (``pendulab swingup``: the acrobot on M2.1), written by
+#: ``python tools/ship_nominal.py``.
+SHIPPED_NOMINALS = Path(__file__).resolve().parent / "nominals"
 
 
 def cache_dir(kind: str = "trajectories") -> Path:
@@ -92,6 +100,23 @@ def nominal_path(params: ModelParams) -> Path:
     return cache_dir() / f"{params.robot}-{_problem_key(_problem(params))}.csv"
 
 
+def shipped_nominal(path: Path) -> Path | None:
+    """The package's packed copy of the cache file ``path`` (:data:`SHIPPED_NOMINALS`), if any.
+
+    A cache file's name is the hash of its problem (:func:`nominal_path`), so a shipped copy
+    is found only for the very problem it solves; ``tests/control/test_shipped_nominal.py``
+    solves it again and checks the copy bit for bit.
+    """
+    seed = SHIPPED_NOMINALS / f"{path.stem}.npz"
+    return seed if seed.is_file() else None
+
+
+def nominal_cached(params: ModelParams) -> bool:
+    """Whether :func:`nominal_trajectory` of ``params`` reads a cached or shipped solution."""
+    path = nominal_path(params)
+    return path.is_file() or shipped_nominal(path) is not None
+
+
 def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:
     """The paper's iLQR swing-up for ``params`` (computed once, then read from the cache)."""
     return cached_swingup(_problem(params), nominal_path(params) if cache else None,
@@ -108,15 +133,21 @@ def cached_swingup(problem: TrajOptProblem, path: Path | None, *, what: str,
 
     A new solution must end within :data:`END_TOLERANCE` of the goal (else
     :class:`~pendulab.errors.ConvergenceError`, naming ``what`` solved it) and is then written
-    to ``path`` (atomically; ``None``: no cache).
+    to ``path`` (atomically; ``None``: no cache). The package ships the solutions of the
+    main job's default problems (:func:`shipped_nominal`, by the same file name): one of
+    those seeds the cache instead of a solve.
     """
     if path is not None and path.is_file():
         return Trajectory.from_csv(path)
-    traj = ilqr(problem) if options is None else ilqr(problem, options=options)
-    if np.any(np.abs(state_error(traj.X[-1], problem.goal)) > END_TOLERANCE):
-        raise ConvergenceError(f"{what} did not reach the upright for {problem.params.name} "
-                               f"({problem.params.robot}): final state "
-                               f"{np.round(traj.X[-1], 3)}")
+    seed = None if path is None else shipped_nominal(path)
+    if seed is not None:  # the package's copy of this very solution: no iLQR, no compile
+        traj = read_packed(seed)
+    else:
+        traj = ilqr(problem) if options is None else ilqr(problem, options=options)
+        if np.any(np.abs(state_error(traj.X[-1], problem.goal)) > END_TOLERANCE):
+            raise ConvergenceError(f"{what} did not reach the upright for "
+                                   f"{problem.params.name} ({problem.params.robot}): final "
+                                   f"state {np.round(traj.X[-1], 3)}")
     if path is not None:
         tmp = path.with_suffix(".tmp")
         traj.to_csv(tmp)
