@@ -2,10 +2,12 @@
 
 For 1, 64 and 1024 copies of the pendubot swing-up (dt = 2 ms, random actions drawn before
 timing): median env-steps/s (copies x vector steps / wall time; in brackets by the
-process's CPU time, which on a shared machine says what the code costs) of
-``DoublePendulumVectorEnv`` (serial kernel below 256 copies, numba threads from 256 on;
-``--threads`` sets numba's thread count) and of ``SyncVectorEnv`` over the plain
-``DoublePendulumEnv``, and their ratio; then the time of one ``rgb_array`` frame.
+process's CPU time, all its threads, which on a shared machine says what the code costs) of
+``DoublePendulumVectorEnv`` (serial kernel below 256 copies, numba threads from 256 on:
+``num_threads`` is numba's count, which ``--threads`` sets; the row ``1024 serial`` is the
+serial kernel on 1024 copies) and of ``SyncVectorEnv`` over the plain ``DoublePendulumEnv``,
+and their ratio; then the time of one ``rgb_array`` frame. The load average printed first
+says how shared the cores were (wall time with threads needs free cores).
 
     python benchmarks/gym_vector.py [--repeats 5] [--threads 2]
 """
@@ -53,15 +55,17 @@ def main() -> None:
     print(f"numba threads: {numba.get_num_threads()}; medians of {args.repeats} repeats")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; env-steps/s by "
           "wall time (by CPU time of this process, all its threads)")
-    print(f"{'copies':>7} {'vector':>22} {'SyncVectorEnv':>22} {'ratio (wall)':>12}")
-    for n in (1, 64, 1024):
-        vec = DoublePendulumVectorEnv(n, "pendubot")
+    print(f"{'copies':>11} {'vector':>22} {'SyncVectorEnv':>22} {'ratio (wall)':>12}")
+    n_max = 10**6  # parallel_from above any batch here: the serial kernel
+    for n, label, parallel_from in ((1, "1", 256), (64, "64", 256), (1024, "1024", 256),
+                                    (1024, "1024 serial", n_max)):
+        vec = DoublePendulumVectorEnv(n, "pendubot", parallel_from=parallel_from)
         sync = SyncVectorEnv([lambda: DoublePendulumEnv("pendubot") for _ in range(n)],
                              autoreset_mode=AutoresetMode.NEXT_STEP)
         steps = max(20, 200_000 // n)
         v, vc = rate(vec, n, steps, args.repeats)
         s, sc = rate(sync, n, max(3, 3000 // n), args.repeats)
-        print(f"{n:>7} {v:>10,.0f} ({vc:>9,.0f}) {s:>10,.0f} ({sc:>9,.0f}) {v / s:>11.0f}x")
+        print(f"{label:>11} {v:>10,.0f} ({vc:>9,.0f}) {s:>10,.0f} ({sc:>9,.0f}) {v / s:>11.0f}x")
     env = DoublePendulumEnv("pendubot", render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()

@@ -18,6 +18,7 @@ from pendulab.trajopt.packed import write_packed
 
 
 def main() -> None:
+    """Solve the default nominal and write it, replacing any shipped one."""
     design = default_design()
     traj = nominal_trajectory(design, cache=False)  # solved here, not read from a cache
     SHIPPED_NOMINALS.mkdir(exist_ok=True)

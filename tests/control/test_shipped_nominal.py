@@ -31,14 +31,14 @@ def test_the_seed_fills_the_cache_and_other_problems_still_solve(tmp_path, monke
     design = default_design()
     calls: list[object] = []
     monkeypatch.setattr(sw, "ilqr", lambda *a, **k: calls.append(a) or pytest.fail("solved"))
-    assert sw.nominal_cached(design) and not sw.nominal_path(design).is_file()
+    assert not sw.nominal_path(design).is_file()
     traj = sw.nominal_trajectory(design)
     assert sw.nominal_path(design).is_file() and not calls  # seeded, written to the cache
     again = sw.nominal_trajectory(design)  # now read from the cache, as before seeds
     for name in _FIELDS:
         assert getattr(traj, name).tobytes() == getattr(again, name).tobytes()
-    assert not sw.nominal_cached(design.replace(m2=design.m2 * 1.01))  # another problem
-    assert not sw.nominal_cached(design.with_robot("pendubot", torque_limit=6.0))
+    for other in (design.replace(m2=design.m2 * 1.01), design.with_robot("pendubot", 6.0)):
+        assert sw.shipped_nominal(sw.nominal_path(other)) is None  # another problem: solved
 
 
 def test_packed_files_round_trip_bit_for_bit(tmp_path):

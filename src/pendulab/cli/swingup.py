@@ -10,7 +10,7 @@ import numpy as np
 
 from ..benchmark.scores import performance_criteria, score_v1, score_v2
 from ..control.registry import controller_record
-from ..control.swingup import nominal_cached, nominal_trajectory
+from ..control.swingup import nominal_path, nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..io import staged
@@ -72,17 +72,18 @@ def default_design() -> ModelParams:
     return design
 
 
-def _kernels(optimise: bool) -> list[Any]:
+def _kernels(fresh: bool) -> list[Any]:
     """The cached numba kernels the main job compiles on a first run (for the notice).
 
-    The closed loop's, and the linearisation's when the nominal is to be optimised (with
-    the nominal cached, TVLQR's design is too, unless the code changed, and then the loop's
-    kernels are not cached either).
+    The closed loop's, and the linearisation's when the nominal is not in the cache yet
+    (the iLQR solve needs it, and so does TVLQR's design of a nominal read from the
+    package's copy; with the nominal cached, the design is too, unless the code changed,
+    and then the loop's kernels are not cached either).
     """
     from ..sim.pipeline import actuate_and_advance
     from ..trajopt import _kernels as kn
 
-    return [actuate_and_advance, kn.linearize] if optimise else [actuate_and_advance]
+    return [actuate_and_advance, kn.linearize] if fresh else [actuate_and_advance]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -103,9 +104,9 @@ def run(args: argparse.Namespace) -> int:
     filt, filter_options = filter_from_args(args, dt, design)
     effects = effects_from_args(args)
     with staged(args.out) as out:
-        optimise = (record.nominal and options.get("trajectory") is None
-                    and not nominal_cached(design))
-        with compile_notice("swingup", _kernels(optimise)) as cold:
+        fresh = (record.nominal and options.get("trajectory") is None
+                 and not nominal_path(design).is_file())
+        with compile_notice("swingup", _kernels(fresh)) as cold:
             start = time.perf_counter()
             nominal = None
             if record.nominal:  # computed here (timed, and plotted) unless given as a CSV path

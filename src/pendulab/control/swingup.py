@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
            "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE",
-           "SHIPPED_NOMINALS", "shipped_nominal", "nominal_cached"]
+           "SHIPPED_NOMINALS", "shipped_nominal"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -109,12 +109,6 @@ def shipped_nominal(path: Path) -> Path | None:
     """
     seed = SHIPPED_NOMINALS / f"{path.stem}.npz"
     return seed if seed.is_file() else None
-
-
-def nominal_cached(params: ModelParams) -> bool:
-    """Whether :func:`nominal_trajectory` of ``params`` reads a cached or shipped solution."""
-    path = nominal_path(params)
-    return path.is_file() or shipped_nominal(path) is not None
 
 
 def nominal_trajectory(params: ModelParams, cache: bool = True) -> Trajectory:

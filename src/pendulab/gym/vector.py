@@ -41,7 +41,7 @@ __all__ = ["DoublePendulumVectorEnv"]
 
 def _thread_count(num_threads: int) -> int:
     """``num_threads`` checked against numba's limit."""
-    limit = numba.config.NUMBA_NUM_THREADS
+    limit = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
     if isinstance(num_threads, bool) or not isinstance(num_threads, (int, np.integer)) \
             or not 1 <= num_threads <= limit:
         raise OptionError(f"num_threads must be an integer from 1 to {limit} (numba's "

@@ -54,7 +54,7 @@ def write_packed(traj: Trajectory, path: str | os.PathLike) -> Path:
             arrays[name] = _pack(a)
             arrays[f"{name}_shape"] = np.array(a.shape, dtype=np.int64)
     path = Path(path)
-    np.savez_compressed(path, **arrays)
+    np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
     return path
 
 
@@ -71,4 +71,5 @@ def read_packed(path: str | os.PathLike) -> Trajectory:
         raise DataFormatError(f"{path}: not a packed trajectory ({exc})") from None
     if not {"t", "X", "U"} <= fields.keys():
         raise DataFormatError(f"{path}: a packed trajectory needs t, X and U")
-    return Trajectory(**fields, metadata={"source": str(path)})
+    return Trajectory(t=fields["t"], X=fields["X"], U=fields["U"], K=fields.get("K"),
+                      k=fields.get("k"), metadata={"source": str(path)})
