@@ -20,8 +20,9 @@ from typing import Any, TextIO
 
 __all__ = ["uncached", "compile_notice", "DEFAULT_S"]
 
-#: Estimate (s) before any cold run was timed here: the main job's compile on 2 cores.
-DEFAULT_S = 45.0
+#: Estimate (s) before any cold run was timed here: the main job's first run on 2 cores
+#: (about 39 s of CPU, the default nominal shipped; docs/simulation.md).
+DEFAULT_S = 40.0
 _RECORD = "first-run-seconds.json"
 
 
