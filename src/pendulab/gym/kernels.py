@@ -35,7 +35,7 @@ __all__ = ["step_batch", "step_batch_parallel", "all_finite", "CFG_KEYS", "TRIG_
 #: observation code, max velocity (rad/s).
 CFG_KEYS = ("action", "dt", "n_steps", "R", "up_bonus", "up_height", "observation",
             "max_velocity")
-#: Columns of ``trig``: the angles of a copy's last observed state and their sines.
+#: Columns of ``trig``: the angles of a copy's last observed state, their cosines and sines.
 TRIG_COLUMNS = ("q1", "q2", "cos q1", "sin q1", "cos q2", "sin q2")
 
 
