@@ -14,6 +14,7 @@ from ..control.swingup import nominal_path, nominal_trajectory
 from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..io import staged
+from ..params import ModelParams
 from ..sim import DEFAULT_EPS, simulate
 from ..trajopt import Trajectory
 from .common import (
@@ -61,17 +62,28 @@ def register(sub: Subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def _kernels(optimise: bool) -> list[Any]:
+def default_design() -> ModelParams:
+    """The design model of ``pendulab swingup`` with its default options (the nominal's)."""
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(["swingup"])
+    _, model = load_models(args)
+    design, _ = compensation_from_args(args, model, controller_record(args.controller))
+    return design
+
+
+def _kernels(fresh: bool) -> list[Any]:
     """The cached numba kernels the main job compiles on a first run (for the notice).
 
-    The closed loop's, and the linearisation's when the nominal is to be optimised (with
-    the nominal cached, TVLQR's design is too, unless the code changed, and then the loop's
-    kernels are not cached either).
+    The closed loop's, and the linearisation's when the nominal is not in the cache yet
+    (the iLQR solve needs it, and so does TVLQR's design of a nominal read from the
+    package's copy; with the nominal cached, the design is too, unless the code changed,
+    and then the loop's kernels are not cached either).
     """
     from ..sim.pipeline import actuate_and_advance
     from ..trajopt import _kernels as kn
 
-    return [actuate_and_advance, kn.linearize] if optimise else [actuate_and_advance]
+    return [actuate_and_advance, kn.linearize] if fresh else [actuate_and_advance]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -94,9 +106,9 @@ def run(args: argparse.Namespace) -> int:
     filt, filter_options = filter_from_args(args, dt, design)
     effects = effects_from_args(args)
     with staged(args.out) as out:
-        optimise = (record.nominal and options.get("trajectory") is None
-                    and not nominal_path(design).is_file())
-        with compile_notice("swingup", _kernels(optimise)) as cold:
+        fresh = (record.nominal and options.get("trajectory") is None
+                 and not nominal_path(design).is_file())
+        with compile_notice("swingup", _kernels(fresh)) as cold:
             start = time.perf_counter()
             nominal = None
             if record.nominal:  # computed here (timed, and plotted) unless given as a CSV path
