@@ -45,13 +45,14 @@ from ..errors import ConvergenceError, OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr
 from ..trajopt.ilqr import ILQROptions
+from ..trajopt.problem import TrajOptProblem
 from .blend import blend_weight
 from .combinators import load_preset
 from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup, fast_nominal
 from .registry import ControllerRecord, register_record
 from .tvlqr import TVLQRController
 
-__all__ = ["ReplanSupervisor", "REPLAN_ILQR", "nearest_branch"]
+__all__ = ["ReplanSupervisor", "REPLAN_ILQR", "nearest_branch", "plan_swingup"]
 
 #: iLQR settings of a replan (fewer iterations than ``fast-tvlqr``'s offline nominal; a
 #: looser rtol leaves plans short of the upright and halves the v3 score).
@@ -70,6 +71,37 @@ def nearest_branch(x: ArrayLike) -> FloatArray:
     x[0] = np.mod(x[0], 2 * np.pi)
     x[1] = np.mod(x[1] + np.pi, 2 * np.pi) - np.pi
     return x
+
+
+def plan_swingup(base: TrajOptProblem, x: ArrayLike, horizons: tuple[float, ...],
+                 accept: float, S: FloatArray, options: ILQROptions,
+                 U0: FloatArray | None = None) -> Trajectory:
+    """The shortest iLQR swing-up of ``base`` from ``x`` (4,) that ends near the upright.
+
+    The ``horizons`` (s) are tried in turn (shortest first); the first plan whose end has
+    the LQR cost-to-go ``e^T S e`` (``S`` (4, 4)) below ``accept`` is returned, else the one
+    ending closest. The start is taken to :func:`nearest_branch`; ``U0`` (k, 2) warm-starts
+    the iLQR (cut or padded with zeros; a failed warm start is solved again from zeros).
+    """
+    best, best_cost = None, np.inf
+    for horizon in horizons:
+        problem = replace(base, x0=nearest_branch(x), N=max(2, int(round(horizon / base.dt))))
+        U = None if U0 is None else np.vstack([U0, np.zeros((problem.N, 2))])[:problem.N]
+        try:
+            traj = ilqr(problem, U0=U, options=options)
+        except ConvergenceError:
+            if U is None:
+                raise
+            traj = ilqr(problem, options=options)
+        e = state_error(traj.X[-1], UPRIGHT)
+        cost = float(e @ S @ e)
+        if cost < best_cost:
+            best, best_cost = traj, cost
+        if cost < accept:
+            break
+    if best is None:
+        raise ConvergenceError("replan-tvlqr: no horizon gave a finite plan")
+    return best
 
 
 class ReplanSupervisor(Controller):
@@ -93,6 +125,12 @@ class ReplanSupervisor(Controller):
         Default: the swing-up's horizon alone.
     accept : float
         See ``horizons``.
+    catch : float, optional
+        Once the tracked plan has ended, the LQR acts from ``e^T S e < catch`` on (default
+        ``rho``).
+    catch_torque : float, optional
+        Before a plan's end, enter the LQR only where its unsaturated torque is within this
+        share of the torque limit (default: anywhere in the region).
     options : ILQROptions, optional
         The replans' iLQR settings (default :data:`REPLAN_ILQR`).
     torque_limit : float, optional
@@ -102,6 +140,7 @@ class ReplanSupervisor(Controller):
     def __init__(self, params: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
                  *, rho: float = 3.0, rho_out: float = 10.0, track_max: float = 50.0,
                  horizons: tuple[float, ...] | None = None, accept: float = 10.0,
+                 catch: float | None = None, catch_torque: float | None = None,
                  options: ILQROptions | None = None,
                  torque_limit: ArrayLike | None = None) -> None:
         for name, value in (("rho", rho), ("rho_out", rho_out), ("track_max", track_max)):
@@ -119,6 +158,10 @@ class ReplanSupervisor(Controller):
         if not all(np.isfinite(h) and h > 0 for h in self.horizons):
             raise OptionError(f"horizons must be positive times (s), got {horizons!r}")
         self.accept = float(accept)
+        self.catch = rho if catch is None else float(catch)
+        self.catch_torque = None if catch_torque is None else float(catch_torque)
+        if not (np.isfinite(self.catch) and self.catch >= rho):
+            raise OptionError(f"catch must be a number >= rho ({rho}), got {catch!r}")
         self.planning_times: list[float] = []
         self.reset()
 
@@ -130,43 +173,39 @@ class ReplanSupervisor(Controller):
         self._t_catch = 0.0
         self._balancing = self._from_rest = False
 
-    def _plan_from(self, x: FloatArray, horizon: float, U0: FloatArray | None) -> Trajectory:
-        problem = replace(self._base, x0=nearest_branch(x),
-                          N=max(2, int(round(horizon / self.dt))))
-        if U0 is not None:
-            U0 = np.vstack([U0, np.zeros((problem.N, 2))])[:problem.N]
-        try:
-            return ilqr(problem, U0=U0, options=self.options)
-        except ConvergenceError:
-            return ilqr(problem, options=self.options)
-
     def _replan(self, t: float, x: np.ndarray) -> TVLQRController:
-        """Plan from ``x`` at ``t`` (s); the new plan's TVLQR (also kept as the plan)."""
+        """A plan for ``x`` at ``t`` (s), kept as the plan; its TVLQR.
+
+        From the hanging rest ``fast-tvlqr``'s nominal, else :meth:`_plan_at`'s.
+        """
+        start = time.perf_counter()
+        self._from_rest = bool(np.all(np.abs(state_error(x, HANGING)) < _REST_TOLERANCE))
+        if self._from_rest:  # fast-tvlqr's swing-up
+            self._plan, self._t_plan = self._rest_plan(), t
+        else:
+            self._plan, self._t_plan = self._plan_at(t, x)
+        self.planning_times.append(time.perf_counter() - start)
+        return self._plan
+
+    def _rest_plan(self) -> TVLQRController:
+        """The TVLQR along ``fast-tvlqr``'s nominal (the plan from the hanging rest)."""
+        return self._tvlqr(fast_nominal(self.params, self.swingup, self.dt))
+
+    def _tvlqr(self, nominal: Trajectory) -> TVLQRController:
+        """TVLQR (final cost the LQR's ``S``) along ``nominal``."""
+        return TVLQRController(self.params, nominal, Q=self.swingup.tvlqr_Q,
+                               R=self.swingup.tvlqr_R, Qf=self.lqr.S,
+                               torque_limit=self.torque_limit)
+
+    def _plan_at(self, t: float, x: np.ndarray) -> tuple[TVLQRController, float]:
+        """An iLQR swing-up planned from ``x`` now: its TVLQR and its start time ``t`` (s)."""
         U0 = None
         if self._plan is not None:  # warm start: the rest of the previous plan
             nom = self._plan.nominal
             U0 = nom.U[min(nom.index(t - self._t_plan), nom.n - 1):]
-        start = time.perf_counter()
-        best, best_cost = None, np.inf
-        self._from_rest = bool(np.all(np.abs(state_error(x, HANGING)) < _REST_TOLERANCE))
-        if self._from_rest:  # fast-tvlqr's swing-up
-            best, best_cost = fast_nominal(self.params, self.swingup, self.dt), 0.0
-        for horizon in self.horizons if best is None else ():  # the shortest ending near up
-            traj = self._plan_from(x, horizon, U0)
-            e = state_error(traj.X[-1], UPRIGHT)
-            cost = float(e @ self.lqr.S @ e)
-            if cost < best_cost:
-                best, best_cost = traj, cost
-            if cost < self.accept:
-                break
-        self.planning_times.append(time.perf_counter() - start)
-        if best is None:
-            raise ConvergenceError("replan-tvlqr: no horizon gave a finite plan")
-        self._plan = TVLQRController(self.params, best, Q=self.swingup.tvlqr_Q,
-                                     R=self.swingup.tvlqr_R, Qf=self.lqr.S,
-                                     torque_limit=self.torque_limit)
-        self._t_plan = t
-        return self._plan
+        best = plan_swingup(self._base, x, self.horizons, self.accept, self.lqr.S,
+                            self.options, U0)
+        return self._tvlqr(best), t
 
     def __call__(self, t: float, x: ArrayLike) -> FloatArray:
         """The torque (2,) N m at time ``t`` (s) and state ``x`` (4,)."""
@@ -183,12 +222,19 @@ class ReplanSupervisor(Controller):
         e = state_error(x, UPRIGHT)
         cost = float(e @ self.lqr.S @ e)
         was_balancing = self._balancing
-        self._balancing = cost < (self.rho_out if self._balancing else self.rho)
+        ended = plan is not None and t - self._t_plan > plan.nominal.t_end
+        self._balancing = cost < (self.rho_out if self._balancing
+                                  else self.catch if ended else self.rho)
+        if (self._balancing and not was_balancing and self.catch_torque is not None
+                and not ended):
+            self._balancing = bool(np.all(np.abs(self.lqr.K @ e)
+                                          <= self.catch_torque * self.lqr.torque_limit))
         if not self._balancing:
             tau = t - self._t_plan
             if (plan is None or was_balancing or tau > plan.nominal.t_end
                     or plan.cost_to_go(tau, x) > self.track_max):
-                return self._replan(t, x)(0.0, x)
+                plan = self._replan(t, x)
+                return plan(t - self._t_plan, x)
             return plan(tau, x)
         if not was_balancing:  # the catch: from the rest plan, blend into the LQR from now
             self._t_catch = t

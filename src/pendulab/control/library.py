@@ -1,0 +1,301 @@
+"""``library-tvlqr``: ``replan-tvlqr`` with its swing-ups planned ahead of the run.
+
+``replan-tvlqr`` plans with the iLQR inside the control call (tens of ms to seconds): over
+the rig's budget (median < 0.5 ms, p99 < 1 ms at 500 Hz). Here the plans are made when the
+controller is built, a :class:`PlanLibrary` of swing-ups (the same iLQR, cost, horizons and
+acceptance as ``replan-tvlqr``'s, :func:`~.replan.plan_swingup`) from a set of start states,
+each with its TVLQR (gains precomputed). A control call that would replan looks up instead
+the knot of all the plans nearest the state in the TVLQR's metric (``e^T S_k e``, wrapped
+angle errors; one compiled pass over the knots) and tracks that plan from that knot on
+(joining it part-way: a shorter way up). So a call is a lookup and a gain product.
+
+Start states: where the v3 board's reset leaves the balancing pendulum. A reset is 0.2 s of
+a PID (kp 10, ki 0.1, kd 1, gravity compensation, 6 N m on both joints) to a random
+configuration; it starts, most of the time, from the upright at rest (the controller
+balances most of the run), and ends still moving (up to 10 rad/s). The library's starts are
+the ends of that reset from the upright towards a ``grid`` x ``grid`` of targets over
+``[-pi, pi)^2`` (simulated on the design model with both motors), and the mirror images of
+the plans (``q -> -q``, ``u -> -u``: the model is symmetric about the vertical) are kept
+beside them, so only half the grid is solved. From the hanging rest the plan is
+``fast-tvlqr``'s (as ``replan-tvlqr``'s).
+
+Each plan is cached on disk by value (:func:`~.swingup.cache_dir` ``library``: a hash of
+the iLQR problem, horizons, acceptance and solver settings) and each TVLQR design beside the
+other designs (``cache_dir("tvlqr")``, :func:`~.tvlqr.tvlqr_design`): a first build solves
+the plans (about half a minute per robot), later builds read them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, replace
+from typing import Any
+
+import numba
+import numpy as np
+
+from .._typing import ArrayLike, FloatArray
+from ..dynamics.angles import UPRIGHT, wrap_to_pi
+from ..errors import OptionError
+from ..params import ModelParams
+from ..trajopt import Trajectory
+from .combinators import load_preset
+from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup
+from .registry import ControllerRecord, register_record
+from .replan import REPLAN_ILQR, ReplanSupervisor, nearest_branch, plan_swingup
+from .tvlqr import TVLQRController
+
+__all__ = ["PlanLibrary", "LibrarySupervisor", "reset_ends", "upright_starts", "nearest_knot",
+           "mirror"]
+
+
+def reset_ends(params: ModelParams, grid: int, gains: ArrayLike = (10.0, 0.1, 1.0),
+               length: float = 0.2, limit: float = 6.0, dt: float = FAST_TIMING.dt,
+               start: ArrayLike = UPRIGHT) -> FloatArray:
+    """Where the v3 reset leaves ``start`` (4,): (n, 4) for the half grid of targets.
+
+    The targets are ``(a_i, a_j)``, ``a = -pi + 2 pi k / grid``, those with ``(i, j)``
+    before their mirror ``(-a_i, -a_j)`` in row-major order (the mirror's end is the
+    :func:`mirror`). The reset is the board's PID (``gains`` kp, ki, kd; ``length`` s,
+    ``limit`` N m on both joints, gravity compensation) on ``params`` with both motors.
+    """
+    from ..benchmark.performance import ResetPID
+    from ..sim import simulate
+
+    if grid < 1:
+        raise OptionError(f"grid must be a positive number of targets per angle, got {grid}")
+    a = -np.pi + 2 * np.pi * np.arange(grid) / grid
+    gain = tuple(float(g) for g in np.asarray(gains, dtype=np.float64).reshape(-1))
+    plant = params.replace(actuation="full", tl1=limit, tl2=limit)
+    ends, seen = [], set()
+    for i in range(grid):
+        for j in range(grid):
+            key = (round(float(wrap_to_pi(a[i])), 9), round(float(wrap_to_pi(a[j])), 9))
+            twin = (round(float(wrap_to_pi(-a[i])), 9), round(float(wrap_to_pi(-a[j])), 9))
+            if twin in seen and twin != key:
+                continue
+            seen.add(key)
+            pid = ResetPID((a[i], a[j]), gain, plant, dt, limit)
+            res = simulate(plant, pid, np.asarray(start, dtype=np.float64), length, dt,
+                           compiled=False)
+            ends.append(res.x[-1])
+    return np.array(ends)
+
+
+def upright_starts(speeds: ArrayLike) -> FloatArray:
+    """Upright states moving at the speeds ``(v1, v2)`` of a grid (n, 4), half of it.
+
+    ``speeds`` (k,) rad/s per joint; the zero speed and one of each mirrored pair
+    ``(v1, v2)``, ``(-v1, -v2)`` are left out (the library keeps mirror images).
+    """
+    v = np.asarray(speeds, dtype=np.float64).reshape(-1)
+    pairs = [(a, b) for a in v for b in v if (a, b) > (-a, -b)]
+    return np.array([[np.pi, 0.0, a, b] for a, b in pairs]).reshape(-1, 4)
+
+
+def mirror(traj: Any) -> Trajectory:
+    """The mirror image of a swing-up about the vertical: ``q -> -q``, ``u -> -u``.
+
+    ``traj``: a :class:`~pendulab.trajopt.Trajectory` or any object with ``t``, ``X``,
+    ``U`` (and optionally the gains ``K``, ``k``: ``K`` is kept, ``k`` negated).
+
+    The first angle is taken about the upright of the plan's branch (``q1 -> 2 pi - q1``,
+    so a plan to ``pi`` stays a plan to ``pi``).
+    """
+    X = -traj.X
+    X[:, 0] += 2 * np.pi
+    K, k = getattr(traj, "K", None), getattr(traj, "k", None)
+    K = None if K is None else K.copy()
+    k = None if k is None else -k
+    return Trajectory(t=traj.t.copy(), X=X, U=-traj.U, K=K, k=k)
+
+
+@numba.njit(cache=True)
+def nearest_knot(x: FloatArray, X: FloatArray, R: FloatArray) -> tuple[int, float]:
+    """Index of the knot nearest ``x`` (4,): argmin over ``k`` of ``|R_k e_k|^2``.
+
+    ``X`` (M, 4) the knots, ``R`` (M, 4, 4) upper-triangular factors of their metrics
+    (``S_k = R_k^T R_k``, so the distance is ``e_k^T S_k e_k``); ``e_k = x - X_k`` with the
+    angle differences wrapped. A knot is left as soon as its partial sum exceeds the best.
+    Returns the index and the distance.
+    """
+    best, best_d = 0, np.inf
+    e = np.empty(4)
+    for k in range(X.shape[0]):
+        for c in range(4):
+            e[c] = x[c] - X[k, c]
+        e[0] = wrap_to_pi(e[0])
+        e[1] = wrap_to_pi(e[1])
+        d = 0.0
+        for r in range(4):
+            row = 0.0
+            for c in range(r, 4):
+                row += R[k, r, c] * e[c]
+            d += row * row
+            if d >= best_d:
+                break
+        if d < best_d:
+            best, best_d = k, d
+    return best, best_d
+
+
+def _plan_path(base_key: str, settings: dict[str, Any]) -> os.PathLike:
+    from .swingup import cache_dir
+
+    digest = hashlib.sha256(json.dumps({"problem": base_key} | settings, sort_keys=True,
+                                       default=str).encode()).hexdigest()[:16]
+    return cache_dir("library") / f"plan-{digest}.csv"
+
+
+class PlanLibrary:
+    """Swing-ups from ``starts`` (and their mirror images), each with its TVLQR.
+
+    Parameters
+    ----------
+    supervisor : ReplanSupervisor
+        Gives the iLQR problem, horizons, acceptance, solver settings and the TVLQR.
+    starts : array_like
+        (n, 4) start states (rad, rad/s).
+    mirrored : bool
+        Also keep each plan's :func:`mirror`.
+    stride : int
+        Every ``stride``-th knot of each plan is a place to join it ...
+    min_left : float
+        ... at least ``min_left`` (s) before its end (0: the last knot too; joining a plan's
+        end tracks a state that is no equilibrium).
+    cache : bool
+        Read / write the plans in ``cache_dir("library")`` and the designs in
+        ``cache_dir("tvlqr")``.
+
+    Attributes ``plans`` (list of TVLQRController), ``X`` (M, 4), ``S`` (M, 4, 4) (and its
+    factor ``R``, :func:`nearest_knot`) of the M knots where a plan can be joined,
+    ``plan_of`` (M,) and ``knot_of`` (M,) (the plan and knot of each).
+    """
+
+    def __init__(self, supervisor: ReplanSupervisor, starts: ArrayLike, *,
+                 mirrored: bool = True, stride: int = 1, min_left: float = 0.0,
+                 cache: bool = True) -> None:
+        from .swingup import _problem_key, cache_dir
+
+        starts = np.atleast_2d(np.asarray(starts, dtype=np.float64))
+        if starts.ndim != 2 or starts.shape[1] != 4 or not np.all(np.isfinite(starts)):
+            raise OptionError(f"library starts must be finite (n, 4) states, got shape "
+                              f"{starts.shape}")
+        sup = supervisor
+        settings = {"horizons": list(sup.horizons), "accept": sup.accept,
+                    "options": asdict(sup.options)}
+        designs = cache_dir("tvlqr") if cache else None
+        self.plans: list[TVLQRController] = []
+        for x in starts:
+            path = (_plan_path(_problem_key(replace(sup._base, x0=nearest_branch(x))),
+                               settings) if cache else None)
+            if path is not None and os.path.isfile(path):
+                traj = Trajectory.from_csv(path)
+            else:
+                traj = plan_swingup(sup._base, x, sup.horizons, sup.accept, sup.lqr.S,
+                                    sup.options)
+                if path is not None:
+                    tmp = f"{path}.{os.getpid()}.tmp"
+                    traj.to_csv(tmp)
+                    os.replace(tmp, path)
+            for nominal in (traj, mirror(traj)) if mirrored else (traj,):
+                self.plans.append(TVLQRController(
+                    sup.params, nominal, Q=sup.swingup.tvlqr_Q, R=sup.swingup.tvlqr_R,
+                    Qf=sup.lqr.S, torque_limit=sup.torque_limit, cache=designs))
+        if int(stride) < 1:
+            raise OptionError(f"stride must be a whole number of knots >= 1, got {stride!r}")
+        knots = [np.arange(0, p.nominal.n, int(stride)) for p in self.plans]
+        if min_left > 0:
+            knots = [k[p.nominal.t[k] <= p.nominal.t_end - min_left]
+                     for p, k in zip(self.plans, knots)]
+        else:
+            knots = [np.unique(np.r_[k, p.nominal.n - 1]) for p, k in zip(self.plans, knots)]
+        self.X = np.ascontiguousarray(np.concatenate([p.nominal.X[k]
+                                                      for p, k in zip(self.plans, knots)]))
+        self.S = np.ascontiguousarray(np.concatenate([p.S[k]
+                                                      for p, k in zip(self.plans, knots)]))
+        # S_k = R_k^T R_k (S_k is positive definite: the Riccati recursion's cost-to-go)
+        self.R = np.ascontiguousarray(np.swapaxes(np.linalg.cholesky(self.S), 1, 2))
+        self.plan_of = np.concatenate([np.full(k.size, i) for i, k in enumerate(knots)])
+        self.knot_of = np.concatenate(knots)
+
+    def nearest(self, x: ArrayLike) -> tuple[int, int, float]:
+        """The plan, knot and distance ``e^T S_k e`` of the knot nearest ``x`` (4,)."""
+        k, d = nearest_knot(np.asarray(x, dtype=np.float64), self.X, self.R)
+        return int(self.plan_of[k]), int(self.knot_of[k]), float(d)
+
+
+class LibrarySupervisor(ReplanSupervisor):
+    """:class:`~.replan.ReplanSupervisor` that joins a precomputed plan instead of planning.
+
+    ``starts`` (n, 4): the library's start states (:class:`PlanLibrary`, mirrored); the
+    other parameters are the supervisor's. ``planning_times`` keeps the lookups' times.
+    """
+
+    def __init__(self, params: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
+                 *, starts: ArrayLike, stride: int = 1, min_left: float = 0.0,
+                 cache: bool = True, **options: Any) -> None:
+        super().__init__(params, swingup, dt, **options)
+        self.library = PlanLibrary(self, starts, stride=stride, min_left=min_left,
+                                   cache=cache)
+        self._rest = super()._rest_plan()
+
+    def _rest_plan(self) -> TVLQRController:
+        """``fast-tvlqr``'s plan from the hanging rest, built with the library."""
+        return self._rest
+
+    def _plan_at(self, t: float, x: np.ndarray) -> tuple[TVLQRController, float]:
+        """The nearest knot's plan and the time (s) it would have started to be there now."""
+        p, k, _ = self.library.nearest(x)
+        plan = self.library.plans[p]
+        return plan, t - float(plan.nominal.t[k])
+
+
+def _factory(params: ModelParams, *, grid: int | None = None, stride: int | None = None,
+             min_left: float | None = None, rho: float | None = None,
+             rho_out: float | None = None, track_max: float | None = None,
+             catch: float | None = None, catch_torque: float | None = None,
+             horizons: ArrayLike | None = None, accept: float | None = None,
+             tvlqr_Q: ArrayLike | None = None, tvlqr_R: float | None = None,
+             upright_speeds: ArrayLike | None = None,
+             torque_limit: ArrayLike | None = None) -> LibrarySupervisor:
+    """Build library-tvlqr for the design model ``params``.
+
+    Settings: ``presets/library_tvlqr.yml`` of its robot over ``presets/replan_tvlqr.yml``'s
+    (and ``fast_tvlqr.yml``'s cost and weights); options override.
+    """
+    if params.robot not in ("acrobot", "pendubot"):
+        raise OptionError(f"library-tvlqr is for the acrobot or the pendubot, not "
+                          f"{params.robot!r}")
+    lib = load_preset("library_tvlqr", params.robot)
+    given: dict[str, Any] = {"grid": grid, "stride": stride, "min_left": min_left,
+                             "rho": rho, "rho_out": rho_out, "track_max": track_max,
+                             "catch": catch, "catch_torque": catch_torque,
+                             "horizons": horizons, "accept": accept, "tvlqr_Q": tvlqr_Q,
+                             "tvlqr_R": tvlqr_R, "upright_speeds": upright_speeds}
+    settings: dict[str, Any] = load_preset("replan_tvlqr", params.robot) | lib | {
+        k: v for k, v in given.items() if v is not None}
+    settings["horizons"] = tuple(float(h) for h in settings["horizons"])
+    for key in ("rho", "rho_out", "track_max", "accept", "catch"):
+        settings[key] = float(settings[key])
+    starts = reset_ends(params, int(settings.pop("grid")), settings.pop("reset_gains"),
+                        float(settings.pop("reset_length")), float(settings.pop("reset_limit")),
+                        FAST_TIMING.dt)
+    speeds = settings.pop("upright_speeds", None)
+    if speeds is not None and np.size(speeds):
+        starts = np.vstack([starts, upright_starts(speeds)])
+    swingup = FastSwingup.from_preset(params.robot, tvlqr_Q=settings.pop("tvlqr_Q", None),
+                                      tvlqr_R=settings.pop("tvlqr_R", None))
+    return LibrarySupervisor(params, swingup, FAST_TIMING.dt, starts=starts,
+                             stride=int(settings.pop("stride")),
+                             min_left=float(settings.pop("min_left")), options=REPLAN_ILQR,
+                             torque_limit=torque_limit, **settings)
+
+
+register_record(ControllerRecord(
+    "library-tvlqr", _factory,
+    "replan-tvlqr's supervisor joining swing-ups planned ahead (a library), not in the call",
+    timing=FAST_TIMING, presets=("library_tvlqr", "replan_tvlqr", "fast_tvlqr"),
+    model=TUNED_MODEL))
