@@ -18,7 +18,6 @@ the resets. Shipped (:data:`PERFORMANCE_PROTOCOLS`):
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,9 +25,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import params as P
-from ..contracts import Controller, as_state
+from ..contracts import Controller
 from ..control.registry import controller_record
-from ..dynamics import gravity_vector
+from ..control.reset import ResetPID
 from ..dynamics.angles import wrap_to_pi
 from ..errors import OptionError
 from ..sim import INTEGRATORS, SimResult, SimulationError, simulate
@@ -284,39 +283,6 @@ def run_performance(controller: ControllerLike, robot: str,
     scores = {"score_v1": score_v1(crit), "score_v2": score_v2(crit, protocol.normalisers)}
     return {"criteria": crit.to_dict(), **scores, "score": scores[f"score_{protocol.score}"],
             "protocol": protocol.version, "failed": failed, "result": res}
-
-
-class ResetPID(Controller):
-    """The community's v3 reset: PID on both joints to ``target`` (2,) rad.
-
-    Plus gravity compensation of ``params``, at the fixed step ``dt`` (s), with ``gains``
-    ``(kp, ki, kd)``. With ``e_k = wrap(target - q_k)``: ``P = kp e_k``,
-    ``I = ki dt sum_{i<=k} e_i``, ``D = kd (e_k - e_{k-1}) / dt`` from the third call on (0
-    before); the PID part is clipped to ``limit`` (N m), then ``-G(q)`` is added and the sum
-    clipped again.
-    """
-
-    def __init__(self, target: ArrayLike, gains: Sequence[float], params: P.ModelParams,
-                 dt: float, limit: float) -> None:
-        self.target = np.asarray(target, dtype=np.float64)
-        self.kp, self.ki, self.kd = (float(g) for g in gains)
-        self.params, self.dt, self.limit = params, float(dt), float(limit)
-        self.reset()
-
-    def reset(self) -> None:
-        """Forget the error history (the integral and the derivative start again)."""
-        self._errors: list[FloatArray] = []
-
-    def __call__(self, t: float, x: ArrayLike) -> FloatArray:
-        """The torques (2,) (N m) in the state ``x`` (4,) (rad, rad/s); ``t`` is unused."""
-        x = as_state(x)
-        e = wrap_to_pi(self.target - x[:2])
-        self._errors.append(e)
-        integral = self.ki * np.sum(self._errors, axis=0) * self.dt
-        deriv = (self.kd * (e - self._errors[-2]) / self.dt if len(self._errors) > 2
-                 else np.zeros(2))
-        pid = np.clip(self.kp * e + integral + deriv, -self.limit, self.limit)
-        return np.clip(pid - gravity_vector(self.params, x[:2]), -self.limit, self.limit)
 
 
 class _ResetPD(Controller):

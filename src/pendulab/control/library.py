@@ -45,6 +45,7 @@ from .combinators import load_preset
 from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup
 from .registry import ControllerRecord, register_record
 from .replan import REPLAN_ILQR, ReplanSupervisor, nearest_branch, plan_swingup
+from .reset import ResetPID, reset_end
 from .tvlqr import TVLQRController
 
 __all__ = ["PlanLibrary", "LibrarySupervisor", "reset_ends", "upright_starts", "nearest_knot",
@@ -61,9 +62,6 @@ def reset_ends(params: ModelParams, grid: int, gains: ArrayLike = (10.0, 0.1, 1.
     :func:`mirror`). The reset is the board's PID (``gains`` kp, ki, kd; ``length`` s,
     ``limit`` N m on both joints, gravity compensation) on ``params`` with both motors.
     """
-    from ..benchmark.performance import ResetPID
-    from ..sim import simulate
-
     if grid < 1:
         raise OptionError(f"grid must be a positive number of targets per angle, got {grid}")
     a = -np.pi + 2 * np.pi * np.arange(grid) / grid
@@ -77,10 +75,8 @@ def reset_ends(params: ModelParams, grid: int, gains: ArrayLike = (10.0, 0.1, 1.
             if twin in seen and twin != key:
                 continue
             seen.add(key)
-            pid = ResetPID((a[i], a[j]), gain, plant, dt, limit)
-            res = simulate(plant, pid, np.asarray(start, dtype=np.float64), length, dt,
-                           compiled=False)
-            ends.append(res.x[-1])
+            ends.append(reset_end(plant, ResetPID((a[i], a[j]), gain, plant, dt, limit),
+                                  start, length))
     return np.array(ends)
 
 
