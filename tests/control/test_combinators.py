@@ -29,7 +29,7 @@ from pendulab.dynamics.angles import UPRIGHT
 from pendulab.errors import OptionError, ShapeError
 from pendulab.filters import KalmanFilter, LowPass
 from pendulab.params import load
-from pendulab.sim import simulate
+from pendulab.sim import SimEffects, simulate
 
 
 class Constant(Controller):
@@ -165,14 +165,34 @@ def test_filtered_controller_is_the_simulation_filter_stage():
     plant = load("M2.1", robot="pendubot")
     dt, x0 = 2e-3, [np.pi - 0.05, 0.05, 0.0, 0.0]
     staged = simulate(plant, LQRController(plant), x0, 2.0, dt, filter=KalmanFilter(plant, dt))
-    wrapped = simulate(plant, Filtered(LQRController(plant), KalmanFilter(plant, dt)), x0, 2.0,
-                       dt)
-    assert staged.meta["compiled"] and not wrapped.meta["compiled"]
+    ctrl = Filtered(LQRController(plant), KalmanFilter(plant, dt))
+    wrapped = simulate(plant, ctrl, x0, 2.0, dt, compiled=False)
+    fast = simulate(plant, ctrl, x0, 2.0, dt)  # the compiled filter stage in the controller
+    assert staged.meta["compiled"] and fast.meta["compiled"] and not wrapped.meta["compiled"]
+    np.testing.assert_allclose(fast.x, wrapped.x, rtol=0, atol=1e-12)
     limit = plant.torque_limit  # (2,), 0 on the passive joint
     np.testing.assert_array_equal(np.clip(staged.u_con, -limit, limit), staged.u_con)  # u_prev
     assert np.max(np.abs(staged.x_est - staged.x)) > 1e-4  # the filter matters here
     np.testing.assert_allclose(wrapped.x, staged.x, rtol=0, atol=1e-9)
     assert staged.ends_at()
+
+
+def test_compiled_filtered_controller_starts_with_its_condition():
+    # the estimate starts at the condition (here after 0.5 s) in both loops, from the steady
+    # state of the reading there; a low-pass of noisy velocities changes the run
+    plant = load("M2.1", robot="pendubot")
+    dt, x0 = 2e-3, [np.pi - 0.05, 0.05, 0.0, 0.0]
+    ctrl = Filtered(LQRController(plant), LowPass([1.0, 1.0, 0.3, 0.3]), start=AfterTime(0.5))
+    effects = SimEffects(meas_noise=[0.0, 0.0, 0.2, 0.2])
+    runs = [simulate(plant, ctrl, x0, 1.5, dt, effects=effects, seed=3, compiled=c)
+            for c in (True, False)]
+    assert runs[0].meta["compiled"] and not runs[1].meta["compiled"]
+    np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=0, atol=1e-12)
+    assert ctrl.switch_time == pytest.approx(0.5)
+    plain = simulate(plant, LQRController(plant), x0, 1.5, dt, effects=effects, seed=3)
+    k = int(round(0.5 / dt))
+    np.testing.assert_array_equal(plain.x[:k + 1], runs[0].x[:k + 1])
+    assert np.max(np.abs(plain.x[k + 5:] - runs[0].x[k + 5:])) > 1e-3
 
 
 def test_filtered_controller_starts_at_the_first_reading():

@@ -526,8 +526,10 @@ class Filtered(Controller):
     first measurement where it holds (the controller sees the readings until then), and
     stays on; ``u_prev`` (2,) is the controller's previous torque (N m; zero at the first
     call), the torque the plant receives unless the rig clips it at its safety limit.
-    :attr:`estimate` holds the last estimate (4,) (``None`` before the filter starts),
-    :attr:`switch_time` when it started (s).
+    :attr:`estimate` holds the last estimate (4,) (``None`` before the filter starts, and
+    in a compiled run), :attr:`switch_time` when it started (s). Compiled when the
+    controller is, the filter is affine (``matrices()``, :mod:`pendulab.filters.online`) and
+    the start condition, if any, is compiled (:class:`AfterTime`, ...).
     """
 
     def __init__(self, controller: ControllerLike, filter: OnlineFilter,
@@ -544,20 +546,47 @@ class Filtered(Controller):
             self.controller.reset()
         self._u_prev = np.zeros(2)
         self.estimate: np.ndarray | None = None
-        self.switch_time: float | None = None
+        self._switch_time: float | None = None
+        self._data: np.ndarray | None = None
+
+    @property
+    def switch_time(self) -> float | None:
+        """Time (s) the filter started (also from a compiled run), or ``None``."""
+        if self._data is not None and self._data[_FI_ON] > 0.5:
+            return float(self._data[_FI_TIME])
+        return self._switch_time
 
     def __call__(self, t: float, x: ArrayLike) -> FloatArray:
         """The controller's torques (2,) (N m) on the estimate (once started) of ``x`` (4,)."""
         x = as_state(x)
-        if self.switch_time is None and (self.start is None or self.start(t, x)):
+        if self._switch_time is None and (self.start is None or self.start(t, x)):
             self.filter.reset(x)
-            self.switch_time = float(t)
-        if self.switch_time is not None:
+            self._switch_time = float(t)
+        if self._switch_time is not None:
             self.estimate = self.filter(x, self._u_prev)
             x = self.estimate.copy()
         u = as_torque(self.controller(t, x), type(self.controller).__name__)
         self._u_prev = u
         return u
+
+    def compiled(self) -> CompiledPolicy | None:
+        """The compiled filter stage and controller, or ``None`` (see the class)."""
+        inner = getattr(self.controller, "compiled", lambda: None)()
+        matrices = getattr(self.filter, "matrices", None)
+        start = AfterTime(-np.inf) if self.start is None else self.start
+        cond = getattr(start, "compiled", lambda: None)()
+        if inner is None or matrices is None or cond is None:
+            return None
+        m = matrices()
+        nz = m.nz
+        z0 = np.asarray(self.filter.initial_state(np.zeros(4)), dtype=np.float64)
+        init = np.column_stack([np.asarray(self.filter.initial_state(e), dtype=np.float64) - z0
+                                for e in np.eye(4)]) if nz else np.zeros((0, 4))
+        body = [m.A, m.B, m.C, m.D, m.e_z, m.e_y, m.center, init, z0, np.zeros(2 * nz)]
+        head = np.array([0.0, -1.0, nz, cond.data.size, inner.data.size, 0.0, 0.0])
+        self._data = np.concatenate([head] + [np.ravel(np.asarray(b, dtype=np.float64))
+                                              for b in body] + [cond.data, inner.data])
+        return CompiledPolicy(_filtered_fn(inner.fn, cond.fn), self._data)
 
     def describe(self) -> dict[str, Any]:
         """The filter and the wrapped controller (for run metadata)."""
@@ -565,6 +594,64 @@ class Filtered(Controller):
         return {"filter": getattr(self.filter, "name", type(self.filter).__name__),
                 "controller": type(self.controller).__qualname__,
                 **({"details": inner()} if callable(inner) else {})}
+
+
+# layout of the compiled filter's data: started, start time, nz, sizes of the condition's
+# and the controller's data, the previous torque (2); then A, B, C, D, e_z, e_y, centre, the
+# initial state's map x -> init x + z0, the state z and its work area (2 nz), the parts' data
+_FI_ON, _FI_TIME, _FI_NZ, _FI_NC, _FI_NI, _FI_U = 0, 1, 2, 3, 4, 5
+_FI_HEAD = 7
+
+
+@functools.cache
+def _filtered_fn(inner: _Policy, condition: Callable[..., bool]) -> _Policy:
+    """Compiled :class:`Filtered` over a compiled controller and start condition."""
+    from ..sim.pipeline import _filter  # the simulation's own affine filter step
+
+    @numba.njit
+    def filtered(t, x, data):
+        nz = int(data[_FI_NZ])
+        a = _FI_HEAD
+        A = data[a:a + nz * nz].reshape((nz, nz))
+        a += nz * nz
+        B = data[a:a + 6 * nz].reshape((nz, 6))
+        a += 6 * nz
+        C = data[a:a + 4 * nz].reshape((4, nz))
+        a += 4 * nz
+        D = data[a:a + 24].reshape((4, 6))
+        a += 24
+        e_z = data[a:a + nz]
+        e_y = data[a + nz:a + nz + 4]
+        center = data[a + nz + 4:a + nz + 8]
+        a += nz + 8
+        init = data[a:a + 4 * nz].reshape((nz, 4))
+        z0 = data[a + 4 * nz:a + 5 * nz]
+        a += 5 * nz
+        z = data[a:a + 2 * nz]
+        c = a + 2 * nz
+        b = c + int(data[_FI_NC])
+        if data[_FI_ON] < 0.5 and condition(t, x, data[c:b]):
+            data[_FI_ON] = 1.0
+            data[_FI_TIME] = t
+            for i in range(nz):
+                acc = z0[i]
+                for j in range(4):
+                    acc += init[i, j] * x[j]
+                z[i] = acc
+        y = x
+        if data[_FI_ON] > 0.5:
+            xm = np.empty((1, 4))
+            xe = np.empty((1, 4))
+            for j in range(4):
+                xm[0, j] = x[j]
+            _filter(0, A, B, C, D, e_z, e_y, center, z, xm, data[_FI_U:_FI_U + 2], xe)
+            y = (xe[0, 0], xe[0, 1], xe[0, 2], xe[0, 3])
+        u1, u2 = inner(t, y, data[b:])
+        data[_FI_U] = u1
+        data[_FI_U + 1] = u2
+        return u1, u2
+
+    return filtered
 
 
 # --- PID ----------------------------------------------------------------------------------
