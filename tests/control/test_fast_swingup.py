@@ -11,7 +11,7 @@ from pendulab.control.registry import controller_record
 from pendulab.dynamics.angles import UPRIGHT, state_error
 from pendulab.errors import OptionError
 from pendulab.params import load
-from pendulab.sim import simulate
+from pendulab.sim import SimEffects, simulate
 
 ROBOTS = ("acrobot", "pendubot")
 
@@ -67,3 +67,23 @@ def test_it_swings_up_from_a_perturbed_start(robot):
 def test_refuses_a_robot_it_cannot_drive():
     with pytest.raises(OptionError, match="fast-tvlqr is for the acrobot or the pendubot"):
         controller_record("fast-tvlqr").build(load("design_C.1/model_1.1", robot="full"))
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_robust_entry_flies_the_same_swingup_and_balances_on_noisy_velocities(robot):
+    fast, robust = (FastSwingup.from_preset(robot, p) for p in ("fast_tvlqr", "robust_tvlqr"))
+    assert (robust.horizon, robust.Q, robust.R, robust.Qf, robust.blend) == \
+        (fast.horizon, fast.Q, fast.R, fast.Qf, fast.blend)
+    assert robust.estimator > 0 and fast.estimator == 0
+    design = design_model(robot)
+    effects = SimEffects(meas_noise=[0.0, 0.0, 0.3, 0.3])
+    ctrl = controller_record("robust-tvlqr").build(design)
+    res = simulate(design, ctrl, np.zeros(4), 6.0, 0.002, effects=effects, seed=1)
+    assert res.meta["compiled"]  # the estimate runs in the compiled policy
+    assert 0.5 < ctrl.switch_time < fast.horizon + fast.blend  # on near the upright
+    assert np.all(np.abs(state_error(res.final_state, UPRIGHT)) < [0.35, 0.35, 1.0, 1.0])
+    # the same noise through fast-tvlqr's readings: the balance does not hold as well
+    plain = simulate(design, controller_record("fast-tvlqr").build(design), np.zeros(4), 6.0,
+                     0.002, effects=effects, seed=1)
+    k = int(round((fast.horizon + 1.0) / 0.002))
+    assert np.std(res.x[k:, 2:]) < 0.8 * np.std(plain.x[k:, 2:])

@@ -1,5 +1,6 @@
-"""The sim-v2 objective of ``pendulab tune``: the loss is minus the board's score of the
-decoded fast-tvlqr entry; the CLI tunes, checks held-back seeds and writes a preset."""
+"""The sim-v2 and robustness-v2 objectives of ``pendulab tune``: the loss is minus the
+board's score of the decoded fast-tvlqr entry; the CLI tunes, checks held-back seeds and
+writes a preset."""
 
 from __future__ import annotations
 
@@ -8,11 +9,12 @@ import json
 import numpy as np
 import pytest
 
+from pendulab.benchmark import BenchmarkSpec, ControllerSpec, load_protocol, run_benchmark
 from pendulab.benchmark.performance import design_model, load_performance_protocol, run_performance
 from pendulab.cli.main import main
 from pendulab.control.fast_swingup import fast_tvlqr
 from pendulab.errors import OptionError
-from pendulab.tune.leaderboard import TUNE_START, ScoreLoss
+from pendulab.tune.leaderboard import TUNE_START, ScoreLoss, score_entry, tune_start
 
 
 def test_score_loss_is_minus_the_boards_score_of_the_decoded_entry():
@@ -43,3 +45,38 @@ def test_tune_objective_cli(tmp_path, capsys):
     assert main(["tune", "--controller", "pfl", "--objective", "sim-v2", "--out",
                  str(tmp_path / "x")]) == 2
     assert "--objective applies to --controller fast-tvlqr" in capsys.readouterr().err
+    assert main(["tune", "--controller", "fast-tvlqr", "--objective", "sim-v2", "--robot",
+                 "pendubot", "--keep-nominal", "--out", str(tmp_path / "y")]) == 2
+    assert "apply to --objective robustness-v2" in capsys.readouterr().err
+
+
+def test_robustness_loss_is_minus_the_robustness_boards_score():
+    base = tune_start("pendubot", "robustness-v2")
+    assert base.estimator > 0  # the search starts with the rig's estimator
+    loss = ScoreLoss("pendubot", base, "robustness-v2")
+    z = loss.encode(base)
+    assert z.size == len(loss.names) == 10 and loss.names[-1] == "log10_estimator"
+    decoded = loss.decode(z)
+    for key, value in base.to_dict().items():
+        np.testing.assert_allclose(getattr(decoded, key), value, rtol=1e-12)
+    protocol = load_protocol("v2")
+    board = run_benchmark(BenchmarkSpec(protocol, "pendubot", protocol.model,
+                                        ControllerSpec("fast-tvlqr", decoded.to_dict())),
+                          progress=False)
+    assert 0.5 < board.score < 1.0
+    assert loss(z) == pytest.approx(-board.score, abs=1e-12)
+    # below the floor the sim-v2 shortfall is penalised, five times over
+    sim = score_entry("pendubot", decoded, "sim-v2")[0]["score"]
+    floored = ScoreLoss("pendubot", base, "robustness-v2", floor=sim + 0.1)
+    assert floored(z) == pytest.approx(-board.score + 0.5, abs=1e-9)
+    with pytest.raises(OptionError, match="apply to the robustness-v2 objective"):
+        ScoreLoss("pendubot", base, floor=0.5)
+    # keeping the nominal: the vector is the four robustness levers, the swing-up the base's
+    kept = ScoreLoss("pendubot", base, "robustness-v2", keep_nominal=True)
+    assert kept.names == loss.names[6:]
+    np.testing.assert_allclose(kept.encode(base), z[6:])
+    changed = kept.decode(z[6:] + [1.0, 0.0, 0.0, 0.0])
+    assert changed.lqr_R == pytest.approx(10 * base.lqr_R)
+    assert changed.horizon == base.horizon
+    np.testing.assert_allclose([*changed.Q, changed.R, *changed.Qf],
+                               [*base.Q, base.R, *base.Qf], rtol=1e-12)

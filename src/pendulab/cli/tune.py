@@ -13,7 +13,7 @@ from ..control.swingup import TRAJOPT_TORQUE_LIMIT as PFL_TORQUE_LIMIT
 from ..errors import OptionError
 from ..io import staged, write_json
 from ..tune import LOSSES, SPACES, SimulationLoss, tune_controller
-from ..tune.leaderboard import OBJECTIVES, TUNE_START, ScoreLoss, tune_fast_tvlqr
+from ..tune.leaderboard import OBJECTIVES, TUNE_START, ScoreLoss, tune_fast_tvlqr, tune_start
 from .common import Subparsers, add_model_options, floats, load_models, seed
 
 if TYPE_CHECKING:
@@ -39,7 +39,15 @@ def register(sub: Subparsers) -> None:
                         "--objective (default %(default)s)")
     parser.add_argument("--objective", choices=sorted(OBJECTIVES), default=None,
                         help="a leaderboard's score as the loss (fast-tvlqr; on the board's own "
-                        "plant and run, --params and --variant do not apply)")
+                        "plant and run, --params and --variant do not apply; robustness-v2 "
+                        "also tunes the LQR's and the TVLQR's input weights and the LQR's "
+                        "velocity weights, from the shipped fast-tvlqr entry)")
+    parser.add_argument("--keep-nominal", action="store_true",
+                        help="--objective robustness-v2: keep the fast-tvlqr entry's swing-up "
+                        "and tune the LQR, TVLQR and estimator alone")
+    parser.add_argument("--floor", type=float, default=None,
+                        help="--objective robustness-v2: penalise entries whose sim-v2 score "
+                        "falls below this")
     parser.add_argument("--held-back", type=seed, nargs="+", default=[1, 2, 3, 4, 5],
                         help="seeds the tuned entry is scored on afterwards, against overfitting "
                         "(--objective; default 1 2 3 4 5)")
@@ -103,6 +111,8 @@ def run(args: argparse.Namespace) -> int:
                           args.controller == "fast-tvlqr" else
                           f"--objective applies to --controller fast-tvlqr, not "
                           f"{args.controller} (which tunes on --loss)")
+    if (args.floor is not None or args.keep_nominal) and args.objective != "robustness-v2":
+        raise OptionError("--floor and --keep-nominal apply to --objective robustness-v2")
     if args.objective is not None:
         return _run_objective(args)
     if args.t_final is not None and not args.t_final > 0:
@@ -143,7 +153,9 @@ def run(args: argparse.Namespace) -> int:
 def _objective_command(args: argparse.Namespace) -> str:
     """The ``pendulab tune`` command line that reproduces an objective run's result."""
     extra = (f" --popsize {args.popsize}" if args.popsize is not None else "") + (
-        " --start " + " ".join(f"{v:g}" for v in args.start) if args.start is not None else "")
+        " --start " + " ".join(f"{v:g}" for v in args.start) if args.start is not None else "") + (
+        f" --floor {args.floor:g}" if args.floor is not None else "") + (
+        " --keep-nominal" if args.keep_nominal else "")
     return (f"pendulab tune --controller fast-tvlqr --objective {args.objective} --robot "
             f"{args.robot} --budget {args.budget} --sigma0 {args.sigma0:g}{extra} "
             f"--seed {args.seed}")
@@ -153,12 +165,14 @@ def _run_objective(args: argparse.Namespace) -> int:
     """``--controller fast-tvlqr --objective ...``: CMA-ES on the board's score."""
     if args.robot not in TUNE_START:
         raise OptionError(f"fast-tvlqr is for the acrobot or the pendubot, not {args.robot!r}")
-    loss = ScoreLoss(args.robot, TUNE_START[args.robot], args.objective, (args.seed,))
+    loss = ScoreLoss(args.robot, tune_start(args.robot, args.objective), args.objective,
+                     (args.seed,), floor=args.floor, keep_nominal=args.keep_nominal)
     start = None
     if args.start is not None:
-        if len(args.start) != 6:
-            raise OptionError("--start needs 6 values for fast-tvlqr: horizon (s), then log10 "
-                              "of q, q_vel, R, qf, qf_vel")
+        if len(args.start) != len(loss.names):
+            raise OptionError(f"--start needs {len(loss.names)} values for fast-tvlqr on "
+                              f"{args.objective}: {' '.join(loss.names)} (the horizon in s, "
+                              "then log10 of the weights)")
         start = loss.decode(args.start)
     with staged(args.out) as out:
         result, best, check = tune_fast_tvlqr(
@@ -168,6 +182,7 @@ def _run_objective(args: argparse.Namespace) -> int:
         write_json(out.file("result.json"), {
             "command": "tune", "controller": "fast-tvlqr", "objective": args.objective,
             "robot": args.robot, "budget": args.budget, "sigma0": args.sigma0,
+            "floor": args.floor, "keep_nominal": args.keep_nominal,
             "popsize": args.popsize, "start": args.start, "workers": args.workers,
             "seed": args.seed, "score_start": -result.loss0, "score_best": -result.loss_best,
             "best": best.to_dict(), "check": check, "evaluations": result.evaluations,

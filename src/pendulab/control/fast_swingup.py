@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .._typing import ArrayLike
+from .._typing import ArrayLike, ControllerLike
 from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory
@@ -60,7 +60,10 @@ class FastSwingup:
     (diagonals; cost of :class:`~pendulab.trajopt.problem.QuadraticCost`); ``lqr_Q`` (4,),
     ``lqr_R``: the balancing LQR's; ``tvlqr_Q`` (4,), ``tvlqr_R``: the stabilising TVLQR's;
     ``blend``: the window (s) after the nominal's end over which the TVLQR's torque is
-    blended into the LQR's (0: switch at once).
+    blended into the LQR's (0: switch at once); ``estimator``: the velocity measurement
+    variance ((rad/s)^2) of a Kalman estimate of the state switched in near the upright
+    (:class:`~pendulab.control.estimation.UprightEstimator`, the rig's process noise; 0:
+    none, the controller sees the readings).
     """
 
     horizon: float
@@ -72,6 +75,7 @@ class FastSwingup:
     tvlqr_Q: tuple[float, ...] = (1.0, 1.0, 0.1, 0.1)
     tvlqr_R: float = 1.0
     blend: float = 0.0
+    estimator: float = 0.0
 
     def __post_init__(self) -> None:
         for key in ("Q", "Qf", "lqr_Q", "tvlqr_Q"):
@@ -79,6 +83,10 @@ class FastSwingup:
         if not (np.isfinite(self.blend) and self.blend >= 0):
             raise OptionError(f"blend must be a window >= 0 s, got {self.blend!r}")
         object.__setattr__(self, "blend", float(self.blend))
+        if not (np.isfinite(self.estimator) and self.estimator >= 0):
+            raise OptionError(f"estimator must be a variance >= 0 (rad/s)^2, got "
+                              f"{self.estimator!r}")
+        object.__setattr__(self, "estimator", float(self.estimator))
         for key in ("horizon", "R", "lqr_R", "tvlqr_R"):
             value = float(getattr(self, key))
             if not (np.isfinite(value) and value > 0):
@@ -86,12 +94,12 @@ class FastSwingup:
             object.__setattr__(self, key, value)
 
     @classmethod
-    def from_preset(cls, robot: str, **changes: Any) -> FastSwingup:
-        """The shipped problem of ``robot`` (``presets/fast_tvlqr.yml``), with ``changes``.
+    def from_preset(cls, robot: str, preset: str = "fast_tvlqr", **changes: Any) -> FastSwingup:
+        """The shipped problem of ``robot`` (``presets/<preset>.yml``), with ``changes``.
 
-        ``None`` values keep the preset's.
+        ``preset``: ``fast_tvlqr`` or ``robust_tvlqr``; ``None`` values keep the preset's.
         """
-        entry = load_preset("fast_tvlqr", robot)
+        entry = load_preset(preset, robot)
         entry.pop("source", None)
         return cls(**(entry | {k: v for k, v in changes.items() if v is not None}))
 
@@ -99,7 +107,7 @@ class FastSwingup:
         """The problem as a JSON-ready mapping (weights as lists)."""
         return {"horizon": self.horizon, "Q": list(self.Q), "R": self.R, "Qf": list(self.Qf),
                 "lqr_Q": list(self.lqr_Q), "lqr_R": self.lqr_R, "tvlqr_Q": list(self.tvlqr_Q),
-                "tvlqr_R": self.tvlqr_R, "blend": self.blend}
+                "tvlqr_R": self.tvlqr_R, "blend": self.blend, "estimator": self.estimator}
 
     def problem(self, design: ModelParams, dt: float) -> TrajOptProblem:
         """The iLQR problem on ``design`` at step ``dt`` (``round(T / dt)`` steps)."""
@@ -127,39 +135,66 @@ def fast_nominal(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIM
 
 def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt, *,
                torque_limit: ArrayLike | None = None,
-               cache: bool = True) -> SwitchingController | BlendedHandover:
+               cache: bool = True) -> ControllerLike:
     """TVLQR (final cost the LQR's ``S``) along :func:`fast_nominal`, then the balancing LQR.
 
-    The LQR takes over once the nominal has ended (blended in over ``swingup.blend`` s).
+    The LQR takes over once the nominal has ended (blended in over ``swingup.blend`` s);
+    with ``swingup.estimator`` both see the Kalman estimate near the upright.
     """
+    from .estimation import RIG_R_MEAS, UprightEstimator
     from .tvlqr import TVLQRController
 
     lqr = swingup.lqr(design, torque_limit)
     nominal = fast_nominal(design, swingup, dt, cache=cache)
     tv = TVLQRController(design, nominal, Q=swingup.tvlqr_Q, R=swingup.tvlqr_R, Qf=lqr.S,
                          torque_limit=torque_limit)
-    if swingup.blend > 0:
-        return BlendedHandover(tv, lqr, nominal.t[-1], swingup.blend)
-    return SwitchingController(tv, lqr, AfterTime(nominal.t[-1]))
+    ctrl = (BlendedHandover(tv, lqr, nominal.t[-1], swingup.blend) if swingup.blend > 0
+            else SwitchingController(tv, lqr, AfterTime(nominal.t[-1])))
+    if swingup.estimator > 0:
+        v = swingup.estimator
+        return UprightEstimator(ctrl, design, dt, R_meas=(*RIG_R_MEAS[:2], v, v))
+    return ctrl
+
+
+def _from_preset(preset: str, name: str, params: ModelParams, torque_limit: ArrayLike | None,
+                 **changes: Any) -> ControllerLike:
+    """The controller of ``presets/<preset>.yml`` for ``params`` (``changes`` override it)."""
+    if params.robot not in ("acrobot", "pendubot"):
+        raise OptionError(f"{name} is for the acrobot or the pendubot, not {params.robot!r}")
+    swingup = FastSwingup.from_preset(params.robot, preset, **changes)
+    return fast_tvlqr(params, swingup, FAST_TIMING.dt, torque_limit=torque_limit)
 
 
 def _factory(params: ModelParams, *, horizon: float | None = None, Q: ArrayLike | None = None,
              R: float | None = None, Qf: ArrayLike | None = None,
              lqr_Q: ArrayLike | None = None, lqr_R: float | None = None,
              tvlqr_Q: ArrayLike | None = None, tvlqr_R: float | None = None,
-             blend: float | None = None, torque_limit: ArrayLike | None = None,
-             ) -> SwitchingController | BlendedHandover:
+             blend: float | None = None, estimator: float | None = None,
+             torque_limit: ArrayLike | None = None) -> ControllerLike:
     """fast-tvlqr for the design model ``params`` (preset of its robot, options override)."""
-    if params.robot not in ("acrobot", "pendubot"):
-        raise OptionError(f"fast-tvlqr is for the acrobot or the pendubot, not "
-                          f"{params.robot!r}")
-    swingup = FastSwingup.from_preset(params.robot, horizon=horizon, Q=Q, R=R, Qf=Qf,
-                                      lqr_Q=lqr_Q, lqr_R=lqr_R, tvlqr_Q=tvlqr_Q,
-                                      tvlqr_R=tvlqr_R, blend=blend)
-    return fast_tvlqr(params, swingup, FAST_TIMING.dt, torque_limit=torque_limit)
+    return _from_preset("fast_tvlqr", "fast-tvlqr", params, torque_limit, horizon=horizon, Q=Q,
+                        R=R, Qf=Qf, lqr_Q=lqr_Q, lqr_R=lqr_R, tvlqr_Q=tvlqr_Q,
+                        tvlqr_R=tvlqr_R, blend=blend, estimator=estimator)
+
+
+def _robust_factory(params: ModelParams, *, horizon: float | None = None,
+                    Q: ArrayLike | None = None, R: float | None = None,
+                    Qf: ArrayLike | None = None, lqr_Q: ArrayLike | None = None,
+                    lqr_R: float | None = None, tvlqr_Q: ArrayLike | None = None,
+                    tvlqr_R: float | None = None, blend: float | None = None,
+                    estimator: float | None = None, torque_limit: ArrayLike | None = None,
+                    ) -> ControllerLike:
+    """robust-tvlqr for the design model ``params`` (preset of its robot, options override)."""
+    return _from_preset("robust_tvlqr", "robust-tvlqr", params, torque_limit, horizon=horizon,
+                        Q=Q, R=R, Qf=Qf, lqr_Q=lqr_Q, lqr_R=lqr_R, tvlqr_Q=tvlqr_Q,
+                        tvlqr_R=tvlqr_R, blend=blend, estimator=estimator)
 
 
 register_record(ControllerRecord(
     "fast-tvlqr", _factory,
     "a short iLQR swing-up with weights tuned on the sim v2 score, TVLQR, then LQR",
     timing=FAST_TIMING, presets=("fast_tvlqr",), model=TUNED_MODEL))
+register_record(ControllerRecord(
+    "robust-tvlqr", _robust_factory,
+    "fast-tvlqr's swing-up, TVLQR and LQR with weights tuned on the robustness v2 score",
+    timing=FAST_TIMING, presets=("robust_tvlqr",), model=TUNED_MODEL))
