@@ -37,6 +37,8 @@ from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..dynamics.kernels import CONDITION_TYPE, POLICY_TYPE
 from ..errors import DataFormatError, OptionError, ShapeError
 from ..filters.base import OnlineFilter, check_filter
+from ..filters.kernels import filter_step
+from ..filters.online import LinearFilter
 from ..io.csv import check_time
 from ..params import ModelParams
 from ..params.yaml_format import parse_yaml
@@ -528,7 +530,7 @@ class Filtered(Controller):
     call), the torque the plant receives unless the rig clips it at its safety limit.
     :attr:`estimate` holds the last estimate (4,) (``None`` before the filter starts, and
     in a compiled run), :attr:`switch_time` when it started (s). Compiled when the
-    controller is, the filter is affine (``matrices()``, :mod:`pendulab.filters.online`) and
+    controller is, the filter affine (a :class:`~pendulab.filters.online.LinearFilter`) and
     the start condition, if any, is compiled (:class:`AfterTime`, ...).
     """
 
@@ -572,12 +574,11 @@ class Filtered(Controller):
     def compiled(self) -> CompiledPolicy | None:
         """The compiled filter stage and controller, or ``None`` (see the class)."""
         inner = getattr(self.controller, "compiled", lambda: None)()
-        matrices = getattr(self.filter, "matrices", None)
         start = AfterTime(-np.inf) if self.start is None else self.start
         cond = getattr(start, "compiled", lambda: None)()
-        if inner is None or matrices is None or cond is None:
+        if inner is None or not isinstance(self.filter, LinearFilter) or cond is None:
             return None
-        m = matrices()
+        m = self.filter.matrices()
         nz = m.nz
         z0 = np.asarray(self.filter.initial_state(np.zeros(4)), dtype=np.float64)
         init = np.column_stack([np.asarray(self.filter.initial_state(e), dtype=np.float64) - z0
@@ -606,7 +607,6 @@ _FI_HEAD = 7
 @functools.cache
 def _filtered_fn(inner: _Policy, condition: Callable[..., bool]) -> _Policy:
     """Compiled :class:`Filtered` over a compiled controller and start condition."""
-    from ..sim.pipeline import _filter  # the simulation's own affine filter step
 
     @numba.njit
     def filtered(t, x, data):
@@ -644,7 +644,7 @@ def _filtered_fn(inner: _Policy, condition: Callable[..., bool]) -> _Policy:
             xe = np.empty((1, 4))
             for j in range(4):
                 xm[0, j] = x[j]
-            _filter(0, A, B, C, D, e_z, e_y, center, z, xm, data[_FI_U:_FI_U + 2], xe)
+            filter_step(0, A, B, C, D, e_z, e_y, center, z, xm, data[_FI_U:_FI_U + 2], xe)
             y = (xe[0, 0], xe[0, 1], xe[0, 2], xe[0, 3])
         u1, u2 = inner(t, y, data[b:])
         data[_FI_U] = u1

@@ -67,9 +67,12 @@ TUNE_START = {
 
 
 def tune_start(robot: str, objective: str) -> FastSwingup:
-    """Where ``pendulab tune --objective`` starts: :data:`TUNE_START` for sim-v2, the shipped
-    ``fast-tvlqr`` entry (``presets/fast_tvlqr.yml``) for robustness-v2, with the rig's
-    estimator (its velocity variance :data:`~pendulab.control.estimation.RIG_R_MEAS`)."""
+    """Where ``pendulab tune --objective`` starts.
+
+    :data:`TUNE_START` for sim-v2; for robustness-v2 the shipped ``fast-tvlqr`` entry
+    (``presets/fast_tvlqr.yml``) with the rig's estimator (its velocity variance
+    :data:`~pendulab.control.estimation.RIG_R_MEAS`).
+    """
     if objective == "sim-v2":
         return TUNE_START[robot]
     return replace(FastSwingup.from_preset(robot), estimator=RIG_R_MEAS[2])
