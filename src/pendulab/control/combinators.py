@@ -587,6 +587,9 @@ class Filtered(Controller):
         head = np.array([0.0, -1.0, nz, cond.data.size, inner.data.size, 0.0, 0.0])
         self._data = np.concatenate([head] + [np.ravel(np.asarray(b, dtype=np.float64))
                                               for b in body] + [cond.data, inner.data])
+        if isinstance(self.controller, (SwitchingController, Filtered)):
+            # its switch time is read from its data: point it at the part the run updates
+            self.controller._data = self._data[self._data.size - inner.data.size:]
         return CompiledPolicy(_filtered_fn(inner.fn, cond.fn), self._data)
 
     def describe(self) -> dict[str, Any]:
