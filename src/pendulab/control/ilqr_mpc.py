@@ -109,7 +109,7 @@ def _mpc_step(t, x, data, b):
     problem = kn.Problem(b.pv, x0, dt, Xref, Uref, b.Wx, b.Wu, b.We, data[2], n_track,
                          data[3], lo, hi)
     ws = kn.Workspace(X, U, b.Xn, b.Un, b.F, b.K, b.k, b.hist)
-    it, status, mu = kn.solve(problem, opts, ws, False)
+    it, status, mu = kn.solve(problem, opts, ws, False, b.Ft)
     st[_HAS_LAST] = 1.0
     st[_MU] = min(max(mu, opts[kn.O_MU_MIN]), opts[kn.O_MU_MAX])
     st[_ITERS] = it
@@ -150,6 +150,7 @@ class _Views(NamedTuple):
     Xn: np.ndarray
     Un: np.ndarray
     F: np.ndarray
+    Ft: np.ndarray
     K: np.ndarray
     k: np.ndarray
     hist: np.ndarray
@@ -160,7 +161,7 @@ def _buffer_size(N: int, n_nominal: int, n_guess: int, n_hist: int) -> int:
     """Length of the arrays after the header (see :func:`_views`)."""
     n = N + 1
     return (19 + 4 + 2 + 2 + kn.N_OPTS + 64 + 8 + 4 + 3 + 6 * n_nominal + 3 + 6 * n_guess
-            + 24 * n + 24 * N + 8 * n + 2 * n + n_hist + 5)
+            + 24 * n + 48 * N + 8 * n + 2 * n + n_hist + 5)
 
 
 @register_jitable
@@ -170,7 +171,8 @@ def _views(data):
     ``pv`` (19,), ``goal`` (4,), ``lo``, ``hi`` (2,), ``opts``, ``Wx`` (2, 2, 4, 4), ``Wu`` (2, 2,
     2), ``We`` (2, 2), the nominal's header (3,), ``Xnom``, ``Unom``, the guess's header,
     ``Xg``, ``Ug``, then ``Xref``, ``Uref``, ``Xgw``, ``Ugw``, ``X``, ``U``, ``Xn``, ``Un``
-    (N+1, 4/2), ``F`` (N, 4, 6), ``K`` (N+1, 2, 4), ``k`` (N+1, 2), ``hist``, ``st`` (5,).
+    (N+1, 4/2), ``F``, ``Ft`` (N, 4, 6), ``K`` (N+1, 2, 4), ``k`` (N+1, 2), ``hist``, ``st``
+    (5,).
     """
     N = int(data[4])
     n, nn, ng, nh = N + 1, int(data[5]), int(data[6]), int(data[7])
@@ -206,14 +208,15 @@ def _views(data):
     Un = data[o + 22 * n:o + 24 * n].reshape((n, 2))
     o += 24 * n
     F = data[o:o + 24 * N].reshape((N, 4, 6))
-    o += 24 * N
+    Ft = data[o + 24 * N:o + 48 * N].reshape((N, 4, 6))
+    o += 48 * N
     K = data[o:o + 8 * n].reshape((n, 2, 4))
     k = data[o + 8 * n:o + 10 * n].reshape((n, 2))
     o += 10 * n
     hist = data[o:o + nh]
     st = data[o + nh:o + nh + 5]
     return _Views(pv, goal, lo, hi, opts, Wx, Wu, We, hn, Xnom, Unom, hg, Xg, Ug, Xref, Uref,
-                  Xgw, Ugw, X, U, Xn, Un, F, K, k, hist, st)
+                  Xgw, Ugw, X, U, Xn, Un, F, Ft, K, k, hist, st)
 
 
 @numba.njit(cache=True)

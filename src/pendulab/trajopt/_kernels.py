@@ -248,10 +248,12 @@ def rollout(pr, U, X, F=None):
 
 
 @numba.njit(cache=True)
-def forward_pass(pr, ws, alpha, J_cap=np.inf):
+def forward_pass(pr, ws, alpha, J_cap=np.inf, Fn=None):
     """Roll out ``u = clip(U + alpha k + K (x - X))`` into ``Xn``, ``Un``; return the cost.
 
     ``X``, ``U``, ``K``, ``k``, ``Xn``, ``Un`` are those of the :class:`Workspace` ``ws``.
+    With ``Fn`` (N, 4, 6), also write the trial's step Jacobians (as :func:`linearize` at
+    ``Xn``, ``Un`` would, from the same RK4 stages; the states are the same).
 
     With nonnegative costs (:func:`costs_nonnegative`), a pass whose partial cost reaches
     ``J_cap`` cannot end below it: it stops there and returns ``inf`` (``Xn``, ``Un`` then
@@ -272,7 +274,8 @@ def forward_pass(pr, ws, alpha, J_cap=np.inf):
         ph = 0 if i < n_track else 1
         c = _state_cost(pv, Xn, i, Xref, Wx, ph, 0, We, Eref)
         c += _input_cost(Un, Uref, i, Wu, ph)
-        xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1]), dt)
+        x, u = (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1])
+        xn = rk4(pv, x, u, dt) if Fn is None else rk4_jacobian(pv, x, u, dt, Fn, i)
         for j in range(4):
             Xn[i + 1, j] = xn[j]
         J += c
@@ -516,20 +519,30 @@ def _backward(pr, ws, mu, ins, act0, act1):
 
 
 @numba.njit(cache=True)
-def solve(problem, opts, ws, final_gains=True):
+def solve(problem, opts, ws, final_gains=True, Ft=None):
     """Solve ``problem`` by iLQR from the initial inputs ``ws.U`` (N+1, 2; row N unused).
 
     Works in place in the :class:`Workspace` ``ws``: on return ``X``, ``U`` hold the
     solution and (with ``final_gains``) ``K``, ``k`` the gains of a successful backward pass
     at it (regularised more if needed; ``k`` is all ``nan`` if none succeeds up to
     ``mu_max``); ``hist[0..n]`` the cost after each iteration. Returns ``(n_iterations,
-    status, mu)`` with the ``ST_*`` status codes.
+    status, mu)`` with the ``ST_*`` status codes. ``Ft`` (N, 4, 6) is work space for the
+    first line-search trial's Jacobians (allocated here if not given).
+
+    The first trial of an iteration that another may follow also writes its step Jacobians
+    (into ``Ft``): accepted, they are the next iterate's, which then needs no
+    :func:`linearize` pass over the same RK4 stages (the same numbers: the stages and their
+    derivatives are computed by the same arithmetic either way).
     """
     q = problem
     p = eq.param_tuple(q.pv)  # constants in registers (see param_tuple)
     pr = Problem(p, q.x0, q.dt, q.Xref, q.Uref, q.Wx, q.Wu, q.We, q.Eref, q.n_track, q.scale,
                  q.lo, q.hi)
     dt, X, U, Xn, Un, F, k, hist = pr.dt, ws.X, ws.U, ws.Xn, ws.Un, ws.F, ws.k, ws.hist
+    if Ft is None:
+        Fj = np.empty_like(F)
+    else:
+        Fj = Ft
     max_iter = int(opts[O_MAX_ITER])
     # the first rollout also linearises (saves a second pass over the same RK4 stages)
     J = rollout(pr, U, X, F)
@@ -562,10 +575,16 @@ def solve(problem, opts, ws, final_gains=True):
             break
         alpha = 1.0
         accepted = False
+        jac = False
         Jn = J
-        for _ in range(int(opts[O_LS_STEPS])):
+        for trial in range(int(opts[O_LS_STEPS])):
             # a trial is only accepted below J, so it may stop as soon as it reaches J
-            Jn = forward_pass(pr, ws, alpha, J if abandon else np.inf)
+            cap = J if abandon else np.inf
+            jac = trial == 0 and it < max_iter
+            if jac:
+                Jn = forward_pass(pr, ws, alpha, cap, Fj)
+            else:
+                Jn = forward_pass(pr, ws, alpha, cap)
             expected = -(alpha * dv1 + alpha * alpha * dv2)
             if J - Jn > opts[O_LS_ACCEPT] * max(expected, 0.0) and Jn < J:
                 accepted = True
@@ -575,10 +594,12 @@ def solve(problem, opts, ws, final_gains=True):
             reduction = J - Jn
             X[:] = Xn
             U[:X.shape[0] - 1] = Un[:X.shape[0] - 1]
+            if jac:
+                F[:] = Fj
             J = Jn
             hist[it] = J
             fresh = False
-            linear = False
+            linear = jac
             mu = max(mu * opts[O_MU_DOWN], opts[O_MU_MIN])
             if reduction <= opts[O_ATOL] + opts[O_RTOL] * abs(J):
                 status = ST_CONVERGED
