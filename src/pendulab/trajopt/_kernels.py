@@ -526,13 +526,15 @@ def solve(problem, opts, ws, final_gains=True, Ft=None):
     solution and (with ``final_gains``) ``K``, ``k`` the gains of a successful backward pass
     at it (regularised more if needed; ``k`` is all ``nan`` if none succeeds up to
     ``mu_max``); ``hist[0..n]`` the cost after each iteration. Returns ``(n_iterations,
-    status, mu)`` with the ``ST_*`` status codes. ``Ft`` (N, 4, 6) is work space for the
-    first line-search trial's Jacobians (allocated here if not given).
+    status, mu)`` with the ``ST_*`` status codes. ``Ft`` (N, 4, 6) is work space for a
+    trial's Jacobians (see below; allocated here if not given).
 
-    The first trial of an iteration that another may follow also writes its step Jacobians
-    (into ``Ft``): accepted, they are the next iterate's, which then needs no
-    :func:`linearize` pass over the same RK4 stages (the same numbers: the stages and their
-    derivatives are computed by the same arithmetic either way).
+    With a single line-search trial per iteration (``ls_steps`` 1: the full step only, as
+    the reference MPC takes it), the trial of an iteration that another may follow also
+    writes its step Jacobians (into ``Ft``): accepted, they are the next iterate's, which
+    then needs no :func:`linearize` pass over the same RK4 stages (the same numbers: the
+    stages and their derivatives come from the same arithmetic either way). With more
+    trials the full step is often rejected, and its Jacobians would cost more than they save.
     """
     q = problem
     p = eq.param_tuple(q.pv)  # constants in registers (see param_tuple)
@@ -544,6 +546,7 @@ def solve(problem, opts, ws, final_gains=True, Ft=None):
     else:
         Fj = Ft
     max_iter = int(opts[O_MAX_ITER])
+    ls_steps = int(opts[O_LS_STEPS])
     # the first rollout also linearises (saves a second pass over the same RK4 stages)
     J = rollout(pr, U, X, F)
     hist[0] = J
@@ -575,12 +578,12 @@ def solve(problem, opts, ws, final_gains=True, Ft=None):
             break
         alpha = 1.0
         accepted = False
-        jac = False
         Jn = J
-        for trial in range(int(opts[O_LS_STEPS])):
+        # the only trial of an iteration that another may follow: take its Jacobians along
+        jac = ls_steps == 1 and it < max_iter
+        for _ in range(ls_steps):
             # a trial is only accepted below J, so it may stop as soon as it reaches J
             cap = J if abandon else np.inf
-            jac = trial == 0 and it < max_iter
             if jac:
                 Jn = forward_pass(pr, ws, alpha, cap, Fj)
             else:
