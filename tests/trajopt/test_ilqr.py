@@ -153,6 +153,28 @@ def test_line_search_trial_at_zero_step_repeats_the_rollout(rng):
     np.testing.assert_array_equal(ws.Xn, X)
 
 
+@pytest.mark.parametrize("robot", ["acrobot", "pendubot"])
+def test_line_search_trial_with_jacobians_equals_trial_then_linearize(rng, robot):
+    # solve() takes the only trial's Jacobians along (ls_steps 1) instead of linearising the
+    # accepted step again: the trial's states, inputs and cost must not change, and its
+    # Jacobians must be linearize()'s at the trial bit for bit
+    problem = _small_problem(robot, energy=0.3)
+    a, X, U, F = _state(problem, rng)
+    ws = _work(X, U, F)
+    assert kn.backward_pass(a, ws, 1.0)[0]
+    J = kn.forward_pass(a, ws, 0.7)
+    Xn, Un = ws.Xn.copy(), ws.Un.copy()
+    Fn = np.full_like(F, np.nan)
+    Jj = kn.forward_pass(a, ws, 0.7, np.inf, Fn)
+    assert Jj == J and np.isfinite(J)
+    np.testing.assert_array_equal(ws.Xn, Xn)
+    np.testing.assert_array_equal(ws.Un, Un)
+    Fl = np.zeros_like(F)
+    kn.linearize(a.pv, a.dt, Xn, Un, Fl)
+    np.testing.assert_array_equal(Fn, Fl)
+    assert not np.array_equal(Fl, F)  # a new iterate: other Jacobians than the old ones
+
+
 def test_costs_nonnegative_needs_diagonal_nonnegative_weights():
     def weights():
         Wx, Wu, We = np.zeros((2, 2, 4, 4)), np.zeros((2, 2, 2)), np.zeros((2, 2))
