@@ -14,6 +14,20 @@ __all__ = ["filter_step"]
 
 
 @register_jitable
+def _affine(M, N, e, z, nz, w0, w1, w2, w3, u_prev, out, offset, n):
+    """``out[offset + i] = e_i + N_i [w, u_prev] + M_i z`` for ``i < n`` (one summation order)."""
+    for i in range(n):
+        acc = e[i] + N[i, 4] * u_prev[0] + N[i, 5] * u_prev[1]
+        for j in range(nz):
+            acc += M[i, j] * z[j]
+        acc += N[i, 0] * w0
+        acc += N[i, 1] * w1
+        acc += N[i, 2] * w2
+        acc += N[i, 3] * w3
+        out[offset + i] = acc
+
+
+@register_jitable
 def filter_step(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe):
     """Affine filter step: ``Xe[k] = C z + D w + e_y``, ``z <- A z + B w + e_z``.
 
@@ -29,24 +43,8 @@ def filter_step(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe):
         w0, w1 = w0 - s0, w1 - s1
         z[0] -= s0
         z[1] -= s1
-    for i in range(4):
-        acc = Fey[i] + FD[i, 4] * u_prev[0] + FD[i, 5] * u_prev[1]
-        for j in range(nz):
-            acc += FC[i, j] * z[j]
-        acc += FD[i, 0] * w0
-        acc += FD[i, 1] * w1
-        acc += FD[i, 2] * w2
-        acc += FD[i, 3] * w3
-        Xe[k, i] = acc
-    for i in range(nz):
-        acc = Fez[i] + FB[i, 4] * u_prev[0] + FB[i, 5] * u_prev[1]
-        for j in range(nz):
-            acc += FA[i, j] * z[j]
-        acc += FB[i, 0] * w0
-        acc += FB[i, 1] * w1
-        acc += FB[i, 2] * w2
-        acc += FB[i, 3] * w3
-        z[nz + i] = acc
+    _affine(FC, FD, Fey, z, nz, w0, w1, w2, w3, u_prev, Xe[k], 0, 4)
+    _affine(FA, FB, Fez, z, nz, w0, w1, w2, w3, u_prev, z, nz, nz)
     for i in range(nz):
         z[i] = z[nz + i]
     if moved:
