@@ -27,6 +27,7 @@ the plans (about half a minute per robot), later builds read them.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -173,12 +174,14 @@ class PlanLibrary:
     def __init__(self, supervisor: ReplanSupervisor, starts: ArrayLike, *,
                  mirrored: bool = True, stride: int = 1, min_left: float = 0.0,
                  cache: bool = True) -> None:
-        from .swingup import _problem_key, cache_dir
+        from .swingup import _problem_key, cache_dir, cached_trajectory
 
         starts = np.atleast_2d(np.asarray(starts, dtype=np.float64))
         if starts.ndim != 2 or starts.shape[1] != 4 or not np.all(np.isfinite(starts)):
             raise OptionError(f"library starts must be finite (n, 4) states, got shape "
                               f"{starts.shape}")
+        if int(stride) < 1:
+            raise OptionError(f"stride must be a whole number of knots >= 1, got {stride!r}")
         sup = supervisor
         settings = {"horizons": list(sup.horizons), "accept": sup.accept,
                     "options": asdict(sup.options)}
@@ -187,21 +190,12 @@ class PlanLibrary:
         for x in starts:
             path = (_plan_path(_problem_key(replace(sup._base, x0=nearest_branch(x))),
                                settings) if cache else None)
-            if path is not None and os.path.isfile(path):
-                traj = Trajectory.from_csv(path)
-            else:
-                traj = plan_swingup(sup._base, x, sup.horizons, sup.accept, sup.lqr.S,
-                                    sup.options)
-                if path is not None:
-                    tmp = f"{path}.{os.getpid()}.tmp"
-                    traj.to_csv(tmp)
-                    os.replace(tmp, path)
+            traj = cached_trajectory(path, functools.partial(
+                plan_swingup, sup._base, x, sup.horizons, sup.accept, sup.lqr.S, sup.options))
             for nominal in (traj, mirror(traj)) if mirrored else (traj,):
                 self.plans.append(TVLQRController(
                     sup.params, nominal, Q=sup.swingup.tvlqr_Q, R=sup.swingup.tvlqr_R,
                     Qf=sup.lqr.S, torque_limit=sup.torque_limit, cache=designs))
-        if int(stride) < 1:
-            raise OptionError(f"stride must be a whole number of knots >= 1, got {stride!r}")
         knots = [np.arange(0, p.nominal.n, int(stride)) for p in self.plans]
         if min_left > 0:
             knots = [k[p.nominal.t[k] <= p.nominal.t_end - min_left]

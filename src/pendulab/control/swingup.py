@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
            "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE",
-           "FREE_MPC_HANDOVER", "SHIPPED_NOMINALS", "shipped_nominal"]
+           "FREE_MPC_HANDOVER", "SHIPPED_NOMINALS", "shipped_nominal", "cached_trajectory"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -131,21 +131,33 @@ def cached_swingup(problem: TrajOptProblem, path: Path | None, *, what: str,
     main job's default problems (:func:`shipped_nominal`, by the same file name): one of
     those seeds the cache instead of a solve.
     """
-    if path is not None and path.is_file():
-        return Trajectory.from_csv(path)
-    seed = None if path is None else shipped_nominal(path)
-    if seed is not None:  # the package's copy of this very solution: no iLQR, no compile
-        traj = read_packed(seed)
-    else:
+    def solve() -> Trajectory:
+        seed = None if path is None else shipped_nominal(path)
+        if seed is not None:  # the package's copy of this very solution: no iLQR, no compile
+            return read_packed(seed)
         traj = ilqr(problem) if options is None else ilqr(problem, options=options)
         if np.any(np.abs(state_error(traj.X[-1], problem.goal)) > END_TOLERANCE):
             raise ConvergenceError(f"{what} did not reach the upright for "
                                    f"{problem.params.name} ({problem.params.robot}): final "
                                    f"state {np.round(traj.X[-1], 3)}")
+        return traj
+
+    return cached_trajectory(path, solve)
+
+
+def cached_trajectory(path: os.PathLike | None, solve: Callable[[], Trajectory]) -> Trajectory:
+    """The trajectory cached at ``path`` if it is there, else ``solve()``, then written.
+
+    The write is atomic (a temporary file of this process, then a rename), so parallel
+    workers never read a half-written file; ``path`` ``None``: no cache.
+    """
+    if path is not None and os.path.isfile(path):
+        return Trajectory.from_csv(path)
+    traj = solve()
     if path is not None:
-        tmp = path.with_suffix(".tmp")
+        tmp = f"{os.fspath(path)}.{os.getpid()}.tmp"
         traj.to_csv(tmp)
-        tmp.replace(path)
+        os.replace(tmp, path)
     return traj
 
 
