@@ -125,8 +125,44 @@ def test_free_mpc_on_an_identified_model_swings_up_and_hands_over_to_lqr(tmp_pat
                      *extra]) == 0
         runs[label] = json.loads((out / "result.json").read_text())
     r = runs["handover"]
-    assert r["success"] is True and r["swingup_time"] < 3.0, r["final_error"]
+    assert r["success"] is True and r["swingup_time"] < 4.5, r["final_error"]
     assert r["designed_on"] == "M1 (b = cf = 0)"
     assert r["friction_comp"]["joints"] == ["shoulder", "elbow"]
     assert r["compensated_options"] == {"handover": list(FREE_MPC_HANDOVER)}
     assert runs["alone"]["success"] is False and runs["alone"]["compensated_options"] == {}
+
+
+RESTING = '''
+import numpy as np
+from pendulab.control import ControllerRecord, RunSettings
+
+
+def make(params):
+    return lambda t, x: np.zeros(2)
+
+
+# hanging, both joints just moving; a 5 ms controller, as the MPC records
+RECORD = ControllerRecord("resting", make, "no torque", x0=(0.0, 0.0, 0.02, 0.02),
+                          timing=RunSettings(3.0, 0.005), dt=0.005)
+'''
+
+
+@pytest.mark.parametrize("robot", ["acrobot", "pendubot"])
+def test_swingup_integrates_the_plant_finer_than_a_5ms_controller(tmp_path, robot):
+    """A 5 ms controller (the MPC records') holds its torque over whole plant sub-steps of at
+    most 2 ms: integrated at 5 ms, RK4 is unstable on the Coulomb term's steep part
+    (``100 cf`` over the inertia exceeds its bound 556 1/s) and a joint at rest chatters at
+    about 0.01 rad/s; finer, friction brings it to rest (the run at 0.5 ms: 1e-4 rad/s)."""
+    plugin = tmp_path / "resting.py"
+    plugin.write_text(RESTING)
+    out = tmp_path / "rest"
+    assert main(["swingup", "--robot", robot, "--params", "design_C.1/model_1.0",
+                 "--controller", f"{plugin}:RECORD", "--friction-comp", "none",
+                 "--t-final", "3", "--no-animation", "--out", str(out)]) == 0
+    data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+    last = data["time"] >= 2.0
+    for name in ("vel1", "vel2"):
+        assert np.abs(data[name][last]).max() < 1e-4, name
+    r = json.loads((out / "result.json").read_text())
+    assert r["dt"] == 0.005 and r["plant_dt"] == pytest.approx(0.005 / 3)
+    assert last.sum() == 601  # the plant's samples

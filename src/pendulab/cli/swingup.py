@@ -15,7 +15,7 @@ from ..dynamics.angles import UPRIGHT, state_error
 from ..errors import OptionError
 from ..io import staged
 from ..params import ModelParams
-from ..sim import DEFAULT_EPS, simulate
+from ..sim import DEFAULT_EPS, MAX_PLANT_DT, plant_step, simulate, whole_steps
 from ..trajopt import Trajectory
 from .common import (
     Subparsers,
@@ -54,7 +54,9 @@ def register(sub: Subparsers) -> None:
                         help=f"run length (s); default {DEFAULT_T_FINAL:g}, or the "
                         "controller's paper run length if longer (pfl: 20)")
     parser.add_argument("--dt", type=float, default=None,
-                        help="step (s); default the controller's (0.002, MPCs 0.005)")
+                        help="control step (s); default the controller's (0.002, MPCs "
+                        f"0.005); the plant is integrated in whole sub-steps of at most "
+                        f"{MAX_PLANT_DT:g} s, the torque held over the control step")
     add_effect_options(parser)
     add_friction_options(parser)
     parser.add_argument("--no-animation", action="store_true")
@@ -103,6 +105,8 @@ def run(args: argparse.Namespace) -> int:
     for name, value in (("--dt", dt), ("--t-final", t_final)):
         if not (np.isfinite(value) and value > 0):  # before the nominal's iLQR, not after
             raise OptionError(f"{name} must be a positive number of seconds, got {value}")
+    whole_steps(t_final, dt, "--t-final")  # in the control steps, not the plant's
+    plant_dt = plant_step(dt)
     filt, filter_options = filter_from_args(args, dt, design)
     effects = effects_from_args(args)
     with staged(args.out) as out:
@@ -118,8 +122,9 @@ def run(args: argparse.Namespace) -> int:
                 options = options | {"trajectory": nominal}
             controller = record.build(design, **options)
             build_time = time.perf_counter() - start
-            result = simulate(plant, controller, x0, t_final, dt, effects=effects,
-                              filter=filt, seed=args.seed, friction_comp=comp)
+            result = simulate(plant, controller, x0, t_final, plant_dt, control_dt=dt,
+                              effects=effects, filter=filt, seed=args.seed,
+                              friction_comp=comp)
 
         crit = performance_criteria(result.t, result.x, result.u, plant.l1, plant.l2,
                                     t_final)
@@ -128,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         summary = {
             "command": "swingup", "robot": plant.robot, "params": args.params,
             "controller": args.controller, "controller_options": given_options, "x0": x0,
-            "t_final": t_final, "dt": dt,
+            "t_final": t_final, "dt": dt, "plant_dt": plant_dt,
             "seed": args.seed, "effects": effects.to_dict(), "filter": args.filter,
             "filter_options": filter_options,
             "designed_on": design.name, "friction_comp": comp.to_dict(),

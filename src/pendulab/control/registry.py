@@ -127,7 +127,7 @@ class ControllerRecord:
         once before its workers start.
     x0 : start state (4,) of its runs (benchmarks, ``swingup``, ``simulate``).
     timing : run length and step under protocols that time by controller (the paper's).
-    dt : step of ``pendulab swingup`` (s).
+    dt : control step of ``pendulab swingup`` (s; the plant sub-stepped, at most 2 ms).
     options : accepted option names; ``None`` derives them from the factory's keyword
         parameters (a factory taking ``**options`` must declare them).
     presets : shipped preset files its defaults come from (``control/presets/<name>.yml``).

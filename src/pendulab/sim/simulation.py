@@ -21,7 +21,14 @@ from .result import SimResult
 if TYPE_CHECKING:
     from .._typing import ArrayLike, ControllerLike, SeedLike
 
-__all__ = ["simulate", "SimulationError", "make_rng", "whole_steps"]
+__all__ = ["simulate", "SimulationError", "make_rng", "whole_steps", "plant_step",
+           "MAX_PLANT_DT"]
+
+#: Longest plant step (s) of :func:`plant_step`: RK4's stability bound there, 2.78 / dt =
+#: 1390 1/s, is above the steepest dynamics of the shipped models, the Coulomb term
+#: ``cf atan(100 dq)`` at rest (``100 cf`` over the joint's effective inertia: 600 to
+#: 850 1/s on design_C.1), which a 5 ms step (bound 556 1/s) integrates unstably.
+MAX_PLANT_DT = 0.002
 
 
 class SimulationError(PendulabError, RuntimeError):
@@ -46,6 +53,28 @@ def whole_steps(duration: float, dt: float, what: str) -> int:
     if abs(n - k) > 1e-6 * max(1.0, n):
         raise OptionError(f"{what} ({duration:g} s) must be a whole multiple of dt ({dt:g} s)")
     return k
+
+
+def plant_step(control_dt: float, max_dt: float = MAX_PLANT_DT) -> float:
+    """The plant step for a control period: ``control_dt`` in the fewest whole sub-steps.
+
+    Parameters
+    ----------
+    control_dt : float
+        The controller's period (s), positive.
+    max_dt : float
+        The longest plant step (s), default :data:`MAX_PLANT_DT`.
+
+    Returns
+    -------
+    float
+        ``control_dt / n`` (s) for the smallest whole ``n`` with a step of at most
+        ``max_dt``: ``control_dt`` itself when it is short enough (2 ms: 2 ms; 5 ms: three
+        steps of 1.667 ms). :func:`simulate` with ``dt`` this and ``control_dt`` holds the
+        controller's torque over its period (zero-order hold).
+    """
+    n = max(1, int(np.ceil(control_dt / max_dt - 1e-9)))
+    return control_dt / n
 
 
 def _check_options(t_final: float, dt: float, control_dt: float | None) -> tuple[int, int]:
