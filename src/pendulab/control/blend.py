@@ -5,20 +5,22 @@
 step ``s = 3 r^2 - 2 r^3``, ``r = (t - t_start) / window``: the torque and its rate are
 continuous where the weights change. Both parts are evaluated during the window, so they
 must be stateless or tolerate calls they do not act on (TVLQR, LQR are). Compiled when both
-parts are.
+parts are: over first-class functions, once, cached on disk (:mod:`.firstclass`).
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from .._typing import ControllerLike, FloatArray
 from ..contracts import CompiledPolicy, Controller, as_torque
+from ..dynamics.kernels import POLICY_TYPE
 from ..errors import OptionError
+from .firstclass import bind_parts
 
 __all__ = ["BlendedHandover", "blend_weight"]
 
@@ -88,22 +90,26 @@ class BlendedHandover(Controller):
                               np.concatenate([head, first.data, second.data]))
 
 
-@functools.cache
+@register_jitable
+def _blend(t, x, data, primary, fallback):
+    """The blend over the compiled ``primary`` and ``fallback`` (data: header, theirs)."""
+    b = _HEAD + int(data[_NP])
+    s = blend_weight(t, data[_T0], data[_W])
+    if s <= 0.0:
+        return primary(t, x, data[_HEAD:b])
+    f1, f2 = fallback(t, x, data[b:])
+    if s >= 1.0:
+        return f1, f2
+    p1, p2 = primary(t, x, data[_HEAD:b])
+    return (1.0 - s) * p1 + s * f1, (1.0 - s) * p2 + s * f2
+
+
 def _blend_fn(primary: Callable[..., tuple[float, float]],
               fallback: Callable[..., tuple[float, float]],
               ) -> Callable[..., tuple[float, float]]:
-    """Compiled blend over two compiled policies (one compilation per pair)."""
+    """Compiled blend over two compiled policies.
 
-    @numba.njit
-    def blend(t, x, data):
-        b = _HEAD + int(data[_NP])
-        s = blend_weight(t, data[_T0], data[_W])
-        if s <= 0.0:
-            return primary(t, x, data[_HEAD:b])
-        f1, f2 = fallback(t, x, data[b:])
-        if s >= 1.0:
-            return f1, f2
-        p1, p2 = primary(t, x, data[_HEAD:b])
-        return (1.0 - s) * p1 + s * f1, (1.0 - s) * p2 + s * f2
-
-    return blend
+    :func:`_blend` bound to the parts (:func:`~.firstclass.bind_parts`): compiled once over
+    first-class functions and cached on disk, the process compiling only the binding.
+    """
+    return bind_parts(_blend, (primary, fallback), (POLICY_TYPE, POLICY_TYPE))

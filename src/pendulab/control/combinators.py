@@ -26,7 +26,6 @@ from typing import Any
 
 import numba
 import numpy as np
-from numba.core.errors import NumbaError
 from numba.extending import register_jitable
 
 from .._typing import ArrayLike, ControllerLike, FloatArray, SeedLike
@@ -42,6 +41,7 @@ from ..filters.online import LinearFilter
 from ..io.csv import check_time
 from ..params import ModelParams
 from ..params.yaml_format import parse_yaml
+from .firstclass import bind_parts
 
 #: A switching condition: time (s) and state (4,) to whether it holds.
 _ConditionLike = Callable[[float, FloatArray], object]
@@ -294,43 +294,15 @@ def _switch(t, x, data, primary, fallback, condition):
     return primary(t, x, data[a:b])
 
 
-@functools.cache
-def _typed_switch() -> _Policy:
-    """:func:`_switch` over first-class functions, compiled once for all parts.
-
-    The types are ``POLICY_TYPE`` and ``CONDITION_TYPE`` of :mod:`pendulab.dynamics.kernels`;
-    the compiled function is cached on disk.
-    """
-    sig = POLICY_TYPE.signature
-    return numba.njit(sig.return_type(*sig.args, POLICY_TYPE, POLICY_TYPE, CONDITION_TYPE),
-                      cache=True)(_switch)
-
-
-@functools.cache
 def _switch_fn(primary: _Policy, fallback: _Policy,
                condition: Callable[..., bool]) -> _Policy:
     """Compiled switching policy over three compiled functions.
 
-    A small closure over the cached :func:`_typed_switch` when the parts fit its types (the
-    process compiles only the closure); else :func:`_switch` specialised on the parts.
+    :func:`_switch` bound to the parts (:func:`~.firstclass.bind_parts`): compiled once over
+    first-class functions and cached on disk, the process compiling only the binding.
     """
-    typed = _typed_switch()
-
-    @numba.njit
-    def switch(t, x, data):
-        return typed(t, x, data, primary, fallback, condition)
-
-    try:
-        switch.compile(POLICY_TYPE.signature.args)
-        return switch
-    except NumbaError:
-        pass
-
-    @numba.njit
-    def specialised(t, x, data):
-        return _switch(t, x, data, primary, fallback, condition)
-
-    return specialised
+    return bind_parts(_switch, (primary, fallback, condition),
+                      (POLICY_TYPE, POLICY_TYPE, CONDITION_TYPE))
 
 
 class _Condition:
