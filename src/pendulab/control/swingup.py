@@ -26,7 +26,8 @@ import numpy as np
 
 from .._typing import ArrayLike, ControllerLike, PathLike
 from ..dynamics.angles import state_error
-from ..errors import ConvergenceError, OptionError
+from ..errors import ConvergenceError, DataFormatError, OptionError
+from ..io.cache import cached_value
 from ..params import ModelParams
 from ..trajopt import Trajectory, ilqr, paper_problem
 from ..trajopt.packed import read_packed
@@ -148,17 +149,13 @@ def cached_swingup(problem: TrajOptProblem, path: Path | None, *, what: str,
 def cached_trajectory(path: os.PathLike | None, solve: Callable[[], Trajectory]) -> Trajectory:
     """The trajectory cached at ``path`` if it is there, else ``solve()``, then written.
 
-    The write is atomic (a temporary file of this process, then a rename), so parallel
-    workers never read a half-written file; ``path`` ``None``: no cache.
+    :func:`~pendulab.io.cache.cached_value`: the write is atomic (a temporary file of this
+    process, then a rename), so parallel workers never read a half-written file; the cache
+    folder is bounded (least recently used files evicted; a file evicted before its read
+    is solved again); ``path`` ``None``: no cache.
     """
-    if path is not None and os.path.isfile(path):
-        return Trajectory.from_csv(path)
-    traj = solve()
-    if path is not None:
-        tmp = f"{os.fspath(path)}.{os.getpid()}.tmp"
-        traj.to_csv(tmp)
-        os.replace(tmp, path)
-    return traj
+    return cached_value(path, solve, Trajectory.from_csv, Trajectory.to_csv,
+                        unreadable=(DataFormatError,))
 
 
 def _handover_lqr(params: ModelParams, torque_limit: ArrayLike | None = None,

@@ -35,6 +35,7 @@ from .._typing import ArrayLike, FloatArray
 from ..contracts import CompiledPolicy, Controller
 from ..dynamics.angles import UPRIGHT, state_error, wrap_to_pi
 from ..errors import OptionError
+from ..io.cache import cached_value
 from ..params import ModelParams
 from ..trajopt._kernels import linearize
 from .combinators import (
@@ -153,8 +154,16 @@ def tvlqr_design(params: ModelParams, nominal: Nominal, Q: np.ndarray, R: np.nda
     With ``cache`` (a folder), the arrays are read from, or written to, a file named by a
     hash of every input (model, nominal, weights) and of the code computing them
     (:func:`_code_digest`): the same arrays, bit for bit, without compiling or loading the
-    linearisation kernel (most of a first run's compile) or running the recursion.
+    linearisation kernel (most of a first run's compile) or running the recursion
+    (:func:`~pendulab.io.cache.cached_value`: atomic writes, a bounded folder, least
+    recently used designs evicted).
     """
+    def design() -> tuple[np.ndarray, ...]:
+        A, B = rk4_jacobians(params, nominal.X[:-1], nominal.U[:-1], nominal.dt)
+        B = B[:, :, active]
+        K, S = tvlqr_gains(A, B, Q, R, Qf, nominal.dt)
+        return A, B, K, S
+
     path = None
     if cache is not None:
         digest = hashlib.sha256(_code_digest().encode())
@@ -163,23 +172,20 @@ def tvlqr_design(params: ModelParams, nominal: Nominal, Q: np.ndarray, R: np.nda
             a = np.ascontiguousarray(arr, dtype=np.float64)
             digest.update(f"{a.shape}".encode() + a.tobytes())
         path = Path(cache) / f"{digest.hexdigest()[:24]}.npz"
-        try:
-            with np.load(path) as saved:
-                return tuple(saved[k] for k in ("A", "B", "K", "S"))
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile):
-            pass  # not cached (or unreadable): compute it
-    A, B = rk4_jacobians(params, nominal.X[:-1], nominal.U[:-1], nominal.dt)
-    B = B[:, :, active]
-    K, S = tvlqr_gains(A, B, Q, R, Qf, nominal.dt)
-    if path is not None:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-            np.savez(tmp, A=A, B=B, K=K, S=S)
-            tmp.replace(path)
-        except OSError:
-            pass  # a cache only: never fail the design for it
-    return A, B, K, S
+    return cached_value(path, design, _read_design, _write_design,
+                        unreadable=(OSError, ValueError, KeyError, zipfile.BadZipFile))
+
+
+def _read_design(path: Path) -> tuple[np.ndarray, ...]:
+    """The arrays ``A``, ``B``, ``K``, ``S`` of a cached design file."""
+    with np.load(path) as saved:
+        return tuple(saved[k] for k in ("A", "B", "K", "S"))
+
+
+def _write_design(arrays: tuple[np.ndarray, ...], path: Path) -> None:
+    """Write the design ``A``, ``B``, ``K``, ``S`` to ``path`` (``.npz``)."""
+    A, B, K, S = arrays
+    np.savez(path, A=A, B=B, K=K, S=S)
 
 
 class TVLQRController(Controller):
