@@ -18,6 +18,8 @@ from pendulab.hardware.emulator import Fault, MotorEmulator, emulated_rig  # noq
 
 #: Quantisation of V2 positions (rad); V1.1's is smaller.
 Q_POS = C.quantum(-12.5, 12.5, 16)
+#: Simulated time per command of a lockstep emulator (s): a 500 Hz loop.
+STEP = 0.002
 
 
 def _hold(rig: CanRig, seconds: float, period: float = 0.002, **command) -> None:
@@ -93,18 +95,22 @@ def test_both_commands_go_out_before_the_replies_are_awaited(plant, motors):
 
 
 def test_missing_reply_times_out_and_ages(plant, motors):
+    # lockstep (simulated time, STEP per command): motor 2 stops answering at 0.05 s, after
+    # the 25th command; its next 3 replies are missed, whatever the machine's load
     faults = [Fault("drop", motor_id=2, start=0.05)]
-    with emulated_rig(plant, motors, emulator={"faults": faults}, reply_timeout=0.01) as (
-            rig, _):
+    with emulated_rig(plant, motors, emulator={"faults": faults, "step": STEP},
+                      reply_timeout=0.01) as (rig, _):
         rig.start()
-        time.sleep(0.06)
+        for _ in range(24):
+            rig.command([0.0, 0.0])
+        assert rig.counts["missed"] == [0, 0]
         t0 = time.perf_counter()
         for _ in range(3):
             rig.command([0.0, 0.0])
-        assert time.perf_counter() - t0 < 1.0  # 3 x 10 ms, loosely bounded
+        assert time.perf_counter() - t0 < 1.0  # 3 x 10 ms waits, loosely bounded
         assert rig.counts["missed"] == [0, 3]
         state = rig.read()
-        assert state.age[1] > 0.06 > state.age[0]
+        assert state.age[0] == 0.0 and state.age[1] == pytest.approx(3 * STEP)
 
 
 def test_silent_motor_fails_the_enable(plant, motors):
@@ -300,15 +306,23 @@ def test_a_late_reply_does_not_confirm_a_disable_nobody_answered():
 
 def test_lost_replies_do_not_age_the_later_readings(plant):
     # a few replies of motor 2 are lost; afterwards its readings are paired with the send
-    # times of their own frames again, as motor 1's are (not with older, lost ones)
+    # times of their own frames again, as motor 1's are (not with older, lost ones). In
+    # lockstep (simulated time, STEP per command) the lost replies are those of the commands
+    # at 0.05 to 0.08 s, whatever the machine's load, and a reading paired with an older
+    # send would look one STEP older per lost frame
     faults = [Fault("drop", motor_id=2, start=0.05, stop=0.08)]
-    with emulated_rig(plant, (MotorConfig(1), MotorConfig(2)), emulator={"faults": faults},
-                      reply_timeout=0.003) as (rig, _):
+    with emulated_rig(plant, (MotorConfig(1), MotorConfig(2)),
+                      emulator={"faults": faults, "step": STEP}, reply_timeout=0.003) as (
+            rig, emu):
         rig.start()
-        _hold(rig, 0.25, tau=[0.0, 0.0])
-        assert rig.counts["missed"][1] > 0
-        for _ in range(5):
-            sent = time.perf_counter()
+        for _ in range(125):  # 0.25 s
             rig.command([0.0, 0.0])
-            lag = sent - rig.read().sampled
-            assert abs(lag[1] - lag[0]) < 2e-3, lag
+        assert rig.counts["missed"] == [0, 15]  # detected: 0.03 s of 2 ms commands
+        assert emu.counts["dropped"] == 15 and rig.counts["late"] == [0, 0]
+        for _ in range(5):
+            rig.command([0.0, 0.0])
+            lag = rig.clock() - rig.read().sampled
+            assert lag[1] == lag[0] == 0.0, lag
+        assert rig.counts["missed"] == [0, 15]  # nothing lost after the window
+        rig.stop()
+        assert rig.disable_confirmed == [True, True]  # both drives answer the disable
