@@ -57,7 +57,7 @@ if TYPE_CHECKING:
 __all__ = ["CommunityTrajectory", "community_trajectory", "community_design",
            "community_entry", "community_qf", "piecewise_fit", "COMMUNITY_MODEL",
            "COMMUNITY_TIMING", "RIG_KEYS", "design_with_limits", "with_velocity_filter",
-           "community_rig_settings", "piecewise_values"]
+           "community_rig_settings", "piecewise_values", "community_resample"]
 
 #: The leaderboards' task: 10 s at 2 ms (LEADERBOARDS.md "Common task").
 COMMUNITY_TIMING = RunSettings(10.0, 0.002)
@@ -186,7 +186,7 @@ def piecewise_fit(trajectory: Trajectory, pieces: int = 40, degree: int = 3) -> 
 
 
 def piecewise_values(t: np.ndarray, Y: np.ndarray, pieces: int = 40, degree: int = 3,
-                     split: str = "time") -> np.ndarray:
+                     split: str = "time", at: np.ndarray | None = None) -> np.ndarray:
     """``Y`` (n, m) at the times ``t`` (n,) s fitted per column by piecewise polynomials.
 
     Least-squares polynomials of ``degree`` on ``pieces`` pieces: equal pieces of the time
@@ -194,27 +194,61 @@ def piecewise_values(t: np.ndarray, Y: np.ndarray, pieces: int = 40, degree: int
     to the last piece) or of the samples (``"samples"``: consecutive runs of samples whose
     sizes differ by at most one, the longer first, as ``numpy.array_split`` cuts them: the
     community's ``InterpolateVector`` / ``InterpolateMatrix`` fits of trajectories and
-    gains). Returns the fitted values (n, m).
+    gains). Returns the fitted values (n, m), or with ``at`` (k,) s the fit at those
+    times (k, m): for ``"samples"`` a time belongs to the first piece whose last sample is
+    not before it, as their ``get_value`` picks it (times past the end: the last piece).
     """
     pieces, degree = int(pieces), int(degree)
     if pieces < 1 or degree < 0 or t.size < pieces * (degree + 1):
         raise OptionError(f"cannot fit {pieces} pieces of degree {degree} to {t.size} samples")
     if split == "time":
         edges = np.linspace(t[0], t[-1], pieces + 1)
-        piece = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, pieces - 1)
+
+        def piece_of(times: np.ndarray) -> np.ndarray:
+            return np.clip(np.searchsorted(edges, times, side="right") - 1, 0, pieces - 1)
     elif split == "samples":
-        piece = np.concatenate([np.full(len(part), p) for p, part in
-                                enumerate(np.array_split(np.arange(t.size), pieces))])
-        edges = np.array([t[piece == p][0] for p in range(pieces)])
+        parts = np.array_split(np.arange(t.size), pieces)
+        last = np.array([t[part[-1]] for part in parts])
+        edges = np.array([t[part[0]] for part in parts])
+
+        def piece_of(times: np.ndarray) -> np.ndarray:
+            return np.clip(np.searchsorted(last, times, side="left"), 0, pieces - 1)
     else:
         raise OptionError(f"split must be 'time' or 'samples', got {split!r}")
-    fit = np.empty_like(Y, dtype=np.float64)
+    piece = piece_of(t)
+    out_t = t if at is None else np.asarray(at, dtype=np.float64)
+    out_piece = piece if at is None else piece_of(out_t)
+    fit = np.empty((out_t.size, Y.shape[1]), dtype=np.float64)
     for p in range(pieces):
-        rows = piece == p
-        vander = np.vander(t[rows] - edges[p], degree + 1)  # local time: well conditioned
-        coef, *_ = np.linalg.lstsq(vander, Y[rows], rcond=None)
-        fit[rows] = vander @ coef
+        vander = np.vander(t[piece == p] - edges[p], degree + 1)  # local time: well conditioned
+        coef, *_ = np.linalg.lstsq(vander, Y[piece == p], rcond=None)
+        rows = out_piece == p
+        fit[rows] = np.vander(out_t[rows] - edges[p], degree + 1) @ coef
     return fit
+
+
+def community_resample(trajectory: Trajectory, dt: float, pieces: int = 40,
+                       degree: int = 3) -> Trajectory:
+    """The community MPC's reference: ``trajectory`` fitted, resampled at ``dt`` s.
+
+    Their ``ResampleTrajectory``: ``X`` and ``U`` fitted per column by ``pieces``
+    polynomials of ``degree`` over runs of samples (:func:`piecewise_values`, an all-zero
+    column stays 0), evaluated at ``n = int(t_end / dt)`` times spread evenly over
+    ``[0, t_end]`` (a step of ``t_end / (n - 1)``, not ``dt``). Their MPC takes sample
+    ``k`` as the state ``k`` control steps in, so the returned trajectory holds the
+    samples at ``k dt`` (n knots): the time base their controller runs on.
+    """
+    t = trajectory.t
+    n = int(t[-1] / dt)
+    if n < 2:
+        raise OptionError(f"cannot resample a trajectory of {t[-1]:g} s at {dt:g} s")
+    times = np.linspace(0.0, t[-1], n)
+    Y = np.hstack([trajectory.X, trajectory.U])
+    fit = piecewise_values(t, Y, pieces, degree, "samples", at=times)
+    fit[:, 4:] *= (trajectory.U != 0).any(axis=0)
+    return Trajectory(dt * np.arange(n), fit[:, :4], fit[:, 4:],
+                      metadata=dict(trajectory.metadata, fit=f"{int(pieces)} pieces of degree "
+                                    f"{int(degree)} over samples, resampled at {dt:g} s"))
 
 
 def _entry(name: str, file: str, params: ModelParams, trajectory: Trajectory | PathLike | None,
@@ -355,8 +389,8 @@ def _riccati_community(params: ModelParams, trajectory: Trajectory | PathLike | 
 
 
 #: The MPC settings ``ilqr-mpc-community`` takes as options (over its preset's ``mpc``).
-_MPC_KEYS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "ls_steps", "Q",
-             "R", "Qf", "final_phase")
+_MPC_KEYS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "mu_up",
+             "mu_down", "solver", "ls_steps", "Q", "R", "Qf", "final_phase")
 
 
 def _mpc_community(params: ModelParams, trajectory: Trajectory | PathLike | None = None, *,
@@ -364,14 +398,20 @@ def _mpc_community(params: ModelParams, trajectory: Trajectory | PathLike | None
                    lqr_R: ArrayLike | None = None, torque_limit: ArrayLike | None = None,
                    fit_pieces: int | None = None, fit_degree: int | None = None,
                    **mpc: Any) -> SwitchingController:
-    """The community's iLQR-MPC entry: MPC tracking their fitted trajectory, then LQR."""
+    """The community's iLQR-MPC entry: MPC tracking their resampled trajectory, then LQR.
+
+    The MPC tracks, and starts from, the trajectory fitted and resampled at its step
+    (:func:`community_resample`) as their controller's ``load_init_traj`` makes it.
+    """
     from .ilqr_mpc import stabilizing_mpc
 
     preset, design, traj = _entry("ilqr-mpc-community", "ilqr_mpc_community", params,
                                   trajectory)
-    fitted = piecewise_fit(traj, preset["fit_pieces"] if fit_pieces is None else fit_pieces,
-                           preset["fit_degree"] if fit_degree is None else fit_degree)
-    ctrl = stabilizing_mpc(design, fitted, **(preset["mpc"] | mpc),
+    settings = preset["mpc"] | mpc
+    reference = community_resample(
+        traj, float(settings["dt"]), preset["fit_pieces"] if fit_pieces is None else fit_pieces,
+        preset["fit_degree"] if fit_degree is None else fit_degree)
+    ctrl = stabilizing_mpc(design, reference, **settings,
                            **({} if torque_limit is None else {"torque_limit": torque_limit}))
     return _handover(preset, ctrl, _lqr(preset, design, lqr_Q, lqr_R, torque_limit),
                      handover_eps)

@@ -31,8 +31,9 @@ from ..dynamics import equations as eq
 from ..dynamics.angles import HANGING, UPRIGHT, wrap_to_pi
 from ..errors import OptionError
 from ..params import ModelParams
+from ..trajopt import _community
 from ..trajopt import _kernels as kn
-from ..trajopt.ilqr import STATUS, ILQROptions, ilqr
+from ..trajopt.ilqr import STATUS, ILQROptions, check_community, ilqr
 from ..trajopt.problem import QuadraticCost, TrajOptProblem, check_actuated
 from .combinators import Nominal, knot, load_preset
 
@@ -80,24 +81,61 @@ def _shift(U, Utail, m):
 
 
 @numba.njit(cache=True)
+def _community_window(t, dt, goal, header, Xnom, Unom, Xref, Uref):
+    """The community MPC's reference window; returns the number of tracked knots.
+
+    Their MPC indexes the nominal's samples (at its own ``dt``) by its call count: while
+    the window and one knot beyond it lie inside the nominal, all knots track it and the
+    final knot the sample one step past the window (``n_track = N + 1``); from then on all
+    track the goal with the final-phase weights (0). The final reference's angles are taken
+    as their ``set_goal`` does: ``fmod(q1, 2 pi)``, ``fmod(q2 + pi, 2 pi) - pi``.
+    """
+    N = Xref.shape[0] - 1
+    t_end = header[1] + (header[0] - 1) * header[2]
+    if t + (N + 2) * dt <= t_end + 1e-9:
+        _window(t, dt, goal, header, Xnom, Unom, Xref, Uref)
+        j, frac = knot(header, t + (N + 1) * dt)
+        jn = min(j + 1, Xnom.shape[0] - 1)
+        for c in range(4):
+            Xref[N, c] = Xnom[j, c] + frac * (Xnom[jn, c] - Xnom[j, c])
+        n_track = N + 1
+    else:
+        for i in range(N + 1):
+            for c in range(4):
+                Xref[i, c] = goal[c]
+            Uref[i, 0] = 0.0
+            Uref[i, 1] = 0.0
+        n_track = 0
+    Xref[N, 0] = np.fmod(Xref[N, 0], 2.0 * np.pi)
+    Xref[N, 1] = np.fmod(Xref[N, 1] + np.pi, 2.0 * np.pi) - np.pi
+    return n_track
+
+
+@numba.njit(cache=True)
 def _mpc_step(t, x, data, b):
     """One control step: window, warm start, iLQR; returns the first input (u1, u2).
 
     ``data`` is the controller buffer, ``b`` its :func:`_views`. The warm-start trajectory
     (``b.hg``, ``b.Xg``, ``b.Ug``) gives its window in ``b.Xgw``, ``b.Ugw`` (N+1, 4/2): the
-    inputs entering the horizon.
+    inputs entering the horizon. With the community solver (``opts``), the step is theirs:
+    the reading unwrapped, their window (:func:`_community_window`), the regularisation
+    from ``mu_init`` at every step, the first input clipped into the limits.
     """
     dt, goal, Xref, Uref, X, U, st = data[1], b.goal, b.Xref, b.Uref, b.X, b.U, b.st
     opts, lo, hi = b.opts, b.lo, b.hi
+    community = opts[kn.O_SOLVER] == kn.SOLVER_COMMUNITY
     N = X.shape[0] - 1
     x0 = np.empty(4)
-    x0[0] = wrap_to_pi(x[0])
-    x0[1] = wrap_to_pi(x[1])
+    x0[0] = x[0] if community else wrap_to_pi(x[0])
+    x0[1] = x[1] if community else wrap_to_pi(x[1])
     x0[2] = x[2]
     x0[3] = x[3]
     n_track = N + 1
     if data[0] > 0.5:  # tracking
-        n_track = _window(t, dt, goal, b.hn, b.Xnom, b.Unom, Xref, Uref)
+        if community:
+            n_track = _community_window(t, dt, goal, b.hn, b.Xnom, b.Unom, Xref, Uref)
+        else:
+            n_track = _window(t, dt, goal, b.hn, b.Xnom, b.Unom, Xref, Uref)
     if st[_HAS_LAST] == 0.0:
         st[_T_LAST] = t
     m = int(np.floor((t - st[_T_LAST]) / dt + 1e-9))
@@ -109,13 +147,18 @@ def _mpc_step(t, x, data, b):
     problem = kn.Problem(b.pv, x0, dt, Xref, Uref, b.Wx, b.Wu, b.We, data[2], n_track,
                          data[3], lo, hi)
     ws = kn.Workspace(X, U, b.Xn, b.Un, b.F, b.K, b.k, b.hist)
-    it, status, mu = kn.solve(problem, opts, ws, False, b.Ft)
+    if community:
+        it, status, mu = _community.solve(problem, opts, ws)
+    else:
+        it, status, mu = kn.solve(problem, opts, ws, False, b.Ft)
+        st[_MU] = min(max(mu, opts[kn.O_MU_MIN]), opts[kn.O_MU_MAX])
     st[_HAS_LAST] = 1.0
-    st[_MU] = min(max(mu, opts[kn.O_MU_MIN]), opts[kn.O_MU_MAX])
     st[_ITERS] = it
     st[_STATUS] = status
     if status == kn.ST_NONFINITE:
         return min(max(Uref[0, 0], lo[0]), hi[0]), min(max(Uref[0, 1], lo[1]), hi[1])
+    if community:
+        return min(max(U[0, 0], lo[0]), hi[0]), min(max(U[0, 1], lo[1]), hi[1])
     return U[0, 0], U[0, 1]
 
 
@@ -244,7 +287,8 @@ class ILQRMPCController(Controller):
     final_phase : weights for knots past the nominal end (default ``cost``).
     N, dt : horizon in steps and step (s).
     options : :class:`~pendulab.trajopt.ILQROptions` per control step (``max_iter``,
-        ``atol``, ``mu_*``).
+        ``atol``, ``mu_*``); with ``solver="community"`` the whole step is the community
+        MPC's (:func:`_mpc_step`; stage factor ``1 / N``, the nominal sampled at ``dt``).
 
     All data and work arrays live in one flat buffer (layout: :func:`_views`), which is
     also the data of the compiled form (:meth:`compiled`), so a run inside
@@ -284,8 +328,11 @@ class ILQRMPCController(Controller):
         pv = params.as_array()
         sizes = (self.N, nominal.X.shape[0], guess.X.shape[0], self.options.max_iter + 1)
         self._data = np.zeros(_HEAD + _buffer_size(*sizes))
+        community = self.options.solver == "community"
+        # stage factor: 1 / (knots - 1) (the community's: 1 / steps, their knots - 1)
+        scale = 1.0 / self.N if community else 1.0 / (self.N - 1)
         self._data[:_HEAD] = (float(self.tracking), self.dt, eq.energy(pv, *self.goal),
-                              1.0 / (self.N - 1), *sizes)
+                              scale, *sizes)
         views = _views(self._data)
         pv_, goal_, lo, hi, opts, Wx, Wu, We = views[:8]
         self._nom, self._guess = views[8:11], views[11:14]  # (header, X, U) each
@@ -298,6 +345,8 @@ class ILQRMPCController(Controller):
             We[ph] = c.energy, c.energy_final
         for (header, X, U), traj in ((self._nom, nominal), (self._guess, guess)):
             header[:], X[:], U[:] = traj.header(), traj.X, traj.U * params.selection
+        if community:
+            check_community(pv, lo, hi, Wx, Wu, We)
         self.reset()
 
     def reset(self) -> None:
@@ -349,11 +398,15 @@ def mpc_preset(robot: str, free: bool = False) -> dict[str, Any]:
 
 
 def _options(p: dict[str, Any]) -> ILQROptions:
-    """The iLQR options from preset entries (``max_iter``, ``atol``, ``mu_*``, ``ls_steps``)."""
+    """The iLQR options from preset entries (``max_iter``, ``atol``, ``mu_*``, ``ls_steps``,
+    ``solver``)."""
     return ILQROptions(max_iter=int(p["max_iter"]), rtol=0.0,
                        atol=float(p["atol"]), mu_init=float(p["mu_init"]),
                        mu_min=float(p["mu_min"]), mu_max=float(p["mu_max"]),
-                       ls_steps=int(p.get("ls_steps", ILQROptions.ls_steps)))
+                       mu_up=float(p.get("mu_up", ILQROptions.mu_up)),
+                       mu_down=float(p.get("mu_down", ILQROptions.mu_down)),
+                       ls_steps=int(p.get("ls_steps", ILQROptions.ls_steps)),
+                       solver=str(p.get("solver", ILQROptions.solver)))
 
 
 def online_initial_guess(params: ModelParams, cost: QuadraticCost, N: int, dt: float,
@@ -372,8 +425,8 @@ def online_initial_guess(params: ModelParams, cost: QuadraticCost, N: int, dt: f
 
 
 #: The entries :func:`stabilizing_mpc` and :func:`free_mpc` read (preset keys and overrides).
-MPC_OPTIONS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "ls_steps", "Q",
-               "R", "Qf", "energy", "energy_final", "final_phase", "goal", "torque_limit",
+MPC_OPTIONS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "mu_up",
+               "mu_down", "solver", "ls_steps", "Q", "R", "Qf", "energy", "energy_final", "final_phase", "goal", "torque_limit",
                "initial_guess", "x0")
 
 

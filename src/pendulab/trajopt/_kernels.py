@@ -28,8 +28,10 @@ if TYPE_CHECKING:
 
 # indices into ``opts``
 O_MAX_ITER, O_RTOL, O_ATOL, O_MU0, O_MU_MIN, O_MU_MAX, O_MU_UP, O_MU_DOWN, O_LS_STEPS, \
-    O_LS_DECAY, O_LS_ACCEPT = range(11)
-N_OPTS = 11
+    O_LS_DECAY, O_LS_ACCEPT, O_SOLVER = range(12)
+N_OPTS = 12
+# solver codes at ``O_SOLVER``: pendulab's (:func:`solve`), the community's (``_community``)
+SOLVER_PENDULAB, SOLVER_COMMUNITY = 0, 1
 # solver status codes
 ST_MAX_ITER, ST_CONVERGED, ST_REG_LIMIT, ST_NONFINITE = 0, 1, 2, 3
 

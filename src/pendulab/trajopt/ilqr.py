@@ -17,11 +17,15 @@ import numpy as np
 
 from .._typing import ArrayLike, FloatArray
 from ..errors import ConvergenceError, OptionError, ShapeError
+from . import _community
 from . import _kernels as kn
 from .problem import TrajOptProblem
 from .trajectory import Trajectory
 
-__all__ = ["ILQROptions", "ilqr", "problem_arrays", "STATUS"]
+__all__ = ["ILQROptions", "ilqr", "problem_arrays", "STATUS", "SOLVERS", "check_community"]
+
+#: The solvers of :attr:`ILQROptions.solver` and their codes in the compiled core.
+SOLVERS = {"pendulab": kn.SOLVER_PENDULAB, "community": kn.SOLVER_COMMUNITY}
 
 #: Names of the solver's status codes.
 STATUS = {kn.ST_MAX_ITER: "max_iter", kn.ST_CONVERGED: "converged",
@@ -39,6 +43,11 @@ class ILQROptions:
     mu_up, mu_down : factors applied after a failed / an accepted iteration.
     ls_steps, ls_decay : line-search trials ``alpha = ls_decay^j``, ``j < ls_steps``.
     ls_accept : accept when the reduction exceeds this fraction of the expected one.
+    solver : ``"pendulab"`` (the algorithm above) or ``"community"``: the community's iLQR
+        (:mod:`._community`: one input, limits clipped in the dynamics, additive
+        regularisation ``Quu + mu`` scaled by ``mu_down`` / ``mu_up`` (their 0.7 / 2), the
+        full step always taken, stop when the expected reduction is below ``atol``; the
+        line-search settings and ``rtol`` unused).
     """
 
     max_iter: int = 500
@@ -52,8 +61,12 @@ class ILQROptions:
     ls_steps: int = 12
     ls_decay: float = 0.5
     ls_accept: float = 1e-4
+    solver: str = "pendulab"
 
     def __post_init__(self) -> None:
+        if self.solver not in SOLVERS:
+            raise OptionError(f"solver must be one of {', '.join(SOLVERS)}, got "
+                              f"{self.solver!r}")
         for name in ("max_iter", "ls_steps"):
             value = getattr(self, name)
             if not (np.isfinite(value) and int(value) == value and value >= 1):
@@ -80,7 +93,25 @@ class ILQROptions:
         o[kn.O_MU_UP], o[kn.O_MU_DOWN] = self.mu_up, self.mu_down
         o[kn.O_LS_STEPS], o[kn.O_LS_DECAY] = self.ls_steps, self.ls_decay
         o[kn.O_LS_ACCEPT] = self.ls_accept
+        o[kn.O_SOLVER] = SOLVERS[self.solver]
         return o
+
+
+def check_community(pv: np.ndarray, lo: np.ndarray, hi: np.ndarray, Wx: np.ndarray,
+                    Wu: np.ndarray, We: np.ndarray) -> None:
+    """Raise :class:`OptionError` unless the community solver can take the problem.
+
+    It needs one actuated input with a nonzero range (``pv`` (19,), bounds ``lo``, ``hi``
+    (2,) N m), diagonal weights ``Wx`` (2, 2, 4, 4) and ``Wu`` (2, 2, 2), and no energy
+    terms (``We`` (2, 2) zero).
+    """
+    if _community.active_input(pv, lo, hi) < 0:
+        raise OptionError("solver 'community' needs exactly one actuated input (acrobot or "
+                          "pendubot) with a nonzero torque limit")
+    off = [W - np.einsum("...ii->...i", W)[..., None] * np.eye(W.shape[-1]) for W in (Wx, Wu)]
+    if any(np.any(o != 0.0) for o in off) or np.any(We != 0.0):
+        raise OptionError("solver 'community' takes diagonal weights Q, R, Qf and no "
+                          "energy terms")
 
 
 def problem_arrays(problem: TrajOptProblem) -> kn.Problem:
@@ -133,7 +164,11 @@ def ilqr(problem: TrajOptProblem, U0: ArrayLike | None = None,
     ws = kn.workspace(n, options.max_iter)._replace(U=_initial_inputs(problem, U0))
     X, U, K, k, hist = ws.X, ws.U, ws.K, ws.k, ws.hist
     start = time.perf_counter()
-    iters, status, mu = kn.solve(arrays, options.as_array(), ws)
+    if options.solver == "community":
+        check_community(arrays.pv, arrays.lo, arrays.hi, arrays.Wx, arrays.Wu, arrays.We)
+        iters, status, mu = _community.solve(arrays, options.as_array(), ws)
+    else:
+        iters, status, mu = kn.solve(arrays, options.as_array(), ws)
     wall = time.perf_counter() - start
     if status == kn.ST_NONFINITE:
         bad = int(np.argmin(np.all(np.isfinite(X), axis=1)))

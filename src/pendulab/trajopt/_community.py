@@ -1,0 +1,275 @@
+"""The community's iLQR (their C++ ``ilqr.cpp``) as a compiled solver on pendulab's data.
+
+``solver: community`` of :class:`~pendulab.trajopt.ILQROptions`: the iLQR that the
+community's ``ilqr-mpc`` leaderboard entry runs, rewritten from the facts of their code
+(``docs/trajopt.md`` lists them). It takes the same :class:`~._kernels.Problem` and
+:class:`~._kernels.Workspace` as :func:`~._kernels.solve` and differs from it in:
+
+- **one input**, the active one (their ``n_u = 1``); the passive input stays 0;
+- **torque limits** in the dynamics only: every RK4 step clips its input into
+  ``[lo, hi]`` (their simulator's step), while the iterate, the cost and the derivatives
+  keep the unclipped input; no box constraint in the backward pass;
+- **step Jacobians** approximated as ``A = I + dt (J(x) + 2 J(y2) + 2 J(y3) + J(y4)) / 6``
+  (the continuous Jacobian ``J`` at the RK4 stage points, unclipped input) and
+  ``B = dt M(x)^-1 D``, not the exact derivative of the step;
+- **cost**: diagonal weights; angle errors ``fmod(q1, 2 pi) - q1_ref + 1e-6`` and
+  ``fmod(q2 + pi, 2 pi) - pi - q2_ref + 1e-6`` (C's ``fmod``, sign of the dividend), the
+  velocity errors as they are;
+- **regularisation** additive, ``Quu + mu``; ``mu`` times ``mu_down`` after a step that
+  lowers the cost at all (their 0.7), else times ``mu_up`` (their 2) unless it already is
+  ``mu_max`` (then stop), kept in ``[mu_min, mu_max]``;
+- **value update** ``Vx = Qx + K^T Qu + (Qux^T k + K^T Quu k) / 2`` (their formula),
+  ``Vxx = Qxx + Qux^T K + K^T Qux + K^T Quu K``; expected reduction
+  ``sum(-Qu k - k Quu k / 2)``;
+- **iteration**: backward pass, then always the full-step forward pass
+  ``u = U + k + K (x - X)``; then stop when the expected reduction is below ``atol``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..dynamics import equations as eq
+from ..dynamics.integrators import rk4
+from ._kernels import ST_CONVERGED, ST_MAX_ITER, ST_NONFINITE, ST_REG_LIMIT, O_ATOL, \
+    O_MAX_ITER, O_MU0, O_MU_DOWN, O_MU_MAX, O_MU_MIN, O_MU_UP
+
+#: Their offset on the angle errors (rad).
+ANGLE_EPS = 1e-6
+_TWO_PI = 2.0 * np.pi
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(v, lo, hi):
+    """``v`` clipped into ``[lo, hi]``."""
+    return lo if v < lo else (hi if v > hi else v)
+
+
+@numba.njit(cache=True, inline="always")
+def _error(X, i, Xr, j):
+    """Their error of knot ``i`` of ``X`` to row ``j`` of ``Xr`` (4-tuple)."""
+    return (np.fmod(X[i, 0], _TWO_PI) - Xr[j, 0] + ANGLE_EPS,
+            np.fmod(X[i, 1] + np.pi, _TWO_PI) - np.pi - Xr[j, 1] + ANGLE_EPS,
+            X[i, 2] - Xr[j, 2], X[i, 3] - Xr[j, 3])
+
+
+@numba.njit(cache=True)
+def active_input(pv, lo, hi):
+    """Index of the one actuated input with a nonzero range, or -1 if not exactly one."""
+    act0 = pv[eq.D1] != 0.0 and hi[0] > lo[0]
+    act1 = pv[eq.D2] != 0.0 and hi[1] > lo[1]
+    if act0 == act1:
+        return -1
+    return 0 if act0 else 1
+
+
+@numba.njit(cache=True)
+def cost(pr, X, U, a):
+    """Their cost of ``(X, U)`` (N+1 knots) with the active input ``a``.
+
+    ``scale sum_{i<N} (sum_j Q_jj e_ij^2 + R_aa du_i^2) + sum_j Qf_jj e_Nj^2``.
+    """
+    Xref, Uref, Wx, Wu, n_track, scale = pr.Xref, pr.Uref, pr.Wx, pr.Wu, pr.n_track, \
+        pr.scale
+    N = X.shape[0] - 1
+    J = 0.0
+    for i in range(N):
+        ph = 0 if i < n_track else 1
+        e = _error(X, i, Xref, i)
+        du = U[i, a] - Uref[i, a]
+        c = Wu[ph, a, a] * du * du
+        for j in range(4):
+            c += Wx[ph, 0, j, j] * e[j] * e[j]
+        J += c
+    ph = 0 if N < n_track else 1
+    e = _error(X, N, Xref, N)
+    f = 0.0
+    for j in range(4):
+        f += Wx[ph, 1, j, j] * e[j] * e[j]
+    return scale * J + f
+
+
+@numba.njit(cache=True)
+def rollout(pv, x0, dt, U, X, lo, hi):
+    """Roll ``U`` out from ``x0`` into ``X``, each step with its input clipped into the box."""
+    for j in range(4):
+        X[0, j] = x0[j]
+    for i in range(X.shape[0] - 1):
+        u = (_clip(U[i, 0], lo[0], hi[0]), _clip(U[i, 1], lo[1], hi[1]))
+        xn = rk4(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), u, dt)
+        for j in range(4):
+            X[i + 1, j] = xn[j]
+
+
+@numba.njit(cache=True)
+def linearize(pv, dt, X, U, F):
+    """Their step Jacobians ``F[i] = [A | B]`` (N, 4, 6) at ``(X[i], U[i])`` (module doc)."""
+    for i in range(F.shape[0]):
+        x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
+        u = (U[i, 0], U[i, 1])
+        k1 = eq.state_derivative(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+        y2 = (x[0] + 0.5 * dt * k1[0], x[1] + 0.5 * dt * k1[1],
+              x[2] + 0.5 * dt * k1[2], x[3] + 0.5 * dt * k1[3])
+        k2 = eq.state_derivative(pv, y2[0], y2[1], y2[2], y2[3], u[0], u[1])
+        y3 = (x[0] + 0.5 * dt * k2[0], x[1] + 0.5 * dt * k2[1],
+              x[2] + 0.5 * dt * k2[2], x[3] + 0.5 * dt * k2[3])
+        k3 = eq.state_derivative(pv, y3[0], y3[1], y3[2], y3[3], u[0], u[1])
+        y4 = (x[0] + dt * k3[0], x[1] + dt * k3[1], x[2] + dt * k3[2], x[3] + dt * k3[3])
+        j1 = eq.jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+        j2 = eq.jacobian(pv, y2[0], y2[1], y2[2], y2[3], u[0], u[1])
+        j3 = eq.jacobian(pv, y3[0], y3[1], y3[2], y3[3], u[0], u[1])
+        j4 = eq.jacobian(pv, y4[0], y4[1], y4[2], y4[3], u[0], u[1])
+        for r in range(4):
+            for c in range(6):
+                F[i, r, c] = 0.0
+            F[i, r, r] = 1.0
+        F[i, 0, 2] = dt
+        F[i, 1, 3] = dt
+        for r in range(2):
+            for c in range(4):
+                o = 6 * r + c
+                F[i, 2 + r, c] += dt * (j1[o] + 2.0 * j2[o] + 2.0 * j3[o] + j4[o]) / 6.0
+            for c in range(2):
+                F[i, 2 + r, 4 + c] = dt * j1[6 * r + 4 + c]
+
+
+@numba.njit(cache=True)
+def backward_pass(pr, ws, regu, a):
+    """Their Riccati sweep with ``Quu + regu``; writes ``ws.K``, ``ws.k`` (input ``a``).
+
+    Returns the expected cost reduction ``sum(-Qu k - k Quu k / 2)``.
+    """
+    Xref, Uref, Wx, Wu, n_track, scale = pr.Xref, pr.Uref, pr.Wx, pr.Wu, pr.n_track, \
+        pr.scale
+    X, U, F, K, k = ws.X, ws.U, ws.F, ws.K, ws.k
+    N = X.shape[0] - 1
+    Vx = np.empty(4)
+    Vxx = np.zeros((4, 4))
+    Qx = np.empty(4)
+    Qux = np.empty(4)
+    Qxx = np.empty((4, 4))
+    P = np.empty((4, 4))
+    b = np.empty(4)
+    ph = 0 if N < n_track else 1
+    e = _error(X, N, Xref, N)
+    for j in range(4):
+        Vx[j] = 2.0 * Wx[ph, 1, j, j] * e[j]
+        Vxx[j, j] = 2.0 * Wx[ph, 1, j, j]
+    expected = 0.0
+    for i in range(N - 1, -1, -1):
+        ph = 0 if i < n_track else 1
+        e = _error(X, i, Xref, i)
+        for r in range(4):
+            b[r] = F[i, r, 4 + a]
+        # P = Vxx A
+        for r in range(4):
+            for c in range(4):
+                s = 0.0
+                for q in range(4):
+                    s += Vxx[r, q] * F[i, q, c]
+                P[r, c] = s
+        Qu = 2.0 * scale * Wu[ph, a, a] * (U[i, a] - Uref[i, a])
+        Quu = 2.0 * scale * Wu[ph, a, a]
+        for r in range(4):
+            Qu += b[r] * Vx[r]
+            s = 0.0
+            for q in range(4):
+                s += Vxx[r, q] * b[q]
+            Quu += b[r] * s
+        for c in range(4):
+            s = 2.0 * scale * Wx[ph, 0, c, c] * e[c]
+            t = 0.0
+            for r in range(4):
+                s += F[i, r, c] * Vx[r]
+                t += b[r] * P[r, c]
+            Qx[c] = s
+            Qux[c] = t
+            for d in range(4):
+                s = 0.0
+                for r in range(4):
+                    s += F[i, r, c] * P[r, d]
+                Qxx[c, d] = s
+            Qxx[c, c] += 2.0 * scale * Wx[ph, 0, c, c]
+        inv = 1.0 / (Quu + regu)
+        kk = -inv * Qu
+        k[i, 0] = 0.0
+        k[i, 1] = 0.0
+        k[i, a] = kk
+        for c in range(4):
+            K[i, 1 - a, c] = 0.0
+            K[i, a, c] = -inv * Qux[c]
+        for c in range(4):
+            Kc = K[i, a, c]
+            Vx[c] = Qx[c] + Kc * Qu + 0.5 * (Qux[c] * kk + Kc * Quu * kk)
+            for d in range(4):
+                Kd = K[i, a, d]
+                Vxx[c, d] = Qxx[c, d] + Qux[c] * Kd + Kc * Qux[d] + Kc * Quu * Kd
+        expected += -Qu * kk - 0.5 * kk * Quu * kk
+    return expected
+
+
+@numba.njit(cache=True)
+def forward_pass(pr, ws, a):
+    """The full step ``u = U + k + K (x - X)`` of input ``a`` into ``Xn``, ``Un``; its cost."""
+    pv, dt, lo, hi = pr.pv, pr.dt, pr.lo, pr.hi
+    X, U, K, k, Xn, Un = ws.X, ws.U, ws.K, ws.k, ws.Xn, ws.Un
+    for j in range(4):
+        Xn[0, j] = X[0, j]
+    for i in range(X.shape[0] - 1):
+        v = U[i, a] + k[i, a]
+        for j in range(4):
+            v += K[i, a, j] * (Xn[i, j] - X[i, j])
+        Un[i, a] = v
+        Un[i, 1 - a] = 0.0
+        u = (_clip(Un[i, 0], lo[0], hi[0]), _clip(Un[i, 1], lo[1], hi[1]))
+        xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), u, dt)
+        for j in range(4):
+            Xn[i + 1, j] = xn[j]
+    return cost(pr, Xn, Un, a)
+
+
+@numba.njit(cache=True)
+def solve(pr, opts, ws):
+    """Their iLQR on ``pr`` from the inputs ``ws.U`` (module doc); works in place in ``ws``.
+
+    Returns ``(n_iterations, status, mu)`` as :func:`~._kernels.solve` does (``ST_*``
+    codes: converged when the expected reduction fell below ``atol``). ``hist[0..n]``
+    holds the cost after each iteration; ``K``, ``k`` the gains of the last backward pass.
+    """
+    pv, lo, hi, dt = pr.pv, pr.lo, pr.hi, pr.dt
+    X, U, Xn, Un, F, hist = ws.X, ws.U, ws.Xn, ws.Un, ws.F, ws.hist
+    a = active_input(pv, lo, hi)
+    N = X.shape[0] - 1
+    for i in range(N):
+        U[i, 1 - a] = 0.0
+    rollout(pv, pr.x0, dt, U, X, lo, hi)
+    J = cost(pr, X, U, a)
+    hist[0] = J
+    regu = opts[O_MU0]
+    if not np.isfinite(J):
+        return 0, ST_NONFINITE, regu
+    status = ST_MAX_ITER
+    it = 0
+    for _ in range(int(opts[O_MAX_ITER])):
+        it += 1
+        linearize(pv, dt, X, U, F)
+        expected = backward_pass(pr, ws, regu, a)
+        Jn = forward_pass(pr, ws, a)
+        if J - Jn > 0.0:
+            X[:] = Xn
+            U[:N] = Un[:N]
+            J = Jn
+            regu *= opts[O_MU_DOWN]
+        else:
+            if regu >= opts[O_MU_MAX]:
+                hist[it] = J
+                status = ST_REG_LIMIT
+                break
+            regu *= opts[O_MU_UP]
+        regu = min(max(regu, opts[O_MU_MIN]), opts[O_MU_MAX])
+        hist[it] = J
+        if expected < opts[O_ATOL]:
+            status = ST_CONVERGED
+            break
+    return it, status, regu
