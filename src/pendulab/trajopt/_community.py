@@ -104,23 +104,22 @@ def rollout(pv, x0, dt, U, X, lo, hi):
 
 @numba.njit(cache=True)
 def linearize(pv, dt, X, U, F):
-    """Their step Jacobians ``F[i] = [A | B]`` (N, 4, 6) at ``(X[i], U[i])`` (module doc).
-
-    Each stage point's acceleration and continuous Jacobian come from one evaluation
-    (:func:`~pendulab.dynamics.equations.acceleration_and_jacobian`).
-    """
-    h = 0.5 * dt
+    """Their step Jacobians ``F[i] = [A | B]`` (N, 4, 6) at ``(X[i], U[i])`` (module doc)."""
     for i in range(F.shape[0]):
-        x0, x1, x2, x3 = X[i, 0], X[i, 1], X[i, 2], X[i, 3]
-        u0, u1 = U[i, 0], U[i, 1]
-        a1, a2, j1 = eq.acceleration_and_jacobian(pv, x0, x1, x2, x3, u0, u1)
-        y = (x0 + h * x2, x1 + h * x3, x2 + h * a1, x3 + h * a2)
-        b1, b2, j2 = eq.acceleration_and_jacobian(pv, y[0], y[1], y[2], y[3], u0, u1)
-        v2, v3 = y[2], y[3]
-        y = (x0 + h * v2, x1 + h * v3, x2 + h * b1, x3 + h * b2)
-        c1, c2, j3 = eq.acceleration_and_jacobian(pv, y[0], y[1], y[2], y[3], u0, u1)
-        y = (x0 + dt * y[2], x1 + dt * y[3], x2 + dt * c1, x3 + dt * c2)
-        j4 = eq.acceleration_and_jacobian(pv, y[0], y[1], y[2], y[3], u0, u1)[2]
+        x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
+        u = (U[i, 0], U[i, 1])
+        k1 = eq.state_derivative(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+        y2 = (x[0] + 0.5 * dt * k1[0], x[1] + 0.5 * dt * k1[1],
+              x[2] + 0.5 * dt * k1[2], x[3] + 0.5 * dt * k1[3])
+        k2 = eq.state_derivative(pv, y2[0], y2[1], y2[2], y2[3], u[0], u[1])
+        y3 = (x[0] + 0.5 * dt * k2[0], x[1] + 0.5 * dt * k2[1],
+              x[2] + 0.5 * dt * k2[2], x[3] + 0.5 * dt * k2[3])
+        k3 = eq.state_derivative(pv, y3[0], y3[1], y3[2], y3[3], u[0], u[1])
+        y4 = (x[0] + dt * k3[0], x[1] + dt * k3[1], x[2] + dt * k3[2], x[3] + dt * k3[3])
+        j1 = eq.jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+        j2 = eq.jacobian(pv, y2[0], y2[1], y2[2], y2[3], u[0], u[1])
+        j3 = eq.jacobian(pv, y3[0], y3[1], y3[2], y3[3], u[0], u[1])
+        j4 = eq.jacobian(pv, y4[0], y4[1], y4[2], y4[3], u[0], u[1])
         for r in range(4):
             for c in range(6):
                 F[i, r, c] = 0.0
