@@ -141,7 +141,8 @@ def test_offline_solve_and_checks():
     assert hist[-1] < hist[0] and traj.metadata["options"]["solver"] == "community"
     with pytest.raises(OptionError, match="solver must be one of pendulab, community"):
         ILQROptions(solver="theirs")
-    full = dataclasses.replace(problem, params=problem.params.replace(actuation="full"))
+    full = dataclasses.replace(problem, params=problem.params.replace(actuation="full",
+                                                                      tl1=5.0, tl2=5.0))
     with pytest.raises(OptionError, match="exactly one actuated input"):
         ilqr(full, options=ILQROptions(solver="community"))
     energy = dataclasses.replace(problem, cost=dataclasses.replace(problem.cost, energy=0.1))

@@ -398,8 +398,7 @@ def mpc_preset(robot: str, free: bool = False) -> dict[str, Any]:
 
 
 def _options(p: dict[str, Any]) -> ILQROptions:
-    """The iLQR options from preset entries (``max_iter``, ``atol``, ``mu_*``, ``ls_steps``,
-    ``solver``)."""
+    """The iLQR options from preset entries (``max_iter``, ``atol``, ``mu_*``, ``solver``...)."""
     return ILQROptions(max_iter=int(p["max_iter"]), rtol=0.0,
                        atol=float(p["atol"]), mu_init=float(p["mu_init"]),
                        mu_min=float(p["mu_min"]), mu_max=float(p["mu_max"]),
@@ -426,8 +425,8 @@ def online_initial_guess(params: ModelParams, cost: QuadraticCost, N: int, dt: f
 
 #: The entries :func:`stabilizing_mpc` and :func:`free_mpc` read (preset keys and overrides).
 MPC_OPTIONS = ("N", "dt", "max_iter", "atol", "mu_init", "mu_min", "mu_max", "mu_up",
-               "mu_down", "solver", "ls_steps", "Q", "R", "Qf", "energy", "energy_final", "final_phase", "goal", "torque_limit",
-               "initial_guess", "x0")
+               "mu_down", "solver", "ls_steps", "Q", "R", "Qf", "energy", "energy_final",
+               "final_phase", "goal", "torque_limit", "initial_guess", "x0")
 
 
 def _from_preset(params: ModelParams, trajectory: Trajectory | None, free: bool,

@@ -32,8 +32,19 @@ import numpy as np
 
 from ..dynamics import equations as eq
 from ..dynamics.integrators import rk4
-from ._kernels import ST_CONVERGED, ST_MAX_ITER, ST_NONFINITE, ST_REG_LIMIT, O_ATOL, \
-    O_MAX_ITER, O_MU0, O_MU_DOWN, O_MU_MAX, O_MU_MIN, O_MU_UP
+from ._kernels import (
+    O_ATOL,
+    O_MAX_ITER,
+    O_MU0,
+    O_MU_DOWN,
+    O_MU_MAX,
+    O_MU_MIN,
+    O_MU_UP,
+    ST_CONVERGED,
+    ST_MAX_ITER,
+    ST_NONFINITE,
+    ST_REG_LIMIT,
+)
 
 #: Their offset on the angle errors (rad).
 ANGLE_EPS = 1e-6
