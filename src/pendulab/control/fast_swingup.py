@@ -63,7 +63,9 @@ class FastSwingup:
     blended into the LQR's (0: switch at once); ``estimator``: the velocity measurement
     variance ((rad/s)^2) of a Kalman estimate of the state switched in near the upright
     (:class:`~pendulab.control.estimation.UprightEstimator`, the rig's process noise; 0:
-    none, the controller sees the readings).
+    none, the controller sees the readings); ``predictor``: the largest measurement delay
+    (s) the controller identifies online and predicts over
+    (:class:`~pendulab.control.predictor.DelayPredictor`, on the readings; 0: none).
     """
 
     horizon: float
@@ -76,6 +78,7 @@ class FastSwingup:
     tvlqr_R: float = 1.0
     blend: float = 0.0
     estimator: float = 0.0
+    predictor: float = 0.0
 
     def __post_init__(self) -> None:
         for key in ("Q", "Qf", "lqr_Q", "tvlqr_Q"):
@@ -87,6 +90,9 @@ class FastSwingup:
             raise OptionError(f"estimator must be a variance >= 0 (rad/s)^2, got "
                               f"{self.estimator!r}")
         object.__setattr__(self, "estimator", float(self.estimator))
+        if not (np.isfinite(self.predictor) and self.predictor >= 0):
+            raise OptionError(f"predictor must be a delay >= 0 s, got {self.predictor!r}")
+        object.__setattr__(self, "predictor", float(self.predictor))
         for key in ("horizon", "R", "lqr_R", "tvlqr_R"):
             value = float(getattr(self, key))
             if not (np.isfinite(value) and value > 0):
@@ -107,7 +113,8 @@ class FastSwingup:
         """The problem as a JSON-ready mapping (weights as lists)."""
         return {"horizon": self.horizon, "Q": list(self.Q), "R": self.R, "Qf": list(self.Qf),
                 "lqr_Q": list(self.lqr_Q), "lqr_R": self.lqr_R, "tvlqr_Q": list(self.tvlqr_Q),
-                "tvlqr_R": self.tvlqr_R, "blend": self.blend, "estimator": self.estimator}
+                "tvlqr_R": self.tvlqr_R, "blend": self.blend, "estimator": self.estimator,
+                "predictor": self.predictor}
 
     def problem(self, design: ModelParams, dt: float) -> TrajOptProblem:
         """The iLQR problem on ``design`` at step ``dt`` (``round(T / dt)`` steps)."""
@@ -139,9 +146,11 @@ def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMIN
     """TVLQR (final cost the LQR's ``S``) along :func:`fast_nominal`, then the balancing LQR.
 
     The LQR takes over once the nominal has ended (blended in over ``swingup.blend`` s);
-    with ``swingup.estimator`` both see the Kalman estimate near the upright.
+    with ``swingup.estimator`` both see the Kalman estimate near the upright, with
+    ``swingup.predictor`` of the readings predicted over the delay identified online.
     """
     from .estimation import RIG_R_MEAS, UprightEstimator
+    from .predictor import DelayPredictor
     from .tvlqr import TVLQRController
 
     lqr = swingup.lqr(design, torque_limit)
@@ -152,7 +161,9 @@ def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMIN
             else SwitchingController(tv, lqr, AfterTime(nominal.t[-1])))
     if swingup.estimator > 0:
         v = swingup.estimator
-        return UprightEstimator(ctrl, design, dt, R_meas=(*RIG_R_MEAS[:2], v, v))
+        ctrl = UprightEstimator(ctrl, design, dt, R_meas=(*RIG_R_MEAS[:2], v, v))
+    if swingup.predictor > 0:
+        ctrl = DelayPredictor(ctrl, design, dt, swingup.predictor)
     return ctrl
 
 
@@ -170,11 +181,13 @@ def _factory(params: ModelParams, *, horizon: float | None = None, Q: ArrayLike 
              lqr_Q: ArrayLike | None = None, lqr_R: float | None = None,
              tvlqr_Q: ArrayLike | None = None, tvlqr_R: float | None = None,
              blend: float | None = None, estimator: float | None = None,
+             predictor: float | None = None,
              torque_limit: ArrayLike | None = None) -> ControllerLike:
     """fast-tvlqr for the design model ``params`` (preset of its robot, options override)."""
     return _from_preset("fast_tvlqr", "fast-tvlqr", params, torque_limit, horizon=horizon, Q=Q,
                         R=R, Qf=Qf, lqr_Q=lqr_Q, lqr_R=lqr_R, tvlqr_Q=tvlqr_Q,
-                        tvlqr_R=tvlqr_R, blend=blend, estimator=estimator)
+                        tvlqr_R=tvlqr_R, blend=blend, estimator=estimator,
+                        predictor=predictor)
 
 
 def _robust_factory(params: ModelParams, *, horizon: float | None = None,
@@ -182,12 +195,13 @@ def _robust_factory(params: ModelParams, *, horizon: float | None = None,
                     Qf: ArrayLike | None = None, lqr_Q: ArrayLike | None = None,
                     lqr_R: float | None = None, tvlqr_Q: ArrayLike | None = None,
                     tvlqr_R: float | None = None, blend: float | None = None,
-                    estimator: float | None = None, torque_limit: ArrayLike | None = None,
-                    ) -> ControllerLike:
+                    estimator: float | None = None, predictor: float | None = None,
+                    torque_limit: ArrayLike | None = None) -> ControllerLike:
     """robust-tvlqr for the design model ``params`` (preset of its robot, options override)."""
     return _from_preset("robust_tvlqr", "robust-tvlqr", params, torque_limit, horizon=horizon,
                         Q=Q, R=R, Qf=Qf, lqr_Q=lqr_Q, lqr_R=lqr_R, tvlqr_Q=tvlqr_Q,
-                        tvlqr_R=tvlqr_R, blend=blend, estimator=estimator)
+                        tvlqr_R=tvlqr_R, blend=blend, estimator=estimator,
+                        predictor=predictor)
 
 
 register_record(ControllerRecord(

@@ -10,6 +10,9 @@
 # estimator: the velocity measurement variance ((rad/s)^2) of the Kalman filter on the design
 #   model at the upright that feeds both from the first reading within (0.2, 0.2, 2, 2) of
 #   the upright on (pendulab.control.estimation.UprightEstimator, the rig's process noise).
+# predictor: the largest measurement delay (s) identified online from the readings and
+#   predicted over (pendulab.control.predictor.DelayPredictor; absent: none); the pendubot's
+#   0.04 s is the robustness board's largest delay, set by hand after the tuning.
 acrobot:
   horizon: 1.6029055049263448
   Q: [0.16888107655778628, 0.16888107655778628, 0.03841882457122109, 0.03841882457122109]
@@ -34,5 +37,6 @@ pendubot:
   tvlqr_R: 0.11181178714953655
   blend: 0.2
   estimator: 0.0009280788933599184
+  predictor: 0.04
   source: pendulab tune --controller fast-tvlqr --objective robustness-v2 --robot pendubot --budget
     80 --sigma0 0.5 --floor 0.69 --keep-nominal --seed 0
