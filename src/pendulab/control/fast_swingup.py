@@ -157,8 +157,9 @@ def fast_tvlqr(design: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMIN
     nominal = fast_nominal(design, swingup, dt, cache=cache)
     tv = TVLQRController(design, nominal, Q=swingup.tvlqr_Q, R=swingup.tvlqr_R, Qf=lqr.S,
                          torque_limit=torque_limit)
-    ctrl = (BlendedHandover(tv, lqr, nominal.t[-1], swingup.blend) if swingup.blend > 0
-            else SwitchingController(tv, lqr, AfterTime(nominal.t[-1])))
+    ctrl: ControllerLike = (
+        BlendedHandover(tv, lqr, nominal.t[-1], swingup.blend) if swingup.blend > 0
+        else SwitchingController(tv, lqr, AfterTime(nominal.t[-1])))
     if swingup.estimator > 0:
         v = swingup.estimator
         ctrl = UprightEstimator(ctrl, design, dt, R_meas=(*RIG_R_MEAS[:2], v, v))

@@ -198,7 +198,8 @@ def _predictor_fn(inner: Callable[..., tuple[float, float]]
     """Compiled :class:`DelayPredictor` over a compiled controller (one per controller)."""
 
     @numba.njit
-    def predicted(t, x, data):
+    def predicted(t: float, x: tuple[float, float, float, float], data: FloatArray
+                  ) -> tuple[float, float]:
         end = _offsets(data)[3]
         y = predictor_step(x, data)
         u1, u2 = inner(t, y, data[end:])
