@@ -87,3 +87,18 @@ def test_robust_entry_flies_the_same_swingup_and_balances_on_noisy_velocities(ro
                      0.002, effects=effects, seed=1)
     k = int(round((fast.horizon + 1.0) / 0.002))
     assert np.std(res.x[k:, 2:]) < 0.8 * np.std(plain.x[k:, 2:])
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_robust_entry_keeps_the_upright_under_delay_only_with_its_predictor(robot):
+    design = design_model(robot)
+    effects = SimEffects(delay=0.036)
+    err = {}
+    for predictor in (None, 0.0):  # the entry's (0.04 s), none
+        ctrl = controller_record("robust-tvlqr").build(design, predictor=predictor)
+        res = simulate(design, ctrl, np.zeros(4), 10.0, 0.002, effects=effects)
+        err[predictor] = np.abs(state_error(res.final_state, UPRIGHT))
+        if predictor is None:
+            assert res.meta["compiled"] and ctrl.delay == pytest.approx(0.036)
+    assert np.all(err[None] < [0.35, 0.35, 1.0, 1.0])
+    assert not np.all(err[0.0] < [0.35, 0.35, 1.0, 1.0])

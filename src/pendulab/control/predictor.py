@@ -161,6 +161,11 @@ class DelayPredictor(Controller):
         """The delay (s) in use: the identified steps times ``dt``."""
         return float(self._data[_K]) * self.dt
 
+    @property
+    def switch_time(self) -> float | None:
+        """The wrapped controller's switch time (s; ``None`` when it has none or not yet)."""
+        return getattr(self.controller, "switch_time", None)
+
     def __call__(self, t: float, x: FloatArray) -> FloatArray:
         """The controller's torques (2,) (N m) on the prediction of the reading ``x`` (4,)."""
         x = as_state(x)

@@ -11,8 +11,9 @@
 #   model at the upright that feeds both from the first reading within (0.2, 0.2, 2, 2) of
 #   the upright on (pendulab.control.estimation.UprightEstimator, the rig's process noise).
 # predictor: the largest measurement delay (s) identified online from the readings and
-#   predicted over (pendulab.control.predictor.DelayPredictor; absent: none); the pendubot's
-#   0.04 s is the robustness board's largest delay, set by hand after the tuning.
+#   predicted over (pendulab.control.predictor.DelayPredictor; absent: none); 0.04 s is the
+#   robustness board's largest delay, set by hand after the tuning (the weights are the
+#   tuned ones, found without it).
 acrobot:
   horizon: 1.6029055049263448
   Q: [0.16888107655778628, 0.16888107655778628, 0.03841882457122109, 0.03841882457122109]
@@ -24,6 +25,7 @@ acrobot:
   tvlqr_R: 0.46689069206797135
   blend: 0.2
   estimator: 0.045877283685114706
+  predictor: 0.04
   source: pendulab tune --controller fast-tvlqr --objective robustness-v2 --robot acrobot --budget
     80 --sigma0 0.5 --floor 0.66 --keep-nominal --seed 0
 pendubot:
