@@ -82,6 +82,7 @@ def test_no_prediction_without_a_delay_and_reset_forgets(pendubot):
     run = simulate(pendubot, pred, NEAR_TOP, 0.5, DT, compiled=False)
     assert pred.delay == 0.0
     np.testing.assert_array_equal(pred.prediction, run.x_meas[-1])
+    np.testing.assert_array_equal(pred.estimate, pred.prediction)  # no estimator inside
 
 
 def test_refuses_bad_settings(pendubot):

@@ -124,8 +124,8 @@ class DelayPredictor(Controller):
         delay (in (0, 1]).
 
     Attributes: ``steps`` (k_max); ``delay`` (s) the delay in use after the last call;
-    ``prediction`` (4,) the last state the controller saw (Python loop only; ``None`` before
-    the first call).
+    ``prediction`` (4,) the last prediction (Python loop only; ``None`` before the first
+    call); ``estimate`` and ``switch_time``: the wrapped controller's (an estimator's).
     """
 
     def __init__(self, controller: ControllerLike, params: ModelParams, dt: float,
@@ -160,6 +160,16 @@ class DelayPredictor(Controller):
     def delay(self) -> float:
         """The delay (s) in use: the identified steps times ``dt``."""
         return float(self._data[_K]) * self.dt
+
+    @property
+    def estimate(self) -> FloatArray | None:
+        """The state (4,) the controller last saw (for the rig loop's friction compensation).
+
+        The wrapped controller's estimate if it keeps one (an estimator inside), else the
+        prediction.
+        """
+        inner = getattr(self.controller, "estimate", None)
+        return self.prediction if inner is None else inner
 
     @property
     def switch_time(self) -> float | None:
