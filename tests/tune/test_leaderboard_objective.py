@@ -48,6 +48,12 @@ def test_tune_objective_cli(tmp_path, capsys):
     assert main(["tune", "--controller", "fast-tvlqr", "--objective", "sim-v2", "--robot",
                  "pendubot", "--keep-nominal", "--out", str(tmp_path / "y")]) == 2
     assert "apply to --objective robustness-v2" in capsys.readouterr().err
+    assert main(["tune", "--controller", "fast-tvlqr", "--objective", "sim-v2", "--robot",
+                 "pendubot", "--predictor", "0.04", "--out", str(tmp_path / "z")]) == 2
+    assert "--predictor apply to --objective robustness-v2" in capsys.readouterr().err
+    assert main(["tune", "--controller", "fast-tvlqr", "--objective", "robustness-v2",
+                 "--robot", "pendubot", "--predictor", "-1", "--out", str(tmp_path / "w")]) == 2
+    assert "predictor must be a delay >= 0 s" in capsys.readouterr().err
 
 
 def test_robustness_loss_is_minus_the_robustness_boards_score():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -45,6 +46,10 @@ def register(sub: Subparsers) -> None:
     parser.add_argument("--keep-nominal", action="store_true",
                         help="--objective robustness-v2: keep the fast-tvlqr entry's swing-up "
                         "and tune the LQR, TVLQR and estimator alone")
+    parser.add_argument("--predictor", type=float, default=None, metavar="SECONDS",
+                        help="--objective robustness-v2: the start's delay predictor (the "
+                        "largest delay identified online, s; kept, not searched; default "
+                        "none, as the shipped robust-tvlqr weights were tuned)")
     parser.add_argument("--floor", type=float, default=None,
                         help="--objective robustness-v2: penalise entries whose sim-v2 score "
                         "falls below this")
@@ -111,8 +116,10 @@ def run(args: argparse.Namespace) -> int:
                           args.controller == "fast-tvlqr" else
                           f"--objective applies to --controller fast-tvlqr, not "
                           f"{args.controller} (which tunes on --loss)")
-    if (args.floor is not None or args.keep_nominal) and args.objective != "robustness-v2":
-        raise OptionError("--floor and --keep-nominal apply to --objective robustness-v2")
+    robust_only = args.floor is not None or args.keep_nominal or args.predictor is not None
+    if robust_only and args.objective != "robustness-v2":
+        raise OptionError("--floor, --keep-nominal and --predictor apply to --objective "
+                          "robustness-v2")
     if args.objective is not None:
         return _run_objective(args)
     if args.t_final is not None and not args.t_final > 0:
@@ -155,7 +162,8 @@ def _objective_command(args: argparse.Namespace) -> str:
     extra = (f" --popsize {args.popsize}" if args.popsize is not None else "") + (
         " --start " + " ".join(f"{v:g}" for v in args.start) if args.start is not None else "") + (
         f" --floor {args.floor:g}" if args.floor is not None else "") + (
-        " --keep-nominal" if args.keep_nominal else "")
+        " --keep-nominal" if args.keep_nominal else "") + (
+        f" --predictor {args.predictor:g}" if args.predictor is not None else "")
     return (f"pendulab tune --controller fast-tvlqr --objective {args.objective} --robot "
             f"{args.robot} --budget {args.budget} --sigma0 {args.sigma0:g}{extra} "
             f"--seed {args.seed}")
@@ -165,8 +173,11 @@ def _run_objective(args: argparse.Namespace) -> int:
     """``--controller fast-tvlqr --objective ...``: CMA-ES on the board's score."""
     if args.robot not in TUNE_START:
         raise OptionError(f"fast-tvlqr is for the acrobot or the pendubot, not {args.robot!r}")
-    loss = ScoreLoss(args.robot, tune_start(args.robot, args.objective), args.objective,
-                     (args.seed,), floor=args.floor, keep_nominal=args.keep_nominal)
+    base = tune_start(args.robot, args.objective)
+    if args.predictor is not None:
+        base = replace(base, predictor=args.predictor)
+    loss = ScoreLoss(args.robot, base, args.objective, (args.seed,), floor=args.floor,
+                     keep_nominal=args.keep_nominal)
     start = None
     if args.start is not None:
         if len(args.start) != len(loss.names):
@@ -183,6 +194,7 @@ def _run_objective(args: argparse.Namespace) -> int:
             "command": "tune", "controller": "fast-tvlqr", "objective": args.objective,
             "robot": args.robot, "budget": args.budget, "sigma0": args.sigma0,
             "floor": args.floor, "keep_nominal": args.keep_nominal,
+            "predictor": args.predictor,
             "popsize": args.popsize, "start": args.start, "workers": args.workers,
             "seed": args.seed, "score_start": -result.loss0, "score_best": -result.loss_best,
             "best": best.to_dict(), "check": check, "evaluations": result.evaluations,
