@@ -240,6 +240,8 @@ class ILQRMPCController(Controller):
         the free MPC with a fixed ``goal`` (4,).
     initial_guess : warm-start trajectory (``t``, ``X``, ``U``; default: the nominal when
         tracking, else zero inputs); its inputs past its end are 0.
+    capacity : knots reserved for the nominal and the guess (default their own numbers), so
+        that :meth:`track` can swap in a nominal of up to ``capacity`` knots.
     cost : stage/final weights (:class:`~pendulab.trajopt.QuadraticCost`).
     final_phase : weights for knots past the nominal end (default ``cost``).
     N, dt : horizon in steps and step (s).
@@ -253,11 +255,11 @@ class ILQRMPCController(Controller):
     and ``prediction`` holds the predicted states (N+1, 4).
     """
 
-    def __init__(self, params: ModelParams, trajectory: Trajectory | None = None, *,
+    def __init__(self, params: ModelParams, trajectory: Trajectory | Nominal | None = None, *,
                  cost: QuadraticCost, final_phase: QuadraticCost | None = None, N: int = 100,
                  dt: float = 0.005, options: ILQROptions | None = None,
                  goal: ArrayLike = UPRIGHT, torque_limit: ArrayLike | None = None,
-                 initial_guess: Trajectory | None = None) -> None:
+                 initial_guess: Trajectory | None = None, capacity: int = 0) -> None:
         check_actuated(params)
         if isinstance(N, bool) or int(N) != N or N < 2:
             raise OptionError(f"MPC horizon N must be an integer >= 2, got {N!r}")
@@ -282,7 +284,8 @@ class ILQRMPCController(Controller):
         guess = nominal if initial_guess is None else Nominal.of(initial_guess)
         self.initial_guess = None if initial_guess is None else guess
         pv = params.as_array()
-        sizes = (self.N, nominal.X.shape[0], guess.X.shape[0], self.options.max_iter + 1)
+        sizes = (self.N, max(nominal.n, int(capacity)), max(guess.n, int(capacity)),
+                 self.options.max_iter + 1)
         self._data = np.zeros(_HEAD + _buffer_size(*sizes))
         self._data[:_HEAD] = (float(self.tracking), self.dt, eq.energy(pv, *self.goal),
                               1.0 / (self.N - 1), *sizes)
@@ -296,9 +299,50 @@ class ILQRMPCController(Controller):
         for ph, c in enumerate((self.cost, self.final_phase)):
             Wx[ph, 0], Wx[ph, 1], Wu[ph] = c.Q, c.Qf, c.R
             We[ph] = c.energy, c.energy_final
-        for (header, X, U), traj in ((self._nom, nominal), (self._guess, guess)):
-            header[:], X[:], U[:] = traj.header(), traj.X, traj.U * params.selection
+        for views_, traj in ((self._nom, nominal), (self._guess, guess)):
+            self._load(views_, traj)
         self.reset()
+
+    def _load(self, views: tuple[np.ndarray, ...], traj: Nominal, t_start: float = 0.0) -> None:
+        """Write ``traj`` (shifted to start at ``t_start`` s) into the ``(header, X, U)`` views.
+
+        Rows past its knots repeat its last (the lookup never reads them).
+        """
+        header, X, U = views
+        n = traj.n
+        if n > X.shape[0]:
+            raise OptionError(f"a nominal of {n} knots does not fit the MPC's capacity of "
+                              f"{X.shape[0]} knots")
+        header[:] = traj.header()
+        header[1] += t_start
+        X[:n], U[:n] = traj.X, traj.U * self.params.selection
+        X[n:], U[n:] = X[n - 1], U[n - 1]
+
+    def track(self, trajectory: Any, t_start: float, t: float) -> None:
+        """Stabilise ``trajectory`` from now on, its time 0 at ``t_start`` (s); warm start it.
+
+        ``trajectory`` (``t``, ``X``, ``U``; at most the buffer's knots, ``capacity``) becomes
+        the nominal and the warm start of a tracking controller; the warm start is its window
+        at ``t`` (s), the time of the next call. No allocation.
+        """
+        if not self.tracking:
+            raise OptionError("track() needs a tracking MPC (built with a nominal)")
+        nominal = Nominal.of(trajectory)
+        self._load(self._nom, nominal, t_start)
+        self._load(self._guess, nominal, t_start)
+        header, Xg, Ug = self._guess
+        _window(float(t), self.dt, self.goal, header, Xg, Ug, self._Xgw, self._Ugw)
+        self._U[:] = self._Ugw
+        self._st[:] = 0.0
+        self._st[_MU] = self.options.mu_init
+
+    @property
+    def final_weights(self) -> np.ndarray:
+        """The final-cost weights (2, 4, 4) of the two phases, a live view (write to change).
+
+        Phase 0: a horizon ending on the nominal; phase 1: past its end.
+        """
+        return _views(self._data).Wx[:, 1]
 
     def reset(self) -> None:
         """Forget the warm start: back to the start of the initial guess."""

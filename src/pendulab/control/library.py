@@ -50,7 +50,7 @@ from .reset import ResetPID, reset_end
 from .tvlqr import TVLQRController
 
 __all__ = ["PlanLibrary", "LibrarySupervisor", "reset_ends", "upright_starts", "nearest_knot",
-           "mirror"]
+           "mirror", "library_settings"]
 
 
 def reset_ends(params: ModelParams, grid: int, gains: ArrayLike = (10.0, 0.1, 1.0),
@@ -243,6 +243,36 @@ class LibrarySupervisor(ReplanSupervisor):
         return plan, t - float(plan.nominal.t[k])
 
 
+def library_settings(params: ModelParams, name: str, given: dict[str, Any]
+                     ) -> tuple[dict[str, Any], FloatArray, FastSwingup]:
+    """The supervisor's settings, the library's starts (n, 4) and the swing-up problem.
+
+    From ``presets/library_tvlqr.yml`` of the robot over ``presets/replan_tvlqr.yml``'s
+    (and ``fast_tvlqr.yml``'s cost and weights); the ``given`` options (``None``: the
+    preset's) override. ``name`` is the entry's, for the error on another robot. The
+    settings are :class:`LibrarySupervisor`'s keywords (``options``, ``torque_limit`` aside).
+    """
+    if params.robot not in ("acrobot", "pendubot"):
+        raise OptionError(f"{name} is for the acrobot or the pendubot, not {params.robot!r}")
+    settings: dict[str, Any] = (load_preset("replan_tvlqr", params.robot)
+                                | load_preset("library_tvlqr", params.robot)
+                                | {k: v for k, v in given.items() if v is not None})
+    settings["horizons"] = tuple(float(h) for h in settings["horizons"])
+    for key in ("rho", "rho_out", "track_max", "accept", "catch"):
+        settings[key] = float(settings[key])
+    starts = reset_ends(params, int(settings.pop("grid")), settings.pop("reset_gains"),
+                        float(settings.pop("reset_length")), float(settings.pop("reset_limit")),
+                        FAST_TIMING.dt)
+    speeds = settings.pop("upright_speeds", None)
+    if speeds is not None and np.size(speeds):
+        starts = np.vstack([starts, upright_starts(speeds)])
+    swingup = FastSwingup.from_preset(params.robot, tvlqr_Q=settings.pop("tvlqr_Q", None),
+                                      tvlqr_R=settings.pop("tvlqr_R", None))
+    settings["stride"] = int(settings["stride"])
+    settings["min_left"] = float(settings["min_left"])
+    return settings, starts, swingup
+
+
 def _factory(params: ModelParams, *, grid: int | None = None, stride: int | None = None,
              min_left: float | None = None, rho: float | None = None,
              rho_out: float | None = None, track_max: float | None = None,
@@ -256,32 +286,14 @@ def _factory(params: ModelParams, *, grid: int | None = None, stride: int | None
     Settings: ``presets/library_tvlqr.yml`` of its robot over ``presets/replan_tvlqr.yml``'s
     (and ``fast_tvlqr.yml``'s cost and weights); options override.
     """
-    if params.robot not in ("acrobot", "pendubot"):
-        raise OptionError(f"library-tvlqr is for the acrobot or the pendubot, not "
-                          f"{params.robot!r}")
-    lib = load_preset("library_tvlqr", params.robot)
     given: dict[str, Any] = {"grid": grid, "stride": stride, "min_left": min_left,
                              "rho": rho, "rho_out": rho_out, "track_max": track_max,
                              "catch": catch, "catch_torque": catch_torque,
                              "horizons": horizons, "accept": accept, "tvlqr_Q": tvlqr_Q,
                              "tvlqr_R": tvlqr_R, "upright_speeds": upright_speeds}
-    settings: dict[str, Any] = load_preset("replan_tvlqr", params.robot) | lib | {
-        k: v for k, v in given.items() if v is not None}
-    settings["horizons"] = tuple(float(h) for h in settings["horizons"])
-    for key in ("rho", "rho_out", "track_max", "accept", "catch"):
-        settings[key] = float(settings[key])
-    starts = reset_ends(params, int(settings.pop("grid")), settings.pop("reset_gains"),
-                        float(settings.pop("reset_length")), float(settings.pop("reset_limit")),
-                        FAST_TIMING.dt)
-    speeds = settings.pop("upright_speeds", None)
-    if speeds is not None and np.size(speeds):
-        starts = np.vstack([starts, upright_starts(speeds)])
-    swingup = FastSwingup.from_preset(params.robot, tvlqr_Q=settings.pop("tvlqr_Q", None),
-                                      tvlqr_R=settings.pop("tvlqr_R", None))
+    settings, starts, swingup = library_settings(params, "library-tvlqr", given)
     return LibrarySupervisor(params, swingup, FAST_TIMING.dt, starts=starts,
-                             stride=int(settings.pop("stride")),
-                             min_left=float(settings.pop("min_left")), options=REPLAN_ILQR,
-                             torque_limit=torque_limit, **settings)
+                             options=REPLAN_ILQR, torque_limit=torque_limit, **settings)
 
 
 register_record(ControllerRecord(

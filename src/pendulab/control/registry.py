@@ -390,4 +390,4 @@ def _import_file(source: str) -> ModuleType:
 
 
 def _load_builtins() -> None:
-    from . import builtin, community, fast_swingup, library, replan, swingup  # noqa: F401  (register on import)
+    from . import builtin, community, fast_swingup, library, replan, rti, swingup  # noqa: F401  (register on import)

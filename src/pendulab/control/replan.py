@@ -207,6 +207,13 @@ class ReplanSupervisor(Controller):
                             self.options, U0)
         return self._tvlqr(best), t
 
+    def _follow(self, plan: TVLQRController, tau: float, t: float, x: np.ndarray) -> FloatArray:
+        """The torque (2,) N m along ``plan`` at its time ``tau`` (s), at ``t`` (s) in ``x``.
+
+        Here its TVLQR; a subclass may track the plan otherwise.
+        """
+        return plan(tau, x)
+
     def __call__(self, t: float, x: ArrayLike) -> FloatArray:
         """The torque (2,) N m at time ``t`` (s) and state ``x`` (4,)."""
         t = float(t)
@@ -234,8 +241,8 @@ class ReplanSupervisor(Controller):
             if (plan is None or was_balancing or tau > plan.nominal.t_end
                     or plan.cost_to_go(tau, x) > self.track_max):
                 plan = self._replan(t, x)
-                return plan(t - self._t_plan, x)
-            return plan(tau, x)
+                tau = t - self._t_plan
+            return self._follow(plan, tau, t, x)
         if not was_balancing:  # the catch: from the rest plan, blend into the LQR from now
             self._t_catch = t
         u = self.lqr(t, x)
