@@ -220,14 +220,18 @@ class PlanLibrary:
 class LibrarySupervisor(ReplanSupervisor):
     """:class:`~.replan.ReplanSupervisor` that joins a precomputed plan instead of planning.
 
-    ``starts`` (n, 4): the library's start states (:class:`PlanLibrary`, mirrored); the
-    other parameters are the supervisor's. ``planning_times`` keeps the lookups' times.
+    ``starts`` (n, 4): the library's start states (:class:`PlanLibrary`, mirrored);
+    ``plan_R``: the plans' iLQR input weight (default the swing-up's ``R``; the plan from the
+    hanging rest keeps ``fast-tvlqr``'s); the other parameters are the supervisor's.
+    ``planning_times`` keeps the lookups' times.
     """
 
     def __init__(self, params: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
                  *, starts: ArrayLike, stride: int = 1, min_left: float = 0.0,
-                 cache: bool = True, **options: Any) -> None:
+                 cache: bool = True, plan_R: float | None = None, **options: Any) -> None:
         super().__init__(params, swingup, dt, **options)
+        if plan_R is not None:
+            self._base = replace(swingup, R=float(plan_R)).problem(params, self.dt)
         self.library = PlanLibrary(self, starts, stride=stride, min_left=min_left,
                                    cache=cache)
         self._rest = super()._rest_plan()

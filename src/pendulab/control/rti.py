@@ -95,6 +95,7 @@ class RTISupervisor(LibrarySupervisor):
                                      dt=self.dt, options=self.rti, goal=UPRIGHT,
                                      torque_limit=self.lqr.torque_limit, capacity=longest)
         self.iterations = [0] * (self.rti.max_iter + 1)
+        self._final = self.mpc.final_weights  # a live view: phase 0's final cost is set per call
 
     def _plan_at(self, t: float, x: np.ndarray) -> tuple[TVLQRController, float]:
         """The nearest knot's plan (as the library's), handed to the MPC from now on."""
@@ -112,7 +113,7 @@ class RTISupervisor(LibrarySupervisor):
         nominal = plan.nominal
         end = tau + self.mpc.N * self.dt
         if end <= nominal.t_end + 1e-9:
-            self.mpc.final_weights[0] = plan.S[nominal.index(end)]
+            self._final[0] = plan.S[nominal.index(end)]
         u = self.mpc(t, x)
         self.iterations[self.mpc.last_iterations] += 1
         return u
@@ -125,7 +126,8 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
              rho_out: float | None = None, track_max: float | None = None,
              catch: float | None = None, catch_torque: float | None = None,
              tvlqr_Q: ArrayLike | None = None, tvlqr_R: float | None = None,
-             upright_speeds: ArrayLike | None = None,
+             upright_speeds: ArrayLike | None = None, plan_R: float | None = None,
+             horizons: ArrayLike | None = None, accept: float | None = None,
              torque_limit: ArrayLike | None = None) -> RTISupervisor:
     """Build library-rti for the design model ``params``.
 
@@ -141,7 +143,8 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
         k: v for k, v in {"grid": grid, "stride": stride, "min_left": min_left, "rho": rho,
                           "rho_out": rho_out, "track_max": track_max, "catch": catch,
                           "catch_torque": catch_torque, "tvlqr_Q": tvlqr_Q,
-                          "tvlqr_R": tvlqr_R, "upright_speeds": upright_speeds}.items()
+                          "tvlqr_R": tvlqr_R, "upright_speeds": upright_speeds,
+                          "plan_R": plan_R, "horizons": horizons, "accept": accept}.items()
         if v is not None}
     settings, starts, swingup = library_settings(params, "library-rti", given)
     options = rti_options(int(rti.get("max_iter", 1)), int(rti.get("ls_steps", 4)),

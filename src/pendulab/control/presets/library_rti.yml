@@ -6,6 +6,9 @@
 # max_iter: iLQR iterations per control call at most (the compute bound).
 # ls_steps: line-search trials per iteration (alpha = 1, 1/2, ...).
 # mu_init: the regularisation at each join (carried from call to call after it).
+# pendubot, over library_tvlqr.yml: plan_R, the library plans' iLQR input weight (fast-tvlqr's
+#   5.9 made slow swing-ups; the plan from the hanging rest keeps fast-tvlqr's), the horizons
+#   tried (s, shortest first; replan_tvlqr.yml's and 0.2, 0.4, 0.6) and rho (the LQR's catch).
 acrobot:
   N: 100
   max_iter: 1
@@ -16,3 +19,6 @@ pendubot:
   max_iter: 1
   ls_steps: 4
   mu_init: 0.1
+  plan_R: 0.3
+  horizons: [0.2, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0, 1.5, 2.0, 2.5]
+  rho: 2.0
