@@ -34,8 +34,13 @@ def acrobot_rti():
                                                   **SMALL)
 
 
-def test_swings_up_from_reset_states_within_the_iteration_bound(acrobot_rti):
+def test_swings_up_from_reset_states_within_the_iteration_bound(acrobot_rti, monkeypatch):
     ctrl = acrobot_rti
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("library-rti planned with an iLQR solve inside the control call")
+
+    monkeypatch.setattr("pendulab.control.replan.ilqr", no_solve)  # lookups only
     design = ctrl.params
     end = reset_ends(design, SMALL["grid"])[1]
     for x0 in (end, end + np.array([0.05, -0.05, 0.3, -0.3])):
@@ -47,7 +52,6 @@ def test_swings_up_from_reset_states_within_the_iteration_bound(acrobot_rti):
         assert sum(ctrl.iterations) > before + 50  # the MPC flew the swing-up
     assert len(ctrl.iterations) == 3  # counts of 0, 1 and 2 iterations: none more
     assert ctrl.iterations[2] > 0  # the bound is reached, not just never needed
-    assert max(ctrl.planning_times) < 0.05  # lookups, not an iLQR solve
 
 
 def test_one_iteration_per_call():
