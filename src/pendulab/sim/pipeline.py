@@ -139,7 +139,9 @@ def _closed_loop(policy, pdata, t0, dt, n_ctrl, X, Xm, Xe, Ucon, Ufric, U, delay
     n = X.shape[0] - 1
     u_prev = np.zeros(2)
     u_des = np.zeros(2)
-    k = 0
+    # an int64 from the start: a literal 0 made numba compile actuate_and_advance twice
+    # (for the literal, then for int64), about 1 s of a cold first run
+    k = np.int64(0)
     while k <= n:
         _sense(k, X, delay_steps, vel_only, meas_noise, Xm)
         _filter(k, FA, FB, FC, FD, Fez, Fey, Fc, z, Xm, u_prev, Xe)

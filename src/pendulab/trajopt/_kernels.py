@@ -120,7 +120,8 @@ def workspace(n_knots: int, max_iter: int) -> Workspace:
 @numba.njit(cache=True)
 def step_jacobian(pv, x, u, dt, F):
     """RK4 step and its Jacobian from arrays: returns ``x_next`` (4,), writes ``F`` (4, 6)."""
-    xn = rk4_jacobian(pv, (x[0], x[1], x[2], x[3]), (u[0], u[1]), dt, F.reshape((1, 4, 6)), 0)
+    xn = rk4_jacobian(pv, (x[0], x[1], x[2], x[3]), (u[0], u[1]), dt, F.reshape((1, 4, 6)), 0,
+                      np.empty((4, 12)))
     return np.array(xn)
 
 
@@ -230,6 +231,7 @@ def rollout(pr, U, X, F=None):
     :func:`linearize` would after the rollout, from the same RK4 stages).
     """
     pv, x0, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi = pr
+    Js = np.empty((4, 12))  # rk4_jacobian's scratch
     for j in range(4):
         X[0, j] = x0[j]
     J = 0.0
@@ -240,7 +242,7 @@ def rollout(pr, U, X, F=None):
         c = _state_cost(pv, X, i, Xref, Wx, ph, 0, We, Eref)
         c += _input_cost(U, Uref, i, Wu, ph)
         x, u = (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1])
-        xn = rk4(pv, x, u, dt) if F is None else rk4_jacobian(pv, x, u, dt, F, i)
+        xn = rk4(pv, x, u, dt) if F is None else rk4_jacobian(pv, x, u, dt, F, i, Js)
         for j in range(4):
             X[i + 1, j] = xn[j]
         J += c
@@ -262,6 +264,7 @@ def forward_pass(pr, ws, alpha, J_cap=np.inf, Fn=None):
     """
     pv, _, dt, Xref, Uref, Wx, Wu, We, Eref, n_track, scale, lo, hi = pr
     X, U, K, k, Xn, Un = ws.X, ws.U, ws.K, ws.k, ws.Xn, ws.Un
+    Js = np.empty((4, 12))  # rk4_jacobian's scratch
     for j in range(4):
         Xn[0, j] = X[0, j]
     J = 0.0
@@ -275,7 +278,7 @@ def forward_pass(pr, ws, alpha, J_cap=np.inf, Fn=None):
         c = _state_cost(pv, Xn, i, Xref, Wx, ph, 0, We, Eref)
         c += _input_cost(Un, Uref, i, Wu, ph)
         x, u = (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), (Un[i, 0], Un[i, 1])
-        xn = rk4(pv, x, u, dt) if Fn is None else rk4_jacobian(pv, x, u, dt, Fn, i)
+        xn = rk4(pv, x, u, dt) if Fn is None else rk4_jacobian(pv, x, u, dt, Fn, i, Js)
         for j in range(4):
             Xn[i + 1, j] = xn[j]
         J += c
@@ -315,8 +318,9 @@ def linearize(pv, dt, X, U, F):
 
     They are taken at the first N knots of (X, U).
     """
+    Js = np.empty((4, 12))  # rk4_jacobian's scratch
     for i in range(F.shape[0]):
-        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, i)
+        rk4_jacobian(pv, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), dt, F, i, Js)
 
 
 @numba.njit(cache=True)

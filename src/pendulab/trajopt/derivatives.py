@@ -9,12 +9,15 @@ the four stages, with the analytic ``d ddq / d (q, dq, u)`` of
 ``F = [I | 0] + dt/6 (dk_1 + 2 dk_2 + 2 dk_3 + dk_4)``.
 
 All functions are ``register_jitable`` and work on scalars, tuples and preallocated arrays,
-so the optimiser's loops stay free of heap allocations. The helpers of one step are inlined
-into :func:`rk4_rows` (numba ``inline="always"``), and :func:`rk4_jacobian` into its
-callers: as separate compiled functions, their calls passed the nested tuples through memory
-and the linearisation took 1.4x as long (``benchmarks/ilqr_kernels.py``, alternating runs).
-``rk4_rows`` itself stays one compiled function: inlining it too gained another 10% but made
-a cold first ``pendulab swingup`` (empty cache) take 138 s instead of 56 s.
+so the optimiser's loops stay free of heap allocations. :func:`rk4_jacobian` is written for
+numba's compile time as much as for speed: its stages run in a loop (one copy of
+:func:`~pendulab.dynamics.equations.acceleration_and_jacobian`, which writes each stage's
+12 numbers into a 4 x 12 scratch array), then the chain rule runs column by column of ``F``
+(a short loop of scalar products). The former form, every stage and row written out as
+nested tuples and inlined into one function, took about 30 s of CPU for numba to compile
+(nearly all of a cold first ``pendulab swingup``); this one about 2 s, with the same
+numbers bit for bit (the same operations in the same order) and a linearisation no slower
+(docs/trajopt.md).
 """
 
 from __future__ import annotations
@@ -24,97 +27,81 @@ from numba.extending import register_jitable
 
 from ..dynamics import equations as eq
 
-__all__ = ["rk4_rows", "rk4_jacobian", "energy_gradient"]
+__all__ = ["rk4_jacobian", "energy_gradient"]
 
 #: Complex-step size for the exact first derivative of the kinetic energy in q2.
 _CSTEP = 1e-30
 
 
-# Rows of 4 x 6 derivative matrices travel as 6-tuples (kept in registers).
-_E = ((1.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0, 0.0, 0.0),
-      (0.0, 0.0, 1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0, 0.0, 0.0))
-
-
-@register_jitable(inline="always")
-def _axpy6(r, a, s):
-    """``r + a s`` for 6-tuples."""
-    return (r[0] + a * s[0], r[1] + a * s[1], r[2] + a * s[2], r[3] + a * s[3],
-            r[4] + a * s[4], r[5] + a * s[5])
-
-
-@register_jitable(inline="always")
-def _jrow(j, o, d0, d1, d2, d3):
-    """Row ``j[o:o+4] @ dy + [0 | j[o+4:o+6]]`` of ``dk/dz``."""
-    a, b, c, e = j[o], j[o + 1], j[o + 2], j[o + 3]
-    return (a * d0[0] + b * d1[0] + c * d2[0] + e * d3[0],
-            a * d0[1] + b * d1[1] + c * d2[1] + e * d3[1],
-            a * d0[2] + b * d1[2] + c * d2[2] + e * d3[2],
-            a * d0[3] + b * d1[3] + c * d2[3] + e * d3[3],
-            a * d0[4] + b * d1[4] + c * d2[4] + e * d3[4] + j[o + 4],
-            a * d0[5] + b * d1[5] + c * d2[5] + e * d3[5] + j[o + 5])
-
-
-@register_jitable(inline="always")
-def _stage(pv, x, k, a, dk, u):
-    """Stage at ``y = x + a k`` with ``dy/dz = [I | 0] + a dk``: returns ``(k', dk')``."""
-    y0, y1, y2, y3 = x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3]
-    d0 = _axpy6(_E[0], a, dk[0])
-    d1 = _axpy6(_E[1], a, dk[1])
-    d2 = _axpy6(_E[2], a, dk[2])
-    d3 = _axpy6(_E[3], a, dk[3])
-    a1, a2, j = eq.acceleration_and_jacobian(pv, y0, y1, y2, y3, u[0], u[1])
-    return (y2, y3, a1, a2), (d2, d3, _jrow(j, 0, d0, d1, d2, d3), _jrow(j, 6, d0, d1, d2, d3))
-
-
-@register_jitable(inline="always")
-def _frow(w, r, a, b, c, d):
-    """Row ``r`` of ``F = [I | 0] + w (dk1 + 2 dk2 + 2 dk3 + dk4)`` (6-tuple)."""
-    e = _E[r]
-    return (e[0] + w * (a[0] + 2.0 * (b[0] + c[0]) + d[0]),
-            e[1] + w * (a[1] + 2.0 * (b[1] + c[1]) + d[1]),
-            e[2] + w * (a[2] + 2.0 * (b[2] + c[2]) + d[2]),
-            e[3] + w * (a[3] + 2.0 * (b[3] + c[3]) + d[3]),
-            e[4] + w * (a[4] + 2.0 * (b[4] + c[4]) + d[4]),
-            e[5] + w * (a[5] + 2.0 * (b[5] + c[5]) + d[5]))
-
-
 @register_jitable
-def rk4_rows(pv, x, u, dt):
-    """RK4 step from ``x`` (4-tuple) with ``u`` (2-tuple) held, and its Jacobian.
+def rk4_jacobian(pv, x, u, dt, F, i, J):
+    """RK4 step from ``x`` (4-tuple) with ``u`` (2-tuple) held; its Jacobian into ``F[i]``.
 
-    Returns ``(x_next, rows)``: the next state (4-tuple, equal to
-    :func:`pendulab.dynamics.integrators.rk4`) and the four rows (6-tuples) of ``F`` (4, 6).
+    Parameters
+    ----------
+    pv : tuple of 19 floats or ndarray, shape (19,)
+        Model parameter vector.
+    x : tuple of 4 floats
+        State (rad, rad/s).
+    u : tuple of 2 floats
+        Input held over the step (N m).
+    dt : float
+        Step (s).
+    F : ndarray, shape (N, 4, 6)
+        Jacobians; ``F[i] = d x_next / d (x, u)`` is written (without a row view).
+    i : int
+        Row of ``F`` to write.
+    J : ndarray, shape (4, 12)
+        Scratch: the stages' ``d ddq / d (q, dq, u)`` (allocated once by the caller, so
+        the caller's loop stays free of heap allocations).
+
+    Returns
+    -------
+    tuple of 4 floats
+        The next state, equal to :func:`pendulab.dynamics.integrators.rk4` bit for bit.
     """
-    a1, a2, j = eq.acceleration_and_jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
-    k1 = (x[2], x[3], a1, a2)
-    dk1 = (_E[2], _E[3], (j[0], j[1], j[2], j[3], j[4], j[5]),
-           (j[6], j[7], j[8], j[9], j[10], j[11]))
-    k2, dk2 = _stage(pv, x, k1, 0.5 * dt, dk1, u)
-    k3, dk3 = _stage(pv, x, k2, 0.5 * dt, dk2, u)
-    k4, dk4 = _stage(pv, x, k3, dt, dk3, u)
+    h = 0.5 * dt
     w = dt / 6.0
-    rows = (_frow(w, 0, dk1[0], dk2[0], dk3[0], dk4[0]),
-            _frow(w, 1, dk1[1], dk2[1], dk3[1], dk4[1]),
-            _frow(w, 2, dk1[2], dk2[2], dk3[2], dk4[2]),
-            _frow(w, 3, dk1[3], dk2[3], dk3[3], dk4[3]))
-    xn = (x[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-          x[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-          x[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-          x[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
-    return xn, rows
-
-
-@register_jitable(inline="always")
-def rk4_jacobian(pv, x, u, dt, F, i):
-    """RK4 step (see :func:`rk4_rows`) writing its Jacobian into ``F[i]`` of ``F`` (N, 4, 6).
-
-    It writes without a row view and returns the next state (4-tuple).
-    """
-    xn, rows = rk4_rows(pv, x, u, dt)
-    for r in range(4):
-        for c in range(6):
-            F[i, r, c] = rows[r][c]
-    return xn
+    k = (0.0, 0.0, 0.0, 0.0)
+    acc = k
+    for s in range(4):  # the stages: vector field and its Jacobian J[s] at y_s
+        if s == 0:
+            y = x
+        else:
+            a = h if s < 3 else dt
+            y = (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3])
+        a1, a2, j = eq.acceleration_and_jacobian(pv, y[0], y[1], y[2], y[3], u[0], u[1])
+        k = (y[2], y[3], a1, a2)
+        for m in range(12):
+            J[s, m] = j[m]
+        if s == 0:
+            acc = k
+        else:  # k1 + 2 k2 + 2 k3 + k4, summed in this order
+            f = 1.0 if s == 3 else 2.0
+            acc = (acc[0] + f * k[0], acc[1] + f * k[1], acc[2] + f * k[2], acc[3] + f * k[3])
+    for c in range(6):  # the chain rule, one column of F at a time (they are independent)
+        d1 = (1.0 if c == 2 else 0.0, 1.0 if c == 3 else 0.0, J[0, c], J[0, 6 + c])
+        d = d1
+        t = d1
+        for s in range(1, 4):  # column c of dk_s from that of dk_{s-1}
+            a = h if s < 3 else dt
+            y0 = (1.0 if c == 0 else 0.0) + a * d[0]
+            y1 = (1.0 if c == 1 else 0.0) + a * d[1]
+            y2 = (1.0 if c == 2 else 0.0) + a * d[2]
+            y3 = (1.0 if c == 3 else 0.0) + a * d[3]
+            r2 = J[s, 0] * y0 + J[s, 1] * y1 + J[s, 2] * y2 + J[s, 3] * y3
+            r3 = J[s, 6] * y0 + J[s, 7] * y1 + J[s, 8] * y2 + J[s, 9] * y3
+            if c >= 4:
+                r2 = r2 + J[s, c]
+                r3 = r3 + J[s, 6 + c]
+            d = (y2, y3, r2, r3)
+            if s == 1:
+                t = d
+            elif s == 2:  # dk2 + dk3
+                t = (t[0] + d[0], t[1] + d[1], t[2] + d[2], t[3] + d[3])
+        for r in range(4):
+            F[i, r, c] = (1.0 if r == c else 0.0) + w * (d1[r] + 2.0 * t[r] + d[r])
+    return (x[0] + w * acc[0], x[1] + w * acc[1], x[2] + w * acc[2], x[3] + w * acc[3])
 
 
 @register_jitable
