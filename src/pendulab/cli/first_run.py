@@ -20,9 +20,10 @@ from typing import Any, TextIO
 
 __all__ = ["uncached", "compile_notice", "DEFAULT_S"]
 
-#: Estimate (s) before any cold run was timed here: the main job's first run on 2 cores
-#: (about 39 s of CPU, the default nominal shipped; docs/simulation.md).
-DEFAULT_S = 40.0
+#: Estimate (s) before any cold run was timed here: the compiling part of the main job's
+#: first run on 2 cores (about 14 s of its 17 s of CPU, the default nominal shipped;
+#: docs/simulation.md).
+DEFAULT_S = 15.0
 _RECORD = "first-run-seconds.json"
 
 

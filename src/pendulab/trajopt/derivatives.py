@@ -11,11 +11,11 @@ the four stages, with the analytic ``d ddq / d (q, dq, u)`` of
 All functions are ``register_jitable`` and work on scalars, tuples and preallocated arrays,
 so the optimiser's loops stay free of heap allocations. :func:`rk4_jacobian` is written for
 numba's compile time as much as for speed: its stages run in a loop (one copy of
-:func:`~pendulab.dynamics.equations.acceleration_and_jacobian`, which writes each stage's
-12 numbers into a 4 x 12 scratch array), then the chain rule runs column by column of ``F``
-(a short loop of scalar products). The former form, every stage and row written out as
-nested tuples and inlined into one function, took about 30 s of CPU for numba to compile
-(nearly all of a cold first ``pendulab swingup``); this one about 2 s, with the same
+:func:`~pendulab.dynamics.equations.acceleration_and_jacobian`; each stage's 12
+derivatives are kept in a 4 x 12 scratch array), then the chain rule runs column by column
+of ``F`` (a short loop of scalar products). The former form, every stage and row written
+out as nested tuples and inlined into one function, took 30-37 s of CPU for numba to compile
+(nearly all of a cold first ``pendulab swingup``); this one about 3 s, with the same
 numbers bit for bit (the same operations in the same order) and a linearisation no slower
 (docs/trajopt.md).
 """
