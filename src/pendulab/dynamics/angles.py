@@ -9,12 +9,15 @@ from numba.extending import register_jitable
 
 from .._typing import ArrayLike, FloatArray
 
-__all__ = ["wrap_to_pi", "mod_two_pi", "turn_shift", "state_error", "UPRIGHT", "HANGING"]
+__all__ = ["wrap_to_pi", "mod_two_pi", "shifted_sincos", "turn_shift", "state_error",
+           "UPRIGHT", "HANGING", "SHIFT_SERIES_MAX"]
 
 #: Upright goal ``[pi, 0, 0, 0]`` and hanging rest ``[0, 0, 0, 0]``.
 UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
 HANGING = np.zeros(4)
 _TWO_PI = 2.0 * np.pi
+#: Largest |d| (rad) for which :func:`shifted_sincos` uses its series (beyond: libm).
+SHIFT_SERIES_MAX = 0.125
 
 _Angle = TypeVar("_Angle", float, np.ndarray)  # a float gives a float, an array an array
 
@@ -40,6 +43,32 @@ def mod_two_pi(y: float) -> float:
         return y + _TWO_PI
     return np.mod(y, _TWO_PI)
 
+
+@register_jitable(inline="always")
+def _shift_series(c: float, s: float, d: float) -> tuple[float, float]:
+    """``cos``, ``sin`` of ``q + d`` from ``c, s`` of ``q`` by the series in ``d``."""
+    z = d * d
+    sd = d + d * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0
+                                                          + z * (1.0 / 362880.0))))
+    cm = z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0
+                                                               - z * (1.0 / 3628800.0)))))
+    return c + (c * cm - s * sd), s + (s * cm + c * sd)
+
+
+@register_jitable(inline="always")
+def shifted_sincos(c: float, s: float, q: float, d: float) -> tuple[float, float]:
+    """``(cos(q + d), sin(q + d))`` of one angle from ``c = cos q``, ``s = sin q`` (rad).
+
+    For ``|d| <= SHIFT_SERIES_MAX`` by the angle-sum identity, ``cos d - 1`` and ``sin d``
+    from their Taylor series (truncation below 1e-17 there): no libm call, within a few
+    units in the last place of ``cos``, ``sin`` of the exact ``q + d``. Larger ``d`` (and
+    ``nan``) take libm's ``cos``, ``sin`` of the rounded ``q + d`` (one fused ``sincos``).
+    Compiled RK4 stages use it: their angles are the step's start plus a small increment.
+    """
+    if -SHIFT_SERIES_MAX <= d <= SHIFT_SERIES_MAX:
+        return _shift_series(c, s, d)
+    qd = q + d
+    return np.cos(qd), np.sin(qd)
 
 @register_jitable
 def turn_shift(angle: float, center: float) -> float:

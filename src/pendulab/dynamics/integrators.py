@@ -25,8 +25,9 @@ from numba.extending import register_jitable
 from ..errors import OptionError
 from . import equations as eq
 
-__all__ = ["make_euler", "make_rk4", "make_rk4_from", "pendulum_xdot", "euler", "rk4",
-           "rk4_from", "midpoint", "INTEGRATORS", "ORDER", "step", "method_id", "step_by_id"]
+__all__ = ["make_euler", "make_rk4", "make_rk4_from", "make_rk4_offset", "pendulum_xdot",
+           "euler", "rk4", "rk4_from", "midpoint", "INTEGRATORS", "ORDER", "step", "method_id",
+           "step_by_id"]
 
 #: Integrator names and their convergence order.
 ORDER = {"euler": 1, "rk4": 4, "midpoint": 2}
@@ -71,17 +72,33 @@ def make_rk4_from(f):
     """
 
     @register_jitable(inline="always")
-    def rk4_step_from(pv, x, k1, u, dt):
-        k2 = f(pv, _axpy(x, 0.5 * dt, k1), u)
-        k3 = f(pv, _axpy(x, 0.5 * dt, k2), u)
-        k4 = f(pv, _axpy(x, dt, k3), u)
+    def xdot_at(pv, x, a, k, u):
+        return f(pv, _axpy(x, a, k), u)
+
+    return make_rk4_offset(xdot_at)
+
+
+def make_rk4_offset(g):
+    """RK4 given its first stage, of a field evaluated at offsets: ``(pv, x, k1, u, dt)``.
+
+    ``g(pv, x, a, k, u)`` must be the vector field at ``x + a k`` (``k`` a 4-tuple, ``a``
+    a float; ``x`` may carry more entries than the 4 of the state, such as their sines,
+    which ``g`` may use); the step returns the 4-tuple of the next state. With ``g`` of
+    :func:`make_rk4_from` it is the classic step of :func:`make_rk4`, bit for bit.
+    """
+
+    @register_jitable(inline="always")
+    def rk4_step_offset(pv, x, k1, u, dt):
+        k2 = g(pv, x, 0.5 * dt, k1, u)
+        k3 = g(pv, x, 0.5 * dt, k2, u)
+        k4 = g(pv, x, dt, k3, u)
         w = dt / 6.0
         return (x[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
                 x[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
                 x[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
                 x[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
 
-    return rk4_step_from
+    return rk4_step_offset
 
 
 @register_jitable

@@ -25,8 +25,8 @@ import numpy as np  # noqa: E402
 from numba.extending import register_jitable  # noqa: E402
 
 from ..dynamics import equations as eq  # noqa: E402
-from ..dynamics.angles import mod_two_pi  # noqa: E402
-from ..dynamics.integrators import rk4, rk4_from  # noqa: E402
+from ..dynamics.angles import mod_two_pi, shifted_sincos  # noqa: E402
+from ..dynamics.integrators import make_rk4_offset  # noqa: E402
 from .mapping import action_torque, observe  # noqa: E402
 
 __all__ = ["step_batch", "step_batch_parallel", "all_finite", "CFG_KEYS", "TRIG_COLUMNS"]
@@ -46,11 +46,41 @@ def _same(a, b):
 
 
 @register_jitable(inline="always")
+def _xdot_shifted(pt, x, a, k, u):
+    """The plant's vector field at ``x + a k`` for :func:`make_rk4_offset`.
+
+    ``x`` is ``(q1, q2, dq1, dq2, cos q1, sin q1, cos q2, sin q2)``: the stage's sines come
+    from the state's (:func:`~pendulab.dynamics.angles.shifted_sincos`, no libm call for
+    a small shift) and ``sin(q1 + q2)`` by the angle-sum identity.
+    """
+    c1, s1 = shifted_sincos(x[4], x[5], x[0], a * k[0])
+    c2, s2 = shifted_sincos(x[6], x[7], x[1], a * k[1])
+    return _xdot_of(pt, x[2] + a * k[2], x[3] + a * k[3], u, c1, s1, c2, s2)
+
+
+@register_jitable(inline="always")
+def _xdot_of(pt, v1, v2, u, c1, s1, c2, s2):
+    """The vector field at the angles of ``c1, s1, c2, s2`` and the velocities ``v1, v2``."""
+    a1, a2 = eq._acceleration_of(pt, s1, s2, c2, s1 * c2 + c1 * s2, v1, v2, u[0], u[1])
+    return (v1, v2, a1, a2)
+
+
+#: RK4 from a state with its sines: ``(pt, x8, k1, u, dt) -> x_next`` (4-tuple).
+_rk4_shifted = make_rk4_offset(_xdot_shifted)
+
+
+@register_jitable(inline="always")
 def _step_copy(i, pt, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew, trunc, up):
     act_code, dt, n_steps = int(cfg[0]), cfg[1], int(cfg[2])
     R, up_bonus, up_height = cfg[3], cfg[4], cfg[5]
     obs_code, vmax = int(cfg[6]), cfg[7]
     x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
+    # the sines of the state: the last call's (trig row: q1, q2, cos q1, sin q1, cos q2,
+    # sin q2) while the state's angles are still those (the caller may set the state)
+    if _same(x[0], trig[i, 0]) and _same(x[1], trig[i, 1]):
+        c1, s1, c2, s2 = trig[i, 2], trig[i, 3], trig[i, 4], trig[i, 5]
+    else:
+        c1, s1, c2, s2 = np.cos(x[0]), np.sin(x[0]), np.cos(x[1]), np.sin(x[1])
     reward = 0.0
     done = False
     if not skip[i]:
@@ -65,15 +95,8 @@ def _step_copy(i, pt, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew,
             else:
                 u2 = t
         u = (u1, u2)
-        # RK4's first stage needs sin q1, sin q2, cos q2 of the state, which the last call
-        # computed for the observation (trig row: q1, q2, cos q1, sin q1, cos q2, sin q2):
-        # reused while the state's angles are still those (the caller may set the state)
-        if _same(x[0], trig[i, 0]) and _same(x[1], trig[i, 1]):
-            a1, a2 = eq._acceleration_of(pt, trig[i, 3], trig[i, 5], trig[i, 4],
-                                         np.sin(x[0] + x[1]), x[2], x[3], u1, u2)
-            x = rk4_from(pt, x, (x[2], x[3], a1, a2), u, dt)
-        else:
-            x = rk4(pt, x, u, dt)
+        x8 = (x[0], x[1], x[2], x[3], c1, s1, c2, s2)
+        x = _rk4_shifted(pt, x8, _xdot_of(pt, x[2], x[3], u, c1, s1, c2, s2), u, dt)
         X[i, 0] = x[0]
         X[i, 1] = x[1]
         X[i, 2] = x[2]
@@ -90,7 +113,7 @@ def _step_copy(i, pt, X, A, skip, steps, trig, active, limits, Q, cfg, obs, rew,
                   + e3 * (e0 * Q[0, 3] + e1 * Q[1, 3] + e2 * Q[2, 3] + e3 * Q[3, 3]))
         reward = -cost_x - R * cost_u
         done = steps[i] >= n_steps
-    c1, s1, c2, s2 = np.cos(x[0]), np.sin(x[0]), np.cos(x[1]), np.sin(x[1])
+        c1, s1, c2, s2 = np.cos(x[0]), np.sin(x[0]), np.cos(x[1]), np.sin(x[1])
     trig[i, 0] = x[0]
     trig[i, 1] = x[1]
     trig[i, 2] = c1
