@@ -5,6 +5,14 @@ run the same body, :func:`_step_copy`: the action through the action convention,
 step of the plant, the reward, the truncation flag, the "up" flag and the observation. The
 plain environment calls the serial kernel with one copy, so that one code serves both.
 
+The RK4 step is the classic one (:func:`~pendulab.dynamics.integrators.make_rk4_offset`)
+with the sines evaluated differently from :data:`~pendulab.dynamics.integrators.rk4`: the
+state's ``cos``, ``sin`` of ``q1``, ``q2`` are libm's (kept from the last observation), each
+stage's are those rotated by the stage's small shift
+(:func:`~pendulab.dynamics.angles.shifted_sincos`: a series, libm beyond 0.125 rad) and
+``sin(q1 + q2)`` is ``s1 c2 + c1 s2``. Two ``sincos`` calls a copy-step instead of about
+twelve; the step agrees with ``integrators.rk4`` to 1e-12 (``tests/gym``), not bit for bit.
+
 The task's scalars travel in one float array ``cfg`` (layout :data:`CFG_KEYS`): fewer
 arguments make the call from Python cheaper, which is most of a small batch's step.
 """
