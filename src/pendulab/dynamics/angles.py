@@ -70,6 +70,7 @@ def shifted_sincos(c: float, s: float, q: float, d: float) -> tuple[float, float
     qd = q + d
     return np.cos(qd), np.sin(qd)
 
+
 @register_jitable
 def turn_shift(angle: float, center: float) -> float:
     """The multiple of 2 pi that brings ``angle`` within pi of ``center`` (rad).
