@@ -114,23 +114,38 @@ def rollout(pv, x0, dt, U, X, lo, hi):
 
 
 @numba.njit(cache=True)
+def _stage(pv, y, u):
+    """``(ddq1, ddq2, jacobian)`` at the stage point ``y`` (4-tuple), input ``u`` (2-tuple).
+
+    :func:`~pendulab.dynamics.equations.acceleration_and_jacobian` inlined once here (inlined
+    four times into :func:`linearize`, numba's IR checks warn).
+    """
+    return eq.acceleration_and_jacobian(pv, y[0], y[1], y[2], y[3], u[0], u[1])
+
+
+@numba.njit(cache=True)
 def linearize(pv, dt, X, U, F):
-    """Their step Jacobians ``F[i] = [A | B]`` (N, 4, 6) at ``(X[i], U[i])`` (module doc)."""
+    """Their step Jacobians ``F[i] = [A | B]`` (N, 4, 6) at ``(X[i], U[i])`` (module doc).
+
+    One evaluation per RK4 stage point gives both its accelerations (the next stage's
+    slope) and its Jacobian, from the same sines: the numbers of separate
+    ``state_derivative`` and ``jacobian`` calls, bit for bit, in 4 evaluations, not 7.
+    """
     for i in range(F.shape[0]):
         x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
         u = (U[i, 0], U[i, 1])
-        k1 = eq.state_derivative(pv, x[0], x[1], x[2], x[3], u[0], u[1])
+        a1, a2, j1 = _stage(pv, x, u)
+        k1 = (x[2], x[3], a1, a2)
         y2 = (x[0] + 0.5 * dt * k1[0], x[1] + 0.5 * dt * k1[1],
               x[2] + 0.5 * dt * k1[2], x[3] + 0.5 * dt * k1[3])
-        k2 = eq.state_derivative(pv, y2[0], y2[1], y2[2], y2[3], u[0], u[1])
+        a1, a2, j2 = _stage(pv, y2, u)
+        k2 = (y2[2], y2[3], a1, a2)
         y3 = (x[0] + 0.5 * dt * k2[0], x[1] + 0.5 * dt * k2[1],
               x[2] + 0.5 * dt * k2[2], x[3] + 0.5 * dt * k2[3])
-        k3 = eq.state_derivative(pv, y3[0], y3[1], y3[2], y3[3], u[0], u[1])
+        a1, a2, j3 = _stage(pv, y3, u)
+        k3 = (y3[2], y3[3], a1, a2)
         y4 = (x[0] + dt * k3[0], x[1] + dt * k3[1], x[2] + dt * k3[2], x[3] + dt * k3[3])
-        j1 = eq.jacobian(pv, x[0], x[1], x[2], x[3], u[0], u[1])
-        j2 = eq.jacobian(pv, y2[0], y2[1], y2[2], y2[3], u[0], u[1])
-        j3 = eq.jacobian(pv, y3[0], y3[1], y3[2], y3[3], u[0], u[1])
-        j4 = eq.jacobian(pv, y4[0], y4[1], y4[2], y4[3], u[0], u[1])
+        j4 = _stage(pv, y4, u)[2]
         for r in range(4):
             for c in range(6):
                 F[i, r, c] = 0.0
