@@ -148,7 +148,7 @@ def _mpc_step(t, x, data, b):
                          data[3], lo, hi)
     ws = kn.Workspace(X, U, b.Xn, b.Un, b.F, b.K, b.k, b.hist)
     if community:
-        it, status, mu = _community.solve(problem, opts, ws)
+        it, status, mu = _community.solve(problem, opts, ws, b.Ft)
     else:
         it, status, mu = kn.solve(problem, opts, ws, False, b.Ft)
         st[_MU] = min(max(mu, opts[kn.O_MU_MIN]), opts[kn.O_MU_MAX])

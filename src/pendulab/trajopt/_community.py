@@ -124,40 +124,51 @@ def _stage(pv, y, u):
 
 
 @numba.njit(cache=True)
-def linearize(pv, dt, X, U, F):
-    """Their step Jacobians ``F[i] = [A | B]`` (N, 4, 6) at ``(X[i], U[i])`` (module doc).
+def _knot(pv, dt, x, u, F, i):
+    """Their step Jacobian ``F[i]`` at ``(x, u)`` (4-, 2-tuples); returns the RK4 step of ``u``.
 
     One evaluation per RK4 stage point gives both its accelerations (the next stage's
     slope) and its Jacobian, from the same sines: the numbers of separate
-    ``state_derivative`` and ``jacobian`` calls, bit for bit, in 4 evaluations, not 7.
+    ``state_derivative`` and ``jacobian`` calls, bit for bit, in 4 evaluations, not 7;
+    the returned step is :data:`~pendulab.dynamics.integrators.rk4`'s, bit for bit.
     """
+    a1, a2, j1 = _stage(pv, x, u)
+    k1 = (x[2], x[3], a1, a2)
+    y2 = (x[0] + 0.5 * dt * k1[0], x[1] + 0.5 * dt * k1[1],
+          x[2] + 0.5 * dt * k1[2], x[3] + 0.5 * dt * k1[3])
+    a1, a2, j2 = _stage(pv, y2, u)
+    k2 = (y2[2], y2[3], a1, a2)
+    y3 = (x[0] + 0.5 * dt * k2[0], x[1] + 0.5 * dt * k2[1],
+          x[2] + 0.5 * dt * k2[2], x[3] + 0.5 * dt * k2[3])
+    a1, a2, j3 = _stage(pv, y3, u)
+    k3 = (y3[2], y3[3], a1, a2)
+    y4 = (x[0] + dt * k3[0], x[1] + dt * k3[1], x[2] + dt * k3[2], x[3] + dt * k3[3])
+    a1, a2, j4 = _stage(pv, y4, u)
+    k4 = (y4[2], y4[3], a1, a2)
+    for r in range(4):
+        for c in range(6):
+            F[i, r, c] = 0.0
+        F[i, r, r] = 1.0
+    F[i, 0, 2] = dt
+    F[i, 1, 3] = dt
+    for r in range(2):
+        for c in range(4):
+            o = 6 * r + c
+            F[i, 2 + r, c] += dt * (j1[o] + 2.0 * j2[o] + 2.0 * j3[o] + j4[o]) / 6.0
+        for c in range(2):
+            F[i, 2 + r, 4 + c] = dt * j1[6 * r + 4 + c]
+    w = dt / 6.0
+    return (x[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            x[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            x[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            x[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]))
+
+
+@numba.njit(cache=True)
+def linearize(pv, dt, X, U, F):
+    """Their step Jacobians ``F[i] = [A | B]`` (N, 4, 6) at ``(X[i], U[i])`` (module doc)."""
     for i in range(F.shape[0]):
-        x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3])
-        u = (U[i, 0], U[i, 1])
-        a1, a2, j1 = _stage(pv, x, u)
-        k1 = (x[2], x[3], a1, a2)
-        y2 = (x[0] + 0.5 * dt * k1[0], x[1] + 0.5 * dt * k1[1],
-              x[2] + 0.5 * dt * k1[2], x[3] + 0.5 * dt * k1[3])
-        a1, a2, j2 = _stage(pv, y2, u)
-        k2 = (y2[2], y2[3], a1, a2)
-        y3 = (x[0] + 0.5 * dt * k2[0], x[1] + 0.5 * dt * k2[1],
-              x[2] + 0.5 * dt * k2[2], x[3] + 0.5 * dt * k2[3])
-        a1, a2, j3 = _stage(pv, y3, u)
-        k3 = (y3[2], y3[3], a1, a2)
-        y4 = (x[0] + dt * k3[0], x[1] + dt * k3[1], x[2] + dt * k3[2], x[3] + dt * k3[3])
-        j4 = _stage(pv, y4, u)[2]
-        for r in range(4):
-            for c in range(6):
-                F[i, r, c] = 0.0
-            F[i, r, r] = 1.0
-        F[i, 0, 2] = dt
-        F[i, 1, 3] = dt
-        for r in range(2):
-            for c in range(4):
-                o = 6 * r + c
-                F[i, 2 + r, c] += dt * (j1[o] + 2.0 * j2[o] + 2.0 * j3[o] + j4[o]) / 6.0
-            for c in range(2):
-                F[i, 2 + r, 4 + c] = dt * j1[6 * r + 4 + c]
+        _knot(pv, dt, (X[i, 0], X[i, 1], X[i, 2], X[i, 3]), (U[i, 0], U[i, 1]), F, i)
 
 
 @numba.njit(cache=True)
@@ -236,8 +247,13 @@ def backward_pass(pr, ws, regu, a):
 
 
 @numba.njit(cache=True)
-def forward_pass(pr, ws, a):
-    """The full step ``u = U + k + K (x - X)`` of input ``a`` into ``Xn``, ``Un``; its cost."""
+def forward_pass(pr, ws, a, Fn=None):
+    """The full step ``u = U + k + K (x - X)`` of input ``a`` into ``Xn``, ``Un``; its cost.
+
+    With ``Fn`` (N, 4, 6), also the trial's step Jacobians (:func:`linearize` at ``(Xn,
+    Un)``, bit for bit): a knot whose input is inside the limits steps with the same RK4
+    stages its Jacobian needs.
+    """
     pv, dt, lo, hi = pr.pv, pr.dt, pr.lo, pr.hi
     X, U, K, k, Xn, Un = ws.X, ws.U, ws.K, ws.k, ws.Xn, ws.Un
     for j in range(4):
@@ -248,16 +264,28 @@ def forward_pass(pr, ws, a):
             v += K[i, a, j] * (Xn[i, j] - X[i, j])
         Un[i, a] = v
         Un[i, 1 - a] = 0.0
-        u = (_clip(Un[i, 0], lo[0], hi[0]), _clip(Un[i, 1], lo[1], hi[1]))
-        xn = rk4(pv, (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3]), u, dt)
+        x = (Xn[i, 0], Xn[i, 1], Xn[i, 2], Xn[i, 3])
+        uf = (Un[i, 0], Un[i, 1])
+        u = (_clip(uf[0], lo[0], hi[0]), _clip(uf[1], lo[1], hi[1]))
+        if Fn is None:
+            xn = rk4(pv, x, u, dt)
+        elif u[0] == uf[0] and u[1] == uf[1]:
+            xn = _knot(pv, dt, x, uf, Fn, i)
+        else:
+            _knot(pv, dt, x, uf, Fn, i)
+            xn = rk4(pv, x, u, dt)
         for j in range(4):
             Xn[i + 1, j] = xn[j]
     return cost(pr, Xn, Un, a)
 
 
 @numba.njit(cache=True)
-def solve(pr, opts, ws):
+def solve(pr, opts, ws, Fn=None):
     """Their iLQR on ``pr`` from the inputs ``ws.U`` (module doc); works in place in ``ws``.
+
+    With a work array ``Fn`` (N, 4, 6), each forward pass writes its trial's Jacobians there
+    and an accepted step takes them, so only the first iteration linearises (the same
+    numbers: a rejected step leaves ``X``, ``U`` and so ``F`` as they were).
 
     Returns ``(n_iterations, status, mu)`` as :func:`~._kernels.solve` does (``ST_*``
     codes: converged when the expected reduction fell below ``atol``). ``hist[0..n]``
@@ -279,12 +307,15 @@ def solve(pr, opts, ws):
     it = 0
     for _ in range(int(opts[O_MAX_ITER])):
         it += 1
-        linearize(pv, dt, X, U, F)
+        if Fn is None or it == 1:
+            linearize(pv, dt, X, U, F)
         expected = backward_pass(pr, ws, regu, a)
-        Jn = forward_pass(pr, ws, a)
+        Jn = forward_pass(pr, ws, a, Fn)
         if J - Jn > 0.0:
             X[:] = Xn
             U[:N] = Un[:N]
+            if Fn is not None:
+                F[:] = Fn
             J = Jn
             regu *= opts[O_MU_DOWN]
         else:
