@@ -8,9 +8,9 @@ ideal model. Prints the median and 99th percentile of the controller call time.
 ``--part community``: the ``ilqr-mpc-community`` entry on the robustness-v2 board (N = 100
 at 2 ms, up to 10 iterations, 5000 steps per task; ``--controller``, ``--protocol`` for
 another MPC entry and protocol, e.g. ``ilqr-mpc`` under ``paper``). One perturbed task
-(``--step-task``) is run as Python calls to time each control step (median, and the
-iterations per step); then every ``--every``-th task of the benchmark runs as the
-leaderboard runs it
+(``--step-task``) is run as Python calls to time each control step (median CPU time of
+this process per call, and the iterations per step); then every ``--every``-th task of
+the benchmark runs as the leaderboard runs it
 (:func:`pendulab.benchmark.tasks.run_task`, the compiled loop), timed in CPU seconds of
 this process (the machine is shared: wall time counts the other processes too). ``--json
 FILE`` saves each task's outcome and time, so two versions of the code compare by their
@@ -80,10 +80,11 @@ def _spec(robot: str, controller: str, protocol: str):
 
 def community_steps(robot: str, index: int, controller: str = ENTRY,
                     protocol: str = PROTOCOL) -> tuple[float, float, int]:
-    """Median us per MPC call, mean iterations and MPC steps of task ``index`` (Python calls).
+    """Median CPU us per MPC call, mean iterations and MPC steps of task ``index``.
 
-    The plant and effects of the task; no filter (the task's variant is ``none``). The plant
-    steps with RK4 at the control step, as the benchmark's simulation does.
+    Python calls, each timed in CPU time of this process; the plant and effects of the
+    task; no filter (the task's variant is ``none``). The plant steps with RK4 at the
+    control step, as the benchmark's simulation does.
     """
     from pendulab.benchmark.criteria import RunContext
     from pendulab.benchmark.tasks import _plant_and_effects, benchmark_controller, make_tasks
@@ -103,9 +104,9 @@ def community_steps(robot: str, index: int, controller: str = ENTRY,
     ctrl.reset()
     x, times, iters = np.zeros(4), [], []
     for i in range(int(round(settings.t_final / settings.dt))):
-        start = time.perf_counter()
+        start = time.process_time()
         u = ctrl(i * settings.dt, x)
-        elapsed = time.perf_counter() - start
+        elapsed = time.process_time() - start
         if getattr(ctrl, "active", "primary") == "primary":
             times.append(elapsed)
             iters.append(mpc.last_iterations)
@@ -134,7 +135,7 @@ def community_tasks(robot: str, every: int, controller: str = ENTRY,
 def community(robot: str, every: int, step_task: int, out: str | None,
               compare: str | None, controller: str = ENTRY, protocol: str = PROTOCOL) -> None:
     us, iters, n = community_steps(robot, step_task, controller, protocol)
-    print(f"{controller} {robot}, {protocol} task {step_task}: median {us:.0f} us per MPC "
+    print(f"{controller} {robot}, {protocol} task {step_task}: median {us:.0f} us CPU per MPC "
           f"step, {iters:.2f} iterations per step ({n} MPC steps)")
     rows = community_tasks(robot, every, controller, protocol)
     cpu = [r["cpu"] for r in rows]
