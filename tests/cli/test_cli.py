@@ -96,3 +96,13 @@ def test_bad_x0_is_an_argparse_error(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "pendulab.cli.main", "simulate", "--x0", "1 2",
                            "--out", str(tmp_path)], capture_output=True, text=True)
     assert proc.returncode == 2 and "expected 4 numbers" in proc.stderr
+
+
+def test_python_dash_m_pendulab_is_the_command():
+    """``python -m pendulab`` runs the same command line (exit codes included)."""
+    ok = subprocess.run([sys.executable, "-m", "pendulab", "--help"], capture_output=True,
+                        text=True)
+    assert ok.returncode == 0 and "leaderboard" in ok.stdout
+    bad = subprocess.run([sys.executable, "-m", "pendulab", "benchmark", "--robot", "nobot"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr

@@ -1,0 +1,8 @@
+"""``python -m pendulab``: the ``pendulab`` command (:func:`pendulab.cli.main.main`)."""
+
+import sys
+
+from .cli.main import main
+
+if __name__ == "__main__":
+    sys.exit(main())
