@@ -32,6 +32,7 @@ LAYERS: dict[str, float] = {
     "benchmark": 7,
     "tune": 8,
     "cli": 9,
+    "__main__": 10,  # ``python -m pendulab``: the command
 }
 #: Third-party packages only these units may import (anywhere in their modules).
 ONLY_IN = {"matplotlib": {"viz", "cli"}}
