@@ -108,3 +108,15 @@ def test_record_refuses_bad_options():
         record.build(design_model("acrobot"), max_iter=0, **SMALL)
     with pytest.raises(OptionError, match="horizon N"):
         record.build(design_model("acrobot"), N=1, **SMALL)
+
+
+def test_balancing_lqr_weights_are_options():
+    """``lqr_Q`` / ``lqr_R`` set the balancing LQR (and its cost-to-go, the MPC's top cost)."""
+    from pendulab.control.lqr import LQRController
+
+    design = design_model("pendubot")
+    Q, R = [0.97, 0.93, 0.65, 0.43], 0.0107
+    rti = controller_record("library-rti").build(design, lqr_Q=Q, lqr_R=R, **SMALL)
+    shipped = controller_record("library-rti").build(design, **SMALL)
+    assert np.allclose(rti.lqr.S, LQRController(design, Q=Q, R=R).S)
+    assert not np.allclose(rti.lqr.S, shipped.lqr.S)

@@ -271,7 +271,9 @@ def library_settings(params: ModelParams, name: str, given: dict[str, Any]
     if speeds is not None and np.size(speeds):
         starts = np.vstack([starts, upright_starts(speeds)])
     swingup = FastSwingup.from_preset(params.robot, tvlqr_Q=settings.pop("tvlqr_Q", None),
-                                      tvlqr_R=settings.pop("tvlqr_R", None))
+                                      tvlqr_R=settings.pop("tvlqr_R", None),
+                                      lqr_Q=settings.pop("lqr_Q", None),
+                                      lqr_R=settings.pop("lqr_R", None))
     settings["stride"] = int(settings["stride"])
     settings["min_left"] = float(settings["min_left"])
     return settings, starts, swingup
