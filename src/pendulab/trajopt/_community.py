@@ -76,10 +76,11 @@ def active_input(pv, lo, hi):
 
 
 @numba.njit(cache=True)
-def cost(pr, X, U, a):
+def cost(pr, X, U, a, E=None):
     """Their cost of ``(X, U)`` (N+1 knots) with the active input ``a``.
 
-    ``scale sum_{i<N} (sum_j Q_jj e_ij^2 + R_aa du_i^2) + sum_j Qf_jj e_Nj^2``.
+    ``scale sum_{i<N} (sum_j Q_jj e_ij^2 + R_aa du_i^2) + sum_j Qf_jj e_Nj^2``. With ``E``
+    (N+1, 4), also the errors ``e`` (:func:`_error`), which :func:`_backward` reads.
     """
     Xref, Uref, Wx, Wu, n_track, scale = pr.Xref, pr.Uref, pr.Wx, pr.Wu, pr.n_track, \
         pr.scale
@@ -88,6 +89,9 @@ def cost(pr, X, U, a):
     for i in range(N):
         ph = 0 if i < n_track else 1
         e = _error(X, i, Xref, i)
+        if E is not None:
+            for j in range(4):
+                E[i, j] = e[j]
         du = U[i, a] - Uref[i, a]
         c = Wu[ph, a, a] * du * du
         for j in range(4):
@@ -95,6 +99,9 @@ def cost(pr, X, U, a):
         J += c
     ph = 0 if N < n_track else 1
     e = _error(X, N, Xref, N)
+    if E is not None:
+        for j in range(4):
+            E[N, j] = e[j]
     f = 0.0
     for j in range(4):
         f += Wx[ph, 1, j, j] * e[j] * e[j]
@@ -177,26 +184,41 @@ def backward_pass(pr, ws, regu, a):
 
     Returns the expected cost reduction ``sum(-Qu k - k Quu k / 2)``.
     """
-    Xref, Uref, Wx, Wu, n_track, scale = pr.Xref, pr.Uref, pr.Wx, pr.Wu, pr.n_track, \
-        pr.scale
-    X, U, F, K, k = ws.X, ws.U, ws.F, ws.K, ws.k
-    N = X.shape[0] - 1
-    Vx = np.empty(4)
-    Vxx = np.zeros((4, 4))
-    Qx = np.empty(4)
-    Qux = np.empty(4)
-    Qxx = np.empty((4, 4))
-    P = np.empty((4, 4))
-    b = np.empty(4)
+    E = np.empty((ws.X.shape[0], 4))
+    cost(pr, ws.X, ws.U, a, E)
+    return _backward(pr, ws.U, ws.F, E, ws.K, ws.k, regu, a, np.empty(_N_SCRATCH))
+
+
+#: Length of :func:`_backward`'s scratch array (``Vx``, ``Vxx``, ``Qx``, ``Qux``, ``Qxx``,
+#: ``P``, ``b``).
+_N_SCRATCH = 4 + 16 + 4 + 4 + 16 + 16 + 4
+
+
+@numba.njit(cache=True)
+def _backward(pr, U, F, E, K, k, regu, a, w):
+    """:func:`backward_pass` on the inputs ``U``, Jacobians ``F`` and errors ``E`` (N+1, 4).
+
+    ``w`` (``_N_SCRATCH``) is scratch space, so the sweep allocates nothing.
+    """
+    Uref, Wx, Wu, n_track, scale = pr.Uref, pr.Wx, pr.Wu, pr.n_track, pr.scale
+    N = E.shape[0] - 1
+    Vx = w[0:4]
+    Vxx = w[4:20].reshape((4, 4))
+    Qx = w[20:24]
+    Qux = w[24:28]
+    Qxx = w[28:44].reshape((4, 4))
+    P = w[44:60].reshape((4, 4))
+    b = w[60:64]
+    Vxx[:] = 0.0
     ph = 0 if N < n_track else 1
-    e = _error(X, N, Xref, N)
+    e = E[N]
     for j in range(4):
         Vx[j] = 2.0 * Wx[ph, 1, j, j] * e[j]
         Vxx[j, j] = 2.0 * Wx[ph, 1, j, j]
     expected = 0.0
     for i in range(N - 1, -1, -1):
         ph = 0 if i < n_track else 1
-        e = _error(X, i, Xref, i)
+        e = E[i]
         for r in range(4):
             b[r] = F[i, r, 4 + a]
         # P = Vxx A
@@ -254,8 +276,16 @@ def forward_pass(pr, ws, a, Fn=None):
     Un)``, bit for bit): a knot whose input is inside the limits steps with the same RK4
     stages its Jacobian needs.
     """
+    return _forward(pr, ws.X, ws.U, ws.K, ws.k, ws.Xn, ws.Un, Fn, None, a)
+
+
+@numba.njit(cache=True)
+def _forward(pr, X, U, K, k, Xn, Un, Fn, En, a):
+    """:func:`forward_pass` from the iterate ``(X, U)`` into ``(Xn, Un)``, ``Fn``.
+
+    With ``En`` (N+1, 4), also the trial's errors (:func:`cost`).
+    """
     pv, dt, lo, hi = pr.pv, pr.dt, pr.lo, pr.hi
-    X, U, K, k, Xn, Un = ws.X, ws.U, ws.K, ws.k, ws.Xn, ws.Un
     for j in range(4):
         Xn[0, j] = X[0, j]
     for i in range(X.shape[0] - 1):
@@ -276,7 +306,7 @@ def forward_pass(pr, ws, a, Fn=None):
             xn = rk4(pv, x, u, dt)
         for j in range(4):
             Xn[i + 1, j] = xn[j]
-    return cost(pr, Xn, Un, a)
+    return cost(pr, Xn, Un, a, En)
 
 
 @numba.njit(cache=True)
@@ -285,37 +315,52 @@ def solve(pr, opts, ws, Fn=None):
 
     With a work array ``Fn`` (N, 4, 6), each forward pass writes its trial's Jacobians there
     and an accepted step takes them, so only the first iteration linearises (the same
-    numbers: a rejected step leaves ``X``, ``U`` and so ``F`` as they were).
+    numbers: a rejected step leaves ``X``, ``U`` and so ``F`` as they were). An accepted
+    step swaps the iterate's and the trial's arrays (``X``, ``U``, ``F``, the errors)
+    rather than copying them; the iterate is copied back into ``ws`` once, at the end
+    (``ws.Xn``, ``ws.Un``, ``Fn`` then hold some trial or iterate).
 
     Returns ``(n_iterations, status, mu)`` as :func:`~._kernels.solve` does (``ST_*``
     codes: converged when the expected reduction fell below ``atol``). ``hist[0..n]``
     holds the cost after each iteration; ``K``, ``k`` the gains of the last backward pass.
     """
     pv, lo, hi, dt = pr.pv, pr.lo, pr.hi, pr.dt
-    X, U, Xn, Un, F, hist = ws.X, ws.U, ws.Xn, ws.Un, ws.F, ws.hist
+    X, U, Xn, Un, F, K, k, hist = ws.X, ws.U, ws.Xn, ws.Un, ws.F, ws.K, ws.k, ws.hist
     a = active_input(pv, lo, hi)
     N = X.shape[0] - 1
     for i in range(N):
         U[i, 1 - a] = 0.0
+    E = np.empty((N + 1, 4))
+    En = np.empty((N + 1, 4))
+    w = np.empty(_N_SCRATCH)
     rollout(pv, pr.x0, dt, U, X, lo, hi)
-    J = cost(pr, X, U, a)
+    J = cost(pr, X, U, a, E)
     hist[0] = J
     regu = opts[O_MU0]
     if not np.isfinite(J):
         return 0, ST_NONFINITE, regu
+    Ft = F
+    if Fn is not None:
+        Ft = Fn
+    swapped = False
     status = ST_MAX_ITER
     it = 0
     for _ in range(int(opts[O_MAX_ITER])):
         it += 1
         if Fn is None or it == 1:
             linearize(pv, dt, X, U, F)
-        expected = backward_pass(pr, ws, regu, a)
-        Jn = forward_pass(pr, ws, a, Fn)
+        expected = _backward(pr, U, F, E, K, k, regu, a, w)
+        if Fn is None:
+            Jn = _forward(pr, X, U, K, k, Xn, Un, None, En, a)
+        else:
+            Jn = _forward(pr, X, U, K, k, Xn, Un, Ft, En, a)
         if J - Jn > 0.0:
-            X[:] = Xn
-            U[:N] = Un[:N]
+            X, Xn = Xn, X
+            U, Un = Un, U
+            E, En = En, E
+            swapped = not swapped
             if Fn is not None:
-                F[:] = Fn
+                F, Ft = Ft, F
             J = Jn
             regu *= opts[O_MU_DOWN]
         else:
@@ -329,4 +374,9 @@ def solve(pr, opts, ws, Fn=None):
         if expected < opts[O_ATOL]:
             status = ST_CONVERGED
             break
+    if swapped:
+        ws.X[:] = X
+        ws.U[:N] = U[:N]
+        if Fn is not None:
+            ws.F[:] = F
     return it, status, regu
