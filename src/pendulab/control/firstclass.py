@@ -57,7 +57,7 @@ def bind_parts(kernel: Callable[..., Any], parts: tuple[Callable[..., Any], ...]
     kernel : callable
         As :func:`typed_kernel`'s.
     parts : tuple of compiled functions
-        Two or three: the compiled parts (numba dispatchers).
+        One to three: the compiled parts (numba dispatchers).
     part_types : tuple of numba FunctionType
         Their types, as :func:`typed_kernel`'s.
 
@@ -71,13 +71,25 @@ def bind_parts(kernel: Callable[..., Any], parts: tuple[Callable[..., Any], ...]
     Raises
     ------
     ValueError
-        If ``parts`` is not two or three functions, or its length is not ``part_types``'.
+        If ``parts`` is not one to three functions, or its length is not ``part_types``'.
     """
-    if len(parts) != len(part_types) or len(parts) not in (2, 3):
-        raise ValueError(f"bind_parts binds two or three parts with their types, got "
+    if len(parts) != len(part_types) or len(parts) not in (1, 2, 3):
+        raise ValueError(f"bind_parts binds one to three parts with their types, got "
                          f"{len(parts)} parts and {len(part_types)} types")
     typed = typed_kernel(kernel, part_types)
-    if len(parts) == 2:
+    if len(parts) == 1:
+        only, = parts
+
+        @numba.njit
+        def bound1(t, x, data):
+            return typed(t, x, data, only)
+
+        @numba.njit
+        def specialised1(t, x, data):
+            return kernel(t, x, data, only)
+
+        bound, specialised = bound1, specialised1
+    elif len(parts) == 2:
         first, second = parts
 
         @numba.njit

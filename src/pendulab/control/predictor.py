@@ -24,18 +24,20 @@ controller is.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 from typing import Any
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
 
 from .._typing import ControllerLike, FloatArray
 from ..contracts import CompiledPolicy, Controller, as_state, as_torque
 from ..dynamics.integrators import pendulum_xdot, rk4
+from ..dynamics.kernels import POLICY_TYPE
 from ..errors import OptionError
 from ..params import ModelParams
+from .firstclass import bind_parts
 
 __all__ = ["DelayPredictor", "DEFAULT_RATIO", "predictor_step", "predictor_store"]
 
@@ -207,21 +209,25 @@ class DelayPredictor(Controller):
                 **({"details": inner()} if callable(inner) else {})}
 
 
-@functools.cache
+@register_jitable
+def _predicted(t: float, x: tuple[float, float, float, float], data: FloatArray,
+               inner: Callable[..., tuple[float, float]]) -> tuple[float, float]:
+    """The predictor over the compiled ``inner`` (data: the predictor's, then inner's)."""
+    end = _offsets(data)[3]
+    y = predictor_step(x, data)
+    u1, u2 = inner(t, y, data[end:])
+    predictor_store(u1, u2, data)
+    return u1, u2
+
+
 def _predictor_fn(inner: Callable[..., tuple[float, float]]
                   ) -> Callable[..., tuple[float, float]]:
-    """Compiled :class:`DelayPredictor` over a compiled controller (one per controller)."""
+    """Compiled :class:`DelayPredictor` over a compiled controller.
 
-    @numba.njit
-    def predicted(t: float, x: tuple[float, float, float, float], data: FloatArray
-                  ) -> tuple[float, float]:
-        end = _offsets(data)[3]
-        y = predictor_step(x, data)
-        u1, u2 = inner(t, y, data[end:])
-        predictor_store(u1, u2, data)
-        return u1, u2
-
-    return predicted
+    :func:`_predicted` bound to it (:func:`~.firstclass.bind_parts`): compiled once over a
+    first-class function and cached on disk, the process compiling only the binding.
+    """
+    return bind_parts(_predicted, (inner,), (POLICY_TYPE,))
 
 
 @numba.njit(cache=True)
