@@ -116,21 +116,27 @@ def test_the_bound_is_configurable(monkeypatch):
         cached_value(Path("unused.txt"), lambda: pytest.fail("computed"), _read, _write)
 
 
+def _trajectory(key: int):
+    """A small trajectory whose every state entry is ``key``."""
+    from pendulab.trajopt import Trajectory
+
+    t = np.linspace(0.0, 1.0, 201)
+    return Trajectory(t=t, X=np.full((201, 4), float(key)), U=np.zeros((201, 2)))
+
+
 def _worker(folder: str, seed: int, n: int) -> int:
     """Read or solve random trajectories through the real cache; return how many solved."""
     from pendulab.control.swingup import cached_trajectory
-    from pendulab.trajopt import Trajectory
 
     rng = np.random.default_rng(seed)
     solved = 0
     for _ in range(n):
         key = int(rng.integers(8))
 
-        def solve(key: int = key) -> Trajectory:
+        def solve(key: int = key):
             nonlocal solved
             solved += 1
-            t = np.linspace(0.0, 1.0, 201)
-            return Trajectory(t=t, X=np.full((201, 4), float(key)), U=np.zeros((201, 2)))
+            return _trajectory(key)
 
         traj = cached_trajectory(Path(folder) / f"traj-{key}.csv", solve)
         assert traj.X.shape == (201, 4) and np.all(traj.X == key)  # whole, and its own
@@ -140,10 +146,18 @@ def _worker(folder: str, seed: int, n: int) -> int:
 def test_parallel_workers_reading_files_others_evict_never_fail(tmp_path, monkeypatch):
     """Four processes share a cache bounded to about two of its eight files: the files each
     reads are evicted all the time by the others' writes; every read is whole or solved."""
-    monkeypatch.setenv(MAX_MB_VARIABLE, str(2.5 * 24e-3))  # a file is about 24 kB
+    from pendulab.control.swingup import cached_trajectory
+
+    probe = tmp_path / "probe"
+    cached_trajectory(probe / "traj-1.csv", lambda: _trajectory(1))
+    file_bytes = (probe / "traj-1.csv").stat().st_size  # the real size of one file
+    shared = tmp_path / "shared"
+    monkeypatch.setenv(MAX_MB_VARIABLE, str(2.5 * file_bytes / 1e6))
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(4) as pool:
-        solved = pool.starmap(_worker, [(str(tmp_path), seed, 60) for seed in range(4)])
-    assert sum(solved) > 8  # evicted files were solved again
-    assert sum(p.stat().st_size for p in tmp_path.iterdir()) <= 2.5 * 24e3 + 24e3
-    assert not list(tmp_path.glob("*.tmp*"))
+        solved = pool.starmap(_worker, [(str(shared), seed, 60) for seed in range(4)])
+    # Each worker alone sees 8 keys through a cache of 2: it solves far more than 8 even
+    # when the others never run alongside it (without eviction all four together solve 8).
+    assert min(solved) > 8 and sum(solved) > 4 * 8
+    assert sum(p.stat().st_size for p in shared.iterdir()) <= 3.5 * file_bytes
+    assert not list(shared.glob("*.tmp*"))
