@@ -50,7 +50,7 @@ from .reset import ResetPID, reset_end
 from .tvlqr import TVLQRController
 
 __all__ = ["PlanLibrary", "LibrarySupervisor", "reset_ends", "upright_starts", "nearest_knot",
-           "mirror", "library_settings"]
+           "mirror", "library_settings", "time_to_up"]
 
 
 def reset_ends(params: ModelParams, grid: int, gains: ArrayLike = (10.0, 0.1, 1.0),
@@ -110,22 +110,26 @@ def mirror(traj: Any) -> Trajectory:
 
 
 @numba.njit(cache=True)
-def nearest_knot(x: FloatArray, X: FloatArray, R: FloatArray) -> tuple[int, float]:
-    """Index of the knot nearest ``x`` (4,): argmin over ``k`` of ``|R_k e_k|^2``.
+def nearest_knot(x: FloatArray, X: FloatArray, R: FloatArray, bias: FloatArray
+                 ) -> tuple[int, float]:
+    """Index of the knot that scores lowest for ``x`` (4,): argmin of ``bias_k + |R_k e_k|^2``.
 
     ``X`` (M, 4) the knots, ``R`` (M, 4, 4) upper-triangular factors of their metrics
     (``S_k = R_k^T R_k``, so the distance is ``e_k^T S_k e_k``); ``e_k = x - X_k`` with the
-    angle differences wrapped. A knot is left as soon as its partial sum exceeds the best.
-    Returns the index and the distance.
+    angle differences wrapped; ``bias`` (M,) >= 0, a score added to each knot's distance
+    (zeros: the nearest knot). A knot is left as soon as its partial sum exceeds the best.
+    Returns the index and its score.
     """
     best, best_d = 0, np.inf
     e = np.empty(4)
     for k in range(X.shape[0]):
+        d = bias[k]
+        if d >= best_d:
+            continue
         for c in range(4):
             e[c] = x[c] - X[k, c]
         e[0] = wrap_to_pi(e[0])
         e[1] = wrap_to_pi(e[1])
-        d = 0.0
         for r in range(4):
             row = 0.0
             for c in range(r, 4):
@@ -136,6 +140,28 @@ def nearest_knot(x: FloatArray, X: FloatArray, R: FloatArray) -> tuple[int, floa
         if d < best_d:
             best, best_d = k, d
     return best, best_d
+
+
+def time_to_up(nominal: Any, l1: float, l2: float, miss: float = 1.0) -> FloatArray:
+    """For each knot of ``nominal``, the time (s) its plan takes from there to be "up".
+
+    ``nominal``: a plan with knot times ``t`` (n,) (s) and states ``X`` (n, 4) (a
+    :class:`~pendulab.trajopt.Trajectory` or a TVLQR's nominal). "Up" is the leaderboards'
+    rule (SPEC.md 9: the end-effector height above ``0.9 (l1 + l2)``, links ``l1``, ``l2``
+    in m; :func:`~pendulab.benchmark.scores.is_up`). Returns (n,) s: 0 at an up knot; from a
+    knot after which the plan is never up, the time to its end plus ``miss`` (s: the plan
+    ends short of the up region and the pendulum must still be brought up from there).
+    """
+    from ..benchmark.scores import is_up
+
+    up = np.flatnonzero(is_up(nominal.X, l1, l2))
+    n = nominal.t.size
+    nxt = np.full(n, n - 1)  # the first up knot at or after each knot, else the last
+    at = np.searchsorted(up, np.arange(n))
+    ok = at < up.size
+    nxt[ok] = up[at[ok]]
+    return np.asarray(nominal.t[nxt] - nominal.t + np.where(ok, 0.0, float(miss)),
+                      dtype=np.float64)
 
 
 def _plan_path(base_key: str, settings: dict[str, Any]) -> os.PathLike:
@@ -165,15 +191,20 @@ class PlanLibrary:
     cache : bool
         Read / write the plans in ``cache_dir("library")`` and the designs in
         ``cache_dir("tvlqr")``.
+    time_weight : float
+        A lookup scores a knot by its distance ``e^T S_k e`` plus ``time_weight`` (1/s)
+        times its plan's :func:`time_to_up` from there (0: the nearest knot; > 0 prefers,
+        among near knots, those whose plan is "up" soonest).
 
     Attributes ``plans`` (list of TVLQRController), ``X`` (M, 4), ``S`` (M, 4, 4) (and its
     factor ``R``, :func:`nearest_knot`) of the M knots where a plan can be joined,
-    ``plan_of`` (M,) and ``knot_of`` (M,) (the plan and knot of each).
+    ``plan_of`` (M,) and ``knot_of`` (M,) (the plan and knot of each), ``time_up`` (M,) (s,
+    :func:`time_to_up` of each) and ``bias`` (M,) (``time_weight * time_up``).
     """
 
     def __init__(self, supervisor: ReplanSupervisor, starts: ArrayLike, *,
                  mirrored: bool = True, stride: int = 1, min_left: float = 0.0,
-                 cache: bool = True) -> None:
+                 cache: bool = True, time_weight: float = 0.0) -> None:
         from .swingup import _problem_key, cache_dir, cached_trajectory
 
         starts = np.atleast_2d(np.asarray(starts, dtype=np.float64))
@@ -182,6 +213,8 @@ class PlanLibrary:
                               f"{starts.shape}")
         if int(stride) < 1:
             raise OptionError(f"stride must be a whole number of knots >= 1, got {stride!r}")
+        if not (np.isfinite(time_weight) and time_weight >= 0):
+            raise OptionError(f"time_weight must be a number >= 0 (1/s), got {time_weight!r}")
         sup = supervisor
         settings = {"horizons": list(sup.horizons), "accept": sup.accept,
                     "options": asdict(sup.options)}
@@ -210,10 +243,18 @@ class PlanLibrary:
         self.R = np.ascontiguousarray(np.swapaxes(np.linalg.cholesky(self.S), 1, 2))
         self.plan_of = np.concatenate([np.full(k.size, i) for i, k in enumerate(knots)])
         self.knot_of = np.concatenate(knots)
+        params = sup.params
+        self.time_up = np.concatenate([time_to_up(p.nominal, params.l1, params.l2)[k]
+                                       for p, k in zip(self.plans, knots)])
+        self.bias = np.ascontiguousarray(float(time_weight) * self.time_up)
 
     def nearest(self, x: ArrayLike) -> tuple[int, int, float]:
-        """The plan, knot and distance ``e^T S_k e`` of the knot nearest ``x`` (4,)."""
-        k, d = nearest_knot(np.asarray(x, dtype=np.float64), self.X, self.R)
+        """The plan, knot and score of the knot that scores lowest for ``x`` (4,).
+
+        The score is ``e^T S_k e + bias_k`` (:func:`nearest_knot`; with ``time_weight`` 0
+        the distance of the nearest knot).
+        """
+        k, d = nearest_knot(np.asarray(x, dtype=np.float64), self.X, self.R, self.bias)
         return int(self.plan_of[k]), int(self.knot_of[k]), float(d)
 
 
@@ -222,18 +263,20 @@ class LibrarySupervisor(ReplanSupervisor):
 
     ``starts`` (n, 4): the library's start states (:class:`PlanLibrary`, mirrored);
     ``plan_R``: the plans' iLQR input weight (default the swing-up's ``R``; the plan from the
-    hanging rest keeps ``fast-tvlqr``'s); the other parameters are the supervisor's.
+    hanging rest keeps ``fast-tvlqr``'s); ``time_weight`` (1/s): the lookup's weight on the
+    knots' time to "up" (:class:`PlanLibrary`); the other parameters are the supervisor's.
     ``planning_times`` keeps the lookups' times.
     """
 
     def __init__(self, params: ModelParams, swingup: FastSwingup, dt: float = FAST_TIMING.dt,
                  *, starts: ArrayLike, stride: int = 1, min_left: float = 0.0,
-                 cache: bool = True, plan_R: float | None = None, **options: Any) -> None:
+                 cache: bool = True, plan_R: float | None = None, time_weight: float = 0.0,
+                 **options: Any) -> None:
         super().__init__(params, swingup, dt, **options)
         if plan_R is not None:
             self._base = replace(swingup, R=float(plan_R)).problem(params, self.dt)
         self.library = PlanLibrary(self, starts, stride=stride, min_left=min_left,
-                                   cache=cache)
+                                   cache=cache, time_weight=float(time_weight))
         self._rest = super()._rest_plan()
 
     def _rest_plan(self) -> TVLQRController:
@@ -276,6 +319,7 @@ def library_settings(params: ModelParams, name: str, given: dict[str, Any]
                                       lqr_R=settings.pop("lqr_R", None))
     settings["stride"] = int(settings["stride"])
     settings["min_left"] = float(settings["min_left"])
+    settings["time_weight"] = float(settings.get("time_weight", 0.0))
     return settings, starts, swingup
 
 
@@ -285,7 +329,7 @@ def _factory(params: ModelParams, *, grid: int | None = None, stride: int | None
              catch: float | None = None, catch_torque: float | None = None,
              horizons: ArrayLike | None = None, accept: float | None = None,
              tvlqr_Q: ArrayLike | None = None, tvlqr_R: float | None = None,
-             upright_speeds: ArrayLike | None = None,
+             upright_speeds: ArrayLike | None = None, time_weight: float | None = None,
              torque_limit: ArrayLike | None = None) -> LibrarySupervisor:
     """Build library-tvlqr for the design model ``params``.
 
@@ -296,7 +340,8 @@ def _factory(params: ModelParams, *, grid: int | None = None, stride: int | None
                              "rho": rho, "rho_out": rho_out, "track_max": track_max,
                              "catch": catch, "catch_torque": catch_torque,
                              "horizons": horizons, "accept": accept, "tvlqr_Q": tvlqr_Q,
-                             "tvlqr_R": tvlqr_R, "upright_speeds": upright_speeds}
+                             "tvlqr_R": tvlqr_R, "upright_speeds": upright_speeds,
+                             "time_weight": time_weight}
     settings, starts, swingup = library_settings(params, "library-tvlqr", given)
     return LibrarySupervisor(params, swingup, FAST_TIMING.dt, starts=starts,
                              options=REPLAN_ILQR, torque_limit=torque_limit, **settings)

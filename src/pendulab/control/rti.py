@@ -128,7 +128,8 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
              tvlqr_Q: ArrayLike | None = None, tvlqr_R: float | None = None,
              lqr_Q: ArrayLike | None = None, lqr_R: float | None = None,
              upright_speeds: ArrayLike | None = None, plan_R: float | None = None,
-             horizons: ArrayLike | None = None, accept: float | None = None,
+             time_weight: float | None = None, horizons: ArrayLike | None = None,
+             accept: float | None = None,
              torque_limit: ArrayLike | None = None) -> RTISupervisor:
     """Build library-rti for the design model ``params``.
 
@@ -145,7 +146,7 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
                           "rho_out": rho_out, "track_max": track_max, "catch": catch,
                           "catch_torque": catch_torque, "tvlqr_Q": tvlqr_Q,
                           "tvlqr_R": tvlqr_R, "lqr_Q": lqr_Q, "lqr_R": lqr_R,
-                          "upright_speeds": upright_speeds,
+                          "upright_speeds": upright_speeds, "time_weight": time_weight,
                           "plan_R": plan_R, "horizons": horizons, "accept": accept}.items()
         if v is not None}
     settings, starts, swingup = library_settings(params, "library-rti", given)

@@ -8,7 +8,9 @@
 # mu_init: the regularisation at each join (carried from call to call after it).
 # pendubot, over library_tvlqr.yml: plan_R, the library plans' iLQR input weight (fast-tvlqr's
 #   5.9 made slow swing-ups; the plan from the hanging rest keeps fast-tvlqr's), the horizons
-#   tried (s, shortest first; replan_tvlqr.yml's and 0.2, 0.4, 0.6) and rho (the LQR's catch).
+#   tried (s, shortest first; replan_tvlqr.yml's and 0.2, 0.4, 0.6), rho (the LQR's catch)
+#   and time_weight (1/s): a lookup scores each knot by its distance plus time_weight times
+#   its plan's time from there to the "up" region (library_tvlqr.yml: 0, the nearest knot).
 acrobot:
   N: 100
   max_iter: 1
@@ -22,3 +24,4 @@ pendubot:
   plan_R: 0.3
   horizons: [0.2, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0, 1.5, 2.0, 2.5]
   rho: 2.0
+  time_weight: 5.0

@@ -14,6 +14,8 @@
 #   is within this share of the limit.
 # upright_speeds: plans also from the upright moving at (v1, v2) of this grid (rad/s; half
 #   solved, the other half mirrored): where a swing-up that missed the catch arrives.
+# time_weight: a lookup scores each knot by its distance e' S_k e plus time_weight (1/s)
+#   times its plan's time from there to "up" (SPEC.md 9's height rule); 0: the nearest knot.
 acrobot:
   grid: 12
   reset_gains: [10.0, 0.1, 1.0]
@@ -27,6 +29,7 @@ acrobot:
   catch: 30.0
   catch_torque: 1.0
   upright_speeds: [-8.0, -4.0, 0.0, 4.0, 8.0]
+  time_weight: 0.0
 pendubot:
   grid: 12
   reset_gains: [10.0, 0.1, 1.0]
@@ -40,3 +43,4 @@ pendubot:
   catch: 10.0
   catch_torque: 1.0
   upright_speeds: [-8.0, -4.0, 0.0, 4.0, 8.0]
+  time_weight: 0.0
