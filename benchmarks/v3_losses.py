@@ -30,9 +30,14 @@ import numpy as np
 
 from pendulab.benchmark.performance import run_v3, task_controller
 from pendulab.benchmark.scores import is_up
-from pendulab.control.library import time_to_up
 
 CLASSES = ("reset", "rest", "plan", "join", "short", "fall_lqr", "fall_plan")
+
+
+def promised(nominal, k: int, l1: float, l2: float) -> float:
+    """The time (s) from knot ``k`` of ``nominal`` to its first up knot (inf: none)."""
+    up = is_up(nominal.X[k:], l1, l2)
+    return float(nominal.t[k + np.argmax(up)] - nominal.t[k]) if up.any() else np.inf
 
 
 class Recorder:
@@ -45,8 +50,7 @@ class Recorder:
         def recorded(t, x):
             plan = replan(t, x)
             k = plan.nominal.index(t - ctrl._t_plan)
-            times = time_to_up(plan.nominal, ctrl.params.l1, ctrl.params.l2, miss=np.inf)
-            self.lookups.append((t, float(times[k])))
+            self.lookups.append((t, promised(plan.nominal, k, ctrl.params.l1, ctrl.params.l2)))
             return plan
 
         ctrl._replan = recorded
@@ -79,9 +83,9 @@ def losses(run: dict, rec: Recorder, l1: float, l2: float, length: float = 0.2
             during = (t > bounds[i - 1] + 1e-9) & (t <= a + 1e-9)
             c["reset"] += float(np.sum(w[during & ~up]))
         u = up[idx]
-        promised = [p for s, p in rec.lookups if a - 1e-9 <= s < b]
-        extra += max(0, len(promised) - 1)
-        p = promised[0] if promised else 0.0
+        times = [p for s, p in rec.lookups if a - 1e-9 <= s < b]
+        extra += max(0, len(times) - 1)
+        p = times[0] if times else 0.0
         if not u.any():
             first = len(u)
             if i == 0:

@@ -1,5 +1,5 @@
 """library-tvlqr: the plan library's lookup (the nearest knot, as a brute-force search finds
-it; weighted by the plans' time to "up"), the mirror images, and the closed loop joining
+it; weighted by the plans' time not "up"), the mirror images, and the closed loop joining
 precomputed plans from reset states."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pendulab.benchmark.scores import is_up
-from pendulab.control.library import mirror, reset_ends, time_to_up
+from pendulab.control.library import mirror, reset_ends, time_down
 from pendulab.control.registry import controller_record
 from pendulab.dynamics.angles import UPRIGHT, state_error
 from pendulab.errors import OptionError
@@ -91,34 +91,40 @@ def test_record_builds_and_refuses_bad_options():
         record.build(design_model("acrobot"), grid=0)
 
 
-def test_time_to_up_counts_to_the_first_up_knot():
-    """The plan's time to the height rule's region from each knot; never up: to its end + miss."""
+def test_time_down_counts_the_plans_steps_not_up_after_each_knot():
+    """Each later knot not up counts its step (as the board's uptime); a plan that ends not
+    up is charged miss more."""
     design = design_model("acrobot")
     down, top = np.zeros(4), np.array([np.pi, 0.0, 0.0, 0.0])
-    X = np.array([down, down, top, top, down, down])  # up at knots 2 and 3 only
-    plan = Trajectory(t=0.1 * np.arange(6), X=X, U=np.zeros((6, 2)))
-    times = time_to_up(plan, design.l1, design.l2, miss=1.0)
-    assert times == pytest.approx([0.2, 0.1, 0.0, 0.0, 1.1, 1.0])
-    assert np.all(is_up(X[[2, 3]], design.l1, design.l2))
+    assert np.all(is_up(top, design.l1, design.l2)) and not np.any(is_up(down, design.l1,
+                                                                        design.l2))
+    t = 0.1 * np.arange(6)
+    ends_down = Trajectory(t=t, X=np.array([down, down, top, top, down, down]),
+                           U=np.zeros((6, 2)))
+    assert time_down(ends_down, design.l1, design.l2, miss=1.0) == pytest.approx(
+        [1.3, 1.2, 1.2, 1.2, 1.1, 1.0])
+    ends_up = Trajectory(t=t[:5], X=np.array([down, top, down, top, top]), U=np.zeros((5, 2)))
+    assert time_down(ends_up, design.l1, design.l2, miss=1.0) == pytest.approx(
+        [0.1, 0.1, 0.0, 0.0, 0.0])
 
 
 def test_time_weighted_lookup_is_the_brute_force_one_and_prefers_fast_plans(acrobot_library):
-    """With time_weight w a lookup takes argmin of e' S_k e + w time_up_k; its knot's plan is
-    never slower to "up" than the nearest knot's, nor nearer."""
+    """With time_weight w a lookup takes argmin of e' S_k e + w time_down_k; its knot's plan
+    never loses more uptime than the nearest knot's, nor is it nearer."""
     w = 5.0
     ctrl = controller_record("library-tvlqr").build(design_model("acrobot"), grid=GRID,
                                                     stride=STRIDE, min_left=0.0,
                                                     upright_speeds=(), time_weight=w)
     lib, near = ctrl.library, acrobot_library.library
-    assert lib.bias == pytest.approx(w * lib.time_up)
-    assert np.any(lib.time_up > 0) and np.all(lib.time_up >= 0)
+    assert lib.bias == pytest.approx(w * lib.time_down)
+    assert np.any(lib.time_down > 0) and np.all(lib.time_down >= 0)
     rng = np.random.default_rng(4)
     moved = 0
     for x in np.c_[rng.uniform(-np.pi, np.pi, (20, 2)), rng.normal(0, 3, (20, 2))]:
-        scores = [(plan.cost_to_go(float(plan.nominal.t[k]), x) + w * t_up, p, k)
+        scores = [(plan.cost_to_go(float(plan.nominal.t[k]), x) + w * t_down, p, k)
                   for p, plan in enumerate(lib.plans)
-                  for k, t_up in zip(range(plan.nominal.n),
-                                     time_to_up(plan.nominal, ctrl.params.l1, ctrl.params.l2))
+                  for k, t_down in zip(range(plan.nominal.n),
+                                     time_down(plan.nominal, ctrl.params.l1, ctrl.params.l2))
                   if k % STRIDE == 0 or k == plan.nominal.n - 1]
         best = min(scores)
         p, k, score = lib.nearest(x)
@@ -127,7 +133,7 @@ def test_time_weighted_lookup_is_the_brute_force_one_and_prefers_fast_plans(acro
         p0, k0, d0 = near.nearest(x)
         m = np.flatnonzero((lib.plan_of == p) & (lib.knot_of == k))[0]
         m0 = np.flatnonzero((near.plan_of == p0) & (near.knot_of == k0))[0]
-        assert lib.time_up[m] <= near.time_up[m0] + 1e-12
+        assert lib.time_down[m] <= near.time_down[m0] + 1e-12
         assert score - lib.bias[m] >= d0 - 1e-9
         moved += (p, k) != (p0, k0)
     assert moved > 0  # the weight changes some lookups

@@ -50,7 +50,7 @@ from .reset import ResetPID, reset_end
 from .tvlqr import TVLQRController
 
 __all__ = ["PlanLibrary", "LibrarySupervisor", "reset_ends", "upright_starts", "nearest_knot",
-           "mirror", "library_settings", "time_to_up"]
+           "mirror", "library_settings", "time_down"]
 
 
 def reset_ends(params: ModelParams, grid: int, gains: ArrayLike = (10.0, 0.1, 1.0),
@@ -142,26 +142,22 @@ def nearest_knot(x: FloatArray, X: FloatArray, R: FloatArray, bias: FloatArray
     return best, best_d
 
 
-def time_to_up(nominal: Any, l1: float, l2: float, miss: float = 1.0) -> FloatArray:
-    """For each knot of ``nominal``, the time (s) its plan takes from there to be "up".
+def time_down(nominal: Any, l1: float, l2: float, miss: float = 1.0) -> FloatArray:
+    """For each knot of ``nominal``, the time (s) its plan spends not "up" from there on.
 
     ``nominal``: a plan with knot times ``t`` (n,) (s) and states ``X`` (n, 4) (a
     :class:`~pendulab.trajopt.Trajectory` or a TVLQR's nominal). "Up" is the leaderboards'
     rule (SPEC.md 9: the end-effector height above ``0.9 (l1 + l2)``, links ``l1``, ``l2``
-    in m; :func:`~pendulab.benchmark.scores.is_up`). Returns (n,) s: 0 at an up knot; from a
-    knot after which the plan is never up, the time to its end plus ``miss`` (s: the plan
-    ends short of the up region and the pendulum must still be brought up from there).
+    in m; :func:`~pendulab.benchmark.scores.is_up`); as in the board's uptime, each knot
+    after ``k`` counts for the step before it. A plan that ends not up is charged ``miss``
+    (s) more (the pendulum must still be brought up from its end). Returns (n,) s.
     """
     from ..benchmark.scores import is_up
 
-    up = np.flatnonzero(is_up(nominal.X, l1, l2))
-    n = nominal.t.size
-    nxt = np.full(n, n - 1)  # the first up knot at or after each knot, else the last
-    at = np.searchsorted(up, np.arange(n))
-    ok = at < up.size
-    nxt[ok] = up[at[ok]]
-    return np.asarray(nominal.t[nxt] - nominal.t + np.where(ok, 0.0, float(miss)),
-                      dtype=np.float64)
+    up = is_up(nominal.X, l1, l2)
+    down = np.diff(nominal.t, prepend=nominal.t[0]) * ~up
+    after = np.cumsum(down[::-1])[::-1] - down  # the steps after each knot
+    return np.asarray(after + (0.0 if up[-1] else float(miss)), dtype=np.float64)
 
 
 def _plan_path(base_key: str, settings: dict[str, Any]) -> os.PathLike:
@@ -193,13 +189,13 @@ class PlanLibrary:
         ``cache_dir("tvlqr")``.
     time_weight : float
         A lookup scores a knot by its distance ``e^T S_k e`` plus ``time_weight`` (1/s)
-        times its plan's :func:`time_to_up` from there (0: the nearest knot; > 0 prefers,
-        among near knots, those whose plan is "up" soonest).
+        times its plan's :func:`time_down` from there (0: the nearest knot; > 0 prefers,
+        among near knots, those whose plan loses the least uptime).
 
     Attributes ``plans`` (list of TVLQRController), ``X`` (M, 4), ``S`` (M, 4, 4) (and its
     factor ``R``, :func:`nearest_knot`) of the M knots where a plan can be joined,
-    ``plan_of`` (M,) and ``knot_of`` (M,) (the plan and knot of each), ``time_up`` (M,) (s,
-    :func:`time_to_up` of each) and ``bias`` (M,) (``time_weight * time_up``).
+    ``plan_of`` (M,) and ``knot_of`` (M,) (the plan and knot of each), ``time_down`` (M,)
+    (s, :func:`time_down` of each) and ``bias`` (M,) (``time_weight * time_down``).
     """
 
     def __init__(self, supervisor: ReplanSupervisor, starts: ArrayLike, *,
@@ -244,9 +240,9 @@ class PlanLibrary:
         self.plan_of = np.concatenate([np.full(k.size, i) for i, k in enumerate(knots)])
         self.knot_of = np.concatenate(knots)
         params = sup.params
-        self.time_up = np.concatenate([time_to_up(p.nominal, params.l1, params.l2)[k]
-                                       for p, k in zip(self.plans, knots)])
-        self.bias = np.ascontiguousarray(float(time_weight) * self.time_up)
+        self.time_down = np.concatenate([time_down(p.nominal, params.l1, params.l2)[k]
+                                         for p, k in zip(self.plans, knots)])
+        self.bias = np.ascontiguousarray(float(time_weight) * self.time_down)
 
     def nearest(self, x: ArrayLike) -> tuple[int, int, float]:
         """The plan, knot and score of the knot that scores lowest for ``x`` (4,).
@@ -264,7 +260,7 @@ class LibrarySupervisor(ReplanSupervisor):
     ``starts`` (n, 4): the library's start states (:class:`PlanLibrary`, mirrored);
     ``plan_R``: the plans' iLQR input weight (default the swing-up's ``R``; the plan from the
     hanging rest keeps ``fast-tvlqr``'s); ``time_weight`` (1/s): the lookup's weight on the
-    knots' time to "up" (:class:`PlanLibrary`); the other parameters are the supervisor's.
+    knots' time not "up" (:class:`PlanLibrary`); the other parameters are the supervisor's.
     ``planning_times`` keeps the lookups' times.
     """
 

@@ -10,7 +10,7 @@
 #   5.9 made slow swing-ups; the plan from the hanging rest keeps fast-tvlqr's), the horizons
 #   tried (s, shortest first; replan_tvlqr.yml's and 0.2, 0.4, 0.6), rho (the LQR's catch)
 #   and time_weight (1/s): a lookup scores each knot by its distance plus time_weight times
-#   its plan's time from there to the "up" region (library_tvlqr.yml: 0, the nearest knot).
+#   the time its plan spends not "up" from there (library_tvlqr.yml: 0, the nearest knot).
 acrobot:
   N: 100
   max_iter: 1
@@ -24,4 +24,4 @@ pendubot:
   plan_R: 0.3
   horizons: [0.2, 0.3, 0.4, 0.5, 0.6, 0.75, 1.0, 1.5, 2.0, 2.5]
   rho: 2.0
-  time_weight: 5.0
+  time_weight: 2.5

@@ -15,7 +15,8 @@
 # upright_speeds: plans also from the upright moving at (v1, v2) of this grid (rad/s; half
 #   solved, the other half mirrored): where a swing-up that missed the catch arrives.
 # time_weight: a lookup scores each knot by its distance e' S_k e plus time_weight (1/s)
-#   times its plan's time from there to "up" (SPEC.md 9's height rule); 0: the nearest knot.
+#   times the time its plan spends not "up" from there on (SPEC.md 9's height rule; plus 1 s
+#   for a plan that ends not up); 0: the nearest knot.
 acrobot:
   grid: 12
   reset_gains: [10.0, 0.1, 1.0]
