@@ -12,8 +12,8 @@ from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import numpy.typing as npt
 
+from ..dynamics.angles import is_up
 from ..errors import OptionError, ShapeError
 from ..sim.result import run_success
 
@@ -92,17 +92,6 @@ def _check(t: ArrayLike, x: ArrayLike, u: ArrayLike
     if np.any(np.diff(t) <= 0):
         raise ShapeError("t must increase strictly")
     return t, x, u
-
-
-def is_up(x: ArrayLike, l1: float, l2: float, fraction: float = 0.9) -> npt.NDArray[np.bool_]:
-    """Whether the end-effector height is above ``fraction (l1 + l2)``.
-
-    The height is ``-l1 cos q1 - l2 cos(q1 + q2)`` for states ``x`` (..., 4) (rad) and link
-    lengths ``l1``, ``l2`` (m); the result has shape (...,).
-    """
-    x = np.asarray(x)
-    h = -l1 * np.cos(x[..., 0]) - l2 * np.cos(x[..., 0] + x[..., 1])
-    return h > fraction * (l1 + l2)
 
 
 def performance_criteria(t: ArrayLike, x: ArrayLike, u: ArrayLike, l1: float, l2: float,

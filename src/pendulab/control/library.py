@@ -38,7 +38,7 @@ import numba
 import numpy as np
 
 from .._typing import ArrayLike, FloatArray
-from ..dynamics.angles import UPRIGHT, wrap_to_pi
+from ..dynamics.angles import UPRIGHT, is_up, wrap_to_pi
 from ..errors import OptionError
 from ..params import ModelParams
 from ..trajopt import Trajectory
@@ -148,12 +148,10 @@ def time_down(nominal: Any, l1: float, l2: float, miss: float = 1.0) -> FloatArr
     ``nominal``: a plan with knot times ``t`` (n,) (s) and states ``X`` (n, 4) (a
     :class:`~pendulab.trajopt.Trajectory` or a TVLQR's nominal). "Up" is the leaderboards'
     rule (SPEC.md 9: the end-effector height above ``0.9 (l1 + l2)``, links ``l1``, ``l2``
-    in m; :func:`~pendulab.benchmark.scores.is_up`); as in the board's uptime, each knot
+    in m; :func:`~pendulab.dynamics.angles.is_up`); as in the board's uptime, each knot
     after ``k`` counts for the step before it. A plan that ends not up is charged ``miss``
     (s) more (the pendulum must still be brought up from its end). Returns (n,) s.
     """
-    from ..benchmark.scores import is_up
-
     up = is_up(nominal.X, l1, l2)
     down = np.diff(nominal.t, prepend=nominal.t[0]) * ~up
     after = np.cumsum(down[::-1])[::-1] - down  # the steps after each knot

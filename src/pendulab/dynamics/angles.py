@@ -1,16 +1,17 @@
-"""Angle conventions of SPEC.md 1: wrapping and errors to a goal."""
+"""Angle conventions of SPEC.md 1: wrapping and errors to a goal; the "up" rule of SPEC.md 9."""
 
 from __future__ import annotations
 
 from typing import TypeVar
 
 import numpy as np
+import numpy.typing as npt
 from numba.extending import register_jitable
 
 from .._typing import ArrayLike, FloatArray
 
 __all__ = ["wrap_to_pi", "mod_two_pi", "shifted_sincos", "turn_shift", "state_error",
-           "UPRIGHT", "HANGING", "SHIFT_SERIES_MAX"]
+           "is_up", "UPRIGHT", "HANGING", "SHIFT_SERIES_MAX"]
 
 #: Upright goal ``[pi, 0, 0, 0]`` and hanging rest ``[0, 0, 0, 0]``.
 UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
@@ -87,3 +88,15 @@ def state_error(x: ArrayLike, goal: ArrayLike = UPRIGHT) -> FloatArray:
     e = np.asarray(x, dtype=np.float64) - np.asarray(goal, dtype=np.float64)
     e[..., :2] = wrap_to_pi(e[..., :2])
     return e
+
+
+def is_up(x: ArrayLike, l1: float, l2: float, fraction: float = 0.9) -> npt.NDArray[np.bool_]:
+    """Whether the end-effector height is above ``fraction (l1 + l2)``.
+
+    The height is ``-l1 cos q1 - l2 cos(q1 + q2)`` for states ``x`` (..., 4) (rad) and link
+    lengths ``l1``, ``l2`` (m); the result has shape (...,). The leaderboards' "up"
+    (SPEC.md 9; re-exported by :mod:`pendulab.benchmark.scores`).
+    """
+    x = np.asarray(x)
+    h = -l1 * np.cos(x[..., 0]) - l2 * np.cos(x[..., 0] + x[..., 1])
+    return h > fraction * (l1 + l2)
