@@ -120,3 +120,16 @@ def test_balancing_lqr_weights_are_options():
     shipped = controller_record("library-rti").build(design, **SMALL)
     assert np.allclose(rti.lqr.S, LQRController(design, Q=Q, R=R).S)
     assert not np.allclose(rti.lqr.S, shipped.lqr.S)
+
+
+def test_lookup_time_weight_is_the_presets_and_an_option(acrobot_rti):
+    """library-rti's lookups weigh the plans' time not "up" by its preset's time_weight."""
+    from pendulab.control.combinators import load_preset
+
+    weight = float(load_preset("library_rti", "acrobot")["time_weight"])
+    assert weight > 0
+    lib = acrobot_rti.library
+    assert lib.bias == pytest.approx(weight * lib.time_down)
+    nearest = controller_record("library-rti").build(design_model("acrobot"), time_weight=0.0,
+                                                     **SMALL)
+    assert not np.any(nearest.library.bias)
