@@ -88,6 +88,20 @@ def friction(pv, dq1, dq2):
 
 
 @register_jitable
+def friction_slope(pv, dq1, dq2):
+    """The derivatives ``dF_j / d dq_j = b + 100 cf / (1 + (100 dq)^2)`` of :func:`friction`.
+
+    A function of its own (not inlined into :func:`acceleration_and_state_jacobian`): its
+    branches, inlined several times into one compiled function, trip numba's IR checks.
+    """
+    df1 = pv[B1] + (pv[CF1] * K_COULOMB / (1.0 + (K_COULOMB * dq1) ** 2)
+                    if pv[CF1] != 0.0 else 0.0 * dq1)
+    df2 = pv[B2] + (pv[CF2] * K_COULOMB / (1.0 + (K_COULOMB * dq2) ** 2)
+                    if pv[CF2] != 0.0 else 0.0 * dq2)
+    return df1, df2
+
+
+@register_jitable
 def bias(pv, q1, q2, dq1, dq2, u1, u2):
     """Right-hand side ``h = D u - C dq + G - F`` of ``M ddq = h`` (N m)."""
     return _bias_of(pv, np.sin(q1), np.sin(q2), np.sin(q1 + q2), dq1, dq2, u1, u2)
@@ -170,7 +184,23 @@ def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     """``(ddq1, ddq2, jacobian)``: the accelerations and :func:`jacobian` from one evaluation.
 
     Derivative code needs both at the same point; this is inlined into compiled callers
-    (see :mod:`pendulab.trajopt.derivatives`).
+    (see :mod:`pendulab.trajopt.derivatives`). The numbers of
+    :func:`acceleration_and_state_jacobian`, arranged as :func:`jacobian`'s 12.
+    """
+    a1, a2, jx, ju = acceleration_and_state_jacobian(pv, q1, q2, dq1, dq2, u1, u2)
+    return a1, a2, (jx[0], jx[1], jx[2], jx[3], ju[0], ju[1],
+                    jx[4], jx[5], jx[6], jx[7], ju[2], ju[3])
+
+
+@register_jitable(inline="always")
+def acceleration_and_state_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
+    """``(ddq1, ddq2, jx, ju)``: the accelerations and their derivatives, state and input apart.
+
+    ``jx`` (8 numbers) is ``(d ddq1 / d (q1, q2, dq1, dq2), d ddq2 / d (q1, q2, dq1, dq2))``,
+    ``ju`` (4) is ``(d ddq1 / d (u1, u2), d ddq2 / d (u1, u2))``: the entries of
+    :func:`jacobian`, bit for bit. Inlined into compiled callers, the entries a caller
+    does not use are not computed (the compiler drops them), so a caller that needs only
+    the state derivatives, or one input's, takes this rather than a 12-tuple.
     """
     s1 = np.sin(q1)
     c1 = np.cos(q1)
@@ -194,10 +224,7 @@ def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     h1_q2 = h1_q2 - (dm11 * a1 + dm12 * a2)
     h2_q2 = h2_q2 - dm12 * a1
     # dh/ddq (Coriolis and friction)
-    df1 = pv[B1] + (pv[CF1] * K_COULOMB / (1.0 + (K_COULOMB * dq1) ** 2)
-                    if pv[CF1] != 0.0 else 0.0 * dq1)
-    df2 = pv[B2] + (pv[CF2] * K_COULOMB / (1.0 + (K_COULOMB * dq2) ** 2)
-                    if pv[CF2] != 0.0 else 0.0 * dq2)
+    df1, df2 = friction_slope(pv, dq1, dq2)
     h1_d1 = 2.0 * a * s2 * dq2 - df1
     h1_d2 = 2.0 * a * s2 * (dq1 + dq2)
     h2_d1 = -2.0 * a * s2 * dq1
@@ -212,8 +239,8 @@ def acceleration_and_jacobian(pv, q1, q2, dq1, dq2, u1, u2):
     zero = 0.0 * q1
     j_u1 = (i11 * pv[D1] + zero, i12 * pv[D1] + zero)
     j_u2 = (i12 * pv[D2] + zero, i22 * pv[D2] + zero)
-    return a1, a2, (j_q1[0], j_q2[0], j_d1[0], j_d2[0], j_u1[0], j_u2[0],
-                    j_q1[1], j_q2[1], j_d1[1], j_d2[1], j_u1[1], j_u2[1])
+    return a1, a2, (j_q1[0], j_q2[0], j_d1[0], j_d2[0], j_q1[1], j_q2[1], j_d1[1], j_d2[1]), \
+        (j_u1[0], j_u2[0], j_u1[1], j_u2[1])
 
 
 @register_jitable
