@@ -60,10 +60,17 @@ def _clip(v, lo, hi):
 
 
 @numba.njit(cache=True, inline="always")
+def _fmod_2pi(v):
+    """C's ``fmod(v, 2 pi)``; ``v`` itself when ``|v| < 2 pi`` (what ``fmod`` returns there,
+    exactly: ``v - 0 * 2 pi``), without the library call."""
+    return v if abs(v) < _TWO_PI else np.fmod(v, _TWO_PI)
+
+
+@numba.njit(cache=True, inline="always")
 def _error(X, i, Xr, j):
     """Their error of knot ``i`` of ``X`` to row ``j`` of ``Xr`` (4-tuple)."""
-    return (np.fmod(X[i, 0], _TWO_PI) - Xr[j, 0] + ANGLE_EPS,
-            np.fmod(X[i, 1] + np.pi, _TWO_PI) - np.pi - Xr[j, 1] + ANGLE_EPS,
+    return (_fmod_2pi(X[i, 0]) - Xr[j, 0] + ANGLE_EPS,
+            _fmod_2pi(X[i, 1] + np.pi) - np.pi - Xr[j, 1] + ANGLE_EPS,
             X[i, 2] - Xr[j, 2], X[i, 3] - Xr[j, 3])
 
 
