@@ -37,6 +37,7 @@ PARTS = ("rollout", "rollout + Jacobians", "cost", "linearize", "backward", "for
 def mpc_buffer(robot: str, index: int, steps: int) -> tuple[np.ndarray, float, tuple]:
     """The entry's buffer after ``steps`` closed-loop steps of task ``index``; t, state."""
     from mpc import _spec
+
     from pendulab.benchmark.criteria import RunContext
     from pendulab.benchmark.tasks import _plant_and_effects, benchmark_controller, make_tasks
 
