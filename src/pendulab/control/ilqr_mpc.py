@@ -112,6 +112,17 @@ def _community_window(t, dt, goal, header, Xnom, Unom, Xref, Uref):
 
 
 @numba.njit(cache=True)
+def _community_solve(problem, opts, ws, Ft):
+    """:func:`~pendulab.trajopt._community.solve` as a function of its own.
+
+    Called directly from :func:`_mpc_step`, the solve took 7-10 % more CPU per control
+    step than alone (``benchmarks/community_solver.py``; likely the compiler's inlining
+    into the large step function); through this call, the same.
+    """
+    return _community.solve(problem, opts, ws, Ft)
+
+
+@numba.njit(cache=True)
 def _mpc_step(t, x, data, b):
     """One control step: window, warm start, iLQR; returns the first input (u1, u2).
 
@@ -148,7 +159,7 @@ def _mpc_step(t, x, data, b):
                          data[3], lo, hi)
     ws = kn.Workspace(X, U, b.Xn, b.Un, b.F, b.K, b.k, b.hist)
     if community:
-        it, status, mu = _community.solve(problem, opts, ws, b.Ft)
+        it, status, mu = _community_solve(problem, opts, ws, b.Ft)
     else:
         it, status, mu = kn.solve(problem, opts, ws, False, b.Ft)
         st[_MU] = min(max(mu, opts[kn.O_MU_MIN]), opts[kn.O_MU_MAX])

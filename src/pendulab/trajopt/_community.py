@@ -61,8 +61,10 @@ def _clip(v, lo, hi):
 
 @numba.njit(cache=True, inline="always")
 def _fmod_2pi(v):
-    """C's ``fmod(v, 2 pi)``; ``v`` itself when ``|v| < 2 pi`` (what ``fmod`` returns there,
-    exactly: ``v - 0 * 2 pi``), without the library call."""
+    """C's ``fmod(v, 2 pi)``, bit for bit, without the library call inside ``(-2 pi, 2 pi)``.
+
+    There ``fmod`` returns ``v`` itself (exactly ``v - 0 * 2 pi``, the sign of a zero kept).
+    """
     return v if abs(v) < _TWO_PI else np.fmod(v, _TWO_PI)
 
 
