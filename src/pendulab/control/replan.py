@@ -52,14 +52,15 @@ from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup, fast_nominal
 from .registry import ControllerRecord, register_record
 from .tvlqr import TVLQRController
 
-__all__ = ["ReplanSupervisor", "REPLAN_ILQR", "nearest_branch", "plan_swingup"]
+__all__ = ["ReplanSupervisor", "REPLAN_ILQR", "REST_TOLERANCE", "nearest_branch",
+           "plan_swingup"]
 
 #: iLQR settings of a replan (fewer iterations than ``fast-tvlqr``'s offline nominal; a
 #: looser rtol leaves plans short of the upright and halves the v3 score).
 REPLAN_ILQR = ILQROptions(max_iter=300, rtol=1e-6)
 #: From the hanging rest (within this of it, rad and rad/s) the plan is ``fast-tvlqr``'s
 #: nominal (tuned on the sim-v2 score, computed once and cached on disk).
-_REST_TOLERANCE = 1e-3
+REST_TOLERANCE = 1e-3
 
 
 def nearest_branch(x: ArrayLike) -> FloatArray:
@@ -133,6 +134,10 @@ class ReplanSupervisor(Controller):
         share of the torque limit (default: anywhere in the region).
     options : ILQROptions, optional
         The replans' iLQR settings (default :data:`REPLAN_ILQR`).
+    rest_tolerance : float or array_like, optional
+        A plan made within this of the hanging rest (rad, rad, rad/s, rad/s; a number for
+        all four) is ``fast-tvlqr``'s nominal (default :data:`REST_TOLERANCE`; on a rig the
+        velocity readings' noise is far above it).
     torque_limit : float, optional
         The active joint's limit (N m); default the model's.
     """
@@ -142,7 +147,8 @@ class ReplanSupervisor(Controller):
                  horizons: tuple[float, ...] | None = None, accept: float = 10.0,
                  catch: float | None = None, catch_torque: float | None = None,
                  options: ILQROptions | None = None,
-                 torque_limit: ArrayLike | None = None) -> None:
+                 torque_limit: ArrayLike | None = None,
+                 rest_tolerance: ArrayLike | None = None) -> None:
         for name, value in (("rho", rho), ("rho_out", rho_out), ("track_max", track_max)):
             if not (np.isfinite(value) and value > 0):
                 raise OptionError(f"{name} must be a positive number, got {value!r}")
@@ -162,6 +168,12 @@ class ReplanSupervisor(Controller):
         self.catch_torque = None if catch_torque is None else float(catch_torque)
         if not (np.isfinite(self.catch) and self.catch >= rho):
             raise OptionError(f"catch must be a number >= rho ({rho}), got {catch!r}")
+        tol = np.broadcast_to(np.asarray(REST_TOLERANCE if rest_tolerance is None
+                                         else rest_tolerance, dtype=np.float64), (4,))
+        if not np.all(np.isfinite(tol) & (tol > 0)):
+            raise OptionError(f"rest_tolerance must be positive numbers (rad, rad/s), one or "
+                              f"four, got {rest_tolerance!r}")
+        self.rest_tolerance = tol.copy()
         self.planning_times: list[float] = []
         self.reset()
 
@@ -179,7 +191,7 @@ class ReplanSupervisor(Controller):
         From the hanging rest ``fast-tvlqr``'s nominal, else :meth:`_plan_at`'s.
         """
         start = time.perf_counter()
-        self._from_rest = bool(np.all(np.abs(state_error(x, HANGING)) < _REST_TOLERANCE))
+        self._from_rest = bool(np.all(np.abs(state_error(x, HANGING)) < self.rest_tolerance))
         if self._from_rest:  # fast-tvlqr's swing-up
             self._plan, self._t_plan = self._rest_plan(), t
         else:

@@ -35,7 +35,7 @@ from .combinators import load_preset
 from .fast_swingup import FAST_TIMING, TUNED_MODEL, FastSwingup
 from .ilqr_mpc import ILQRMPCController
 from .library import LibrarySupervisor, library_settings
-from .registry import ControllerRecord, register_record
+from .registry import ControllerRecord, RigSettings, register_record
 from .replan import REPLAN_ILQR
 from .tvlqr import TVLQRController
 
@@ -129,7 +129,7 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
              lqr_Q: ArrayLike | None = None, lqr_R: float | None = None,
              upright_speeds: ArrayLike | None = None, plan_R: float | None = None,
              time_weight: float | None = None, horizons: ArrayLike | None = None,
-             accept: float | None = None,
+             accept: float | None = None, rest_tolerance: ArrayLike | None = None,
              torque_limit: ArrayLike | None = None) -> RTISupervisor:
     """Build library-rti for the design model ``params``.
 
@@ -147,7 +147,8 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
                           "catch_torque": catch_torque, "tvlqr_Q": tvlqr_Q,
                           "tvlqr_R": tvlqr_R, "lqr_Q": lqr_Q, "lqr_R": lqr_R,
                           "upright_speeds": upright_speeds, "time_weight": time_weight,
-                          "plan_R": plan_R, "horizons": horizons, "accept": accept}.items()
+                          "plan_R": plan_R, "horizons": horizons, "accept": accept,
+                          "rest_tolerance": rest_tolerance}.items()
         if v is not None}
     settings, starts, swingup = library_settings(params, "library-rti", given)
     options = rti_options(int(rti.get("max_iter", 1)), int(rti.get("ls_steps", 4)),
@@ -157,8 +158,18 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
                          torque_limit=torque_limit, **settings)
 
 
+#: On a rig (``pendulab rig run`` only; docs/hardware.md, "library-rti on the virtual rig"):
+#: the hanging rest recognised through the readings' noise (the velocity noise, 0.05 rad/s,
+#: is 50 times the simulation's tolerance: the first reading looked up a library plan
+#: instead of flying ``fast-tvlqr``'s nominal), and a Kalman estimate near the upright as
+#: the other entries' rig settings (the balancing LQR on the noisy velocities left it).
+RIG_REST_TOLERANCE = (0.05, 0.05, 0.5, 0.5)
+_RIG = RigSettings("kalman", {robot: {"rest_tolerance": RIG_REST_TOLERANCE}
+                              for robot in ("acrobot", "pendubot")},
+                   {"acrobot": {"Q_proc": (1e-8, 1e-8, 1e-6, 1e-6)}})
+
 register_record(ControllerRecord(
     "library-rti", _factory,
     "library-tvlqr's plans tracked by a real-time-iteration iLQR-MPC (bounded iterations)",
     timing=FAST_TIMING, presets=("library_rti", "library_tvlqr", "replan_tvlqr", "fast_tvlqr"),
-    model=TUNED_MODEL))
+    model=TUNED_MODEL, rig=_RIG))
