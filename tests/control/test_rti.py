@@ -108,6 +108,23 @@ def test_record_refuses_bad_options():
         record.build(design_model("acrobot"), max_iter=0, **SMALL)
     with pytest.raises(OptionError, match="horizon N"):
         record.build(design_model("acrobot"), N=1, **SMALL)
+    with pytest.raises(OptionError, match="rest_tolerance"):
+        record.build(design_model("acrobot"), rest_tolerance=[0.05, -1.0, 0.5, 0.5], **SMALL)
+
+
+def test_rig_rest_tolerance_recognises_the_noisy_hanging_rest(acrobot_rti):
+    """A hanging reading with the rig's velocity noise: the simulation's tolerance looks up
+    a library plan, the rig's (library-rti's rig settings) flies fast-tvlqr's nominal."""
+    record = controller_record("library-rti")
+    assert record.rig.estimator_for("acrobot") == "kalman"
+    tolerance = record.rig.options_for("acrobot")["rest_tolerance"]
+    reading = np.array([0.0, 0.0, 0.065, -0.047])  # 1.3 and 0.9 of the 0.05 rad/s noise
+    acrobot_rti.reset()
+    acrobot_rti(0.0, reading)
+    assert not acrobot_rti._from_rest
+    rig = record.build(design_model("acrobot"), rest_tolerance=tolerance, **SMALL)
+    u = rig(0.0, reading)
+    assert rig._from_rest and np.array_equal(u, rig._rest_plan()(0.0, reading))
 
 
 def test_balancing_lqr_weights_are_options():

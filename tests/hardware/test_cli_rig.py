@@ -160,3 +160,23 @@ def test_signal_stops_the_command_cleanly(tmp_path, signame, code):
     assert summary["brake_cycles"] > 0
     rows = read_csv(tmp_path / "experiment.csv")["time"]
     assert len(rows) == summary["cycles"] > 10 and rows[-1] < 30
+
+
+def test_library_rti_swings_up_on_the_virtual_rig(tmp_path):
+    """library-rti's rig settings (issue 20): from the noisy hanging reading it flies
+    fast-tvlqr's nominal and balances behind the estimate (with the simulation's rest
+    tolerance the first reading looked up a library plan and hit the velocity stop at
+    0.48 s). A small library keeps the build short; the rest plan is the shipped one."""
+    from pendulab.control.registry import controller_record
+
+    small = '{"grid": 3, "stride": 3, "min_left": 0.0, "upright_speeds": []}'
+    assert main(["rig", "run", "--interface", "virtual", "--robot", "pendubot",
+                 "--controller", "library-rti", "--controller-options", small,
+                 "--t-final", "2.0", "--brake-time", "0.02", "--no-plot",
+                 "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "result.json").read_text())
+    meta = summary["metadata"]
+    assert meta["estimator"] == "kalman" and meta["controller"]["type"] == "UprightEstimator"
+    tolerance = controller_record("library-rti").rig.options_for("pendubot")["rest_tolerance"]
+    assert meta["rig_options"] == {"rest_tolerance": list(tolerance)}
+    assert summary["success"] and summary["swingup_time"] < 1.5
