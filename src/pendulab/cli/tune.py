@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import yaml
 
+from ..control.combinators import load_preset
 from ..control.registry import controller_record
 from ..control.swingup import TRAJOPT_TORQUE_LIMIT as PFL_TORQUE_LIMIT
 from ..errors import OptionError
@@ -21,6 +22,8 @@ if TYPE_CHECKING:
     from ..params import ModelParams
     from ..tune import TuneResult
 
+#: The objectives of the controllers tuned on a leaderboard's score.
+_OBJECTIVE_OF = {"fast-tvlqr": tuple(OBJECTIVES), "library-rti": ("v3",)}
 #: Per family: the loss, and where the tuning task differs from the controller's record
 #: (start state, run length in s; the step is the record's).
 _DEFAULTS: dict[str, dict[str, Any]] = {
@@ -35,14 +38,20 @@ def register(sub: Subparsers) -> None:
         "tune", help="tune controller parameters with CMA-ES on a simulation loss",
         description="CMA-ES (log10 parameter space) over PFL gains and LQR cut (pfl) or LQR "
         "weights (lqr); writes result.json and tuned.yml to --out.")
-    parser.add_argument("--controller", choices=sorted(SPACES) + ["fast-tvlqr"], default="pfl",
+    parser.add_argument("--controller", choices=sorted(SPACES) + sorted(_OBJECTIVE_OF),
+                        default="pfl",
                         help="pfl, lqr: on --loss; fast-tvlqr: its iLQR weights and horizon on "
-                        "--objective (default %(default)s)")
-    parser.add_argument("--objective", choices=sorted(OBJECTIVES), default=None,
-                        help="a leaderboard's score as the loss (fast-tvlqr; on the board's own "
-                        "plant and run, --params and --variant do not apply; robustness-v2 "
-                        "also tunes the LQR's and the TVLQR's input weights and the LQR's "
-                        "velocity weights, from the shipped fast-tvlqr entry)")
+                        "--objective sim-v2 or robustness-v2; library-rti: its lookup and "
+                        "catch settings on --objective v3 (default %(default)s)")
+    parser.add_argument("--objective", choices=sorted(OBJECTIVES) + ["v3"], default=None,
+                        help="a leaderboard's score as the loss (fast-tvlqr: sim-v2, "
+                        "robustness-v2; library-rti: v3; on the board's own plant and run, "
+                        "--params and --variant do not apply; robustness-v2 also tunes the "
+                        "LQR's and the TVLQR's input weights and the LQR's velocity weights, "
+                        "from the shipped fast-tvlqr entry)")
+    parser.add_argument("--seeds", type=seed, nargs="+", default=None,
+                        help="--objective v3: the v3 runs' seeds, the loss is minus their mean "
+                        "score (default 1 2 3)")
     parser.add_argument("--keep-nominal", action="store_true",
                         help="--objective robustness-v2: keep the fast-tvlqr entry's swing-up "
                         "and tune the LQR, TVLQR and estimator alone")
@@ -53,9 +62,9 @@ def register(sub: Subparsers) -> None:
     parser.add_argument("--floor", type=float, default=None,
                         help="--objective robustness-v2: penalise entries whose sim-v2 score "
                         "falls below this")
-    parser.add_argument("--held-back", type=seed, nargs="+", default=[1, 2, 3, 4, 5],
+    parser.add_argument("--held-back", type=seed, nargs="+", default=None,
                         help="seeds the tuned entry is scored on afterwards, against overfitting "
-                        "(--objective; default 1 2 3 4 5)")
+                        "(--objective; default 1 2 3 4 5, for v3 0 4 5)")
     add_model_options(parser, default_params="M1",
                       torque_limit_default=f"{PFL_TORQUE_LIMIT:g} for pfl, else the set's")
     parser.add_argument("--variant", type=int, choices=[0, 1, 2], default=1,
@@ -108,18 +117,33 @@ def _preset_entry(args: argparse.Namespace, robot: str, values: dict[str, float]
     return {robot: {"Q": [values[k] for k in ("q1", "q2", "q3", "q4")], "R": values["r"]}}
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run ``pendulab tune``: CMA-ES, ``result.json`` and ``tuned.yml``; exit code."""
-    if (args.controller == "fast-tvlqr") != (args.objective is not None):
-        raise OptionError("--objective tunes --controller fast-tvlqr, which needs one (e.g. "
-                          "--objective sim-v2)" if args.objective is None or
-                          args.controller == "fast-tvlqr" else
-                          f"--objective applies to --controller fast-tvlqr, not "
-                          f"{args.controller} (which tunes on --loss)")
+def _check_objective(args: argparse.Namespace) -> None:
+    """One clear error for an ``--objective`` that does not go with ``--controller``."""
+    objectives = _OBJECTIVE_OF.get(args.controller)
+    if objectives is None and args.objective is not None:
+        raise OptionError(f"--objective applies to --controller fast-tvlqr (sim-v2, "
+                          f"robustness-v2) or library-rti (v3), not {args.controller} (which "
+                          "tunes on --loss)")
+    if objectives is not None and args.objective is None:
+        raise OptionError(f"--objective tunes --controller {args.controller}, which needs one "
+                          f"(e.g. --objective {objectives[0]})")
+    if objectives is not None and args.objective not in objectives:
+        raise OptionError(f"--objective {args.objective} does not tune --controller "
+                          f"{args.controller}: its objectives are {', '.join(objectives)}")
     robust_only = args.floor is not None or args.keep_nominal or args.predictor is not None
     if robust_only and args.objective != "robustness-v2":
         raise OptionError("--floor, --keep-nominal and --predictor apply to --objective "
                           "robustness-v2")
+    if args.seeds is not None and args.objective != "v3":
+        raise OptionError("--seeds applies to --objective v3 (the other objectives run the "
+                          "board on --seed)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``pendulab tune``: CMA-ES, ``result.json`` and ``tuned.yml``; exit code."""
+    _check_objective(args)
+    if args.objective == "v3":
+        return _run_v3(args)
     if args.objective is not None:
         return _run_objective(args)
     if args.t_final is not None and not args.t_final > 0:
@@ -185,28 +209,73 @@ def _run_objective(args: argparse.Namespace) -> int:
                               f"{args.objective}: {' '.join(loss.names)} (the horizon in s, "
                               "then log10 of the weights)")
         start = loss.decode(args.start)
+    held_back = tuple(args.held_back or (1, 2, 3, 4, 5))
     with staged(args.out) as out:
         result, best, check = tune_fast_tvlqr(
             loss, start, sigma0=args.sigma0, budget=args.budget, popsize=args.popsize,
-            workers=args.workers, seed=args.seed, held_back=tuple(args.held_back),
+            workers=args.workers, seed=args.seed, held_back=held_back,
             progress=not args.quiet)
-        write_json(out.file("result.json"), {
-            "command": "tune", "controller": "fast-tvlqr", "objective": args.objective,
-            "robot": args.robot, "budget": args.budget, "sigma0": args.sigma0,
-            "floor": args.floor, "keep_nominal": args.keep_nominal,
-            "predictor": args.predictor,
-            "popsize": args.popsize, "start": args.start, "workers": args.workers,
-            "seed": args.seed, "score_start": -result.loss0, "score_best": -result.loss_best,
-            "best": best.to_dict(), "check": check, "evaluations": result.evaluations,
-            "generations": result.generations, "history": result.history,
-            "wall_time": result.wall_time})
         entry = best.to_dict() | {"source": _objective_command(args)}
-        out.file("tuned.yml").write_text(yaml.safe_dump({args.robot: entry}, sort_keys=False,
-                                                        default_flow_style=None))
+        _write_objective(args, out, result, check, {
+            "floor": args.floor, "keep_nominal": args.keep_nominal,
+            "predictor": args.predictor, "best": best.to_dict()},
+            yaml.safe_dump({args.robot: entry}, sort_keys=False, default_flow_style=None))
+    _report(args, result, check, held_back, out.path)
+    return 0
+
+
+def _write_objective(args: argparse.Namespace, out: Any, result: TuneResult, check: dict,
+                     extra: dict[str, Any], tuned: str) -> None:
+    """An objective run's ``result.json`` (its own fields ``extra``) and ``tuned.yml``."""
+    summary = {"command": "tune", "controller": args.controller, "objective": args.objective,
+               "robot": args.robot, "budget": args.budget, "sigma0": args.sigma0}
+    summary |= {k: v for k, v in extra.items() if k != "best"}
+    summary |= {"popsize": args.popsize, "start": args.start, "workers": args.workers,
+                "seed": args.seed, "score_start": -result.loss0,
+                "score_best": -result.loss_best, "best": extra["best"], "check": check,
+                "evaluations": result.evaluations, "generations": result.generations,
+                "history": result.history, "wall_time": result.wall_time}
+    write_json(out.file("result.json"), summary)
+    out.file("tuned.yml").write_text(tuned)
+
+
+def _report(args: argparse.Namespace, result: TuneResult, check: dict,
+            held_back: tuple[int, ...], path: Any) -> None:
+    """Print an objective run's outcome: the score, the held-back seeds' mean, where."""
     print(f"{args.objective} score {-result.loss0:.4f} -> {-result.loss_best:.4f} after "
           f"{result.evaluations} runs ({result.wall_time:.1f} s); held-back seeds "
-          f"{' '.join(map(str, args.held_back))}: {check['held_back_mean']:.4f} (gap "
-          f"{check['gap']:+.4f}); results in {out.path}/")
+          f"{' '.join(map(str, held_back))}: {check['held_back_mean']:.4f} (gap "
+          f"{check['gap']:+.4f}); results in {path}/")
+
+
+def _run_v3(args: argparse.Namespace) -> int:
+    """``--controller library-rti --objective v3``: CMA-ES on the v3 board's score."""
+    from ..tune.v3 import V3_NAMES, V3Loss, tune_library_rti
+
+    loss = V3Loss(args.robot, tuple(args.seeds or (1, 2, 3)))
+    start = None
+    if args.start is not None:
+        if len(args.start) != len(V3_NAMES):
+            raise OptionError(f"--start needs {len(V3_NAMES)} values for library-rti on v3: "
+                              f"{' '.join(V3_NAMES)} (decades)")
+        start = loss.decode(args.start)
+    held_back = tuple(args.held_back or (0, 4, 5))
+    with staged(args.out) as out:
+        result, best, check = tune_library_rti(
+            loss, start, sigma0=args.sigma0, budget=args.budget, popsize=args.popsize,
+            workers=args.workers, seed=args.seed, held_back=held_back,
+            progress=not args.quiet)
+        source = (f"pendulab tune --controller library-rti --objective v3 --robot {args.robot} "
+                  f"--seeds {' '.join(map(str, loss.seeds))} --budget {args.budget} --sigma0 "
+                  f"{args.sigma0:g}" + (f" --popsize {args.popsize}" if args.popsize else "")
+                  + (" --start " + " ".join(f"{v:g}" for v in args.start)
+                     if args.start is not None else "") + f" --seed {args.seed}")
+        preset = load_preset("library_rti", args.robot) | best
+        _write_objective(args, out, result, check, {"seeds": list(loss.seeds), "best": best},
+                         f"# {source}\n" + yaml.safe_dump({args.robot: preset},
+                                                          sort_keys=False,
+                                                          default_flow_style=None))
+    _report(args, result, check, held_back, out.path)
     return 0
 
 

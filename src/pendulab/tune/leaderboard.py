@@ -29,12 +29,12 @@ sim-v2 entry's nominal) and varies these four alone. With
 from __future__ import annotations
 
 import concurrent.futures as cf
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .._typing import ArrayLike
+from .._typing import ArrayLike, FloatArray
 from ..benchmark import BenchmarkSpec, ControllerSpec, load_protocol, run_benchmark
 from ..benchmark.boards import BOARDS, Board
 from ..benchmark.performance import (
@@ -50,7 +50,7 @@ from ..errors import OptionError, PendulabError
 from .tuner import FAILED, TuneResult, cmaes
 
 __all__ = ["ScoreLoss", "OBJECTIVES", "TUNE_START", "tune_fast_tvlqr", "score_entry",
-           "tune_start"]
+           "tune_start", "tune_scaled", "seed_check"]
 
 #: Objectives of ``pendulab tune --objective``: the boards (:data:`~pendulab.benchmark.boards.
 #: BOARDS`) whose score is the loss.
@@ -260,19 +260,13 @@ def tune_fast_tvlqr(loss: ScoreLoss, start: FastSwingup | None = None, *,
     if loss.keep_nominal:
         n = len(_NAMES)
         scale, lo, hi = scale[n:], lo[n:], hi[n:]
-    result = cmaes(_Scaled(loss, scale), z0 / scale, sigma0, budget=budget,
-                   popsize=popsize, bounds=(lo / scale, hi / scale),
-                   workers=workers, seed=seed, executor=executor, progress=progress,
-                   description=f"tune fast-tvlqr {loss.robot} {loss.objective}")
-    result.z_best, result.z0 = result.z_best * scale, result.z0 * scale
+    result = tune_scaled(loss, z0, scale, (lo, hi), sigma0=sigma0, budget=budget,
+                         popsize=popsize, workers=workers, seed=seed, executor=executor,
+                         progress=progress,
+                         description=f"tune fast-tvlqr {loss.robot} {loss.objective}")
     best = loss.decode(result.z_best)
-    tuned = [r["score"] for r in score_entry(loss.robot, best, loss.objective, loss.seeds,
-                                             cache=False)]
-    held = [r["score"] for r in score_entry(loss.robot, best, loss.objective, held_back,
-                                            cache=False)]
-    check = {"tuning_seeds": list(loss.seeds), "tuning_mean": float(np.mean(tuned)),
-             "held_back_seeds": list(held_back), "held_back_mean": float(np.mean(held)),
-             "gap": float(np.mean(tuned) - np.mean(held))}
+    check = seed_check(lambda seeds: [r["score"] for r in score_entry(
+        loss.robot, best, loss.objective, seeds, cache=False)], loss.seeds, held_back)
     result.names = loss.names
     result.values = dict(zip(result.names, map(float, result.z_best), strict=True))
     result.meta |= {"family": "fast-tvlqr", "robot": loss.robot, "objective": loss.objective,
@@ -280,11 +274,46 @@ def tune_fast_tvlqr(loss: ScoreLoss, start: FastSwingup | None = None, *,
     return result, best, check
 
 
+def tune_scaled(loss: Callable[[FloatArray], float], z0: ArrayLike, scale: ArrayLike,
+                bounds: tuple[ArrayLike, ArrayLike], *, sigma0: float, budget: int,
+                popsize: int | None, workers: int, seed: int, executor: cf.Executor | None,
+                progress: bool, description: str) -> TuneResult:
+    """:func:`~pendulab.tune.cmaes` of ``loss`` over ``z / scale``, from ``z0`` (n,).
+
+    ``scale`` (n,) sets each entry's step (``sigma0 * scale``: CMA-ES searches ``z / scale``);
+    ``bounds`` ``(lower, upper)`` (n,) are on ``z``. The result's ``z_best`` and ``z0`` are
+    in ``z`` (the scale undone).
+    """
+    scale = np.asarray(scale, dtype=np.float64)
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+    result = cmaes(_Scaled(loss, scale), np.asarray(z0) / scale, sigma0, budget=budget,
+                   popsize=popsize, bounds=(lo / scale, hi / scale),
+                   workers=workers, seed=seed, executor=executor, progress=progress,
+                   description=description)
+    result.z_best, result.z0 = result.z_best * scale, result.z0 * scale
+    return result
+
+
+def seed_check(scores: Callable[[tuple[int, ...]], list[float]], seeds: Iterable[int],
+               held_back: Iterable[int]) -> dict:
+    """The overfitting check of a tuned entry: its mean score on ``seeds`` and ``held_back``.
+
+    ``scores(seeds)`` gives the entry's score per seed. Returns ``tuning_seeds``,
+    ``tuning_mean``, ``held_back_seeds``, ``held_back_mean`` and their ``gap`` (tuning minus
+    held back).
+    """
+    seeds, held_back = tuple(seeds), tuple(held_back)
+    tuned, held = scores(seeds), scores(held_back)
+    return {"tuning_seeds": list(seeds), "tuning_mean": float(np.mean(tuned)),
+            "held_back_seeds": list(held_back), "held_back_mean": float(np.mean(held)),
+            "gap": float(np.mean(tuned) - np.mean(held))}
+
+
 @dataclass(frozen=True)
 class _Scaled:
     """``loss(z * scale)`` (CMA-ES searches the scaled vector; picklable)."""
 
-    loss: ScoreLoss
+    loss: Callable[[FloatArray], float]
     scale: np.ndarray
 
     def __call__(self, z: ArrayLike) -> float:
