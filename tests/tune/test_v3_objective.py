@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import pickle
 from types import SimpleNamespace
 
 import numpy as np
@@ -65,6 +66,7 @@ def test_encode_decode_round_trip_within_the_bounds(robot):
     # every key is a keyword of library-rti's factory: the options reach the controller
     keywords = inspect.signature(controller_record("library-rti").factory).parameters
     assert set(decoded) <= set(keywords)
+    assert pickle.loads(pickle.dumps(loss)) == loss  # for the workers' processes
 
 
 def test_decode_keeps_rho_out_and_catch_above_rho():
