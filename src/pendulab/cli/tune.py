@@ -266,7 +266,8 @@ def _run_v3(args: argparse.Namespace) -> int:
             workers=args.workers, seed=args.seed, held_back=held_back,
             progress=not args.quiet)
         source = (f"pendulab tune --controller library-rti --objective v3 --robot {args.robot} "
-                  f"--seeds {' '.join(map(str, loss.seeds))} --budget {args.budget} --sigma0 "
+                  f"--seeds {' '.join(map(str, loss.seeds))} --held-back "
+                  f"{' '.join(map(str, held_back))} --budget {args.budget} --sigma0 "
                   f"{args.sigma0:g}" + (f" --popsize {args.popsize}" if args.popsize else "")
                   + (" --start " + " ".join(f"{v:g}" for v in args.start)
                      if args.start is not None else "") + f" --seed {args.seed}")
