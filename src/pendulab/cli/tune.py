@@ -181,15 +181,18 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _objective_command(args: argparse.Namespace) -> str:
-    """The ``pendulab tune`` command line that reproduces an objective run's result."""
+def _objective_command(args: argparse.Namespace, own: str = "") -> str:
+    """The ``pendulab tune`` command line that reproduces an objective run's result.
+
+    ``own``: the objective's own options, after ``--robot``.
+    """
     extra = (f" --popsize {args.popsize}" if args.popsize is not None else "") + (
         " --start " + " ".join(f"{v:g}" for v in args.start) if args.start is not None else "") + (
         f" --floor {args.floor:g}" if args.floor is not None else "") + (
         " --keep-nominal" if args.keep_nominal else "") + (
         f" --predictor {args.predictor:g}" if args.predictor is not None else "")
-    return (f"pendulab tune --controller fast-tvlqr --objective {args.objective} --robot "
-            f"{args.robot} --budget {args.budget} --sigma0 {args.sigma0:g}{extra} "
+    return (f"pendulab tune --controller {args.controller} --objective {args.objective} "
+            f"--robot {args.robot}{own} --budget {args.budget} --sigma0 {args.sigma0:g}{extra} "
             f"--seed {args.seed}")
 
 
@@ -216,25 +219,28 @@ def _run_objective(args: argparse.Namespace) -> int:
             workers=args.workers, seed=args.seed, held_back=held_back,
             progress=not args.quiet)
         entry = best.to_dict() | {"source": _objective_command(args)}
-        _write_objective(args, out, result, check, {
-            "floor": args.floor, "keep_nominal": args.keep_nominal,
-            "predictor": args.predictor, "best": best.to_dict()},
-            yaml.safe_dump({args.robot: entry}, sort_keys=False, default_flow_style=None))
+        _write_objective(args, out, result, check, best.to_dict(),
+                         yaml.safe_dump({args.robot: entry}, sort_keys=False,
+                                        default_flow_style=None),
+                         floor=args.floor, keep_nominal=args.keep_nominal,
+                         predictor=args.predictor)
     _report(args, result, check, held_back, out.path)
     return 0
 
 
 def _write_objective(args: argparse.Namespace, out: Any, result: TuneResult, check: dict,
-                     extra: dict[str, Any], tuned: str) -> None:
-    """An objective run's ``result.json`` (its own fields ``extra``) and ``tuned.yml``."""
+                     best: dict[str, Any], tuned: str, **extra: Any) -> None:
+    """An objective run's ``result.json`` and ``tuned.yml`` (the text ``tuned``).
+
+    ``best``: the best entry's settings; ``extra``: the objective's own fields.
+    """
     summary = {"command": "tune", "controller": args.controller, "objective": args.objective,
-               "robot": args.robot, "budget": args.budget, "sigma0": args.sigma0}
-    summary |= {k: v for k, v in extra.items() if k != "best"}
-    summary |= {"popsize": args.popsize, "start": args.start, "workers": args.workers,
-                "seed": args.seed, "score_start": -result.loss0,
-                "score_best": -result.loss_best, "best": extra["best"], "check": check,
-                "evaluations": result.evaluations, "generations": result.generations,
-                "history": result.history, "wall_time": result.wall_time}
+               "robot": args.robot, "budget": args.budget, "sigma0": args.sigma0, **extra,
+               "popsize": args.popsize, "start": args.start, "workers": args.workers,
+               "seed": args.seed, "score_start": -result.loss0,
+               "score_best": -result.loss_best, "best": best, "check": check,
+               "evaluations": result.evaluations, "generations": result.generations,
+               "history": result.history, "wall_time": result.wall_time}
     write_json(out.file("result.json"), summary)
     out.file("tuned.yml").write_text(tuned)
 
@@ -265,17 +271,14 @@ def _run_v3(args: argparse.Namespace) -> int:
             loss, start, sigma0=args.sigma0, budget=args.budget, popsize=args.popsize,
             workers=args.workers, seed=args.seed, held_back=held_back,
             progress=not args.quiet)
-        source = (f"pendulab tune --controller library-rti --objective v3 --robot {args.robot} "
-                  f"--seeds {' '.join(map(str, loss.seeds))} --held-back "
-                  f"{' '.join(map(str, held_back))} --budget {args.budget} --sigma0 "
-                  f"{args.sigma0:g}" + (f" --popsize {args.popsize}" if args.popsize else "")
-                  + (" --start " + " ".join(f"{v:g}" for v in args.start)
-                     if args.start is not None else "") + f" --seed {args.seed}")
+        source = _objective_command(args, f" --seeds {' '.join(map(str, loss.seeds))} "
+                                    f"--held-back {' '.join(map(str, held_back))}")
         preset = load_preset("library_rti", args.robot) | best
-        _write_objective(args, out, result, check, {"seeds": list(loss.seeds), "best": best},
+        _write_objective(args, out, result, check, best,
                          f"# {source}\n" + yaml.safe_dump({args.robot: preset},
                                                           sort_keys=False,
-                                                          default_flow_style=None))
+                                                          default_flow_style=None),
+                         seeds=list(loss.seeds))
     _report(args, result, check, held_back, out.path)
     return 0
 
