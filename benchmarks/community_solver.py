@@ -36,19 +36,9 @@ PARTS = ("rollout", "rollout + Jacobians", "cost", "linearize", "backward", "for
 
 def mpc_buffer(robot: str, index: int, steps: int) -> tuple[np.ndarray, float, tuple]:
     """The entry's buffer after ``steps`` closed-loop steps of task ``index``; t, state."""
-    from mpc import _spec
+    from mpc import task_setup
 
-    from pendulab.benchmark.criteria import RunContext
-    from pendulab.benchmark.tasks import _plant_and_effects, benchmark_controller, make_tasks
-
-    spec = _spec(robot, "ilqr-mpc-community", "v2")
-    settings = spec.protocol.settings_for("ilqr-mpc-community")
-    task = make_tasks(spec.protocol)[index]
-    crit = next(c for c in spec.protocol.criteria if c.name == task.criterion)
-    rng = np.random.default_rng(np.random.SeedSequence(spec.seed, spawn_key=(index,)).spawn(2)[0])
-    plant, _ = _plant_and_effects(crit, task, RunContext(spec.protocol, spec.nominal_params(),
-                                                         rng, settings.t_final))
-    ctrl = benchmark_controller(spec)
+    settings, plant, ctrl = task_setup(robot, index)
     pv = plant.as_array()
     ctrl.reset()
     x = np.zeros(4)

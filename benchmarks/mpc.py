@@ -78,14 +78,8 @@ def _spec(robot: str, controller: str, protocol: str):
     return study_specs(protocol, [controller], [robot], models=("M1",))[0].pinned()
 
 
-def community_steps(robot: str, index: int, controller: str = ENTRY,
-                    protocol: str = PROTOCOL) -> tuple[float, float, int]:
-    """Median CPU us per MPC call, mean iterations and MPC steps of task ``index``.
-
-    Python calls, each timed in CPU time of this process; the plant and effects of the
-    task; no filter (the task's variant is ``none``). The plant steps with RK4 at the
-    control step, as the benchmark's simulation does.
-    """
+def task_setup(robot: str, index: int, controller: str = ENTRY, protocol: str = PROTOCOL):
+    """Task ``index``'s run settings, plant (its effects left out) and benchmark controller."""
     from pendulab.benchmark.criteria import RunContext
     from pendulab.benchmark.tasks import _plant_and_effects, benchmark_controller, make_tasks
 
@@ -96,7 +90,18 @@ def community_steps(robot: str, index: int, controller: str = ENTRY,
     rng = np.random.default_rng(np.random.SeedSequence(spec.seed, spawn_key=(index,)).spawn(2)[0])
     plant, _ = _plant_and_effects(crit, task, RunContext(spec.protocol, spec.nominal_params(),
                                                          rng, settings.t_final))
-    ctrl = benchmark_controller(spec)
+    return settings, plant, benchmark_controller(spec)
+
+
+def community_steps(robot: str, index: int, controller: str = ENTRY,
+                    protocol: str = PROTOCOL) -> tuple[float, float, int]:
+    """Median CPU us per MPC call, mean iterations and MPC steps of task ``index``.
+
+    Python calls, each timed in CPU time of this process; the plant and effects of the
+    task; no filter (the task's variant is ``none``). The plant steps with RK4 at the
+    control step, as the benchmark's simulation does.
+    """
+    settings, plant, ctrl = task_setup(robot, index, controller, protocol)
     mpc = getattr(ctrl, "primary", ctrl)
     pv = plant.as_array()
     ctrl.reset()
