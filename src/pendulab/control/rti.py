@@ -37,6 +37,7 @@ from .ilqr_mpc import ILQRMPCController
 from .library import LibrarySupervisor, library_settings
 from .registry import ControllerRecord, RigSettings, register_record
 from .replan import REPLAN_ILQR
+from .swingup import RIG_ESTIMATOR_OPTIONS
 from .tvlqr import TVLQRController
 
 __all__ = ["RTISupervisor", "rti_options"]
@@ -166,7 +167,7 @@ def _factory(params: ModelParams, *, N: int | None = None, max_iter: int | None 
 RIG_REST_TOLERANCE = (0.05, 0.05, 0.5, 0.5)
 _RIG = RigSettings("kalman", {robot: {"rest_tolerance": RIG_REST_TOLERANCE}
                               for robot in ("acrobot", "pendubot")},
-                   {"acrobot": {"Q_proc": (1e-8, 1e-8, 1e-6, 1e-6)}})
+                   {"acrobot": RIG_ESTIMATOR_OPTIONS["acrobot"]})
 
 register_record(ControllerRecord(
     "library-rti", _factory,

@@ -46,7 +46,8 @@ if TYPE_CHECKING:
 __all__ = ["HANDOVER_CUT", "SWINGUP_CONTROLLERS", "TRAJOPT_TORQUE_LIMIT", "nominal_trajectory",
            "make_swingup", "cache_dir", "nominal_path", "model_family", "HANDOVER_LQR",
            "PFL_OPTIONS", "with_balance_filter", "cached_swingup", "END_TOLERANCE",
-           "FREE_MPC_HANDOVER", "SHIPPED_NOMINALS", "shipped_nominal", "cached_trajectory"]
+           "FREE_MPC_HANDOVER", "SHIPPED_NOMINALS", "shipped_nominal", "cached_trajectory",
+           "RIG_ESTIMATOR_OPTIONS"]
 
 #: The paper's five controllers (the study's); ``pfl-tuned`` is PFL with CMA-ES-tuned gains.
 SWINGUP_CONTROLLERS = ("tvlqr", "ilqr-riccati", "ilqr-mpc", "ilqr-mpc-free", "pfl")
@@ -298,11 +299,11 @@ FREE_MPC_HANDOVER = (0.1, 0.1, 0.5, 0.5)
 #: 0.13 N m while balancing instead of 0.33); on the pendubot a balancing LQR stiffer than
 #: the paper's and an estimate that trusts the model less (the arm crept 0.1 rad off on the
 #: compensated elbow's friction with either alone).
-_RIG_Q_PROC = {"acrobot": {"Q_proc": (1e-8, 1e-8, 1e-6, 1e-6)},
+RIG_ESTIMATOR_OPTIONS = {"acrobot": {"Q_proc": (1e-8, 1e-8, 1e-6, 1e-6)},
                "pendubot": {"Q_proc": (1e-8, 1e-8, 1e-4, 1e-4)}}
 _RIG_LQR = RigSettings("kalman", {"pendubot": {"lqr_Q": (10.0, 10.0, 1.0, 1.0), "lqr_R": 1.0}},
-                       _RIG_Q_PROC)
-_RIG_ESTIMATE = RigSettings("kalman", estimator_options=_RIG_Q_PROC)
+                       RIG_ESTIMATOR_OPTIONS)
+_RIG_ESTIMATE = RigSettings("kalman", estimator_options=RIG_ESTIMATOR_OPTIONS)
 #: PFL on a rig: the shipped gains swing the joints through several turns on the identified
 #: model (`swingup --params design_C.1/model_1.0`: acrobot |q1| up to 54 rad, pendubot 11
 #: and 12.5 rad), beyond the rig's +-2 pi position limit. These swing up within 4.3 and
@@ -311,7 +312,7 @@ _RIG_ESTIMATE = RigSettings("kalman", estimator_options=_RIG_Q_PROC)
 _RIG_PFL = RigSettings("kalman", {
     "acrobot": {"kp": 0.00018, "kd": 13.91624, "ke": 17.00199, "cut": 5.08658},
     "pendubot": {"kp": 104.69067, "kd": 2.30947, "ke": 5.88456, "cut": 70.37925}},
-    _RIG_Q_PROC)
+    RIG_ESTIMATOR_OPTIONS)
 for _record in (
         ControllerRecord("tvlqr", _tvlqr, "TVLQR along the iLQR swing-up, then LQR",
                          nominal=True, timing=_NOMINAL_TIMING, presets=("tvlqr",), rig=_RIG_LQR),
