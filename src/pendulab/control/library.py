@@ -50,7 +50,7 @@ from .reset import ResetPID, reset_end
 from .tvlqr import TVLQRController
 
 __all__ = ["PlanLibrary", "LibrarySupervisor", "reset_ends", "upright_starts", "nearest_knot",
-           "mirror", "library_settings", "time_down"]
+           "mirror", "library_settings", "library_preset", "time_down"]
 
 
 def reset_ends(params: ModelParams, grid: int, gains: ArrayLike = (10.0, 0.1, 1.0),
@@ -284,6 +284,14 @@ class LibrarySupervisor(ReplanSupervisor):
         return plan, t - float(plan.nominal.t[k])
 
 
+def library_preset(robot: str) -> dict[str, Any]:
+    """``library-tvlqr``'s preset settings of ``robot`` (acrobot or pendubot), as read.
+
+    ``presets/library_tvlqr.yml`` over ``presets/replan_tvlqr.yml``.
+    """
+    return load_preset("replan_tvlqr", robot) | load_preset("library_tvlqr", robot)
+
+
 def library_settings(params: ModelParams, name: str, given: dict[str, Any]
                      ) -> tuple[dict[str, Any], FloatArray, FastSwingup]:
     """The supervisor's settings, the library's starts (n, 4) and the swing-up problem.
@@ -295,8 +303,7 @@ def library_settings(params: ModelParams, name: str, given: dict[str, Any]
     """
     if params.robot not in ("acrobot", "pendubot"):
         raise OptionError(f"{name} is for the acrobot or the pendubot, not {params.robot!r}")
-    settings: dict[str, Any] = (load_preset("replan_tvlqr", params.robot)
-                                | load_preset("library_tvlqr", params.robot)
+    settings: dict[str, Any] = (library_preset(params.robot)
                                 | {k: v for k, v in given.items() if v is not None})
     settings["horizons"] = tuple(float(h) for h in settings["horizons"])
     for key in ("rho", "rho_out", "track_max", "accept", "catch"):

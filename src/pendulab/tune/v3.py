@@ -39,6 +39,7 @@ import numpy as np
 from .._typing import ArrayLike, FloatArray
 from ..benchmark.performance import run_v3, task_controller
 from ..control.combinators import load_preset
+from ..control.library import library_preset
 from ..errors import OptionError, PendulabError
 from .leaderboard import seed_check, tune_scaled
 from .tuner import TuneResult
@@ -63,8 +64,7 @@ def rti_preset(robot: str) -> dict[str, Any]:
     """
     if robot not in ("acrobot", "pendubot"):
         raise OptionError(f"{CONTROLLER} is for the acrobot or the pendubot, not {robot!r}")
-    return (load_preset("replan_tvlqr", robot) | load_preset("library_tvlqr", robot)
-            | load_preset("library_rti", robot))
+    return library_preset(robot) | load_preset("library_rti", robot)
 
 
 @dataclass(frozen=True)
